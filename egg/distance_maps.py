@@ -1,0 +1,254 @@
+"""Distance maps D(u1, u2) on the surface and D_bar(u1, u2, alpha) in the plane.
+
+For each family of members (CONTRACTS.md: family 0 runs from side 0 to side 2, family 1 from
+side 3 to side 1), u1 is the arc length on the start side and u2 on the end side, both measured
+from the family's first boundary member, with the same constant speed on surface and plane
+(TOG 2020, Section 4; SCF 2020, Section 2.2).
+
+D is sampled by shooting geodesics (geometry-central's tracer): from each start point u1_i a fan
+of directions is traced across the patch, each shot is cut where it crosses the patch boundary,
+and the lengths of the shots that land on the end side are interpolated at the u2 samples.
+This costs a few thousand 0.1 ms traces instead of one distance solve per sample.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import geodesics, polylines
+from .geodesic_patch import GeodesicPatch
+from .progress import Progress, report
+from .surface import Surface
+
+#: per family: (start side, reversed?), (end side, reversed?), first and last boundary member
+#: sides with their reversal, and the planar corner pairs of start and end side.
+FAMILY_SIDES = {
+    0: dict(start=(0, False), end=(2, True), first=(3, True), last=(1, False), chain=(1, 2, 3),
+            plane_start=(0, 1), plane_end=(3, 2)),
+    1: dict(start=(3, True), end=(1, False), first=(0, False), last=(2, True), chain=(0, 1, 2),
+            plane_start=(0, 3), plane_end=(1, 2)),
+}
+
+
+def side_polyline(patch: GeodesicPatch, side: tuple[int, bool]) -> np.ndarray:
+    k, rev = side
+    return polylines.reverse(patch.sides[k]) if rev else patch.sides[k]
+
+
+@dataclass
+class FamilyFrame:
+    """Everything one family needs to shoot across the patch.
+
+    ``start``/``end`` polylines are parametrised from the first boundary member towards the
+    last; ``chain`` is the rest of the boundary (the other three sides, in order), whose
+    positive side is the interior; ``end_range`` is the end side's arc-length interval on it.
+    """
+
+    family: int
+    start: np.ndarray
+    end: np.ndarray
+    first: np.ndarray
+    last: np.ndarray
+    chain: polylines.SidedCurve
+    end_range: tuple[float, float]
+    end_reversed: bool
+    start_inward: np.ndarray
+    start_cum: np.ndarray
+
+    @property
+    def start_length(self) -> float:
+        return float(self.start_cum[-1])
+
+    @property
+    def end_length(self) -> float:
+        return self.end_range[1] - self.end_range[0]
+
+    def end_param(self, s_chain: float) -> float:
+        """Arc length on the end side (from the first member) of a point at ``s_chain``."""
+        lo, hi = self.end_range
+        return hi - s_chain if self.end_reversed else s_chain - lo
+
+
+def family_frame(surface: Surface, patch: GeodesicPatch, family: int) -> FamilyFrame:
+    spec = FAMILY_SIDES[family]
+    pts = [patch.sides[k] for k in spec["chain"]]
+    chain_pts = np.vstack([pts[0]] + [p[1:] for p in pts[1:]])
+    chain = polylines.sided_curve(chain_pts, surface.nearest_vertex_normals(chain_pts), sign=patch.orientation)
+    offsets = np.concatenate([[0.0], np.cumsum([patch.lengths[k] for k in spec["chain"]])])
+    pos = spec["chain"].index(spec["end"][0])
+    end_range = (float(offsets[pos]), float(offsets[pos + 1]))
+    start = side_polyline(patch, spec["start"])
+    side_curve = patch.side_curve(surface, spec["start"][0])
+    inward = side_curve.inward[::-1] if spec["start"][1] else side_curve.inward
+    return FamilyFrame(family, start, side_polyline(patch, spec["end"]), side_polyline(patch, spec["first"]),
+                       side_polyline(patch, spec["last"]), chain, end_range, spec["end"][1], inward,
+                       polylines.arclength(start))
+
+
+@dataclass
+class Origin:
+    """A point on the start side, where shots begin: ``face``, ``bary``, unit tangent ``t``
+    (towards the last member) and unit inward normal ``b`` in the surface."""
+
+    point: np.ndarray
+    face: int
+    bary: np.ndarray
+    t: np.ndarray
+    b: np.ndarray
+
+
+def origins(surface: Surface, frame: FamilyFrame, u: np.ndarray) -> list[Origin]:
+    """Shooting origins at arc lengths ``u`` (m) along the family's start side."""
+    pts, seg = polylines.point_at(frame.start, u, frame.start_cum)
+    faces, bary, _ = surface.locate(pts)
+    tangents = np.diff(frame.start, axis=0)[seg]
+    result = []
+    for p, f, w, t, b in zip(pts, faces, bary, tangents, frame.start_inward[seg]):
+        t = t / np.linalg.norm(t)
+        b = b - t * (b @ t)
+        result.append(Origin(p, int(f), w, t, b / np.linalg.norm(b)))
+    return result
+
+
+@dataclass
+class Hit:
+    """Where a shot at angle ``theta`` landed: ``where`` is "end", "first", "last" or "miss"."""
+
+    theta: float
+    where: str
+    u2: float
+    length: float
+    shot: geodesics.Shot
+
+
+def fire(surface: Surface, frame: FamilyFrame, origin: Origin, thetas, reach: float) -> list[Hit]:
+    """Shoot from ``origin`` at the angles ``thetas`` (rad from the start side's tangent)."""
+    thetas = np.atleast_1d(np.asarray(thetas, dtype=float))
+    directions = np.cos(thetas)[:, None] * origin.t + np.sin(thetas)[:, None] * origin.b
+    shots = geodesics.shoot(surface, [(origin.face, origin.bary)], directions, reach, frame.chain)
+    lo, hi = frame.end_range
+    before, after = ("last", "first") if frame.family == 0 else ("first", "last")
+    hits = []
+    for theta, shot in zip(thetas, shots):
+        if shot.s_target is None:
+            hits.append(Hit(float(theta), "miss", np.nan, shot.length, shot))
+            continue
+        where = before if shot.s_target < lo else after if shot.s_target > hi else "end"
+        hits.append(Hit(float(theta), where, frame.end_param(shot.s_target), shot.length, shot))
+    return hits
+
+
+def total_turning(points: np.ndarray) -> float:
+    """Total curvature of a polyline: the sum of its turning angles (rad)."""
+    d = np.diff(points, axis=0)
+    n = np.linalg.norm(d, axis=1)
+    d = d[n > 1e-12] / n[n > 1e-12, None]
+    if len(d) < 2:
+        return 0.0
+    return float(np.arccos(np.clip(np.einsum("ij,ij->i", d[:-1], d[1:]), -1, 1)).sum())
+
+
+@dataclass
+class DistanceMap:
+    """Sampled distance map of one family.
+
+    ``u1 (N,)`` start samples, ``u2 (M,)`` end samples (m); ``D (N, M)`` surface geodesic
+    distances (m); ``theta (N, M)`` the shooting angle that reaches each sample (rad);
+    ``turning (N, M)`` total curvature of each geodesic (rad); ``folds`` the u1 where the shots
+    fold over (a sign of non-unique shortest geodesics).
+    """
+
+    family: int
+    u1: np.ndarray
+    u2: np.ndarray
+    D: np.ndarray
+    theta: np.ndarray
+    turning: np.ndarray
+    folds: list = field(default_factory=list)
+
+
+def _bracket(surface, frame, origin, reach, lo: Hit, hi: Hit, steps: int) -> tuple[Hit, Hit]:
+    """Bisect between a hit on the end side and one off it; returns (inside, outside)."""
+    inside, outside = (lo, hi) if lo.where == "end" else (hi, lo)
+    for _ in range(steps):
+        mid = fire(surface, frame, origin, 0.5 * (inside.theta + outside.theta), reach)[0]
+        if mid.where == "end":
+            inside = mid
+        else:
+            outside = mid
+    return inside, outside
+
+
+def surface_map(surface: Surface, patch: GeodesicPatch, family: int, rows: int = 20, cols: int = 48,
+                coarse: int = 12, fine: int = 32, progress: Progress | None = None) -> DistanceMap:
+    """Sample D(u1, u2) for one family on ``rows`` interior start points and ``cols`` end points."""
+    frame = family_frame(surface, patch, family)
+    reach = 0.55 * float(patch.lengths.sum())
+    u1 = np.linspace(0, frame.start_length, rows + 2)[1:-1]
+    u2 = np.linspace(0, frame.end_length, cols)
+    D = np.full((rows, cols), np.nan)
+    theta = np.full((rows, cols), np.nan)
+    turning = np.full((rows, cols), np.nan)
+    folds = []
+    for i, origin in enumerate(origins(surface, frame, u1)):
+        report(progress, f"distance map, family {family}", i, rows)
+        angles = np.linspace(0, np.pi, coarse + 2)[1:-1]
+        hits = fire(surface, frame, origin, angles, reach)
+        on_end = [k for k, h in enumerate(hits) if h.where == "end"]
+        if not on_end:
+            raise_no_hits(family, u1[i])
+        k0, k1 = on_end[0], on_end[-1]
+        lo_in = hits[k0] if k0 == 0 else _bracket(surface, frame, origin, reach, hits[k0], hits[k0 - 1], 7)[0]
+        hi_in = hits[k1] if k1 == len(hits) - 1 else _bracket(surface, frame, origin, reach, hits[k1], hits[k1 + 1], 7)[0]
+        fan = fire(surface, frame, origin, np.linspace(lo_in.theta, hi_in.theta, fine), reach)
+        fan = [h for h in fan if h.where == "end"]
+        v = np.array([h.u2 for h in fan])
+        if np.any(np.diff(v) >= 0):
+            folds.append((float(u1[i]), float(np.diff(v).max())))
+        order = np.argsort(v)
+        v, fan = v[order], [fan[k] for k in order]
+        lengths = np.array([h.length for h in fan])
+        thetas = np.array([h.theta for h in fan])
+        turns = np.array([total_turning(h.shot.points) for h in fan])
+        D[i] = _interp_extrap(u2, v, lengths)
+        theta[i] = _interp_extrap(u2, v, thetas)
+        turning[i] = np.interp(u2, v, turns)
+    report(progress, f"distance map, family {family}", rows, rows)
+    return DistanceMap(family, u1, u2, D, theta, turning, folds)
+
+
+def raise_no_hits(family: int, u: float):
+    from .errors import InfeasiblePatchError
+
+    raise InfeasiblePatchError(
+        f"no geodesic from the start side of family {family} (at {u:.3f} m) reaches the opposite side; "
+        "the patch is not a convex geodesic quad, pick other corners")
+
+
+def _interp_extrap(x: np.ndarray, xp: np.ndarray, fp: np.ndarray) -> np.ndarray:
+    """Linear interpolation that extends the end slopes beyond the samples."""
+    y = np.interp(x, xp, fp)
+    if len(xp) >= 2:
+        lo, hi = x < xp[0], x > xp[-1]
+        y[lo] = fp[0] + (x[lo] - xp[0]) * (fp[1] - fp[0]) / max(xp[1] - xp[0], 1e-300)
+        y[hi] = fp[-1] + (x[hi] - xp[-1]) * (fp[-1] - fp[-2]) / max(xp[-1] - xp[-2], 1e-300)
+    return y
+
+
+def planar_ends(quad: np.ndarray, family: int, u1: np.ndarray, u2: np.ndarray, lengths: np.ndarray):
+    """Planar start and end points ``(..., N, 2)``, ``(..., M, 2)`` of members (u1, u2)."""
+    spec = FAMILY_SIDES[family]
+    a, b = spec["plane_start"]
+    c, d = spec["plane_end"]
+    ls, le = lengths[spec["start"][0]], lengths[spec["end"][0]]
+    start = quad[..., a, None, :] + (u1[:, None] / ls) * (quad[..., b, None, :] - quad[..., a, None, :])
+    end = quad[..., c, None, :] + (u2[:, None] / le) * (quad[..., d, None, :] - quad[..., c, None, :])
+    return start, end
+
+
+def planar_map(quad: np.ndarray, family: int, u1: np.ndarray, u2: np.ndarray, lengths: np.ndarray) -> np.ndarray:
+    """D_bar(u1, u2, alpha) ``(..., N, M)`` for planar quads ``(..., 4, 2)`` (m)."""
+    start, end = planar_ends(quad, family, u1, u2, lengths)
+    return np.linalg.norm(start[..., :, None, :] - end[..., None, :, :], axis=-1)

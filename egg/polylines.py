@@ -1,0 +1,135 @@
+"""Polylines on the surface: arc length, points at arc length, nearest points, crossings.
+
+Every geodesic in the toolkit is a polyline ``(n, 3) float, metres`` whose points lie on the mesh
+(on edges or vertices, as geometry-central returns them), so two consecutive points share a face.
+Two such polylines cross where one passes from one side of the other to the other side; the
+side is the sign of the offset along the in-surface normal ``b = n x t`` of the nearest segment.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+
+def arclength(points: np.ndarray) -> np.ndarray:
+    """Cumulative arc length ``(n,)`` of a polyline ``(n, d)``, starting at 0."""
+    seg = np.linalg.norm(np.diff(points, axis=0), axis=1)
+    return np.concatenate([[0.0], np.cumsum(seg)])
+
+
+def length(points: np.ndarray) -> float:
+    """Total length of a polyline (m)."""
+    return float(np.linalg.norm(np.diff(points, axis=0), axis=1).sum())
+
+
+def point_at(points: np.ndarray, s: np.ndarray | float, cum: np.ndarray | None = None):
+    """Points at arc lengths ``s`` (clamped to the polyline) and the segment index of each."""
+    cum = arclength(points) if cum is None else cum
+    s = np.clip(np.asarray(s, dtype=float), 0.0, cum[-1])
+    seg = np.clip(np.searchsorted(cum, s, side="right") - 1, 0, len(points) - 2)
+    span = np.maximum(cum[seg + 1] - cum[seg], 1e-300)
+    t = ((s - cum[seg]) / span)[..., None]
+    return points[seg] * (1 - t) + points[seg + 1] * t, seg
+
+
+def truncate(points: np.ndarray, seg: int, end: np.ndarray) -> np.ndarray:
+    """The polyline up to ``end``, which lies on segment ``seg`` (``points[seg]..points[seg+1]``)."""
+    return np.vstack([points[: seg + 1], end[None, :]])
+
+
+def reverse(points: np.ndarray) -> np.ndarray:
+    return points[::-1].copy()
+
+
+@dataclass
+class SidedCurve:
+    """A polyline on the surface that can tell on which side of it a point lies.
+
+    ``inward`` is the unit in-surface normal of each segment, ``(n-1, 3)``: positive offsets
+    are on its side. Built by :func:`sided_curve`.
+    """
+
+    points: np.ndarray
+    cum: np.ndarray
+    inward: np.ndarray
+    tree: cKDTree
+
+    def project(self, query: np.ndarray):
+        """Nearest points of the curve to ``query (k, 3)``.
+
+        Returns ``(s, distance, offset)``: arc length of the nearest point, distance to it and
+        the signed offset along ``inward`` (the side).
+        """
+        pts, n = self.points, len(self.points)
+        _, j = self.tree.query(query)
+        seg = np.concatenate([np.clip(j - 1, 0, n - 2), np.clip(j, 0, n - 2)])
+        q = np.concatenate([query, query])
+        a = pts[seg]
+        ab = pts[seg + 1] - a
+        aq = q - a
+        t = np.clip((aq * ab).sum(1) / np.maximum((ab * ab).sum(1), 1e-300), 0.0, 1.0)
+        rel = aq - t[:, None] * ab
+        d = np.sqrt((rel * rel).sum(1))
+        k = len(query)
+        pick = np.where(d[:k] <= d[k:], np.arange(k), np.arange(k, 2 * k))
+        s = self.cum[seg] + t * (self.cum[seg + 1] - self.cum[seg])
+        off = (rel * self.inward[seg]).sum(1)
+        return s[pick], d[pick], off[pick]
+
+
+def sided_curve(points: np.ndarray, normals: np.ndarray, sign: float = 1.0) -> SidedCurve:
+    """Make a :class:`SidedCurve` from a polyline and the surface normals at its points.
+
+    ``inward = sign * n x t`` per segment, with ``n`` the mean normal of the segment's ends.
+    """
+    t = np.diff(points, axis=0)
+    t /= np.maximum(np.linalg.norm(t, axis=1, keepdims=True), 1e-300)
+    n = normals[:-1] + normals[1:]
+    b = sign * np.cross(n, t)
+    b /= np.maximum(np.linalg.norm(b, axis=1, keepdims=True), 1e-300)
+    return SidedCurve(points, arclength(points), b, cKDTree(points))
+
+
+def first_crossings(paths: list[np.ndarray], curve: SidedCurve, eps: float = 0.0, stride: int = 8):
+    """For each path, where it first passes from the positive to the non-positive side of ``curve``.
+
+    Returns one entry per path, ``None`` or ``(i, t, s_curve)``: the crossing lies on segment
+    ``i-1 .. i`` of the path at fraction ``t``, and at arc length ``s_curve`` on the curve. Only
+    genuine crossings count: both path points must lie within one segment length of the curve.
+    The side is first tested on every ``stride``-th point of all paths at once (one projection),
+    then exactly in the windows where it changes.
+    """
+    coarse = [np.unique(np.concatenate([np.arange(0, len(p), stride), [len(p) - 1]])) for p in paths]
+    _, _, off_c = curve.project(np.concatenate([p[c] for p, c in zip(paths, coarse)]))
+    bounds = np.cumsum([0] + [len(c) for c in coarse])
+    windows, owners = [], []
+    for k, (p, c) in enumerate(zip(paths, coarse)):
+        off = off_c[bounds[k]:bounds[k + 1]]
+        flips = np.nonzero((off[:-1] > eps) & (off[1:] <= eps))[0]
+        if len(flips):
+            windows.append(np.unique(np.concatenate([np.arange(c[f], c[f + 1] + 1) for f in flips])))
+            owners.append(k)
+    result: list = [None] * len(paths)
+    if not windows:
+        return result
+    s, d, off = curve.project(np.concatenate([paths[k][w] for k, w in zip(owners, windows)]))
+    start = 0
+    for k, window in zip(owners, windows):
+        sl = slice(start, start + len(window))
+        start += len(window)
+        result[k] = _first_in_window(paths[k], window, s[sl], d[sl], off[sl], eps)
+    return result
+
+
+def _first_in_window(path, window, s, d, off, eps):
+    seg_len = np.linalg.norm(path[window] - path[np.maximum(window - 1, 0)], axis=1)
+    for w in np.nonzero((off[:-1] > eps) & (off[1:] <= eps) & (np.diff(window) == 1))[0] + 1:
+        reach = seg_len[w] * 1.01 + 1e-12
+        if d[w] > reach or d[w - 1] > reach:
+            continue
+        t = off[w - 1] / (off[w - 1] - off[w]) if off[w - 1] != off[w] else 1.0
+        return int(window[w]), float(t), float(s[w - 1] + t * (s[w] - s[w - 1]))
+    return None

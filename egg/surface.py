@@ -1,0 +1,196 @@
+"""The design surface: loading (OBJ, STL, PLY, OFF, GLB via trimesh), validation, and the
+geodesic machinery built on it once (geometry-central's tracer and edge-flip solver).
+
+Coordinates are metres inside; ``units`` scales the file's numbers on loading.
+"""
+
+from __future__ import annotations
+
+import hashlib
+from dataclasses import dataclass, field
+from functools import cached_property
+from pathlib import Path
+
+import numpy as np
+
+from .errors import EggFileError, MeshError
+from .tolerances import tol
+from .units import length_scale
+
+SUPPORTED_FORMATS = (".obj", ".stl", ".ply", ".off", ".glb", ".gltf")
+EXAMPLE_PREFIX = "example:"
+
+
+@dataclass
+class Surface:
+    """A validated triangle mesh in metres.
+
+    ``vertices (n, 3) float``, ``faces (m, 3) int``; ``path`` and ``sha256`` identify the input.
+    Heavy helpers (tracer, edge-flip solver, spatial trees) are built on first use and cached.
+    """
+
+    vertices: np.ndarray
+    faces: np.ndarray
+    path: str = "<arrays>"
+    sha256: str = ""
+    info: dict = field(default_factory=dict)
+
+    @cached_property
+    def mesh(self):
+        import trimesh
+
+        return trimesh.Trimesh(self.vertices, self.faces, process=False, validate=False)
+
+    @cached_property
+    def vertex_normals(self) -> np.ndarray:
+        return np.asarray(self.mesh.vertex_normals)
+
+    @cached_property
+    def mean_edge_length(self) -> float:
+        return float(self.mesh.edges_unique_length.mean())
+
+    @cached_property
+    def tracer(self):
+        import potpourri3d as pp3d
+
+        return pp3d.GeodesicTracer(self.vertices, self.faces)
+
+    @cached_property
+    def edge_flip(self):
+        import potpourri3d as pp3d
+
+        return pp3d.EdgeFlipGeodesicSolver(self.vertices, self.faces)
+
+    @cached_property
+    def vertex_tree(self):
+        from scipy.spatial import cKDTree
+
+        return cKDTree(self.vertices)
+
+    @cached_property
+    def face_tree(self):
+        from scipy.spatial import cKDTree
+
+        return cKDTree(self.vertices[self.faces].mean(axis=1))
+
+    def locate(self, points: np.ndarray, candidates: int = 12):
+        """Closest surface points: ``(faces (k,), bary (k, 3), closest (k, 3))``.
+
+        The closest point is searched on the ``candidates`` faces with the nearest centroids.
+        """
+        import trimesh
+
+        points = np.atleast_2d(np.asarray(points, dtype=float))
+        _, near = self.face_tree.query(points, k=min(candidates, len(self.faces)))
+        near = np.atleast_2d(near)
+        tri = self.vertices[self.faces[near.ravel()]]
+        rep = np.repeat(points, near.shape[1], axis=0)
+        foot = trimesh.triangles.closest_point(tri, rep)
+        dist = np.linalg.norm(foot - rep, axis=1).reshape(near.shape)
+        best = np.argmin(dist, axis=1)
+        face = near[np.arange(len(points)), best]
+        closest = foot.reshape(near.shape + (3,))[np.arange(len(points)), best]
+        bary = trimesh.triangles.points_to_barycentric(self.vertices[self.faces[face]], closest)
+        bary = np.clip(bary, 0.0, 1.0)
+        return face, bary / bary.sum(axis=1, keepdims=True), closest
+
+    def normals_at(self, points: np.ndarray) -> np.ndarray:
+        """Unit surface normals ``(k, 3)`` at points on (or near) the surface: vertex normals
+        interpolated over the closest face."""
+        face, bary, _ = self.locate(points)
+        n = np.einsum("ij,ijk->ik", bary, self.vertex_normals[self.faces[face]])
+        return n / np.linalg.norm(n, axis=1, keepdims=True)
+
+    def nearest_vertex_normals(self, points: np.ndarray) -> np.ndarray:
+        """Normals of the nearest vertices: cheap, for telling sides of curves apart."""
+        _, j = self.vertex_tree.query(points)
+        return self.vertex_normals[j]
+
+    def snap_to_vertex(self, point) -> int:
+        """Index of the mesh vertex nearest to a 3D point."""
+        _, j = self.vertex_tree.query(np.asarray(point, dtype=float))
+        return int(j)
+
+
+def load(path: str, units: str = "m", component: str | None = None, refine: float | None = None) -> Surface:
+    """Load and validate a surface file (or ``example:NAME``) and return it in metres.
+
+    ``component="largest"`` keeps the largest connected piece of a mesh with several;
+    ``refine`` (m) subdivides until no edge is longer than that.
+    """
+    if str(path).startswith(EXAMPLE_PREFIX):
+        from . import examples
+
+        vertices, faces = examples.mesh(str(path)[len(EXAMPLE_PREFIX):])
+        digest = hashlib.sha256(vertices.tobytes() + faces.tobytes()).hexdigest()
+        return from_arrays(vertices, faces, path=str(path), sha256=digest, component=component, refine=refine)
+    file = Path(path)
+    if not file.is_file():
+        raise EggFileError(f"{file}: no such surface file; check the path, or use example:pavilion (see `egg examples`)")
+    if file.suffix.lower() not in SUPPORTED_FORMATS:
+        raise EggFileError(f"{file}: unsupported format {file.suffix!r}; export the surface as {', '.join(SUPPORTED_FORMATS)}")
+    raw = file.read_bytes()
+    if not raw.strip():
+        raise EggFileError(f"{file}: the file is empty; export the surface again")
+    vertices, faces = _read_mesh(file)
+    vertices = vertices * length_scale(units)
+    return from_arrays(vertices, faces, path=str(file), sha256=hashlib.sha256(raw).hexdigest(),
+                       component=component, refine=refine)
+
+
+def _read_mesh(file: Path):
+    import trimesh
+
+    try:
+        loaded = trimesh.load(file, process=False, force="mesh")
+    except Exception as exc:  # trimesh raises many kinds for a corrupt file
+        raise EggFileError(f"{file}: cannot read it as a mesh ({type(exc).__name__}: {exc}); re-export it") from None
+    vertices = np.asarray(getattr(loaded, "vertices", np.zeros((0, 3))), dtype=float)
+    faces = np.asarray(getattr(loaded, "faces", np.zeros((0, 3))), dtype=np.int64)
+    if len(vertices) == 0 or len(faces) == 0:
+        raise EggFileError(f"{file}: the file holds no triangles; export the surface as a triangle mesh")
+    return vertices, faces
+
+
+def from_arrays(vertices, faces, path: str = "<arrays>", sha256: str = "", component: str | None = None,
+                refine: float | None = None) -> Surface:
+    """Validate arrays and make a :class:`Surface` (metres). Raises :class:`MeshError`."""
+    import trimesh
+
+    vertices = np.asarray(vertices, dtype=float)
+    faces = np.asarray(faces, dtype=np.int64)
+    if vertices.ndim != 2 or vertices.shape[1] != 3 or faces.ndim != 2 or faces.shape[1] != 3 or len(faces) == 0:
+        raise MeshError(f"{path}: expected triangles with 3D vertices; triangulate the surface before export")
+    bad = ~np.isfinite(vertices).all(axis=1)
+    if bad.any():
+        raise MeshError(f"{path}: {bad.sum()} vertices have NaN or infinite coordinates (first: vertex {np.argmax(bad)}); fix or remove them in the modeller")
+    if faces.min() < 0 or faces.max() >= len(vertices):
+        raise MeshError(f"{path}: faces refer to vertices that do not exist; re-export the mesh")
+    mesh = trimesh.Trimesh(vertices, faces, process=False, validate=False)
+    mesh.merge_vertices()  # STL and some OBJ exports repeat vertices per face
+    mesh.remove_unreferenced_vertices()
+    vertices, faces = np.asarray(mesh.vertices), np.asarray(mesh.faces)
+    areas = mesh.area_faces
+    degenerate = areas <= tol.degenerate_area_rel * max(areas.mean(), 1e-300)
+    degenerate |= (faces[:, 0] == faces[:, 1]) | (faces[:, 1] == faces[:, 2]) | (faces[:, 0] == faces[:, 2])
+    if degenerate.any():
+        raise MeshError(f"{path}: {degenerate.sum()} degenerate (zero-area) faces, first face {np.argmax(degenerate)}; remove them (e.g. trimesh's update_faces(nondegenerate_faces())) or remesh")
+    edges = np.sort(mesh.edges, axis=1)
+    _, counts = np.unique(edges, axis=0, return_counts=True)
+    if (counts > 2).any():
+        raise MeshError(f"{path}: {(counts > 2).sum()} non-manifold edges (shared by more than two faces); make the surface a single sheet in the modeller")
+    labels = trimesh.graph.connected_component_labels(mesh.face_adjacency, node_count=len(faces))
+    pieces = np.bincount(labels)
+    if len(pieces) > 1:
+        if component != "largest":
+            raise MeshError(f"{path}: the mesh has {len(pieces)} separate pieces; join them, or pass --component largest to keep the biggest")
+        keep = labels == np.argmax(pieces)
+        mesh.update_faces(keep)
+        mesh.remove_unreferenced_vertices()
+        vertices, faces = np.asarray(mesh.vertices), np.asarray(mesh.faces)
+    if refine is not None:
+        if refine <= 0:
+            raise MeshError(f"--refine must be a positive length, got {refine}")
+        vertices, faces = trimesh.remesh.subdivide_to_size(vertices, faces, max_edge=refine, max_iter=20)
+    return Surface(np.ascontiguousarray(vertices, dtype=float), np.ascontiguousarray(faces, dtype=np.int64),
+                   path=path, sha256=sha256)
