@@ -43,10 +43,25 @@ def is_convex(quad: np.ndarray) -> np.ndarray:
         return np.all(cross > 0, axis=-1)
 
 
-def alpha_range(lengths: np.ndarray, samples: int = 2001) -> tuple[float, float]:
-    """The interval of alpha (rad) for which the planar quad exists and is convex."""
+#: smallest planar corner angle of a usable grid (rad): below it lamellas run nearly parallel
+MIN_CORNER_ANGLE = np.radians(20.0)
+
+
+def corner_angles(quad: np.ndarray) -> np.ndarray:
+    """Interior angles ``(..., 4)`` of a convex counter-clockwise quad (rad)."""
+    out = np.roll(quad, -1, axis=-2) - quad
+    back = np.roll(quad, 1, axis=-2) - quad
+    cross = out[..., 0] * back[..., 1] - out[..., 1] * back[..., 0]
+    return np.arctan2(cross, np.sum(out * back, axis=-1))
+
+
+def alpha_range(lengths: np.ndarray, samples: int = 2001, min_angle: float = MIN_CORNER_ANGLE) -> tuple[float, float]:
+    """The interval of alpha (rad) for which the planar quad exists, is convex and has no
+    corner angle below ``min_angle``."""
     alphas = np.linspace(1e-4, np.pi - 1e-4, samples)
-    ok = np.isfinite(corners(lengths, alphas)[:, 2, 0])
+    quads = corners(lengths, alphas)
+    with np.errstate(invalid="ignore"):
+        ok = np.isfinite(quads[:, 2, 0]) & np.all(corner_angles(quads) >= min_angle, axis=-1)
     if not ok.any():
         return (np.nan, np.nan)
     return float(alphas[ok][0]), float(alphas[ok][-1])

@@ -120,16 +120,39 @@ def first_crossings(paths: list[np.ndarray], curve: SidedCurve, eps: float = 0.0
     for k, window in zip(owners, windows):
         sl = slice(start, start + len(window))
         start += len(window)
-        result[k] = _first_in_window(paths[k], window, s[sl], d[sl], off[sl], eps)
+        result[k] = _first_in_window(paths[k], window, s[sl], d[sl], off[sl], eps, curve)
     return result
 
 
-def _first_in_window(path, window, s, d, off, eps):
+def _first_in_window(path, window, s, d, off, eps, curve: SidedCurve):
     seg_len = np.linalg.norm(path[window] - path[np.maximum(window - 1, 0)], axis=1)
     for w in np.nonzero((off[:-1] > eps) & (off[1:] <= eps) & (np.diff(window) == 1))[0] + 1:
         reach = seg_len[w] * 1.01 + 1e-12
         if d[w] > reach or d[w - 1] > reach:
             continue
-        t = off[w - 1] / (off[w - 1] - off[w]) if off[w - 1] != off[w] else 1.0
-        return int(window[w]), float(t), float(s[w - 1] + t * (s[w] - s[w - 1]))
+        i = int(window[w])
+        t, s_curve = _segment_crossing(path[i - 1], path[i], curve, 0.5 * (s[w - 1] + s[w]))
+        return i, t, s_curve
     return None
+
+
+def _segment_crossing(a: np.ndarray, b: np.ndarray, curve: SidedCurve, s_guess: float):
+    """Exact crossing of the path segment a-b with the curve near arc length ``s_guess``.
+
+    Both polylines run through the mesh faces, so where they cross they share a face and the
+    two straight segments meet (to rounding) in 3D: take the closest pair of points between a-b
+    and the nearby curve segments. Returns (t on a-b, arc length on the curve).
+    """
+    j0 = int(np.clip(np.searchsorted(curve.cum, s_guess) - 1, 0, len(curve.points) - 2))
+    js = np.arange(max(j0 - 3, 0), min(j0 + 4, len(curve.points) - 1))
+    c0, c1 = curve.points[js], curve.points[js + 1]
+    u, v = b - a, c1 - c0
+    w0 = a - c0
+    uu, uv, vv = u @ u, v @ u, np.einsum("ij,ij->i", v, v)
+    wu, wv = w0 @ u, np.einsum("ij,ij->i", w0, v)
+    den = np.maximum(uu * vv - uv**2, 1e-300)
+    t = np.clip((uv * wv - vv * wu) / den, 0, 1)
+    r = np.clip((uu * wv - uv * wu) / den, 0, 1)
+    gap = np.linalg.norm((a + t[:, None] * u) - (c0 + r[:, None] * v), axis=1)
+    k = int(np.argmin(gap))
+    return float(t[k]), float(curve.cum[js[k]] + r[k] * (curve.cum[js[k] + 1] - curve.cum[js[k]]))

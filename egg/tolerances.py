@@ -6,15 +6,15 @@ from dataclasses import dataclass
 @dataclass(frozen=True)
 class Tolerances:
     #: relative length agreement required for condition (i) after exact refinement
-    length_rel: float = 1e-7
+    length_rel: float = 1e-6
     #: default fabrication tolerance below which a sliding mismatch needs no notch (m)
     notch: float = 1e-4
     #: a face whose area is below this fraction of the mean face area is degenerate
     degenerate_area_rel: float = 1e-10
     #: minimum number of mesh edges a patch side must span
     min_edges_per_side: int = 8
-    #: |K| * area below this counts as developable (dimensionless total curvature)
-    developable_total_curvature: float = 1e-3
+    #: integrated |K| dA over the patch (rad) below which it counts as developable
+    developable_total_curvature: float = 1e-2
     #: direction tolerance of geodesic shooting (rad)
     shooting_angle: float = 1e-11
 

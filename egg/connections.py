@@ -1,0 +1,124 @@
+"""Connections: where every member of family 0 crosses every member of family 1, once, on the
+surface and in the plane, with the arc-length position on both members in both states.
+
+A connection on a boundary member lies at the other member's end, so its positions are the
+boundary coordinates themselves, equal on surface and plane (condition (ii)). Inner crossings
+are found on the surface polylines (sign change of the in-surface offset) and in the plane by
+intersecting the straight segments.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import polylines
+from .errors import InfeasiblePatchError
+from .members import Member
+from .surface import Surface
+
+
+@dataclass
+class Connection:
+    """Crossing of members ``g`` (family 0) and ``h`` (family 1). ``point`` (m) on the surface,
+    ``point_plane`` (m) in the plane; ``s``/``s_plane`` = (s_g, s_h) arc lengths from the
+    members' starts (m)."""
+
+    id: int
+    g: int
+    h: int
+    point: np.ndarray
+    point_plane: np.ndarray
+    s: tuple[float, float]
+    s_plane: tuple[float, float]
+    boundary: bool
+
+
+def _on_boundary(g: Member, h: Member, last_g: bool, last_h: bool):
+    """Positions of a connection that involves a boundary member: it sits at an end."""
+    if h.boundary:  # h is side 0 (first) or side 2 (last): g's start or end
+        s_g = g.length if last_h else 0.0
+        s_h = g.u2 if last_h else g.u1
+        s_g_plane = g.plane_length if last_h else 0.0
+        point = g.surface[-1] if last_h else g.surface[0]
+        point_plane = g.plane[1] if last_h else g.plane[0]
+        return point, point_plane, (s_g, s_h), (s_g_plane, s_h)
+    s_h = h.length if last_g else 0.0
+    s_g = h.u2 if last_g else h.u1
+    s_h_plane = h.plane_length if last_g else 0.0
+    point = h.surface[-1] if last_g else h.surface[0]
+    point_plane = h.plane[1] if last_g else h.plane[0]
+    return point, point_plane, (s_g, s_h), (s_g, s_h_plane)
+
+
+def _plane_crossing(a: np.ndarray, b: np.ndarray):
+    """Intersection of planar segments a (2, 2) and b (2, 2): (point, t_a, t_b)."""
+    da, db = a[1] - a[0], b[1] - b[0]
+    m = np.array([da, -db]).T
+    t = np.linalg.solve(m, b[0] - a[0])
+    return a[0] + t[0] * da, float(t[0]), float(t[1])
+
+
+def connect(surface: Surface, family0: list[Member], family1: list[Member]) -> list[Connection]:
+    """All n_g x n_h connections, ids in row-major order (g first)."""
+    n0, n1 = len(family0), len(family1)
+    crossing = {}
+    inner_g = [g for g in family0 if not g.boundary]
+    for h in family1:
+        if h.boundary:
+            continue
+        normals = surface.nearest_vertex_normals(h.surface)
+        curve = polylines.sided_curve(h.surface, normals)
+        start_off = curve.project(np.array([g.surface[0] for g in inner_g]))[2]
+        curves = {1.0: curve, -1.0: polylines.sided_curve(h.surface, normals, sign=-1.0)}
+        for sign in (1.0, -1.0):
+            group = [g for g, off in zip(inner_g, start_off) if (off > 0) == (sign > 0)]
+            if not group:
+                continue
+            for g, hit in zip(group, polylines.first_crossings([g.surface for g in group], curves[sign])):
+                crossing[g.id, h.id] = hit
+    result = []
+    for i, g in enumerate(family0):
+        for j, h in enumerate(family1):
+            cid = i * n1 + j
+            if g.boundary or h.boundary:
+                point, point_plane, s, s_plane = _on_boundary(g, h, i == n0 - 1, j == n1 - 1)
+                result.append(Connection(cid, g.id, h.id, np.asarray(point), np.asarray(point_plane),
+                                         s, s_plane, True))
+                continue
+            hit = crossing.get((g.id, h.id))
+            if hit is None:
+                raise InfeasiblePatchError(
+                    f"members {g.id} and {h.id} do not cross on the surface; the grid topology is broken, "
+                    "which means non-unique shortest geodesics: split the patch or choose another alpha")
+            k, t, s_h = hit
+            point = g.surface[k - 1] + t * (g.surface[k] - g.surface[k - 1])
+            s_g = polylines.arclength(g.surface)[k - 1] + t * np.linalg.norm(g.surface[k] - g.surface[k - 1])
+            pp, ta, tb = _plane_crossing(g.plane, h.plane)
+            if not (0 < ta < 1 and 0 < tb < 1):
+                raise InfeasiblePatchError(
+                    f"members {g.id} and {h.id} do not cross in the plane; choose another alpha inside the domain")
+            result.append(Connection(cid, g.id, h.id, point, pp, (float(s_g), float(s_h)),
+                                     (ta * g.plane_length, tb * h.plane_length), False))
+    _check_order(result, family0, family1)
+    return result
+
+
+def _check_order(connections: list[Connection], family0: list[Member], family1: list[Member]) -> None:
+    """Along every member the connections come in the same order on surface and plane."""
+    n1 = len(family1)
+    for i, g in enumerate(family0):
+        row = connections[i * n1:(i + 1) * n1]
+        for state, key in (("surface", "s"), ("plane", "s_plane")):
+            pos = [getattr(c, key)[0] for c in row]
+            if np.any(np.diff(pos) <= 0):
+                raise InfeasiblePatchError(f"connections along member {g.id} are out of order on the {state}; "
+                                           "members cross twice: choose another alpha or split the patch")
+    for j, h in enumerate(family1):
+        col = connections[j::n1]
+        for state, key in (("surface", "s"), ("plane", "s_plane")):
+            pos = [getattr(c, key)[1] for c in col]
+            if np.any(np.diff(pos) <= 0):
+                raise InfeasiblePatchError(f"connections along member {h.id} are out of order on the {state}; "
+                                           "members cross twice: choose another alpha or split the patch")

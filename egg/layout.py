@@ -1,0 +1,149 @@
+"""The whole layout pipeline: design surface + four corners -> a verified EGG layout.
+
+    patch = geodesic_patch.build(...)          # convex geodesic quad (SCF 2020, 2.2)
+    check = check_patch(...)                   # diagonal criterion, K_max, alpha domain
+    clad  = cladding.curve(...)                # zero sets of D - D_bar at alpha
+    members, connections, notches, supports    # exact geodesics and their crossings
+
+:func:`check_patch` is ``egg check``; :func:`layout` is ``egg layout``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import cladding, connections as conn, curvature, distance_maps, feasibility, geodesic_patch
+from . import lamella as lam, members as mem, notches as notch_mod, planar_patch, polylines, supports as sup
+from .errors import InfeasiblePatchError
+from .progress import Progress, report
+from .surface import Surface
+from .tolerances import tol
+
+
+@dataclass
+class PatchCheck:
+    """Everything ``egg check`` reports about a patch."""
+
+    patch: geodesic_patch.GeodesicPatch
+    maps: dict
+    criterion: feasibility.DiagonalCriterion
+    scan: cladding.AlphaScan
+    injectivity: curvature.InjectivityCheck
+    developable: bool
+    warnings: list[str] = field(default_factory=list)
+
+    @property
+    def domain(self):
+        return None if self.developable else self.scan.domain()
+
+    def problem(self) -> str | None:
+        """Why no layout exists, in one sentence, or None."""
+        if self.developable:
+            a = np.degrees(self.criterion.development_angle())
+            return (f"the patch is developable (integrated |K| = {self.injectivity.total_abs_curvature:.2g} rad): it "
+                    f"unrolls flat at alpha = {a:.1f} deg, so the criterion (e - e_bar)(f - f_bar) < 0 degenerates "
+                    "and no elastic geodesic grid can encode its shape; choose a doubly curved patch")
+        if self.domain is None:
+            return (f"no feasible alpha: {self.scan.main_reason()}; move the corners so that the patch is a "
+                    "convex geodesic quad over a doubly curved region")
+        return None
+
+
+def inside_patch(surface: Surface, patch: geodesic_patch.GeodesicPatch) -> np.ndarray:
+    """Boolean mask of the mesh vertices inside the patch boundary."""
+    loop = patch.boundary_loop()
+    curve = polylines.sided_curve(loop, surface.nearest_vertex_normals(loop), sign=patch.orientation)
+    return curve.project(surface.vertices)[2] > 0
+
+
+def check_patch(surface: Surface, corners, alpha_samples: int = 721, progress: Progress | None = None) -> PatchCheck:
+    """Feasibility of the patch framed by ``corners``: the geodesic quad, the distance maps, the
+    diagonal criterion over alpha, the feasible alpha domain and the injectivity bound."""
+    report(progress, "boundary geodesics", 0, 1)
+    patch = geodesic_patch.build(surface, corners)
+    report(progress, "boundary geodesics", 1, 1)
+    e, f, _ = feasibility.diagonal_lengths(surface, patch)
+    lo, hi = planar_patch.alpha_range(patch.lengths)
+    if not np.isfinite(lo):
+        raise InfeasiblePatchError("no convex planar quad has these side lengths; move the corners")
+    alphas = np.linspace(lo, hi, alpha_samples)
+    crit = feasibility.criterion(patch, e, f, alphas)
+    inside = inside_patch(surface, patch)
+    maps = {fam: distance_maps.surface_map(surface, patch, fam, progress=progress) for fam in (0, 1)}
+    longest = float(max(np.nanmax(m.D) for m in maps.values()))
+    inj = curvature.injectivity(surface, inside, longest)
+    developable = crit.is_developable(inj.total_abs_curvature)
+    scan = cladding.scan(maps, patch.lengths, crit.holds, alphas)
+    warnings = [] if inj.unique else [inj.message()]
+    for fam, m in maps.items():
+        if m.folds:
+            u, jump = max(m.folds, key=lambda x: x[1])
+            warnings.append(f"family {fam}: geodesics from the start side fold over (by {1000 * jump:.1f} mm at "
+                            f"{u:.3f} m along it): shortest geodesics are not unique there and members may leave gaps")
+    return PatchCheck(patch, maps, crit, scan, inj, developable, warnings)
+
+
+@dataclass
+class Layout:
+    """A finished layout: the check, alpha, planar quad, members, connections, notches, supports."""
+
+    surface: Surface
+    check: PatchCheck
+    alpha: float
+    quad: np.ndarray
+    curves: dict
+    members: list
+    connections: list
+    notches: list
+    supports: list
+    lamella: lam.Lamella
+    notch_tolerance: float
+    spacing: str
+    warnings: list[str]
+
+
+def layout(surface: Surface, corners, alpha: float | str = "auto", members: tuple[int, int] = (12, 12),
+           spacing: str = "uniform", width: float | None = None, thickness: float | None = None,
+           material: str = "limewood", add_supports=(), remove_supports=(), supports: list[int] | None = None,
+           notch_tolerance: float = tol.notch, progress: Progress | None = None) -> Layout:
+    """Compute the EGG layout. ``alpha`` in radians or "auto"; ``members`` = (n_g, n_h) counts
+    including the boundary members; lengths in metres. Raises InfeasiblePatchError with the reason."""
+    check = check_patch(surface, corners, progress=progress)
+    problem = check.problem()
+    if problem:
+        raise InfeasiblePatchError(problem)
+    lo, hi = check.domain
+    if alpha == "auto":
+        alpha = cladding.choose_alpha(check.scan)
+    elif not lo <= alpha <= hi:
+        raise InfeasiblePatchError(
+            f"alpha = {np.degrees(alpha):.1f} deg is outside the feasible domain "
+            f"[{np.degrees(lo):.1f}, {np.degrees(hi):.1f}] deg; pick one inside or use --alpha auto")
+    patch = check.patch
+    quad = planar_patch.corners(patch.lengths, alpha)
+    curves = {fam: cladding.curve(check.maps[fam], quad, patch.lengths) for fam in (0, 1)}
+    for fam in (0, 1):
+        if not np.all(np.isfinite(curves[fam].u2)):
+            raise InfeasiblePatchError(f"family {fam} has no cladding function at this alpha; use --alpha auto")
+    report(progress, "exact members", 0, 2)
+    fam0 = mem.layout_family(surface, patch, curves[0], quad, members[0], spacing, 0)
+    report(progress, "exact members", 1, 2)
+    fam1 = mem.layout_family(surface, patch, curves[1], quad, members[1], spacing, members[0])
+    report(progress, "exact members", 2, 2)
+    by_id = {m.id: m for m in fam0 + fam1}
+    for m in by_id.values():
+        if abs(m.length - m.plane_length) > tol.length_rel * m.length:
+            raise InfeasiblePatchError(f"member {m.id}: surface and plane lengths differ by "
+                                       f"{abs(m.length - m.plane_length):.2e} m; refine the mesh (--refine)")
+    connections = conn.connect(surface, fam0, fam1)
+    notches = notch_mod.notches(connections, by_id, notch_tolerance)
+    ids = sup.default_supports(by_id, connections) if supports is None else list(supports)
+    ids = sorted((set(ids) | set(add_supports)) - set(remove_supports))
+    support_list = sup.supports(surface, connections, ids)
+    size = float(np.ptp(np.vstack(patch.sides), axis=0).max())
+    section = lam.size(size, width, thickness, material)
+    warnings = list(check.warnings) + section.warnings()
+    return Layout(surface, check, float(alpha), quad, curves, fam0 + fam1, connections, notches, support_list,
+                  section, notch_tolerance, spacing, warnings)

@@ -1,0 +1,153 @@
+"""Member layout: picking members on the cladding functions and computing them exactly.
+
+Members of a family are placed along its cladding curve by the mean boundary arc length
+t = (u1 / L_start + u2 / L_end) / 2, which spreads their ends evenly over both sides:
+
+- ``uniform``: equal steps in t (the default);
+- ``adaptive``: feature-adaptive, equal steps of the monitor 1 + T(t) / mean(T), where T is the
+  total curvature of the member's geodesic, so members gather where the surface bends and the
+  bumps are captured (in the spirit of the automatic layout of TOG 2020, Section 4.4).
+
+Each inner member is then solved exactly: from its start point u1 a geodesic is shot at the
+angle theta for which its length equals the planar distance to where it lands,
+ell(theta) = D_bar(u1, u2(theta), alpha) (Brent's method on theta). Conditions (i) and (ii)
+then hold to the solver tolerance, not just on the sampled map.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import brentq
+
+from . import distance_maps, polylines
+from .cladding import CladdingCurve
+from .distance_maps import FamilyFrame, Origin
+from .errors import InfeasiblePatchError
+from .geodesic_patch import GeodesicPatch
+from .surface import Surface
+from .tolerances import tol
+
+
+@dataclass
+class Member:
+    """One lamella. ``surface`` polyline (m), ``plane (2, 2)`` its straight planar segment,
+    ``u1``/``u2`` arc lengths of its ends on the family's start and end sides (m)."""
+
+    id: int
+    family: int
+    boundary: bool
+    u1: float
+    u2: float
+    surface: np.ndarray
+    plane: np.ndarray
+
+    @property
+    def length(self) -> float:
+        return polylines.length(self.surface)
+
+    @property
+    def plane_length(self) -> float:
+        return float(np.linalg.norm(self.plane[1] - self.plane[0]))
+
+
+def positions(clad: CladdingCurve, count: int, spacing: str = "uniform") -> np.ndarray:
+    """Start positions u1 (m) of the ``count - 2`` inner members of a family."""
+    if count < 2:
+        raise InfeasiblePatchError("each family needs at least its 2 boundary members; use --members 2 2 or more")
+    ls, le = clad.u1[-1], clad.u2[-1]
+    t = 0.5 * (clad.u1 / ls + clad.u2 / le)
+    if spacing == "uniform":
+        monitor = np.ones_like(t)
+    elif spacing == "adaptive":
+        turning = np.concatenate([[clad.turning[0]], clad.turning, [clad.turning[-1]]])
+        monitor = 1.0 + turning / max(float(np.mean(turning)), 1e-12)
+    else:
+        raise InfeasiblePatchError(f"unknown spacing {spacing!r}; use uniform or adaptive")
+    weight = np.concatenate([[0.0], np.cumsum(0.5 * (monitor[1:] + monitor[:-1]) * np.diff(t))])
+    targets = np.linspace(0, weight[-1], count)[1:-1]
+    return np.interp(np.interp(targets, weight, t), t, clad.u1)
+
+
+def _solve_at(surface: Surface, frame: FamilyFrame, origin: Origin, theta0: float, plane_quad: np.ndarray,
+              lengths: np.ndarray, reach: float, u1: float):
+    """Brent's method on theta for ell(theta) - D_bar(u1, u2(theta)) = 0; (hit, residual) or None."""
+    cache = {}
+
+    def f(theta):
+        if theta not in cache:
+            hit = distance_maps.fire(surface, frame, origin, theta, reach)[0]
+            if hit.where != "end":
+                cache[theta] = (np.nan, hit)
+            else:
+                start, end = distance_maps.planar_ends(plane_quad, frame.family, np.array([u1]),
+                                                       np.array([hit.u2]), lengths)
+                cache[theta] = (hit.length - float(np.linalg.norm(end[0] - start[0])), hit)
+        return cache[theta][0]
+
+    step = 0.01
+    for _ in range(12):
+        a, b = theta0 - step, theta0 + step
+        fa, fb = f(a), f(b)
+        if np.isfinite(fa) and np.isfinite(fb) and fa * fb <= 0:
+            break
+        step *= 1.8
+    else:
+        return None
+    theta = brentq(f, a, b, xtol=tol.shooting_angle, rtol=1e-15, maxiter=100)
+    f(theta)
+    return cache[theta][1], abs(cache[theta][0])
+
+
+def solve_member(surface: Surface, frame: FamilyFrame, u1: float, theta0: float, plane_quad: np.ndarray,
+                 lengths: np.ndarray, reach: float):
+    """The exact member from start ``u1`` (m): shoot until length and planar distance agree.
+
+    On a mesh, geodesics passing either side of a vertex with an angle defect part ways, so
+    ell(theta) can jump across the root. The start is then nudged by a fraction of an edge
+    length until a member with matching lengths (to ``tol.length_rel``) is found.
+    Returns ``(u1, hit)``.
+    """
+    step = 0.3 * surface.mean_edge_length
+    best = None
+    for k in range(9):
+        du = (k + 1) // 2 * step * (1 if k % 2 else -1)
+        u = float(np.clip(u1 + du, step, frame.start_length - step))
+        origin = distance_maps.origins(surface, frame, np.array([u]))[0]
+        found = _solve_at(surface, frame, origin, theta0, plane_quad, lengths, reach, u)
+        if found is None:
+            continue
+        hit, residual = found
+        if best is None or residual < best[2]:
+            best = (u, hit, residual)
+        if residual <= tol.length_rel * hit.length:
+            return u, hit
+    if best is None:
+        raise InfeasiblePatchError(
+            f"no member of family {frame.family} from {u1:.3f} m has matching lengths on surface and plane; "
+            "try another --alpha inside the reported domain")
+    raise InfeasiblePatchError(
+        f"member of family {frame.family} at {u1:.3f} m: surface and plane lengths differ by {best[2]:.2e} m "
+        "whatever its start; refine the mesh (--refine) so geodesics pass smaller vertex defects")
+
+
+def layout_family(surface: Surface, patch: GeodesicPatch, clad: CladdingCurve, quad: np.ndarray, count: int,
+                  spacing: str, first_id: int) -> list[Member]:
+    """All members of one family, boundary members included, ordered from first to last."""
+    frame = distance_maps.family_frame(surface, patch, clad.family)
+    spec = distance_maps.FAMILY_SIDES[clad.family]
+    a, b = spec["plane_start"]
+    c, d = spec["plane_end"]
+    ls, le = frame.start_length, frame.end_length
+    reach = 0.55 * float(patch.lengths.sum())
+    u1s = positions(clad, count, spacing)
+    theta0 = np.interp(u1s, clad.u1[1:-1], clad.theta)
+    members = [Member(first_id, clad.family, True, 0.0, 0.0, frame.first, quad[[a, c]])]
+    for k, (u1, th) in enumerate(zip(u1s, theta0)):
+        u1, hit = solve_member(surface, frame, float(u1), float(th), quad, patch.lengths, reach)
+        start, end = distance_maps.planar_ends(quad, clad.family, np.array([u1]), np.array([hit.u2]), patch.lengths)
+        members.append(Member(first_id + k + 1, clad.family, False, u1, float(hit.u2), hit.shot.points,
+                              np.array([start[0], end[0]])))
+    members.append(Member(first_id + count - 1, clad.family, True, ls, le, frame.last, quad[[b, d]]))
+    return members
