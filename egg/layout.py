@@ -144,6 +144,12 @@ def layout(surface: Surface, corners, alpha: float | str = "auto", members: tupl
     support_list = sup.supports(surface, connections, ids)
     size = float(np.ptp(np.vstack(patch.sides), axis=0).max())
     section = lam.size(size, width, thickness, material)
-    warnings = list(check.warnings) + section.warnings()
+    longest = max(m.length for m in by_id.values())
+    inj = check.injectivity
+    warnings = [w for w in check.warnings if not w.startswith("shortest geodesics may be non-unique")]
+    if longest >= inj.bound:
+        warnings.insert(0, curvature.InjectivityCheck(inj.k_max, inj.where, inj.bound, longest, False,
+                                                      inj.total_abs_curvature).message())
+    warnings += section.warnings()
     return Layout(surface, check, float(alpha), quad, curves, fam0 + fam1, connections, notches, support_list,
                   section, notch_tolerance, spacing, warnings)
