@@ -18,7 +18,7 @@ def _corners(tokens, scale: float):
         raise EggValueError(f"--corners takes 4 corners, got {len(tokens)}; write --corners X,Y,Z X,Y,Z X,Y,Z X,Y,Z")
     out = []
     for t in tokens:
-        parts = t.split(",")
+        parts = t.strip().split(",")
         try:
             if len(parts) == 1:
                 out.append(int(parts[0]))

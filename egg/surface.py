@@ -53,13 +53,13 @@ class Surface:
     def tracer(self):
         import potpourri3d as pp3d
 
-        return pp3d.GeodesicTracer(self.vertices, self.faces)
+        return _geometry_central(pp3d.GeodesicTracer, self)
 
     @cached_property
     def edge_flip(self):
         import potpourri3d as pp3d
 
-        return pp3d.EdgeFlipGeodesicSolver(self.vertices, self.faces)
+        return _geometry_central(pp3d.EdgeFlipGeodesicSolver, self)
 
     @cached_property
     def vertex_tree(self):
@@ -110,6 +110,16 @@ class Surface:
         """Index of the mesh vertex nearest to a 3D point."""
         _, j = self.vertex_tree.query(np.asarray(point, dtype=float))
         return int(j)
+
+
+def _geometry_central(kind, surface: "Surface"):
+    """Build a geometry-central solver; its mesh assertions become a one-line MeshError."""
+    try:
+        return kind(surface.vertices, surface.faces)
+    except RuntimeError as exc:
+        reason = str(exc).split(" - ")[-1]
+        raise MeshError(f"{surface.path}: geometry-central rejects the mesh ({reason}); make it a manifold, "
+                        "consistently oriented triangle mesh") from None
 
 
 def load(path: str, units: str = "m", component: str | None = None, refine: float | None = None) -> Surface:
@@ -179,6 +189,11 @@ def from_arrays(vertices, faces, path: str = "<arrays>", sha256: str = "", compo
     _, counts = np.unique(edges, axis=0, return_counts=True)
     if (counts > 2).any():
         raise MeshError(f"{path}: {(counts > 2).sum()} non-manifold edges (shared by more than two faces); make the surface a single sheet in the modeller")
+    directed = mesh.edges
+    _, dcounts = np.unique(directed, axis=0, return_counts=True)
+    if (dcounts > 1).any():
+        raise MeshError(f"{path}: the faces are not consistently oriented ({(dcounts > 1).sum()} edges run the same way in two faces); "
+                        "unify the normals in the modeller (or trimesh.repair.fix_winding)")
     labels = trimesh.graph.connected_component_labels(mesh.face_adjacency, node_count=len(faces))
     pieces = np.bincount(labels)
     if len(pieces) > 1:
