@@ -181,8 +181,8 @@ def _bracket(surface, frame, origin, reach, lo: Hit, hi: Hit, steps: int) -> tup
     return inside, outside
 
 
-def surface_map(surface: Surface, patch: GeodesicPatch, family: int, rows: int = 20, cols: int = 48,
-                coarse: int = 12, fine: int = 32, progress: Progress | None = None) -> DistanceMap:
+def surface_map(surface: Surface, patch: GeodesicPatch, family: int, rows: int = 14, cols: int = 48,
+                coarse: int = 10, fine: int = 24, progress: Progress | None = None) -> DistanceMap:
     """Sample D(u1, u2) for one family on ``rows`` interior start points and ``cols`` end points."""
     frame = family_frame(surface, patch, family)
     reach = 0.55 * float(patch.lengths.sum())
