@@ -36,20 +36,16 @@ class Connection:
 
 
 def _on_boundary(g: Member, h: Member, last_g: bool, last_h: bool):
-    """Positions of a connection that involves a boundary member: it sits at an end."""
-    if h.boundary:  # h is side 0 (first) or side 2 (last): g's start or end
-        s_g = g.length if last_h else 0.0
-        s_h = g.u2 if last_h else g.u1
-        s_g_plane = g.plane_length if last_h else 0.0
-        point = g.surface[-1] if last_h else g.surface[0]
-        point_plane = g.plane[1] if last_h else g.plane[0]
-        return point, point_plane, (s_g, s_h), (s_g_plane, s_h)
-    s_h = h.length if last_g else 0.0
-    s_g = h.u2 if last_g else h.u1
-    s_h_plane = h.plane_length if last_g else 0.0
-    point = h.surface[-1] if last_g else h.surface[0]
-    point_plane = h.plane[1] if last_g else h.plane[0]
-    return point, point_plane, (s_g, s_h), (s_g, s_h_plane)
+    """Positions of a connection that involves a boundary member B: it sits at the start of the
+    other member A (B is a family's first member) or at its end (B is the last), and on B at
+    A's boundary coordinate u1 or u2, the same on surface and plane (condition (ii))."""
+    a, last_b, a_is_g = (g, last_h, True) if h.boundary else (h, last_g, False)
+    end = -1 if last_b else 0
+    s_a = a.length if last_b else 0.0
+    s_a_plane = a.plane_length if last_b else 0.0
+    s_b = a.u2 if last_b else a.u1
+    s, s_plane = ((s_a, s_b), (s_a_plane, s_b)) if a_is_g else ((s_b, s_a), (s_b, s_a_plane))
+    return a.surface[end], a.plane[end], s, s_plane
 
 
 def _plane_crossing(a: np.ndarray, b: np.ndarray):
@@ -107,18 +103,11 @@ def connect(surface: Surface, family0: list[Member], family1: list[Member]) -> l
 
 def _check_order(connections: list[Connection], family0: list[Member], family1: list[Member]) -> None:
     """Along every member the connections come in the same order on surface and plane."""
-    n1 = len(family1)
-    for i, g in enumerate(family0):
-        row = connections[i * n1:(i + 1) * n1]
-        for state, key in (("surface", "s"), ("plane", "s_plane")):
-            pos = [getattr(c, key)[0] for c in row]
-            if np.any(np.diff(pos) <= 0):
-                raise InfeasiblePatchError(f"connections along member {g.id} are out of order on the {state}; "
-                                           "members cross twice: choose another alpha or split the patch")
-    for j, h in enumerate(family1):
-        col = connections[j::n1]
-        for state, key in (("surface", "s"), ("plane", "s_plane")):
-            pos = [getattr(c, key)[1] for c in col]
-            if np.any(np.diff(pos) <= 0):
-                raise InfeasiblePatchError(f"connections along member {h.id} are out of order on the {state}; "
-                                           "members cross twice: choose another alpha or split the patch")
+    for k, family in enumerate((family0, family1)):
+        for m in family:
+            mine = [c for c in connections if (c.g, c.h)[k] == m.id]
+            for state, key in (("surface", "s"), ("plane", "s_plane")):
+                if np.any(np.diff([getattr(c, key)[k] for c in mine]) <= 0):
+                    raise InfeasiblePatchError(
+                        f"connections along member {m.id} are out of order on the {state}; members cross "
+                        "twice: choose another alpha or split the patch")
