@@ -157,7 +157,7 @@ class DistanceMap:
     ``u1 (N,)`` start samples, ``u2 (M,)`` end samples (m); ``D (N, M)`` surface geodesic
     distances (m); ``theta (N, M)`` the shooting angle that reaches each sample (rad);
     ``turning (N, M)`` total curvature of each geodesic (rad); ``folds`` the u1 where the shots
-    fold over (a sign of non-unique shortest geodesics).
+    fold over (a sign of non-unique shortest geodesics), with the extent of the fold (m).
     """
 
     family: int
@@ -167,6 +167,8 @@ class DistanceMap:
     theta: np.ndarray
     turning: np.ndarray
     folds: list = field(default_factory=list)
+    #: (u1, u2) reached by two distinct geodesics whose lengths differ by less than 0.5%
+    doubles: list = field(default_factory=list)
 
 
 def _bracket(surface, frame, origin, reach, lo: Hit, hi: Hit, steps: int) -> tuple[Hit, Hit]:
@@ -191,7 +193,7 @@ def surface_map(surface: Surface, patch: GeodesicPatch, family: int, rows: int =
     D = np.full((rows, cols), np.nan)
     theta = np.full((rows, cols), np.nan)
     turning = np.full((rows, cols), np.nan)
-    folds = []
+    folds, doubles = [], []
     for i, origin in enumerate(origins(surface, frame, u1)):
         report(progress, f"distance map, family {family}", i, rows)
         angles = np.linspace(0, np.pi, coarse + 2)[1:-1]
@@ -205,18 +207,23 @@ def surface_map(surface: Surface, patch: GeodesicPatch, family: int, rows: int =
         fan = fire(surface, frame, origin, np.linspace(lo_in.theta, hi_in.theta, fine), reach)
         fan = [h for h in fan if h.where == "end"]
         v = np.array([h.u2 for h in fan])
-        if np.any(np.diff(v) >= 0):
-            folds.append((float(u1[i]), float(np.diff(v).max())))
-        order = np.argsort(v)
-        v, fan = v[order], [fan[k] for k in order]
-        lengths = np.array([h.length for h in fan])
-        thetas = np.array([h.theta for h in fan])
-        turns = np.array([total_turning(h.shot.points) for h in fan])
-        D[i] = _interp_extrap(u2, v, lengths)
-        theta[i] = _interp_extrap(u2, v, thetas)
-        turning[i] = np.interp(u2, v, turns)
+        values = np.array([[h.length, h.theta, total_turning(h.shot.points)] for h in fan])
+        branches = _monotone_branches(v)
+        if len(branches) > 1:
+            folds.append((float(u1[i]), float(max(np.ptp(v[b]) for b in branches[1:]))))
+        # D is the shortest of the branches: where the fan folds over, several geodesics from
+        # the same start reach the same end point and only the shortest counts
+        per_branch = np.stack([_branch_interp(u2, v[b], values[b], k in (0, len(branches) - 1))
+                               for k, b in enumerate(branches)])  # (B, M, 3)
+        best = np.nanargmin(np.where(np.isnan(per_branch[..., 0]), np.inf, per_branch[..., 0]), axis=0)
+        chosen = per_branch[best, np.arange(cols)]
+        D[i], theta[i], turning[i] = chosen[:, 0], chosen[:, 1], chosen[:, 2]
+        if len(branches) > 1:
+            lengths = np.sort(np.where(np.isnan(per_branch[..., 0]), np.inf, per_branch[..., 0]), axis=0)
+            near = np.nonzero(np.isfinite(lengths[1]) & (lengths[1] - lengths[0] < 5e-3 * lengths[0]))[0]
+            doubles += [(float(u1[i]), float(u2[j])) for j in near]
     report(progress, f"distance map, family {family}", rows, rows)
-    return DistanceMap(family, u1, u2, D, theta, turning, folds)
+    return DistanceMap(family, u1, u2, D, theta, turning, folds, doubles)
 
 
 def raise_no_hits(family: int, u: float):
@@ -227,14 +234,32 @@ def raise_no_hits(family: int, u: float):
         "the patch is not a convex geodesic quad, pick other corners")
 
 
-def _interp_extrap(x: np.ndarray, xp: np.ndarray, fp: np.ndarray) -> np.ndarray:
-    """Linear interpolation that extends the end slopes beyond the samples."""
-    y = np.interp(x, xp, fp)
-    if len(xp) >= 2:
+def _monotone_branches(v: np.ndarray) -> list[np.ndarray]:
+    """Split the fan's landing positions into runs that are monotone (one per fold sheet)."""
+    step = np.sign(np.diff(v))
+    cuts = np.nonzero(step[1:] != step[:-1])[0] + 1
+    bounds = [0, *cuts.tolist(), len(v) - 1]
+    return [np.arange(a, b + 1) for a, b in zip(bounds[:-1], bounds[1:]) if b > a]
+
+
+def _branch_interp(x: np.ndarray, xp: np.ndarray, fp: np.ndarray, extend: bool) -> np.ndarray:
+    """Interpolate the columns of ``fp`` over one monotone branch at ``x``; NaN outside it.
+
+    With ``extend`` (the first and last branch of the fan) the branch is extended linearly to
+    the corners of the side, as its shots stop a bisection short of them."""
+    order = np.argsort(xp)
+    xp, fp = xp[order], fp[order]
+    out = np.stack([np.interp(x, xp, f) for f in fp.T], axis=-1)
+    if not extend:
+        out[(x < xp[0]) | (x > xp[-1])] = np.nan
+    elif len(xp) >= 2:
         lo, hi = x < xp[0], x > xp[-1]
-        y[lo] = fp[0] + (x[lo] - xp[0]) * (fp[1] - fp[0]) / max(xp[1] - xp[0], 1e-300)
-        y[hi] = fp[-1] + (x[hi] - xp[-1]) * (fp[-1] - fp[-2]) / max(xp[-1] - xp[-2], 1e-300)
-    return y
+        for mask, a, b in ((lo, 0, 1), (hi, -1, -2)):
+            slope = (fp[a] - fp[b]) / (xp[a] - xp[b]) if xp[a] != xp[b] else 0 * fp[a]
+            out[mask] = fp[a] + (x[mask, None] - xp[a]) * slope
+            far = np.abs(x - xp[a]) > 0.1 * (x[-1] - x[0])
+            out[mask & far] = np.nan
+    return out
 
 
 def planar_ends(quad: np.ndarray, family: int, u1: np.ndarray, u2: np.ndarray, lengths: np.ndarray):

@@ -76,8 +76,14 @@ class SidedCurve:
         k = len(query)
         pick = np.where(d[:k] <= d[k:], np.arange(k), np.arange(k, 2 * k))
         s = self.cum[seg] + t * (self.cum[seg + 1] - self.cum[seg])
-        off = (rel * self.inward[seg]).sum(1)
-        return s[pick], d[pick], off[pick]
+        off = (rel * self.inward[seg]).sum(1)[pick]
+        # nearest point at a vertex shared by both candidate segments: the side is decided by
+        # the pseudo-normal (sum of both inward normals), as for a corner of a polygon
+        at_vertex = (seg[:k] != seg[k:]) & np.isclose(d[:k], d[k:], rtol=1e-9, atol=1e-15)
+        if at_vertex.any():
+            both = self.inward[seg[:k][at_vertex]] + self.inward[seg[k:][at_vertex]]
+            off[at_vertex] = (rel[pick[at_vertex]] * both).sum(1)
+        return s[pick], d[pick], off
 
 
 def sided_curve(points: np.ndarray, normals: np.ndarray, sign: float = 1.0) -> SidedCurve:

@@ -1,0 +1,133 @@
+"""Coverage diagnosis: where no shortest geodesic between opposite sides passes (SCF 2020,
+Section 3.1 and Figure 4).
+
+A surface point x lies on a shortest geodesic from A (start side) to B (end side) exactly when
+d(A, x) + d(x, B) = d(A, B). With distance fields from sample points of both sides (the heat
+method, one factorisation and one solve per sample, geometry-central), the *gap*
+min over (A, B) of d(A, x) + d(x, B) - d(A, B) is ~0 where members can pass and grows over a
+peak that shortest geodesics avoid. Two separate corridors of near-shortest paths between one
+pair (A, B) mean two distinct near-equal shortest geodesics: the sign of non-uniqueness.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import distance_maps, polylines
+from .geodesic_patch import GeodesicPatch
+from .progress import Progress, report
+from .surface import Surface
+
+
+@dataclass
+class Region:
+    """A connected uncovered region: ``vertices`` count, ``area`` (m^2), the point of largest gap."""
+
+    vertices: int
+    area: float
+    worst: list
+    gap: float
+
+
+@dataclass
+class DoublePath:
+    """Boundary points of ``family`` at arc lengths (u1, u2) joined by two near-equal shortest paths."""
+
+    family: int
+    u1: float
+    u2: float
+
+
+@dataclass
+class Coverage:
+    """Per-vertex ``gap`` (m, NaN outside the patch), the ``uncovered`` mask (gap above
+    ``threshold``), its connected ``regions``, and ``double_paths``."""
+
+    gap: np.ndarray
+    threshold: float
+    uncovered: np.ndarray
+    regions: list[Region] = field(default_factory=list)
+    double_paths: list[DoublePath] = field(default_factory=list)
+    uncovered_share: float = 0.0
+
+    def messages(self) -> list[str]:
+        out = []
+        for r in self.regions:
+            x, y, z = r.worst
+            out.append(f"no shortest geodesic between opposite sides covers {r.area * 1e4:.0f} cm^2 around "
+                       f"({x:.3f}, {y:.3f}, {z:.3f}) m (gap {1000 * r.gap:.0f} mm): split the patch over it")
+        if self.double_paths:
+            d = self.double_paths[0]
+            out.append(f"{len(self.double_paths)} pairs of boundary points have two near-equal shortest geodesics "
+                       f"(e.g. family {d.family} at u1 = {d.u1:.3f} m, u2 = {d.u2:.3f} m)")
+        return out
+
+
+def _components(mask: np.ndarray, edges: np.ndarray):
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    idx = np.nonzero(mask)[0]
+    if len(idx) == 0:
+        return []
+    local = -np.ones(len(mask), dtype=int)
+    local[idx] = np.arange(len(idx))
+    e = edges[mask[edges[:, 0]] & mask[edges[:, 1]]]
+    graph = coo_matrix((np.ones(len(e)), (local[e[:, 0]], local[e[:, 1]])), shape=(len(idx), len(idx)))
+    n, labels = connected_components(graph, directed=False)
+    return [idx[labels == k] for k in range(n)]
+
+
+def diagnose(surface: Surface, patch: GeodesicPatch, inside: np.ndarray, samples: int = 16,
+             threshold: float = 0.02, corridor: float = 0.005, progress: Progress | None = None) -> Coverage:
+    """Coverage of the patch by shortest geodesics of both families.
+
+    ``threshold`` and ``corridor`` are fractions of the mean side length: a vertex is uncovered
+    when its gap exceeds ``threshold`` of it, and near-shortest corridors are the sets within
+    ``corridor`` of it of the shortest distance.
+    """
+    import potpourri3d as pp3d
+
+    solver = pp3d.MeshHeatMethodDistanceSolver(surface.vertices, surface.faces)
+    scale = float(patch.lengths.mean())
+    edges = np.asarray(surface.mesh.edges_unique)
+    area = np.asarray(surface.mesh.area_faces)
+    vertex_area = np.zeros(len(surface.vertices))
+    np.add.at(vertex_area, surface.faces.ravel(), np.repeat(area / 3, 3))
+    gap = np.full(len(surface.vertices), np.inf)
+    doubles = []
+    for family in (0, 1):
+        frame = distance_maps.family_frame(surface, patch, family)
+        ua = np.linspace(0, frame.start_length, samples)
+        ub = np.linspace(0, frame.end_length, samples)
+        va = [surface.snap_to_vertex(p) for p in polylines.point_at(frame.start, ua)[0]]
+        vb = [surface.snap_to_vertex(p) for p in polylines.point_at(frame.end, ub)[0]]
+        report(progress, f"coverage, family {family}", 0, 2 * samples)
+        da = np.array([solver.compute_distance(v) for v in va])
+        db = np.array([solver.compute_distance(v) for v in vb])
+        report(progress, f"coverage, family {family}", 2 * samples, 2 * samples)
+        dab = da[:, vb]
+        excess = da[:, None, :] + db[None, :, :] - dab[:, :, None]
+        gap = np.minimum(gap, excess.min(axis=(0, 1)))
+        patch_area = vertex_area[inside].sum()
+        for i in range(2, samples - 2):
+            for j in range(2, samples - 2):
+                near = inside & (excess[i, j] < corridor * dab[i, j])
+                big = [c for c in _components(near, edges) if vertex_area[c].sum() > 0.005 * patch_area]
+                if len(big) >= 2:
+                    doubles.append(DoublePath(family, float(ua[i]), float(ub[j])))
+    gap = np.where(inside, np.maximum(gap, 0.0), np.nan)
+    with np.errstate(invalid="ignore"):
+        uncovered = inside & (gap > threshold * scale)
+    regions = []
+    for comp in _components(uncovered, edges):
+        a = float(vertex_area[comp].sum())
+        if a < 25 * np.median(vertex_area):
+            continue
+        k = comp[np.argmax(gap[comp])]
+        regions.append(Region(len(comp), a, surface.vertices[k].tolist(), float(gap[k])))
+    regions.sort(key=lambda r: -r.area)
+    share = float(vertex_area[uncovered].sum() / max(vertex_area[inside].sum(), 1e-300))
+    return Coverage(gap, threshold * scale, uncovered, regions, doubles, share)
