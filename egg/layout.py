@@ -107,10 +107,13 @@ class Layout:
 def layout(surface: Surface, corners, alpha: float | str = "auto", members: tuple[int, int] = (12, 12),
            spacing: str = "uniform", width: float | None = None, thickness: float | None = None,
            material: str = "limewood", add_supports=(), remove_supports=(), supports: list[int] | None = None,
-           notch_tolerance: float = tol.notch, progress: Progress | None = None) -> Layout:
+           notch_tolerance: float = tol.notch, starts: dict | None = None, check: PatchCheck | None = None,
+           progress: Progress | None = None) -> Layout:
     """Compute the EGG layout. ``alpha`` in radians or "auto"; ``members`` = (n_g, n_h) counts
-    including the boundary members; lengths in metres. Raises InfeasiblePatchError with the reason."""
-    check = check_patch(surface, corners, progress=progress)
+    including the boundary members; lengths in metres. ``starts`` = {family: u1 array} fixes
+    the inner members' start positions of a family (modules); ``check`` reuses a patch check.
+    Raises InfeasiblePatchError with the reason."""
+    check = check_patch(surface, corners, progress=progress) if check is None else check
     problem = check.problem()
     if problem:
         raise InfeasiblePatchError(problem)
@@ -128,13 +131,14 @@ def layout(surface: Surface, corners, alpha: float | str = "auto", members: tupl
         if not np.all(np.isfinite(curves[fam].u2)):
             raise InfeasiblePatchError(f"family {fam} has no cladding function at this alpha; use --alpha auto")
     report(progress, "exact members", 0, 2)
-    fam0 = mem.layout_family(surface, patch, curves[0], quad, members[0], spacing, 0)
+    starts = starts or {}
+    fam0 = mem.layout_family(surface, patch, curves[0], quad, members[0], spacing, 0, starts.get(0))
     report(progress, "exact members", 1, 2)
-    fam1 = mem.layout_family(surface, patch, curves[1], quad, members[1], spacing, members[0])
+    fam1 = mem.layout_family(surface, patch, curves[1], quad, members[1], spacing, len(fam0), starts.get(1))
     report(progress, "exact members", 2, 2)
     by_id = {m.id: m for m in fam0 + fam1}
     for m in by_id.values():
-        if abs(m.length - m.plane_length) > tol.length_rel * m.length:
+        if abs(m.length - m.plane_length) > tol.length_rel_fallback * m.length:
             raise InfeasiblePatchError(f"member {m.id}: surface and plane lengths differ by "
                                        f"{abs(m.length - m.plane_length):.2e} m; refine the mesh (--refine)")
     connections = conn.connect(surface, fam0, fam1)

@@ -100,12 +100,12 @@ def sided_curve(points: np.ndarray, normals: np.ndarray, sign: float = 1.0) -> S
 
 
 def first_crossings(paths: list[np.ndarray], curve: SidedCurve, eps: float = 0.0, stride: int = 8):
-    """For each path, where it first passes from the positive to the non-positive side of ``curve``.
+    """For each path, where it first crosses ``curve`` (changes side, either way).
 
     Returns one entry per path, ``None`` or ``(i, t, s_curve)``: the crossing lies on segment
     ``i-1 .. i`` of the path at fraction ``t``, and at arc length ``s_curve`` on the curve. Only
-    genuine crossings count: both path points must lie within one segment length of the curve.
-    The side is first tested on every ``stride``-th point of all paths at once (one projection),
+    genuine crossings count: both path points must lie within one segment length of the curve
+    (far from it, the side of the nearest point can flip where that point jumps). The side is first tested on every ``stride``-th point of all paths at once (one projection),
     then exactly in the windows where it changes.
     """
     coarse = [np.unique(np.concatenate([np.arange(0, len(p), stride), [len(p) - 1]])) for p in paths]
@@ -114,7 +114,7 @@ def first_crossings(paths: list[np.ndarray], curve: SidedCurve, eps: float = 0.0
     windows, owners = [], []
     for k, (p, c) in enumerate(zip(paths, coarse)):
         off = off_c[bounds[k]:bounds[k + 1]]
-        flips = np.nonzero((off[:-1] > eps) & (off[1:] <= eps))[0]
+        flips = np.nonzero((off[:-1] > eps) != (off[1:] > eps))[0]
         if len(flips):
             windows.append(np.unique(np.concatenate([np.arange(c[f], c[f + 1] + 1) for f in flips])))
             owners.append(k)
@@ -132,7 +132,7 @@ def first_crossings(paths: list[np.ndarray], curve: SidedCurve, eps: float = 0.0
 
 def _first_in_window(path, window, s, d, off, eps, curve: SidedCurve):
     seg_len = np.linalg.norm(path[window] - path[np.maximum(window - 1, 0)], axis=1)
-    for w in np.nonzero((off[:-1] > eps) & (off[1:] <= eps) & (np.diff(window) == 1))[0] + 1:
+    for w in np.nonzero(((off[:-1] > eps) != (off[1:] > eps)) & (np.diff(window) == 1))[0] + 1:
         reach = seg_len[w] * 1.01 + 1e-12
         if d[w] > reach or d[w - 1] > reach:
             continue

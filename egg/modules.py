@@ -1,0 +1,239 @@
+"""Modules: splitting a patch along shortest geodesics so that no smoothing is needed
+(SCF 2020, Section 3.1, Figure 4).
+
+A split is a shortest geodesic from a point P on one side to a point Q on the opposite side.
+Splits of one direction cut the patch into a row of modules; each is a convex geodesic quad
+with shortest-geodesic sides, laid out on its own. Neighbours share their common boundary
+lamella (a boundary member, so it has no notches) and the supports on it: the members that
+cross it continue from one module into the next at the same positions.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import coverage as cov_mod, distance_maps, geodesic_patch, polylines
+from .errors import InfeasiblePatchError
+from .layout import Layout, check_patch, inside_patch, layout
+from .progress import Progress, report
+from .surface import Surface
+
+
+@dataclass
+class Split:
+    """A module boundary from ``p`` to ``q`` (m, mesh vertices ``vertices``), across ``sides``."""
+
+    p: np.ndarray
+    q: np.ndarray
+    sides: tuple[int, int]
+    vertices: tuple[int, int]
+
+
+def _side_position(patch: geodesic_patch.GeodesicPatch, point) -> tuple[int, float, float]:
+    """Nearest side of a point: (side, arc length along it from its corner, distance)."""
+    best = None
+    for k, side in enumerate(patch.sides):
+        seg = np.diff(side, axis=0)
+        t = np.clip(np.einsum("ij,ij->i", point - side[:-1], seg) / np.einsum("ij,ij->i", seg, seg), 0, 1)
+        foot = side[:-1] + t[:, None] * seg
+        d = np.linalg.norm(foot - point, axis=1)
+        j = int(np.argmin(d))
+        s = polylines.arclength(side)[j] + t[j] * np.linalg.norm(seg[j])
+        if best is None or d[j] < best[2]:
+            best = (k, float(s), float(d[j]))
+    return best
+
+
+def parse_splits(surface: Surface, patch: geodesic_patch.GeodesicPatch, pairs) -> list[Split]:
+    """User splits: pairs of 3D points (m), each on opposite sides, all across the same two sides."""
+    splits = []
+    for p, q in pairs:
+        (kp, _, _), (kq, _, _) = _side_position(patch, np.asarray(p, float)), _side_position(patch, np.asarray(q, float))
+        if (kp - kq) % 4 != 2:
+            raise InfeasiblePatchError(f"split points {list(p)} and {list(q)} lie on sides {kp} and {kq}; the two "
+                                       "points of a split must lie on opposite sides (0 and 2, or 1 and 3)")
+        if kp in (2, 3):
+            p, q, kp, kq = q, p, kq, kp
+        vp, vq = surface.snap_to_vertex(p), surface.snap_to_vertex(q)
+        splits.append(Split(surface.vertices[vp], surface.vertices[vq], (kp, kq), (vp, vq)))
+    if len({s.sides for s in splits}) > 1:
+        raise InfeasiblePatchError("all splits must cross the same pair of sides (a row of modules); "
+                                   "split the modules again in a second run for a grid of modules")
+    return splits
+
+
+def auto_splits(surface: Surface, patch: geodesic_patch.GeodesicPatch, coverage: cov_mod.Coverage,
+                progress: Progress | None = None) -> list[Split]:
+    """Splits over the uncovered regions, found by search.
+
+    For each region, candidate split lines run from side 0 to side 2 (or 3 to 1) through its
+    worst point, proportionally placed between the other two sides, and shifted and tilted
+    around that by up to 8% of the side length. The module boundary is the *shortest* geodesic
+    between the two split points (SCF 2020 asks for shortest-geodesic sides), which need not
+    pass exactly over the peak, so every candidate is judged by its modules: all feasible
+    first, then the least uncovered area, then the fewest folding fans."""
+    if not coverage.regions:
+        return []
+    x = np.asarray(coverage.regions[0].worst)
+    d = [_side_position_distance(patch, k, x) for k in range(4)]
+    direction = (0, 2) if d[3] + d[1] >= d[0] + d[2] else (3, 1)  # the shorter split line
+    other = (3, 1) if direction == (0, 2) else (0, 2)
+    t0 = d[other[0]] / (d[other[0]] + d[other[1]])
+    a, b = direction
+    side_a = patch.sides[a] if a == 0 else patch.sides[a][::-1]
+    side_b = patch.sides[b][::-1] if b == 2 else patch.sides[b]
+    candidates = [(0.0, 0.0), (-0.03, -0.03), (0.03, 0.03), (-0.03, 0.03), (0.03, -0.03), (-0.08, 0.08), (0.08, -0.08)]
+    best = None
+    for k, (da, db) in enumerate(candidates):
+        report(progress, "searching split lines", k, len(candidates))
+        pa = polylines.point_at(side_a, np.clip(t0 + da, 0.1, 0.9) * patch.lengths[a])[0]
+        pb = polylines.point_at(side_b, np.clip(t0 + db, 0.1, 0.9) * patch.lengths[b])[0]
+        try:
+            split = parse_splits(surface, patch, [(pa, pb)])
+            corner_sets, _ = module_corners(patch, split)
+            score = [0, 0.0, 0]
+            for cs in corner_sets:
+                ch = check_patch(surface, cs)
+                c = cov_mod.diagnose(surface, ch.patch, inside_patch(surface, ch.patch), ch.maps)
+                score[0] += ch.problem() is not None
+                score[1] += c.uncovered_share
+                score[2] += len(ch.maps[0].folds) + len(ch.maps[1].folds)
+        except InfeasiblePatchError:
+            continue
+        if best is None or tuple(score) < best[0]:
+            best = (tuple(score), split)
+    report(progress, "searching split lines", len(candidates), len(candidates))
+    if best is None:
+        raise InfeasiblePatchError("no split line over the uncovered region gives convex geodesic modules; "
+                                   "give the split points yourself with --split")
+    return best[1]
+
+
+def _side_position_distance(patch, k, x) -> float:
+    side = patch.sides[k]
+    return float(np.min(np.linalg.norm(side - x, axis=1)))
+
+
+def module_corners(patch: geodesic_patch.GeodesicPatch, splits: list[Split]) -> tuple[list[list[int]], int]:
+    """Corner vertex ids of every module, in a row, and the side index the splits start on.
+
+    With splits from side 0 to side 2 (or 3 to 1) the modules are (c0, P1, Q1, c3),
+    (P1, P2, Q2, Q1), ..., (Pk, c1, c2, Qk), relabelled for 3-to-1 splits so that every module
+    keeps the parent's orientation.
+    """
+    c = list(patch.corner_vertices)
+    start = splits[0].sides[0] if splits else 0
+    if start == 3:  # rotate the labels so the splits run from "side 0" to "side 2"
+        c = c[3:] + c[:3]
+    side0 = polylines.sided_curve(np.asarray(patch.sides[start] if start == 0 else patch.sides[3][::-1]),
+                                  np.zeros_like(patch.sides[start]))
+    order = sorted(splits, key=lambda s: side0.project(s.p[None])[0][0])
+    ps = [c[0]] + [s.vertices[0] for s in order] + [c[1]]
+    qs = [c[3]] + [s.vertices[1] for s in order] + [c[2]]
+    modules = [[ps[i], ps[i + 1], qs[i + 1], qs[i]] for i in range(len(ps) - 1)]
+    if start == 3:  # back to the parent's corner 0 as each module's corner 0
+        modules = [[m[1], m[2], m[3], m[0]] for m in modules]
+    return modules, start
+
+
+@dataclass
+class SharedLamella:
+    """The common boundary member of modules ``a`` and ``b`` (module indices, member ids) and the
+    largest distance (m) between their connections along it."""
+
+    modules: tuple[int, int]
+    members: tuple[int, int]
+    connections: list[tuple[int, int]]
+    max_offset: float
+
+
+@dataclass
+class ModularLayout:
+    surface: Surface
+    parent: geodesic_patch.GeodesicPatch
+    splits: list[Split]
+    modules: list[Layout]
+    shared: list[SharedLamella]
+    shared_supports: list[dict]
+    coverage_single: cov_mod.Coverage
+    coverage_modules: list[cov_mod.Coverage]
+    warnings: list[str] = field(default_factory=list)
+
+
+def layout_modules(surface: Surface, corners, splits="auto", members: tuple[int, int] = (12, 12),
+                   progress: Progress | None = None, **options) -> ModularLayout:
+    """Split the patch (``splits`` = "auto" or pairs of points) and lay out every module.
+
+    Member counts are for the whole patch: the family crossing the splits keeps its count in
+    every module, the other is shared out in proportion to the modules' widths (at least 3)."""
+    parent = check_patch(surface, corners, progress=progress)
+    single = cov_mod.diagnose(surface, parent.patch, inside_patch(surface, parent.patch), parent.maps,
+                              progress=progress)
+    chosen = (auto_splits(surface, parent.patch, single, progress) if splits == "auto"
+              else parse_splits(surface, parent.patch, splits))
+    if not chosen:
+        raise InfeasiblePatchError("--split auto found no uncovered region to split over; lay out the patch as "
+                                   "it is, or give the split points yourself")
+    corner_sets, start = module_corners(parent.patch, chosen)
+    # splits from side 0 to 2 are crossed by family 1; from 3 to 1 by family 0
+    crossing = 1 if start == 0 else 0
+    along = 1 - crossing
+    checks = [check_patch(surface, cs) for cs in corner_sets]
+    widths = np.array([ch.patch.lengths[0 if start == 0 else 3] for ch in checks])
+    counts = np.maximum(3, np.round(members[along] * widths / widths.sum()).astype(int))
+    results, coverages, shared = [], [], []
+    for i, (cs, ch) in enumerate(zip(corner_sets, checks)):
+        report(progress, "modules", i, len(corner_sets))
+        problem = ch.problem()
+        if problem:
+            raise InfeasiblePatchError(f"module {i} is not feasible: {problem}")
+        count = [0, 0]
+        count[along], count[crossing] = int(counts[i]), members[crossing]
+        starts = None
+        if results:
+            prev = results[-1]
+            ends = [m.u2 for m in prev.members if m.family == crossing and not m.boundary]
+            starts = {crossing: np.array(ends)}
+        res = layout(surface, cs, members=tuple(count), starts=starts, check=ch, **options)
+        results.append(res)
+        coverages.append(cov_mod.diagnose(surface, ch.patch, inside_patch(surface, ch.patch), ch.maps))
+        if i:
+            shared.append(_shared(results[i - 1], res, i - 1, i, along))
+    report(progress, "modules", len(corner_sets), len(corner_sets))
+    warnings = []
+    for i, c in enumerate(coverages):
+        warnings += [f"module {i}: {m}" for m in c.messages()]
+    for s in shared:
+        if s.max_offset > 1e-4:
+            warnings.append(f"modules {s.modules[0]} and {s.modules[1]}: connections on their shared lamella are up to "
+                            f"{1000 * s.max_offset:.2f} mm apart (members were nudged off mesh vertices)")
+    return ModularLayout(surface, parent.patch, chosen, results, shared, _shared_supports(results), single,
+                         coverages, warnings)
+
+
+def _shared(a: Layout, b: Layout, ia: int, ib: int, along: int) -> SharedLamella:
+    """Module a's last member of family ``along`` is module b's first one."""
+    ma = [m for m in a.members if m.family == along][-1]
+    mb = [m for m in b.members if m.family == along][0]
+    k = along
+    ca = sorted((c for c in a.connections if (c.g, c.h)[k] == ma.id), key=lambda c: c.s[k])
+    cb = sorted((c for c in b.connections if (c.g, c.h)[k] == mb.id), key=lambda c: c.s[k])
+    if len(ca) != len(cb):
+        raise InfeasiblePatchError(f"modules {ia} and {ib} have {len(ca)} and {len(cb)} connections on their shared "
+                                   "lamella; give both the same member count across the split")
+    offset = max(float(np.linalg.norm(x.point - y.point)) for x, y in zip(ca, cb))
+    return SharedLamella((ia, ib), (ma.id, mb.id), [(x.id, y.id) for x, y in zip(ca, cb)], offset)
+
+
+def _shared_supports(results: list[Layout], tolerance: float = 1e-3) -> list[dict]:
+    """Supports of different modules at the same place (within ``tolerance``, m)."""
+    out = []
+    for i in range(len(results) - 1):
+        for s in results[i].supports:
+            for t in results[i + 1].supports:
+                if np.linalg.norm(s.point - t.point) < tolerance:
+                    out.append({"modules": [i, i + 1], "connections": [s.connection, t.connection],
+                                "point": np.round(s.point, 9).tolist()})
+    return out
