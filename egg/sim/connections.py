@@ -1,0 +1,89 @@
+"""Connections (screws) between two lamellas: the common normal, offset by the thickness.
+
+TOG 2020, Section 5, energy E_q. A connection joins the point q_a of rod a and q_b of rod b
+(each at a coordinate u on its rod, fixed or sliding). The screw is the common normal:
+
+    E_q = l1 |q_b - q_a - t m_a|^2 + l1 |q_a - q_b + t m_b|^2 + l2 |m_a - m_b|^2
+
+where m is the material normal m1 of the edge that holds the point and t the distance of the
+two centrelines (the thickness). Rotation about the screw is free. (The paper writes the same
+with the angle between the normals; |m_a - m_b|^2 = 2 - 2 cos(angle) ~ angle^2 is smooth.)
+Hessian: Gauss-Newton, exact at a satisfied connection.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .assembly import gauss_newton
+from .sliding import edge_and_beta
+
+
+def end_kinematics(system, z: np.ndarray, frame: dict, end_ids: np.ndarray) -> dict:
+    """Position q, normal m1 and their Jacobians for the given connection ends.
+
+    Returns q (k, 3), m (k, 3), idx (k, 8) global DOF ids [x_a(3), x_b(3), theta_j, u],
+    Jq (k, 3, 8), Jm (k, 3, 8). Ends that do not slide get a zero u column.
+    """
+    ends = system.ends
+    u_dof = ends["u_dof"][end_ids]
+    u = np.where(u_dof >= 0, z[np.maximum(u_dof, 0)], ends["u0"][end_ids])
+    j, beta = edge_and_beta(u, ends["n_edges"][end_ids])
+    edge = ends["first_edge"][end_ids] + j
+    va, vb = system.edges[edge, 0], system.edges[edge, 1]
+    x = z[: 3 * system.n_vertices].reshape(-1, 3)
+    e = x[vb] - x[va]
+    q = (1 - beta)[:, None] * x[va] + beta[:, None] * x[vb]
+    t, length = frame["t"][edge], frame["length"][edge]
+    m1, m2 = frame["m1"][edge], frame["m2"][edge]
+    k = len(end_ids)
+    eye = np.eye(3)
+    Jq = np.zeros((k, 3, 8))
+    Jq[:, :, 0:3] = (1 - beta)[:, None, None] * eye
+    Jq[:, :, 3:6] = beta[:, None, None] * eye
+    Jq[:, :, 7] = np.where(u_dof[:, None] >= 0, e, 0.0)
+    # d m1 / d e = -t m1^T / |e| under time-parallel transport; d m1 / d theta = m2
+    dm_de = -np.einsum("ki,kj->kij", t, m1) / length[:, None, None]
+    Jm = np.zeros((k, 3, 8))
+    Jm[:, :, 0:3] = -dm_de
+    Jm[:, :, 3:6] = dm_de
+    Jm[:, :, 6] = m2
+    idx = np.concatenate([3 * va[:, None] + np.arange(3), 3 * vb[:, None] + np.arange(3),
+                          (system.theta_offset + edge)[:, None], np.maximum(u_dof, 0)[:, None]], 1)
+    return {"q": q, "m": m1, "idx": idx, "Jq": Jq, "Jm": Jm, "edge": edge, "beta": beta, "u": u}
+
+
+def connection_terms(terms, system, z: np.ndarray, frame: dict) -> None:
+    """Add E_q of every connection."""
+    con = system.connections
+    if len(con["ends"]) == 0:
+        return
+    a = end_kinematics(system, z, frame, con["ends"][:, 0])
+    b = end_kinematics(system, z, frame, con["ends"][:, 1])
+    t = con["offset"][:, None]
+    r1 = b["q"] - a["q"] - t * a["m"]
+    r2 = a["q"] - b["q"] + t * b["m"]
+    r3 = a["m"] - b["m"]
+    tt = t[:, :, None]
+    J1 = np.concatenate([-a["Jq"] - tt * a["Jm"], b["Jq"]], 2)
+    J2 = np.concatenate([a["Jq"], -b["Jq"] + tt * b["Jm"]], 2)
+    J3 = np.concatenate([a["Jm"], -b["Jm"]], 2)
+    jac = np.concatenate([J1, J2, J3], 1)  # (k, 9, 16)
+    res = np.concatenate([r1, r2, r3], 1)
+    l1, l2 = con["lambda1"][:, None], con["lambda2"][:, None]
+    w = np.concatenate([np.repeat(2 * l1, 6, 1), np.repeat(2 * l2, 3, 1)], 1)
+    energy = 0.5 * np.sum(w * res**2)
+    g = np.einsum("kr,kr,kri->ki", w, res, jac)
+    h = gauss_newton(jac, w)
+    idx = np.concatenate([a["idx"], b["idx"]], 1)
+    terms.add("connections", energy, idx, g, h)
+
+
+def connection_gaps(system, z: np.ndarray, frame: dict) -> np.ndarray:
+    """Residual gap |q_b - q_a - t m_a| of every connection (m): how well screws hold."""
+    con = system.connections
+    if len(con["ends"]) == 0:
+        return np.zeros(0)
+    a = end_kinematics(system, z, frame, con["ends"][:, 0])
+    b = end_kinematics(system, z, frame, con["ends"][:, 1])
+    return np.linalg.norm(b["q"] - a["q"] - con["offset"][:, None] * a["m"], axis=1)

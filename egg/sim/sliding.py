@@ -1,0 +1,104 @@
+"""Sliding of a connection along a lamella in its notch (TOG 2020, Section 5).
+
+A sliding connection end sits at the coordinate ``u = j + beta`` of its rod (edge j, barycentric
+beta in [0, 1)); when u crosses a vertex the end is re-projected onto the neighbouring edge,
+which here is simply ``j = floor(u)``. Two energies act on u, both with exact first and second
+derivatives (functions of one variable):
+
+    E_p = w [(mu log(eps + beta))^2 + (mu log(eps + 1 - beta))^2]      pseudo-friction
+    E_n = w [(0.1 log(u - u_lo))^2 + (0.1 log(u_hi - u))^2]            notch barrier,
+          each term active only within one edge of its bound (u in edge units)
+
+with mu = 0.1 and eps = 1e-4 (the paper's values). ``w`` is the energy scale B1 / l of the rod
+(bending one vertex by a unit integrated curvature), our choice: the paper does not state its
+units. mu = 0.01 lets lamellas slide freely, mu = 1 nearly stops them.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+FRICTION_MU = 0.1
+FRICTION_EPS = 1e-4
+NOTCH_WEIGHT = 0.1
+
+#: physical friction coefficients (static, sliding) measured in SCF 2020, Table 1 (poplar plywood)
+FRICTION_COEFFICIENTS = {
+    "plywood-plywood": (0.436, 0.273),
+    "ptfe-ptfe": (0.163, 0.091),
+    "plywood-steel": (0.252, 0.203),
+}
+
+#: pseudo-friction presets: mu of E_p. "paper" is the TOG 2020 value; the contact presets use
+#: the sliding coefficient of the contact as mu (a heuristic calibration: the paper gives none).
+FRICTION_PRESETS = {
+    "free": 0.01,
+    "paper": FRICTION_MU,
+    **{name: sliding for name, (_, sliding) in FRICTION_COEFFICIENTS.items()},
+    "stuck": 1.0,
+}
+
+
+def friction_mu(preset_or_value) -> float:
+    """mu from a preset name or a number."""
+    from ..errors import EggValueError
+
+    if isinstance(preset_or_value, (int, float)):
+        return float(preset_or_value)
+    key = str(preset_or_value).lower()
+    if key in FRICTION_PRESETS:
+        return FRICTION_PRESETS[key]
+    try:
+        return float(key)
+    except ValueError:
+        raise EggValueError(
+            f"unknown friction {preset_or_value!r}; use a number or one of {', '.join(FRICTION_PRESETS)}"
+        ) from None
+
+
+def edge_and_beta(u: np.ndarray, n_edges: np.ndarray):
+    """Edge index (local to the rod) and barycentric coordinate of coordinates u."""
+    j = np.clip(np.floor(u).astype(int), 0, n_edges - 1)
+    return j, u - j
+
+
+def pseudo_friction(beta: np.ndarray, mu: float, eps: float):
+    """E_p / w and its first and second derivatives with respect to beta."""
+    a, b = eps + beta, eps + 1.0 - beta
+    la, lb = np.log(a), np.log(b)
+    m2 = mu * mu
+    e = m2 * (la**2 + lb**2)
+    d1 = 2 * m2 * (la / a - lb / b)
+    d2 = 2 * m2 * ((1 - la) / a**2 + (1 - lb) / b**2)
+    return e, d1, d2
+
+
+def notch_barrier(d: np.ndarray):
+    """One side of E_n / w as a function of the distance d > 0 to the bound (edge units).
+
+    (0.1 log d)^2 for d < 1, zero beyond (C1 at d = 1); +inf for d <= 0.
+    """
+    c2 = NOTCH_WEIGHT**2
+    active = d < 1.0
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ld = np.log(np.where(d > 0, d, 1.0))
+        e = np.where(active, c2 * ld**2, 0.0)
+        d1 = np.where(active, 2 * c2 * ld / d, 0.0)
+        d2 = np.where(active, 2 * c2 * (1 - ld) / d**2, 0.0)
+    e = np.where(d > 0, e, np.inf)
+    return e, d1, d2
+
+
+def sliding_terms(terms, u: np.ndarray, dof: np.ndarray, lo: np.ndarray, hi: np.ndarray,
+                  n_edges: np.ndarray, weight: np.ndarray, mu: float, eps: float) -> None:
+    """Add E_p and E_n of the sliding ends (u, dof, bounds, rod edge counts, weights w in J)."""
+    if len(u) == 0:
+        return
+    _, beta = edge_and_beta(u, n_edges)
+    ep, gp, hp = pseudo_friction(beta, mu, eps)
+    el, gl, hl = notch_barrier(u - lo)
+    eh, gh, hh = notch_barrier(hi - u)
+    energy = np.sum(weight * (ep + el + eh))
+    g = weight * (gp + gl - gh)
+    h = weight * (hp + hl + hh)
+    terms.add("sliding", energy, dof[:, None], g[:, None], h[:, None, None])

@@ -1,0 +1,181 @@
+"""Static equilibrium by a damped Newton method with a line search (TOG 2020, Section 5).
+
+Each iteration solves (H + lambda D) d = -g on the free DOFs with a sparse direct solver
+(scipy.sparse.linalg.splu: SuperLU, COLAMD ordering), where H is the sparse Hessian (exact for
+stretching, Gauss-Newton for bending, twisting, connections and supports, exact for the sliding
+terms), D its diagonal and lambda a Levenberg-Marquardt damping raised whenever the step is not
+a descent direction or the factorisation fails, and lowered after full steps. A backtracking
+Armijo line search on the energy follows; steps that would turn an edge by more than
+``max_turn`` radians are shortened first. Every accepted step lowers the energy.
+
+Convergence is declared only when the largest residual force (gradient entries; twist and
+sliding entries divided by the mean edge length to make them forces) is below
+``gtol * F`` with F = max(weight, B1 / L^2) of the structure, or below the round-off floor of
+the stiffest spring, ``1e3 eps max(EA / l) * size`` (forces below it are noise of double
+precision). Anything else is reported as not converged, with the reason.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from .energy import FrameState, evaluate, initial_frames
+
+
+@dataclass(frozen=True)
+class SolverOptions:
+    gtol: float = 1e-8          # residual force tolerance relative to the force scale
+    max_iter: int = 300
+    max_turn: float = 0.5       # radians an edge may turn in one step
+    max_twist_step: float = 1.0  # radians of theta per step
+    max_slide_step: float = 0.45  # edge units per step
+    armijo: float = 1e-4
+    min_step: float = 1e-10
+    damping0: float = 0.0
+    project_stretch: bool = False
+
+
+@dataclass
+class Result:
+    """Outcome of :func:`solve`. Energies in J, forces in N."""
+
+    z: np.ndarray
+    frames: FrameState
+    converged: bool
+    iterations: int
+    energy: float
+    residual: float            # largest residual force, N
+    tolerance: float           # the force it had to reach, N
+    status: str
+    energies: list = field(default_factory=list)  # energy after each accepted step
+    parts: dict = field(default_factory=dict)
+    system: object = None
+
+    def positions(self) -> np.ndarray:
+        """(n, 3) vertex positions, metres."""
+        return self.z[: 3 * self.system.n_vertices].reshape(-1, 3)
+
+    def rod_points(self, rod: int) -> np.ndarray:
+        v0, k = self.system.rod_vertices[rod]
+        return self.positions()[v0: v0 + k]
+
+
+def residual_force(system, g: np.ndarray) -> float:
+    """Largest entry of the gradient on free DOFs, as a force (N)."""
+    free = ~system.fixed
+    scale = np.ones(system.ndof)
+    scale[system.theta_offset:] = 1.0 / max(float(np.mean(system.rest)), 1e-12)
+    gs = np.abs(g * scale)[free]
+    return float(gs.max()) if gs.size else 0.0
+
+
+def tolerance(system, opts: SolverOptions) -> float:
+    """The residual force (N) a solution must reach (see the module docstring)."""
+    size = float(np.linalg.norm(np.ptp(system.x0, axis=0))) or 1.0
+    floor = 1e3 * np.finfo(float).eps * float(np.max(system.EA / system.rest)) * size
+    return max(opts.gtol * system.force_scale(), floor)
+
+
+def _direction(H, g, free, damping):
+    A = H[free][:, free].tocsc()
+    diag = np.abs(A.diagonal())
+    dscale = np.where(diag > 0, diag, max(float(diag.max()) if diag.size else 1.0, 1e-30) * 1e-12)
+    while True:
+        M = A + sp.diags(damping * dscale) if damping > 0 else A
+        try:
+            d = spla.splu(M.tocsc(), permc_spec="COLAMD").solve(-g[free])
+            ok = np.all(np.isfinite(d)) and float(g[free] @ d) < -1e-14 * np.linalg.norm(g[free]) * np.linalg.norm(d)
+        except RuntimeError:
+            ok = False
+        if ok:
+            return d, damping
+        damping = max(1e-8, damping * 10.0)
+        if damping > 1e12:
+            return -g[free] / dscale, damping
+
+
+def _step_cap(system, fr, z, dz, opts) -> float:
+    """Largest alpha <= 1 keeping edge turns, twist and sliding steps moderate."""
+    n = system.n_vertices
+    x = fr["x"]
+    dx = dz[: 3 * n].reshape(-1, 3)
+    de = dx[system.edges[:, 1]] - dx[system.edges[:, 0]]
+    turn = np.linalg.norm(de, axis=1) / fr["length"]
+    cap = 1.0
+    if turn.size and turn.max() > opts.max_turn:
+        cap = min(cap, opts.max_turn / turn.max())
+    dth = np.abs(dz[system.theta_offset: system.u_offset])
+    if dth.size and dth.max() > opts.max_twist_step:
+        cap = min(cap, opts.max_twist_step / dth.max())
+    du = np.abs(dz[system.u_offset:])
+    if du.size and du.max() > opts.max_slide_step:
+        cap = min(cap, opts.max_slide_step / du.max())
+    return cap
+
+
+def solve(system, z0: np.ndarray | None = None, frames: FrameState | None = None,
+          options: SolverOptions = SolverOptions(), load: float = 1.0,
+          targets: dict | None = None, callback=None) -> Result:
+    """Find a static equilibrium of ``system`` starting from z0 (default: its initial state).
+
+    ``callback(iteration, energy, residual)`` is called after every accepted step.
+    """
+    opts = options
+    z = system.z0() if z0 is None else z0.copy()
+    state = initial_frames(system) if frames is None else frames
+    free = ~system.fixed
+    tol = tolerance(system, opts)
+    terms, fr, state = evaluate(system, z, state, load=load, targets=targets,
+                                project_stretch=opts.project_stretch)
+    energy = terms.energy
+    energies = [energy]
+    damping = opts.damping0
+    status = "iteration limit reached"
+    converged = False
+    it = 0
+    res = residual_force(system, terms.grad)
+    for it in range(1, opts.max_iter + 1):
+        if res <= tol:
+            converged, status, it = True, "converged", it - 1
+            break
+        g = terms.grad
+        H = terms.hessian()
+        d_free, damping = _direction(H, g, free, damping)
+        dz = np.zeros(system.ndof)
+        dz[free] = d_free
+        slope = float(g @ dz)
+        alpha = _step_cap(system, fr, z, dz, opts)
+        accepted = False
+        while alpha >= opts.min_step:
+            z_try = z + alpha * dz
+            t_terms, t_fr, t_state = evaluate(system, z_try, state, load=load, targets=targets,
+                                              project_stretch=opts.project_stretch)
+            e_try = t_terms.energy
+            if np.isfinite(e_try) and e_try <= energy + opts.armijo * alpha * slope:
+                accepted = True
+                break
+            alpha *= 0.5
+        if not accepted:
+            status = "line search failed (no energy decrease along the Newton direction)"
+            if damping < 1e10:
+                damping = max(1e-6, damping * 100.0)
+                continue
+            break
+        z, terms, fr, state, energy = z_try, t_terms, t_fr, t_state, e_try
+        energies.append(energy)
+        damping = damping * 0.1 if alpha == 1.0 else damping
+        if damping < 1e-12:
+            damping = 0.0
+        res = residual_force(system, terms.grad)
+        if callback is not None:
+            callback(it, energy, res)
+    else:
+        if res <= tol:
+            converged, status = True, "converged"
+    return Result(z=z, frames=state, converged=converged, iterations=it, energy=energy,
+                  residual=res, tolerance=tol, status=status, energies=energies,
+                  parts=dict(terms.parts), system=system)

@@ -1,0 +1,133 @@
+"""Discrete elastic rods against closed-form mechanics (cantilever, elastica, arc, twist)."""
+
+import numpy as np
+import pytest
+from scipy.optimize import brentq
+from scipy.special import ellipe, ellipk
+
+from egg.sim import Section, SolverOptions, Structure, solve
+from egg.sim.energy import evaluate, initial_frames
+
+LIME = Section.from_material(0.01, 0.001, "limewood")
+
+
+def test_cantilever_under_self_weight_matches_qL4_over_8EI():
+    # clamped edge centred on x = 0 (DER clamps an edge), free length L, small deflection
+    L, n = 0.2, 81
+    h = L / (n - 1.5)
+    s = Structure(gravity=(0.0, 0.0, -9.81))
+    r = s.add_rod([[-h / 2, 0, 0], [L, 0, 0]], LIME, normal=(0, 0, 1), n=n)
+    s.clamp(r, 0)
+    res = solve(s.build())
+    assert res.converged, res.status
+    q = LIME.mass_per_length * 9.81
+    expected = q * L**4 / (8 * LIME.B1)
+    tip = -res.rod_points(r)[-1, 2]
+    assert expected / L < 0.01  # small deflection regime
+    assert tip == pytest.approx(expected, rel=0.01)
+
+
+def test_cantilever_stiff_axis_deflects_w2_over_h2_less():
+    # same lamella turned on edge: deflection ratio B1/B2 = (h/w)^2
+    L, n = 0.2, 41
+    out = []
+    for normal in [(0, 0, 1), (0, 1, 0)]:
+        s = Structure(gravity=(0.0, 0.0, -9.81))
+        r = s.add_rod([[0, 0, 0], [L, 0, 0]], LIME, normal=normal, n=n)
+        s.clamp(r, 0)
+        res = solve(s.build())
+        assert res.converged
+        out.append(-res.rod_points(r)[-1, 2])
+    assert out[1] / out[0] == pytest.approx((LIME.thickness / LIME.width) ** 2, rel=0.02)
+
+
+def _elastica_height(D_over_L: float) -> tuple[float, float]:
+    """Pinned-pinned elastica, first mode: (k, H/L) for end distance D/L (Love, Sec. 263)."""
+    k = brentq(lambda k: 2 * ellipe(k**2) / ellipk(k**2) - 1 - D_over_L, 1e-6, 0.999)
+    return k, k / ellipk(k**2)
+
+
+@pytest.mark.parametrize("D_over_L", [0.9, 0.6])
+def test_buckled_lamella_between_two_supports_matches_the_elastica(D_over_L):
+    L, n = 0.3, 61
+    D = D_over_L * L
+    # initial guess: a sine arch of the right length (approximately)
+    s_par = np.linspace(0, 1, 400)
+    amp = 0.3 * L * np.sqrt(1 - D_over_L)
+    pts = np.stack([D * s_par, 0 * s_par, amp * np.sin(np.pi * s_par)], 1)
+    s = Structure()
+    r = s.add_rod(pts, LIME, normal=(0, 0, 1), n=n)
+    sysm = s.build()
+    # rescale rest lengths to L exactly and pin the ends at distance D
+    sysm.rest[:] = L / (n - 1)
+    sysm.voronoi[:] = L / (n - 1)
+    s.fix(r, vertices=(0, -1))
+    s.fix(r, vertices=range(n), axes=(1,))   # planar problem
+    s.fix(r, twists=(0,))
+    fixed = s.build().fixed
+    sysm.fixed = fixed
+    res = solve(sysm, options=SolverOptions(max_iter=200))
+    assert res.converged, res.status
+    assert all(b <= a + 1e-12 * abs(a) for a, b in zip(res.energies, res.energies[1:]))
+    x = res.rod_points(r)
+    k, h_over_L = _elastica_height(D_over_L)
+    assert x[:, 2].max() / L == pytest.approx(h_over_L, rel=0.01)
+    # the load of the elastica P = EI (2 K(k) / L)^2 equals the horizontal pin reaction, the
+    # energy gradient on the held vertex
+    terms, _, _ = evaluate(sysm, res.z, res.frames)
+    reaction = terms.grad[0]
+    assert reaction == pytest.approx(LIME.B1 * (2 * ellipk(k**2) / L) ** 2, rel=0.01)
+
+
+def test_clamped_circular_arc_is_an_equilibrium_with_bending_energy_B_over_2R2():
+    R, phi, n = 0.1, np.pi, 61
+    a = np.linspace(0, phi, n)
+    pts = np.stack([R * np.sin(a), np.zeros_like(a), R * (1 - np.cos(a))], 1)
+    s = Structure()
+    radial = np.stack([-np.sin(a), 0 * a, np.cos(a)], 1)  # towards the centre: easy axis
+    r = s.add_rod(pts, LIME, normal=radial)  # vertices on the arc, rest lengths = chords
+    s.clamp(r, 0)
+    s.clamp(r, -1)
+    sysm = s.build()
+    z0 = sysm.z0()
+    rng = np.random.default_rng(1)
+    free_pos = ~sysm.fixed[: 3 * sysm.n_vertices]
+    z0[: 3 * sysm.n_vertices][free_pos] += 2e-4 * rng.standard_normal(int(free_pos.sum()))
+    res = solve(sysm, z0=z0)
+    assert res.converged, res.status
+    x = res.rod_points(r)
+    centre = np.array([0.0, 0.0, R])
+    r_in = np.linalg.norm(x - centre, axis=1)
+    assert np.ptp(r_in) < 1e-6 * R
+    # energy of the interior vertices: B1 / (2 R^2) times their length (discrete: tan)
+    length_inner = (n - 2) * phi / (n - 1) * R
+    assert res.parts["bend"] == pytest.approx(LIME.B1 * length_inner / (2 * R**2), rel=2e-3)
+    assert res.parts["twist"] < 1e-12 * res.parts["bend"]
+
+
+def test_pure_twist_energy_is_GJ_theta2_over_2L():
+    L, n, theta = 0.25, 41, 1.3
+    h = L / (n - 2)   # twist acts between the midpoints of the first and last edges
+    s = Structure()
+    r = s.add_rod([[-h / 2, 0, 0], [L + h / 2, 0, 0]], LIME, normal=(0, 0, 1), n=n)
+    s.fix(r, vertices=range(n))
+    s.fix(r, twists=(0, -1))
+    sysm = s.build()
+    z0 = sysm.z0()
+    z0[sysm.theta_offset + n - 2] = theta
+    res = solve(sysm, z0=z0)
+    assert res.converged
+    assert res.energy == pytest.approx(LIME.GJ * theta**2 / (2 * L), rel=1e-9)
+    th = res.z[sysm.theta_offset: sysm.u_offset]
+    assert np.allclose(np.diff(th), theta / (n - 2), rtol=1e-6)  # uniform twist rate
+
+
+def test_twist_of_a_free_rod_relaxes_rigid_rotation_costs_nothing():
+    # rotating every twist angle by the same amount is a rigid motion: zero energy
+    s = Structure()
+    r = s.add_rod([[0, 0, 0], [0.3, 0.05, 0.02]], LIME, normal=(0, 0, 1), n=11)
+    sysm = s.build()
+    z = sysm.z0()
+    z[sysm.theta_offset: sysm.u_offset] = 0.7
+    terms, _, _ = evaluate(sysm, z, initial_frames(sysm))
+    assert terms.energy == pytest.approx(0.0, abs=1e-14)
