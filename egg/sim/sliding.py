@@ -9,9 +9,11 @@ derivatives (functions of one variable):
     E_n = w [(0.1 log(u - u_lo))^2 + (0.1 log(u_hi - u))^2]            notch barrier,
           each term active only within one edge of its bound (u in edge units)
 
-with mu = 0.1 and eps = 1e-4 (the paper's values). ``w`` is the energy scale B1 / l of the rod
-(bending one vertex by a unit integrated curvature), our choice: the paper does not state its
-units. mu = 0.01 lets lamellas slide freely, mu = 1 nearly stops them.
+with mu = 0.1 and eps = 1e-4 (the paper's values). The paper does not state the units of its
+weights; ours is ``w = B1 l / (0.848 L^2)`` per rod (B1 easy bending stiffness, l edge length,
+L rod length): with mu = 0.1 the energy barrier at a vertex (0.848 w) equals the work of the
+rod's bending force scale B1 / L^2 over one edge, so sliding past a vertex needs a driving force
+of that order; the barrier grows with mu^2 (mu = 0.01: slides freely, mu = 1: nearly stuck).
 """
 
 from __future__ import annotations

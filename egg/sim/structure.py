@@ -112,12 +112,13 @@ class Structure:
 
     # -- rods ------------------------------------------------------------------------------
     def add_rod(self, points, section: Section, normal=(0.0, 0.0, 1.0), n: int | None = None,
-                name: str | None = None) -> int:
+                name: str | None = None, length: float | None = None) -> int:
         """Add a lamella whose initial centreline is the polyline ``points`` (k, 3) in metres.
 
         ``n`` resamples it to n vertices equally spaced in arc length. The rest shape is
-        straight (a lamella cut flat) with the polyline's length. ``normal`` is the initial
-        lamella normal m1, (3,) or one per input point. Returns the rod index.
+        straight (a lamella cut flat) with the polyline's length, or ``length`` (m) if given
+        (then with n equal edges). ``normal`` is the initial lamella normal m1, (3,) or one per
+        input point. Returns the rod index.
         """
         pts = np.asarray(points, float)
         if pts.ndim != 2 or pts.shape[1] != 3 or len(pts) < 2:
@@ -134,9 +135,9 @@ class Structure:
             s_new = np.linspace(0.0, s[-1], n)
             pts = np.stack([np.interp(s_new, s, pts[:, k]) for k in range(3)], 1)
             nrm = np.stack([np.interp(s_new, s, nrm[:, k]) for k in range(3)], 1)
-            rest = np.full(n - 1, s[-1] / (n - 1))
+            rest = np.full(n - 1, (s[-1] if length is None else length) / (n - 1))
         else:
-            rest = seg
+            rest = seg if length is None else seg * (length / s[-1])
         self.rods.append(_Rod(pts, section, np.asarray(nrm, float), rest, name or f"rod {len(self.rods)}"))
         return len(self.rods) - 1
 
@@ -255,11 +256,16 @@ class Structure:
         ends["u_dof"][slide] = u_offset + np.arange(int(slide.sum()))
         ends["first_edge"] = np.array([rod_e[r][0] for r in ends["rod"]], int).reshape(n_end)
         ends["n_edges"] = np.array([rod_e[r][1] for r in ends["rod"]], int).reshape(n_end)
-        # energy scale of one vertex bent by a unit integrated curvature: B1 / l
+        # weight w of the sliding energies (see sliding.py): chosen so that with mu = 0.1 the
+        # energy barrier of one vertex, 0.85 w, equals the work of the force B1 / L^2 (the
+        # rod's bending force scale) over one edge l: w = B1 l / (0.85 L^2)
         rest_a = cat(rest)
-        ends["energy_scale"] = np.array(
-            [self.rods[r].section.B1 / float(np.mean(self.rods[r].rest_lengths)) for r in ends["rod"]],
-            float).reshape(n_end)
+
+        def _w(r):
+            rl = self.rods[r].rest_lengths
+            return self.rods[r].section.B1 * float(np.mean(rl)) / (0.848 * float(np.sum(rl)) ** 2)
+
+        ends["energy_scale"] = np.array([_w(r) for r in ends["rod"]], float).reshape(n_end)
         ndof = u_offset + int(slide.sum())
         # penalty weights: lambda1 = c EA / l (N/m), lambda2 = c B2 / l (J) (TOG 2020, E_q, E_a)
 

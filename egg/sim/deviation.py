@@ -1,0 +1,41 @@
+"""Deviation of the simulated centrelines from the design surface (SCF 2020, Section 5).
+
+d_i is the distance of centreline point i to its nearest point on the design surface (scaled
+by f), and NRMSE = (1/f) sqrt(mean d_i^2), the paper's normalised root mean square error.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def surface_distances(points: np.ndarray, vertices: np.ndarray, faces: np.ndarray,
+                      candidates: int = 16) -> np.ndarray:
+    """Distances (k,) in metres of points (k, 3) to the triangle mesh (vertices, faces).
+
+    Exact point-triangle distances (trimesh.triangles.closest_point) on the ``candidates``
+    faces whose centroids are nearest (scipy cKDTree); fine for the well-shaped design meshes.
+    """
+    import trimesh
+    from scipy.spatial import cKDTree
+
+    pts = np.atleast_2d(np.asarray(points, float))
+    tri = vertices[faces]
+    k = min(candidates, len(faces))
+    _, near = cKDTree(tri.mean(axis=1)).query(pts, k=k)
+    near = near.reshape(len(pts), k)
+    foot = trimesh.triangles.closest_point(tri[near.ravel()], np.repeat(pts, k, axis=0))
+    dist = np.linalg.norm(foot - np.repeat(pts, k, axis=0), axis=1).reshape(len(pts), k)
+    return dist.min(axis=1)
+
+
+def deviation_stats(distances: np.ndarray, scale: float, width: float | None = None) -> dict:
+    """mean, max, RMS (m) and NRMSE = RMS / f; ``width`` adds the same relative to the lamella width."""
+    d = np.asarray(distances, float)
+    rms = float(np.sqrt(np.mean(d**2))) if d.size else 0.0
+    out = {"nrmse": rms / scale, "mean": float(d.mean()) if d.size else 0.0,
+           "max": float(d.max()) if d.size else 0.0, "rms": rms, "points": int(d.size)}
+    if width:
+        out["mean_per_width"] = out["mean"] / width
+        out["max_per_width"] = out["max"] / width
+    return out
