@@ -91,13 +91,25 @@ def notch_barrier(d: np.ndarray):
     return e, d1, d2
 
 
+#: E_p is evaluated at beta clamped to [BETA_CLAMP, 1 - BETA_CLAMP]. The paper's formula has a
+#: spike of width eps at every vertex whose slope, 2 mu^2 |log eps| / eps, is ~1e4 times the
+#: slope inside the edge: for a Newton method with line search it is a trap (a connection can
+#: never pass a vertex). Clamped, E_p keeps the paper's bowl inside each edge (minimum at
+#: mid-edge, the resistance that acts like friction, of largest slope ~120 mu^2 w per edge) and
+#: is flat across the vertex, so the end passes onto the neighbouring edge (the re-projection)
+#: when the force on it exceeds that resistance.
+BETA_CLAMP = 0.05
+
+
 def sliding_terms(terms, u: np.ndarray, dof: np.ndarray, lo: np.ndarray, hi: np.ndarray,
                   n_edges: np.ndarray, weight: np.ndarray, mu: float, eps: float) -> None:
     """Add E_p and E_n of the sliding ends (u, dof, bounds, rod edge counts, weights w in J)."""
     if len(u) == 0:
         return
     _, beta = edge_and_beta(u, n_edges)
-    ep, gp, hp = pseudo_friction(beta, mu, eps)
+    inside = (beta > BETA_CLAMP) & (beta < 1 - BETA_CLAMP)
+    ep, gp, hp = pseudo_friction(np.clip(beta, BETA_CLAMP, 1 - BETA_CLAMP), mu, eps)
+    gp, hp = gp * inside, hp * inside
     el, gl, hl = notch_barrier(u - lo)
     eh, gh, hh = notch_barrier(hi - u)
     energy = np.sum(weight * (ep + el + eh))

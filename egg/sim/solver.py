@@ -80,17 +80,31 @@ def tolerance(system, opts: SolverOptions) -> float:
     return max(opts.gtol * system.force_scale(), floor)
 
 
+def _sparse_solve(A, b):
+    """Solve A x = b (A sparse symmetric) with SuperLU; None if singular.
+
+    First in SuperLU's symmetric mode (diagonal pivots, COLAMD on A^T + A: about twice as fast
+    and sparser for our Hessians), checked by its residual; otherwise with partial pivoting.
+    """
+    nb = np.linalg.norm(b)
+    for kw in ({"diag_pivot_thresh": 0.0, "options": {"SymmetricMode": True}}, {}):
+        try:
+            x = spla.splu(A, permc_spec="COLAMD", **kw).solve(b)
+        except RuntimeError:
+            continue
+        if np.all(np.isfinite(x)) and np.linalg.norm(A @ x - b) <= 1e-8 * max(nb, 1e-300):
+            return x
+    return None
+
+
 def _direction(H, g, free, damping):
     A = H[free][:, free].tocsc()
     diag = np.abs(A.diagonal())
     dscale = np.where(diag > 0, diag, max(float(diag.max()) if diag.size else 1.0, 1e-30) * 1e-12)
     while True:
         M = A + sp.diags(damping * dscale) if damping > 0 else A
-        try:
-            d = spla.splu(M.tocsc(), permc_spec="COLAMD").solve(-g[free])
-            ok = np.all(np.isfinite(d)) and float(g[free] @ d) < -1e-14 * np.linalg.norm(g[free]) * np.linalg.norm(d)
-        except RuntimeError:
-            ok = False
+        d = _sparse_solve(M.tocsc(), -g[free])
+        ok = d is not None and float(g[free] @ d) < -1e-14 * np.linalg.norm(g[free]) * np.linalg.norm(d)
         if ok:
             return d, damping
         damping = max(1e-8, damping * 10.0)
