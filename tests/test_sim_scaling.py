@@ -1,0 +1,65 @@
+"""The scaling study: factor parsing, process-pool and Dask runs agree with serial runs."""
+
+import json
+
+import pytest
+
+from egg.cli import main
+from egg.errors import EggValueError
+from egg.sim.scaling import parse_factors, run_case, run_study, summarise
+from egg.sim.synthetic import cylinder_design
+
+
+@pytest.fixture(scope="module")
+def design():
+    return cylinder_design(n_members=4, points=21)
+
+
+def test_parse_factors():
+    assert parse_factors("1..6") == [1, 2, 3, 4, 5, 6]
+    assert parse_factors("1..2:0.5") == [1.0, 1.5, 2.0]
+    assert parse_factors("1, 2.5,5") == [1.0, 2.5, 5.0]
+    for bad in ("0..3", "a..b", "", "3..1"):
+        with pytest.raises(EggValueError):
+            parse_factors(bad)
+
+
+def test_process_pool_matches_serial_and_summary_ranks_materials(design):
+    rows = run_study(design, [1.0, 5.0], ["poplar-plywood", "birch-plywood"], points=16, workers=2)
+    assert len(rows) == 8 and all(r["converged"] for r in rows)
+    serial = run_case(design, "birch-plywood", 5.0, True, points=16)
+    par = next(r for r in rows if r["material"] == "birch-plywood" and r["scale"] == 5.0 and r["gravity"])
+    assert par["nrmse"] == pytest.approx(serial["nrmse"], rel=1e-12)
+    s = summarise(rows, compare_at=5.0)
+    assert s["ranking_at_compare"] == ["poplar-plywood", "birch-plywood"]
+    assert s["materials"]["poplar-plywood"]["specific_modulus"] == pytest.approx(7.6e9 / 430)
+
+
+def test_dask_local_cluster_matches_serial(design):
+    distributed = pytest.importorskip("distributed")
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=2, processes=False,
+                                  dashboard_address=None) as cluster, distributed.Client(cluster) as client:
+        rows = run_study(design, [2.0], ["limewood"], points=16, client=client)
+    serial = [run_case(design, "limewood", 2.0, g, points=16) for g in (False, True)]
+    assert [r["gravity"] for r in rows] == [False, True]
+    for r, s in zip(rows, serial):
+        assert r["converged"] and r["nrmse"] == pytest.approx(s["nrmse"], rel=1e-12)
+
+
+def test_unknown_material_fails_before_any_work(design):
+    with pytest.raises(EggValueError, match="unknown material"):
+        run_study(design, [1.0], ["unobtainium"], workers=1)
+
+
+def test_cli_scale_writes_table_and_plots(design, tmp_path, capsys):
+    path = tmp_path / "design.json"
+    path.write_text(json.dumps(design))
+    rc = main(["scale", str(path), "--factors", "1,3", "--materials", "poplar-plywood", "--points", "16",
+               "--workers", "1", "--out", str(tmp_path / "study")])
+    assert rc == 0
+    doc = json.loads((tmp_path / "study" / "scaling.json").read_text())
+    assert len(doc["rows"]) == 4
+    assert (tmp_path / "study" / "nrmse_vs_scale.png").is_file()
+    assert (tmp_path / "study" / "materials.png").is_file()
+    assert (tmp_path / "study" / "scaling.csv").read_text().startswith("material,")
+    assert "ranking" in capsys.readouterr().out
