@@ -82,4 +82,6 @@ def test_energy_decreases_at_every_accepted_newton_step():
     res = solve(s.build(), options=SolverOptions(max_iter=200))
     assert res.converged, res.status
     assert len(res.energies) > 3
-    assert all(b <= a for a, b in zip(res.energies, res.energies[1:]))
+    # strictly lower, up to the round-off of the energy (see solver.py)
+    assert all(b <= a + 1e-13 * abs(a) for a, b in zip(res.energies, res.energies[1:]))
+    assert res.energies[-1] < res.energies[0]

@@ -69,3 +69,20 @@ def test_friction_presets():
     assert friction_mu("0.3") == 0.3
     with pytest.raises(EggValueError, match="one of"):
         friction_mu("sandpaper")
+
+
+def test_smoothed_pseudo_friction_is_C1_and_equals_the_paper_inside_the_edge():
+    from egg.sim.sliding import BETA_CLAMP, pseudo_friction_smoothed
+
+    beta = np.linspace(0.001, 0.999, 999)
+    e, g, _ = pseudo_friction_smoothed(beta, 0.1, 1e-4)
+    e0, _, _ = pseudo_friction(beta, 0.1, 1e-4)
+    inside = (beta > BETA_CLAMP) & (beta < 1 - BETA_CLAMP)
+    assert np.allclose(e[inside], e0[inside])
+    h = 1e-7
+    ep, _, _ = pseudo_friction_smoothed(beta + h, 0.1, 1e-4)
+    em, _, _ = pseudo_friction_smoothed(beta - h, 0.1, 1e-4)
+    assert np.allclose(g, (ep - em) / (2 * h), rtol=1e-5, atol=1e-9)
+    # continuous value and zero slope across the vertex (beta -> 1 on one edge, 0 on the next)
+    a, ga, _ = pseudo_friction_smoothed(np.array([1 - 1e-12, 1e-12]), 0.1, 1e-4)
+    assert abs(a[0] - a[1]) < 1e-9 and np.all(np.abs(ga) < 1e-9)

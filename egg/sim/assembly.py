@@ -60,4 +60,4 @@ def gauss_newton(jac: np.ndarray, weights: np.ndarray) -> np.ndarray:
     jac: (k, r, m) residual Jacobians; weights: (k, r) or (r,). Returns (k, m, m).
     """
     w = np.broadcast_to(weights, jac.shape[:2])
-    return np.einsum("kr,kri,krj->kij", w, jac, jac)
+    return np.matmul((jac * w[:, :, None]).transpose(0, 2, 1), jac)

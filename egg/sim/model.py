@@ -37,6 +37,7 @@ class GridModel:
     surface_vertices: np.ndarray          # scaled design surface, metres
     surface_faces: np.ndarray
     settings: dict = field(default_factory=dict)
+    plane_s: dict = field(default_factory=dict)  # (connection id, member id) -> s_plane (m)
 
 
 def design_surface(design: dict):
@@ -108,7 +109,7 @@ def from_design(design: dict, scale: float = 1.0, gravity: bool = False, materia
         member_ids.append(m["id"])
     notches = {(n["connection"], n["member"]): n for n in design.get("notches", [])}
     slack = float(design.get("notch_tolerance", 0.0005)) * f + 1e-9
-    con_index = {}
+    con_index, plane_s = {}, {}
     for c in sorted(design["connections"], key=lambda c: c["id"]):
         g, hm = c["members"]
         fam = {m["id"]: m["family"] for m in members}
@@ -118,6 +119,7 @@ def from_design(design: dict, scale: float = 1.0, gravity: bool = False, materia
         for mid in (g, hm):
             k = c["members"].index(mid)
             L = st.rod_length(rod_of[mid])
+            plane_s[(c["id"], mid)] = min(max(float(c["s_plane"][k]) * f, 0.0), L)
             notch = notches.get((c["id"], mid))
             if notch is not None:
                 lo, hi = sorted((float(notch["from"]) * f, float(notch["to"]) * f))
@@ -143,7 +145,7 @@ def from_design(design: dict, scale: float = 1.0, gravity: bool = False, materia
     verts, faces = design_surface(design)
     return GridModel(
         structure=st, design=design, scale=f, section=section, member_ids=member_ids,
-        connection_ends=con_index, surface_vertices=verts * f, surface_faces=faces,
+        connection_ends=con_index, surface_vertices=verts * f, surface_faces=faces, plane_s=plane_s,
         settings={"gravity": list(st.gravity), "scale": f, "material": mat,
                   "cross_section": {"width": section.width, "thickness": section.thickness},
                   "friction": {"mu": mu, "eps": st.friction_eps, "preset": str(friction)},

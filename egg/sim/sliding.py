@@ -91,14 +91,30 @@ def notch_barrier(d: np.ndarray):
     return e, d1, d2
 
 
-#: E_p is evaluated at beta clamped to [BETA_CLAMP, 1 - BETA_CLAMP]. The paper's formula has a
-#: spike of width eps at every vertex whose slope, 2 mu^2 |log eps| / eps, is ~1e4 times the
-#: slope inside the edge: for a Newton method with line search it is a trap (a connection can
-#: never pass a vertex). Clamped, E_p keeps the paper's bowl inside each edge (minimum at
-#: mid-edge, the resistance that acts like friction, of largest slope ~120 mu^2 w per edge) and
-#: is flat across the vertex, so the end passes onto the neighbouring edge (the re-projection)
-#: when the force on it exceeds that resistance.
+#: Within BETA_CLAMP of a vertex E_p is replaced by the parabola that matches its value and
+#: slope at BETA_CLAMP and has zero slope at the vertex (C1 everywhere). The paper's formula
+#: has a spike of width eps at every vertex whose slope, 2 mu^2 |log eps| / eps, is ~1e4 times
+#: the slope inside the edge: for a Newton method with line search it is a trap (a connection
+#: can never pass a vertex). Smoothed, E_p keeps the paper's bowl inside each edge (minimum at
+#: mid-edge: the resistance that acts like friction, of largest slope ~120 mu^2 w per edge) and
+#: only a low hump at the vertex, so the end passes onto the neighbouring edge (the
+#: re-projection) when the force on it exceeds that resistance.
 BETA_CLAMP = 0.05
+
+
+def pseudo_friction_smoothed(beta: np.ndarray, mu: float, eps: float):
+    """E_p / w with the vertex spike smoothed (see BETA_CLAMP): value, slope and curvature
+    (negative on the hump; the solver's damping handles an indefinite Hessian)."""
+    d = BETA_CLAMP
+    b = np.minimum(beta, 1.0 - beta)      # distance to the nearer vertex
+    sgn = np.where(beta <= 0.5, 1.0, -1.0)
+    e, g, h = pseudo_friction(np.maximum(b, d), mu, eps)  # at b (>= d), as if beta = b
+    fd, gd, _ = pseudo_friction(np.array([d]), mu, eps)
+    near = b < d
+    e = np.where(near, fd[0] + gd[0] * (b**2 - d**2) / (2 * d), e)
+    g = np.where(near, gd[0] * b / d, g)
+    h = np.where(near, gd[0] / d, h)
+    return e, sgn * g, h
 
 
 def sliding_terms(terms, u: np.ndarray, dof: np.ndarray, lo: np.ndarray, hi: np.ndarray,
@@ -107,9 +123,7 @@ def sliding_terms(terms, u: np.ndarray, dof: np.ndarray, lo: np.ndarray, hi: np.
     if len(u) == 0:
         return
     _, beta = edge_and_beta(u, n_edges)
-    inside = (beta > BETA_CLAMP) & (beta < 1 - BETA_CLAMP)
-    ep, gp, hp = pseudo_friction(np.clip(beta, BETA_CLAMP, 1 - BETA_CLAMP), mu, eps)
-    gp, hp = gp * inside, hp * inside
+    ep, gp, hp = pseudo_friction_smoothed(beta, mu, eps)
     el, gl, hl = notch_barrier(u - lo)
     eh, gh, hh = notch_barrier(hi - u)
     energy = np.sum(weight * (ep + el + eh))

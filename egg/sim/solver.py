@@ -6,7 +6,9 @@ stretching, Gauss-Newton for bending, twisting, connections and supports, exact 
 terms), D its diagonal and lambda a Levenberg-Marquardt damping raised whenever the step is not
 a descent direction or the factorisation fails, and lowered after full steps. A backtracking
 Armijo line search on the energy follows; steps that would turn an edge by more than
-``max_turn`` radians are shortened first. Every accepted step lowers the energy.
+``max_turn`` radians are shortened first. Every accepted step lowers the energy, except at the
+very end, where the predicted decrease is below the round-off of the energy (1e-13 |E|): there
+a full step is accepted if it lowers the residual force (the energy cannot judge it).
 
 Convergence is declared only when the largest residual force (gradient entries; twist and
 sliding entries divided by the mean edge length to make them forces) is below
@@ -62,6 +64,9 @@ class Result:
     def rod_points(self, rod: int) -> np.ndarray:
         v0, k = self.system.rod_vertices[rod]
         return self.positions()[v0: v0 + k]
+
+
+_DEBUG = False
 
 
 def residual_force(system, g: np.ndarray) -> float:
@@ -164,7 +169,17 @@ def solve(system, z0: np.ndarray | None = None, frames: FrameState | None = None
         slope = float(g @ dz)
         alpha = _step_cap(system, fr, z, dz, opts)
         accepted = False
-        while alpha >= opts.min_step:
+        if -slope <= 1e-13 * max(abs(energy), 1e-300):
+            # the predicted decrease is below the round-off of the energy: the energy cannot
+            # judge the step, so accept the full step if it lowers the residual force
+            z_try = z + alpha * dz
+            t_terms, t_fr, t_state = evaluate(system, z_try, state, load=load, targets=targets,
+                                              project_stretch=opts.project_stretch)
+            e_try = t_terms.energy
+            if np.isfinite(e_try) and residual_force(system, t_terms.grad) < res:
+                accepted = True
+                alpha = opts.min_step / 2  # skip the energy line search below
+        while not accepted and alpha >= opts.min_step:
             z_try = z + alpha * dz
             t_terms, t_fr, t_state = evaluate(system, z_try, state, load=load, targets=targets,
                                               project_stretch=opts.project_stretch)
@@ -181,12 +196,14 @@ def solve(system, z0: np.ndarray | None = None, frames: FrameState | None = None
             break
         z, terms, fr, state, energy = z_try, t_terms, t_fr, t_state, e_try
         energies.append(energy)
-        damping = damping * 0.1 if alpha == 1.0 else damping
+        damping = damping * 0.1 if alpha >= 1.0 or alpha < opts.min_step else damping
         if damping < 1e-12:
             damping = 0.0
         res = residual_force(system, terms.grad)
         if callback is not None:
             callback(it, energy, res)
+        if _DEBUG:
+            print("  alpha", alpha, "damping", damping)
     else:
         if res <= tol:
             converged, status = True, "converged"
