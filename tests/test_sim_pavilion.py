@@ -37,9 +37,10 @@ def test_demo_step_returns_files_and_figures(pavilion, tmp_path):
     from egg.sim.cli import demo_step
 
     calls = []
-    res = demo_step(tmp_path / "sim", pavilion, lambda step, done, total: calls.append(step))
-    assert res["summary"]["converged"]
-    assert (tmp_path / "sim" / "sim.json").is_file()
-    for fig in res["figures"].values():
-        assert fig.endswith(".png")
+    res = demo_step(tmp_path, pavilion, lambda step, done, total: calls.append(step))
+    assert res["figures"]["converged"] is True
+    assert json.loads((tmp_path / res["sim.json"]).read_text())["schema"] == "egg.sim/1"
+    assert len(res["pictures"]) == 2
+    for pic in res["pictures"]:
+        assert (tmp_path / pic).stat().st_size > 10_000
     assert calls

@@ -146,28 +146,38 @@ def scale_command(args) -> int:
 
 
 def demo_step(out_dir: Path, design_path: Path, progress=None) -> dict:
-    """The simulation step of ``egg demo``: sim.json with and without gravity, pictures.
+    """The simulation step of ``egg demo`` (called with the demo folder and its design.json).
 
-    Returns {"files": {...}, "figures": {...}, "summary": {...}} with paths relative to nothing
-    (absolute or as given) for the lead's HTML summary.
+    Writes ``sim/sim.json`` (with gravity), ``sim/deviation.png`` and ``sim/stress.png`` under
+    ``out_dir`` and returns, for the HTML summary, ``{"sim.json": path, "figures": {label:
+    value}, "pictures": [paths]}`` with paths relative to ``out_dir``.
     """
     from ..files import write_json
     from .pictures import simulation_pictures
     from .simulate import sim_document, simulate
 
     out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
+    folder = out_dir / "sim"
+    folder.mkdir(parents=True, exist_ok=True)
     design = read_design(design_path)
     out = simulate(design, gravity=True, progress=progress)
     doc = sim_document(out, design_path)
-    doc["pictures"] = simulation_pictures(out, doc, out_dir)
-    sim_path = write_json(out_dir / "sim.json", doc)
+    pics = simulation_pictures(out, doc, folder)
+    doc["pictures"] = {k: Path(v).name for k, v in pics.items()}
+    write_json(folder / "sim.json", doc)
+    d = doc["deviation"]
     return {
-        "files": {"sim.json": str(sim_path)},
-        "figures": dict(doc["pictures"]),
-        "summary": {"converged": doc["converged"], "iterations": doc["iterations"],
-                    "seconds": round(out.seconds, 2), "nrmse_m": doc["deviation"]["nrmse"],
-                    "mean_deviation_m": doc["deviation"]["mean"], "max_deviation_m": doc["deviation"]["max"],
-                    "peak_stress_pa": max(s["sigma_max"] for s in doc["stress"]),
-                    "breaking": doc["breaking"]},
+        "sim.json": "sim/sim.json",
+        "figures": {
+            "converged": doc["converged"] if doc["converged"] else f"NO: {doc['status']}",
+            "Newton iterations": doc["iterations"],
+            "residual force (N)": f"{doc['residual_force']:.2e} (tolerance {doc['tolerance']:.2e})",
+            "simulation time (s)": round(out.seconds, 2),
+            "mean / max deviation (mm)": f"{1e3 * d['mean']:.2f} / {1e3 * d['max']:.2f}",
+            "NRMSE (mm)": round(1e3 * d["nrmse"], 3),
+            "peak bending stress (MPa)": round(max(s["sigma_max"] for s in doc["stress"]) / 1e6, 1),
+            "material strength (MPa)": round(doc["stress"][0]["strength"] / 1e6, 1),
+            "breaking lamellas": ", ".join(map(str, doc["breaking"])) or "none",
+        },
+        "pictures": [f"sim/{Path(v).name}" for v in pics.values()],
     }
