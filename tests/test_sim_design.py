@@ -50,6 +50,10 @@ def test_sim_json_fields(design):
     node = next(n for n in doc["nodes"] if n["connection"] == 12)
     assert np.dot(node["normal"], c["normal"]) > 0.99
     assert doc["settings"]["gravity"][2] < 0
+    # centrelines sit h/2 off the surface; the mid-surface between the families sits on it
+    h = design["lamella"]["thickness"]
+    assert doc["deviation"]["mean"] > 0.4 * h
+    assert doc["deviation_midsurface"]["mean"] < doc["deviation"]["mean"]
     assert all(s["strength"] == 40e6 for s in doc["stress"])
 
 

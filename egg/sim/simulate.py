@@ -103,6 +103,22 @@ def simulate(design: dict, scale: float = 1.0, gravity: bool = False, material: 
     return Outcome(model, system, res, stages, time.perf_counter() - t0)
 
 
+def midsurface_points(system, fr: dict, model) -> np.ndarray:
+    """(n, 3) centreline vertices shifted by -+h/2 along the vertex normal (family 0: +, 1: -)."""
+    design = {m["id"]: m for m in model.design["members"]}
+    x = fr["x"].copy()
+    n = np.zeros_like(x)
+    np.add.at(n, system.edges[:, 0], fr["m1"])
+    np.add.at(n, system.edges[:, 1], fr["m1"])
+    n /= np.linalg.norm(n, axis=1)[:, None]
+    h = model.section.thickness
+    for r, mid in enumerate(model.member_ids):
+        v0, k = system.rod_vertices[r]
+        side = 0.5 if design[mid]["family"] == 0 else -0.5
+        x[v0:v0 + k] += side * h * n[v0:v0 + k]
+    return x
+
+
 def sim_document(out: Outcome, design_path: str | Path | None = None) -> dict:
     """The sim.json document (egg.sim/1) of an outcome."""
     model, system, res = out.model, out.system, out.result
@@ -122,6 +138,11 @@ def sim_document(out: Outcome, design_path: str | Path | None = None) -> dict:
     pts = res.positions()
     dist = surface_distances(pts, model.surface_vertices, model.surface_faces)
     dev = deviation_stats(dist, model.scale, model.section.width)
+    # the grid's mid-surface: each centreline moved h/2 back towards the other family along
+    # its normal (the centrelines themselves sit h/2 off the surface by construction)
+    mid = midsurface_points(system, fr, model)
+    dev_mid = deviation_stats(surface_distances(mid, model.surface_vertices, model.surface_faces),
+                              model.scale, model.section.width)
     stress = member_stresses(system, res.z, res.frames, names=model.member_ids)
     sliding = []
     ends = system.ends
@@ -147,6 +168,7 @@ def sim_document(out: Outcome, design_path: str | Path | None = None) -> dict:
         "settings": {**model.settings, "gravity": system.gravity.tolist(),
                      "penalties": {"connection_stiffness": model.structure.connection_stiffness,
                                    "support_stiffness": model.structure.support_stiffness}},
-        "nodes": nodes, "centerlines": centerlines, "deviation": dev, "stress": stress,
+        "nodes": nodes, "centerlines": centerlines, "deviation": dev, "deviation_midsurface": dev_mid,
+        "stress": stress,
         "breaking": [s["member"] for s in stress if s["breaks"]], "sliding": sliding,
     }
