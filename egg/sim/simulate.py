@@ -41,6 +41,13 @@ class Outcome:
 
     @property
     def converged(self) -> bool:
+        """The final state is an equilibrium of the full problem (the last stage converged)."""
+        return bool(self.stages) and self.stages[-1]["converged"] and self.stages[-1]["load"] == (
+            1.0 if np.any(self.system.gravity) else 0.0)
+
+    @property
+    def continuation_complete(self) -> bool:
+        """Every continuation stage converged (the path was followed all the way)."""
         return all(s["converged"] for s in self.stages)
 
     @property
@@ -103,6 +110,17 @@ def simulate(design: dict, scale: float = 1.0, gravity: bool = False, material: 
     return Outcome(model, system, res, stages, time.perf_counter() - t0)
 
 
+def _status(out: Outcome) -> str:
+    if not out.converged:
+        last = out.stages[-1] if out.stages else {"stage": "none", "status": "not run"}
+        return f"not converged in stage '{last['stage']}': {last['status']}"
+    if not out.continuation_complete:
+        bad = next(s for s in out.stages if not s["converged"])
+        return (f"converged, but the continuation stage '{bad['stage']}' did not ({bad['status']}); "
+                "the final solve started from there")
+    return "converged"
+
+
 def midsurface_points(system, fr: dict, model) -> np.ndarray:
     """(n, 3) centreline vertices shifted by -+h/2 along the vertex normal (family 0: +, 1: -)."""
     design = {m["id"]: m for m in model.design["members"]}
@@ -160,10 +178,11 @@ def sim_document(out: Outcome, design_path: str | Path | None = None) -> dict:
         design_ref["sha256"] = hashlib.sha256(Path(design_path).read_bytes()).hexdigest()
     return {
         "schema": "egg.sim/1", "version": __version__, "design": design_ref,
-        "converged": out.converged, "iterations": out.iterations, "energy": float(res.energy),
+        "converged": out.converged, "continuation_complete": out.continuation_complete,
+        "iterations": out.iterations, "energy": float(res.energy),
         "energy_parts": {k: float(v) for k, v in res.parts.items()},
         "residual_force": float(res.residual), "tolerance": float(res.tolerance),
-        "status": res.status if out.converged else next(s["status"] for s in out.stages if not s["converged"]),
+        "status": _status(out),
         "stages": out.stages, "seconds": out.seconds,
         "settings": {**model.settings, "gravity": system.gravity.tolist(),
                      "penalties": {"connection_stiffness": model.structure.connection_stiffness,
