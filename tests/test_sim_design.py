@@ -122,3 +122,14 @@ def test_cli_bad_input_exits_2_and_writes_nothing(design, tmp_path, capsys):
     assert main(["simulate", str(good), "--material", "unobtainium", "--out", str(out)]) == 2
     assert "unknown material" in capsys.readouterr().err
     assert not out.exists()
+
+
+def test_deploying_from_the_flat_grid_reaches_the_surface_started_equilibrium():
+    d = cylinder_design(n_members=4, points=21, radius=0.6)
+    flat = simulate(d, init="flat", points=16)
+    surf = simulate(d, init="surface", points=16)
+    assert flat.converged and flat.continuation_complete
+    assert [s["stage"] for s in flat.stages][:2] == ["flat grid, supports at their start",
+                                                     "deploying: supports 12% of the way"]
+    assert flat.result.energy == pytest.approx(surf.result.energy, rel=1e-8)
+    assert np.allclose(flat.result.positions(), surf.result.positions(), atol=1e-5)
