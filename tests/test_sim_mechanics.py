@@ -125,7 +125,7 @@ def test_pure_twist_energy_is_GJ_theta2_over_2L():
 def test_twist_of_a_free_rod_relaxes_rigid_rotation_costs_nothing():
     # rotating every twist angle by the same amount is a rigid motion: zero energy
     s = Structure()
-    r = s.add_rod([[0, 0, 0], [0.3, 0.05, 0.02]], LIME, normal=(0, 0, 1), n=11)
+    s.add_rod([[0, 0, 0], [0.3, 0.05, 0.02]], LIME, normal=(0, 0, 1), n=11)
     sysm = s.build()
     z = sysm.z0()
     z[sysm.theta_offset: sysm.u_offset] = 0.7

@@ -78,10 +78,3 @@ def evaluate(system, z: np.ndarray, prev: FrameState, hessian: bool = True,
                       system.friction_mu, system.friction_eps)
     gravity_terms(terms, system, z, load)
     return terms, fr, FrameState(fr["d1"], fr["t"], fr["ref"])
-
-
-def energy_only(system, z, prev, load=1.0, targets=None) -> float:
-    """Total energy at z (for the line search); +inf where a notch barrier is violated."""
-    terms, _, _ = evaluate(system, z, prev, hessian=False, load=load, targets=targets)
-    e = terms.energy
-    return e if np.isfinite(e) else np.inf

@@ -140,7 +140,6 @@ def midsurface_points(system, fr: dict, model) -> np.ndarray:
 def sim_document(out: Outcome, design_path: str | Path | None = None) -> dict:
     """The sim.json document (egg.sim/1) of an outcome."""
     model, system, res = out.model, out.system, out.result
-    design = model.design
     fr = frame_at(system, res.z, res.frames)
     con = system.connections
     nodes = []

@@ -66,9 +66,6 @@ class Result:
         return self.positions()[v0: v0 + k]
 
 
-_DEBUG = False
-
-
 def residual_force(system, g: np.ndarray) -> float:
     """Largest entry of the gradient on free DOFs, as a force (N)."""
     free = ~system.fixed
@@ -120,7 +117,6 @@ def _direction(H, g, free, damping):
 def _step_cap(system, fr, z, dz, opts) -> float:
     """Largest alpha <= 1 keeping edge turns, twist and sliding steps moderate."""
     n = system.n_vertices
-    x = fr["x"]
     dx = dz[: 3 * n].reshape(-1, 3)
     de = dx[system.edges[:, 1]] - dx[system.edges[:, 0]]
     turn = np.linalg.norm(de, axis=1) / fr["length"]
@@ -202,8 +198,6 @@ def solve(system, z0: np.ndarray | None = None, frames: FrameState | None = None
         res = residual_force(system, terms.grad)
         if callback is not None:
             callback(it, energy, res)
-        if _DEBUG:
-            print("  alpha", alpha, "damping", damping)
     else:
         if res <= tol:
             converged, status = True, "converged"
