@@ -131,3 +131,26 @@ def test_twist_of_a_free_rod_relaxes_rigid_rotation_costs_nothing():
     z[sysm.theta_offset: sysm.u_offset] = 0.7
     terms, _, _ = evaluate(sysm, z, initial_frames(sysm))
     assert terms.energy == pytest.approx(0.0, abs=1e-14)
+
+
+def test_cantilever_tip_load_matches_PL3_over_3EI_and_twist_can_be_prescribed():
+    L, n = 0.2, 81
+    h = L / (n - 1.5)
+    P = 1e-3  # N, small deflection
+    s = Structure()
+    r = s.add_rod([[-h / 2, 0, 0], [L, 0, 0]], LIME, normal=(0, 0, 1), n=n)
+    s.clamp(r, 0)
+    s.add_load(r, -1, (0.0, 0.0, -P))
+    res = solve(s.build())
+    assert res.converged
+    expected = P * L**3 / (3 * LIME.B1)
+    assert expected / L < 0.01
+    assert -res.rod_points(r)[-1, 2] == pytest.approx(expected, rel=0.01)
+    # a prescribed end twist through the API
+    s = Structure()
+    r = s.add_rod([[0, 0, 0], [0.25, 0, 0]], LIME, n=21)
+    s.fix(r, vertices=range(21), twists=(0, -1))
+    s.set_twist(r, -1, 0.5)
+    res = solve(s.build())
+    assert res.converged
+    assert res.energy == pytest.approx(LIME.GJ * 0.5**2 / (2 * 0.25 * 19 / 20), rel=1e-9)

@@ -71,6 +71,8 @@ class System:
     ndof: int
     theta_offset: int
     u_offset: int
+    loads: np.ndarray = None    # (n, 3) external vertex forces, N
+    theta0: np.ndarray = None   # (m,) initial twist angles, radians
 
     @property
     def n_vertices(self) -> int:
@@ -79,6 +81,8 @@ class System:
     def z0(self) -> np.ndarray:
         z = np.zeros(self.ndof)
         z[: 3 * self.n_vertices] = self.x0.ravel()
+        if self.theta0 is not None:
+            z[self.theta_offset: self.u_offset] = self.theta0
         slide = self.ends["u_dof"] >= 0
         z[self.ends["u_dof"][slide]] = self.ends["u0"][slide]
         return z
@@ -86,6 +90,8 @@ class System:
     def force_scale(self) -> float:
         """A force (N) to judge residual forces against: weight or bending force scale."""
         weight = float(np.sum(self.mass) * np.linalg.norm(self.gravity))
+        if self.loads is not None:
+            weight += float(np.sum(np.linalg.norm(self.loads, axis=1)))
         bend = max(float(np.max(self.B1)) if len(self.B1) else 0.0, 1e-30)
         length = max(float(np.sum(self.rest)) / max(len(self.rod_edges), 1), 1e-9)
         return max(weight, bend / length**2)
@@ -109,6 +115,8 @@ class Structure:
     _connections: list = field(default_factory=list)
     _anchors: list = field(default_factory=list)
     _fixed: list = field(default_factory=list)
+    _loads: list = field(default_factory=list)
+    _twists: list = field(default_factory=list)
 
     # -- rods ------------------------------------------------------------------------------
     def add_rod(self, points, section: Section, normal=(0.0, 0.0, 1.0), n: int | None = None,
@@ -197,6 +205,14 @@ class Structure:
         exactly (Dirichlet conditions). Vertex and edge ids are local to the rod; negative
         ids count from the end."""
         self._fixed.append((rod, tuple(vertices), tuple(twists), tuple(axes)))
+
+    def add_load(self, rod: int, vertex: int, force) -> None:
+        """A constant external force (N, a 3-vector) on a vertex of a rod (negative ids from the end)."""
+        self._loads.append((rod, int(vertex), np.asarray(force, float)))
+
+    def set_twist(self, rod: int, edge: int, angle: float) -> None:
+        """Initial twist angle (radians) of an edge's material frame; hold it with ``fix(twists=)``."""
+        self._twists.append((rod, int(edge), float(angle)))
 
     def clamp(self, rod: int, end: int = 0) -> None:
         """A built-in (clamped) end: the first (end=0) or last (end=-1) two vertices and edge."""
@@ -317,6 +333,14 @@ class Structure:
                     fixed[3 * (v0 + v % nvr) + ax] = True
             for e in twists:
                 fixed[theta_offset + e0 + e % ner] = True
+        loads = np.zeros((nv, 3))
+        for rod, v, force in self._loads:
+            v0, nvr = rod_v[rod]
+            loads[v0 + v % nvr] += force
+        theta0 = np.zeros(ne)
+        for rod, e, angle in self._twists:
+            e0, ner = rod_e[rod]
+            theta0[e0 + e % ner] = angle
         nb = len(bends_a)
         return System(
             x0=x_all, d1=cat(d1s), edges=cat(edges), rest=rest_a, EA=cat(EA), bends=bends_a,
@@ -326,5 +350,5 @@ class Structure:
             rod_names=[r.name for r in self.rods], ends=ends, connections=connections,
             anchors=anchors, fixed=fixed, gravity=np.asarray(self.gravity, float),
             friction_mu=float(self.friction_mu), friction_eps=float(self.friction_eps),
-            ndof=ndof, theta_offset=theta_offset, u_offset=u_offset,
+            ndof=ndof, theta_offset=theta_offset, u_offset=u_offset, loads=loads, theta0=theta0,
         )
