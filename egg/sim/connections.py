@@ -22,7 +22,9 @@ from .sliding import edge_and_beta
 def end_kinematics(system, z: np.ndarray, frame: dict, end_ids: np.ndarray) -> dict:
     """Position q, normal m and their Jacobians for the given connection ends.
 
-    q = (1 - beta) x_j + beta x_{j+1} on edge j. The normal blends the material normals m1 of
+    q lies on the Catmull-Rom curve through the rod's vertices (between x_j and x_{j+1} for
+    u = j + beta; C1 in u, exact at vertices, within the sagitta of the polyline elsewhere).
+    The normal blends the material normals m1 of
     edges j-1, j, j+1 with the uniform quadratic B-spline weights (1-beta)^2/2,
     (1 + 2 beta - 2 beta^2)/2, beta^2/2: a C1 function of u, so the energy stays smooth when
     an end passes a vertex (the re-projection onto the neighbouring edge) or mid-edge. At the
@@ -40,17 +42,23 @@ def end_kinematics(system, z: np.ndarray, frame: dict, end_ids: np.ndarray) -> d
     W = np.stack([(1 - beta) ** 2 / 2, (1 + 2 * beta - 2 * beta**2) / 2, beta**2 / 2], 1)
     dW = np.stack([-(1 - beta), 1 - 2 * beta, beta], 1)
     x = z[: 3 * system.n_vertices].reshape(-1, 3)
-    va, vb = system.edges[edge3[:, 1], 0], system.edges[edge3[:, 1], 1]
-    e = x[vb] - x[va]
-    q = (1 - beta)[:, None] * x[va] + beta[:, None] * x[vb]
+    # q on the Catmull-Rom curve through x_{j-1}, x_j, x_{j+1}, x_{j+2}: it passes through the
+    # vertices and is C1 in u, so sliding past a vertex has no kink (the rod's polyline would)
+    vq = np.stack([system.edges[edge3[:, 0], 0], system.edges[edge3[:, 1], 0],
+                   system.edges[edge3[:, 1], 1], system.edges[edge3[:, 2], 1]], 1)
+    b2, b3 = beta**2, beta**3
+    Wq = 0.5 * np.stack([-b3 + 2 * b2 - beta, 3 * b3 - 5 * b2 + 2, -3 * b3 + 4 * b2 + beta, b3 - b2], 1)
+    dWq = 0.5 * np.stack([-3 * b2 + 4 * beta - 1, 9 * b2 - 10 * beta, -9 * b2 + 8 * beta + 1, 3 * b2 - 2 * beta], 1)
+    q = np.einsum("ks,ksi->ki", Wq, x[vq])
+    e = np.einsum("ks,ksi->ki", dWq, x[vq])  # dq/du
     m1, m2, t, length = frame["m1"], frame["m2"], frame["t"], frame["length"]
     m = np.einsum("ks,ksi->ki", W, m1[edge3])
     k = len(end_ids)
     eye = np.eye(3)
     slide = (u_dof >= 0)[:, None]
     Jq = np.zeros((k, 3, 22))
-    Jq[:, :, 6:9] = (1 - beta)[:, None, None] * eye
-    Jq[:, :, 9:12] = beta[:, None, None] * eye
+    for sl, col in enumerate((0, 6, 9, 15)):  # slots of x_{j-1}, x_j, x_{j+1}, x_{j+2}
+        Jq[:, :, col:col + 3] = Wq[:, sl, None, None] * eye
     Jq[:, :, 21] = np.where(slide, e, 0.0)
     # d m1 / d e = -t m1^T / |e| under time-parallel transport; d m1 / d theta = m2
     Jm = np.zeros((k, 3, 22))
