@@ -63,3 +63,27 @@ def test_cli_scale_writes_table_and_plots(design, tmp_path, capsys):
     assert (tmp_path / "study" / "materials.png").is_file()
     assert (tmp_path / "study" / "scaling.csv").read_text().startswith("material,")
     assert "ranking" in capsys.readouterr().out
+
+
+def test_cli_scale_on_a_dask_scheduler_address(design, tmp_path):
+    distributed = pytest.importorskip("distributed")
+    path = tmp_path / "design.json"
+    path.write_text(json.dumps(design))
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=2, processes=False,
+                                  dashboard_address=None) as cluster:
+        rc = main(["scale", str(path), "--factors", "2", "--materials", "limewood", "--points", "16",
+                   "--scheduler", cluster.scheduler_address, "--out", str(tmp_path / "study")])
+    assert rc == 0
+    rows = json.loads((tmp_path / "study" / "scaling.json").read_text())["rows"]
+    assert len(rows) == 2 and all(r["converged"] for r in rows)
+
+
+def test_cli_scale_unreachable_scheduler_is_a_clear_error(design, tmp_path, capsys):
+    pytest.importorskip("distributed")
+    path = tmp_path / "design.json"
+    path.write_text(json.dumps(design))
+    rc = main(["scale", str(path), "--factors", "1", "--materials", "limewood",
+               "--scheduler", "tcp://127.0.0.1:1", "--out", str(tmp_path / "study")])
+    assert rc == 2
+    assert "cannot reach the Dask scheduler" in capsys.readouterr().err
+    assert not (tmp_path / "study" / "scaling.json").exists()
