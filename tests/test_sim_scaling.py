@@ -83,7 +83,7 @@ def test_cli_scale_unreachable_scheduler_is_a_clear_error(design, tmp_path, caps
     path = tmp_path / "design.json"
     path.write_text(json.dumps(design))
     rc = main(["scale", str(path), "--factors", "1", "--materials", "limewood",
-               "--scheduler", "tcp://127.0.0.1:1", "--out", str(tmp_path / "study")])
+               "--scheduler", "tcp://127.0.0.1:1", "--scheduler-timeout", "1", "--out", str(tmp_path / "study")])
     assert rc == 2
     assert "cannot reach the Dask scheduler" in capsys.readouterr().err
     assert not (tmp_path / "study" / "scaling.json").exists()

@@ -74,6 +74,8 @@ def register(subparsers) -> None:
     p.add_argument("--compare-at", type=_positive, default=None, help="factor at which materials are compared (default 5)")
     p.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
     p.add_argument("--scheduler", default=None, help="Dask scheduler address, e.g. tcp://10.0.0.5:8786")
+    p.add_argument("--scheduler-timeout", type=_positive, default=10.0,
+                   help="seconds to wait for the Dask scheduler (default 10)")
     p.add_argument("--out", type=Path, required=True, help="output folder")
     p.set_defaults(func=scale_command)
 
@@ -122,7 +124,7 @@ def scale_command(args) -> int:
     design = read_design(args.design)
     rows = run_study(design, factors, materials, friction=args.friction, points=args.points,
                      workers=args.workers, scheduler=args.scheduler, progress=stderr_progress(),
-                     max_iter=args.max_iter)
+                     max_iter=args.max_iter, connect_timeout=args.scheduler_timeout)
     summary = summarise(rows, compare_at=args.compare_at)
     pics = scaling_pictures(rows, summary, args.out)
     buf = io.StringIO()

@@ -85,7 +85,8 @@ def cases(materials, factors, gravity_modes=(False, True)):
 
 def run_study(design: dict, factors, materials, gravity_modes=(False, True), friction="paper",
               points: int = 50, workers: int | None = None, scheduler: str | None = None,
-              client=None, progress=None, max_iter: int = 300) -> list[dict]:
+              client=None, progress=None, max_iter: int = 300,
+              connect_timeout: float = 10.0) -> list[dict]:
     """Run every case; returns the rows in case order.
 
     ``scheduler``: address of a Dask scheduler (``tcp://host:8786``); ``client``: an existing
@@ -107,7 +108,7 @@ def run_study(design: dict, factors, materials, gravity_modes=(False, True), fri
             except ImportError:
                 raise EggValueError("--scheduler needs dask's distributed package; pip install distributed") from None
             try:
-                client = Client(scheduler, timeout="10s")
+                client = Client(scheduler, timeout=f"{connect_timeout}s")
             except OSError as exc:
                 raise EggValueError(f"cannot reach the Dask scheduler at {scheduler} ({exc}); check the address") from None
         try:
