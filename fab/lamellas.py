@@ -102,7 +102,8 @@ def split_positions(total_lo: float, total_hi: float, blocked, max_len: float, p
                     min_piece: float) -> tuple[list[float], float]:
     """Joint positions u (mm) so that no piece exceeds ``max_len`` and no plate meets ``blocked``.
 
-    Returns (joints, plate length used). The joints aim at equal pieces (n = ceil(L / max_len)).
+    Returns (joints, plate length used). Greedy: each piece as long as the panel allows (so the
+    short remainders fill the strips' leftovers in the cutting-stock step).
     """
     total = total_hi - total_lo
     if total <= max_len:
@@ -111,13 +112,12 @@ def split_positions(total_lo: float, total_hi: float, blocked, max_len: float, p
         for n in range(math.ceil(total / max_len), math.ceil(total / max_len) + 4):
             joints, start, ok = [], total_lo, True
             for k in range(1, n):
-                ideal = total_lo + k * total / n
                 cands = np.arange(start + min_piece, min(start + max_len, total_hi - min_piece) + 1e-9, 1.0)
                 cands = [p for p in cands if _free(p - plate_len / 2, p + plate_len / 2, blocked)]
                 if not cands:
                     ok = False
                     break
-                p = min(cands, key=lambda q: abs(q - ideal))
+                p = max(cands)  # longest first piece: the short rest packs well with others
                 joints.append(float(p))
                 start = p
             if ok and total_hi - start <= max_len:

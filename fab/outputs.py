@@ -1,0 +1,158 @@
+"""Write a :class:`fab.pipeline.FabPlan` to a folder: DXF, SVG, PNG, STL, CSV, HTML, JSON.
+
+Layout of the folder (all paths in job.json are relative to it):
+
+    job.json  bom.csv  plan.html
+    panels/panel-00.dxf|svg|png                     whole board, segment windows in previews
+    panels/panel-00/seg-00.dxf|svg|json             one egg.vectorjob/1 per segment, bed frame
+    stickers/sheet-00.dxf|svg|png|json              PTFE foil sheets
+    supports/support-00-block.stl|-mould.stl|-anchor.stl|-formwork.dxf
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+from egg import __version__
+from egg.files import write_atomic, write_json
+from egg.progress import report
+
+from . import bom, dxf, job, plan, previews, supports, svg
+from .pipeline import FabPlan, board_layers, laser_minutes, mark_features, summary
+from .segments import to_bed
+
+
+def _r(x: float, d: int = 4) -> float:
+    return round(float(x), d)
+
+
+def _placement_record(pl, part) -> dict:
+    t = pl.transform
+    rec = {"part": pl.key, "kind": pl.kind, "member": pl.member, "panel": pl.board, "strip": pl.strip,
+           "origin_mm": [_r(t.tx), _r(t.ty)], "rotation_deg": _r(math.degrees(t.theta), 6),
+           "u_range_mm": [_r(pl.u0), _r(pl.u1)], "width_mm": _r(pl.width), "length_mm": _r(pl.u1 - pl.u0),
+           "bbox_mm": [_r(v) for v in pl.bbox()]}
+    for key in ("piece", "pieces", "notch", "connection", "joint_u_mm", "between"):
+        if key in part.info:
+            rec[key] = part.info[key]
+    holes, slots = [], []
+    for f in part.features:
+        if f.layer != "HOLES":
+            continue
+        if f.meta.get("kind") == "hole":
+            (x, y), = t.apply([[f.shape.cx, f.shape.cy]])
+            holes.append({"connection": f.meta["connection"], "u_mm": _r(f.meta["u_mm"]), "xy_mm": [_r(x), _r(y)],
+                          "diameter_mm": _r(2 * f.shape.r)})
+        else:
+            a, b = t.apply([[f.shape.x0, f.shape.y0], [f.shape.x1, f.shape.y1]])
+            slots.append({"notch": f.meta.get("notch"), "connection": f.meta.get("connection"),
+                          "from_mm": _r(f.shape.x0), "to_mm": _r(f.shape.x1),
+                          "xy_from_mm": [_r(a[0]), _r(a[1])], "xy_to_mm": [_r(b[0]), _r(b[1])], "width_mm": _r(2 * f.shape.r)})
+    rec["holes"], rec["slots"] = holes, slots
+    return rec
+
+
+def _write_board(bp, folder: Path, root: Path, stem: str, title: str, bed, process: str, panel) -> dict:
+    b = bp.board
+    layers = board_layers(bp)
+    windows = [("WINDOWS", *s.window[:2], min(s.window[2], b.width + 2), s.window[3], True) for s in bp.segments]
+    feats = bp.features + mark_features(bp)
+    dxf_path = dxf.write_features(folder / f"{stem}.dxf", feats)
+    svg.write(folder / f"{stem}.svg", layers, (b.width, b.length),
+              rects=windows, labels=[(4, s.feed_offset + 14, f"seg {s.index}") for s in bp.segments])
+    previews.write_png(folder / f"{stem}.png", layers, (b.width, b.length), rects=windows, title=title)
+    seg_dir = folder / stem
+    segs = []
+    for s in bp.segments:
+        name = f"{stem}-seg-{s.index:02d}"
+        bed_layers = to_bed(s)
+        vj = job.vector_job(name, s, bed, process)
+        write_json(seg_dir / f"seg-{s.index:02d}.json", vj)
+        dxf.write_paths(seg_dir / f"seg-{s.index:02d}.dxf", bed_layers, frame=(0, 0, bed[0], bed[1]))
+        svg.write(seg_dir / f"seg-{s.index:02d}.svg", bed_layers, (bed[0], bed[1]))
+        prev = bp.segments[s.index - 1].feed_offset if s.index else 0.0
+        segs.append({
+            "index": s.index, "feed_offset_mm": _r(s.feed_offset), "push_mm": _r(s.feed_offset - prev),
+            "window_mm": [_r(v) for v in s.window],
+            "zone_mm": [[_r(x), _r(y)] for x, y in np.asarray(s.zone.exterior.coords)] if s.zone.geom_type == "Polygon" else None,
+            "vector": str((seg_dir / f"seg-{s.index:02d}.json").relative_to(root)),
+            "dxf": str((seg_dir / f"seg-{s.index:02d}.dxf").relative_to(root)),
+            "svg": str((seg_dir / f"seg-{s.index:02d}.svg").relative_to(root)),
+            "align_marks_mm": [[_r(x), _r(y)] for x, y in s.align_marks],
+            "engrave_marks_mm": [[_r(x), _r(y)] for x, y in s.engrave_marks],
+            "align_marks_bed_mm": vj["registration"]["align_marks_bed_mm"],
+            "path_length_mm": job.layer_lengths(s),
+            "paths": {layer: len(p) for layer, p in s.paths.items()},
+            "laser_time_min": _r(laser_minutes(s, panel), 2) if panel else None,
+        })
+    return {"dxf": str(dxf_path.relative_to(root)), "svg": str((folder / f"{stem}.svg").relative_to(root)),
+            "png": str((folder / f"{stem}.png").relative_to(root)), "segments": segs}
+
+
+def write(fp: FabPlan, out: Path, progress=None) -> dict:
+    """Write every file of the plan into ``out`` and return the egg.fab/1 document."""
+    out = Path(out)
+    o = fp.options
+    parts = {p.key: p for p in fp.pieces + fp.plates + fp.stickers}
+    doc = {"schema": job.FAB_SCHEMA, "version": __version__, "units": "mm",
+           "design": {"path": fp.design.path, "sha256": fp.design.sha256},
+           "settings": {"material": fp.panel.id, "process": fp.panel.process, "panel_mm": [fp.panel.length_mm, fp.panel.width_mm],
+                        "bed_mm": list(o.bed), "kerf_mm": o.kerf, "spacing_mm": o.spacing, "overlap_mm": o.overlap,
+                        "end_allowance_mm": o.end_allowance, "tab_mm": o.tab, "tab_pitch_mm": o.tab_pitch,
+                        "common_line": o.common_line, "cross_grain": o.cross_grain, "allow_cross_grain": o.allow_cross_grain,
+                        "hole_mm": fp.hardware.hole_mm, "hardware": fp.hardware.id},
+           "frames": {"panel": "x across the face grain, y along the grain = feed direction, origin at the board's front-left corner (mm)",
+                      "part": "u = arc length from the member's start (mm), v across; panel xy = R(rotation) (u, v) + origin",
+                      "bed": "origin front-left of the bed, x along the width, y along the depth = feed; bed = panel - (0, feed_offset)"},
+           "notes": list(fp.notes), "nesting": fp.nest_stats, "lamellas": fp.lamella_stats,
+           "panels": [], "placements": [], "sticker_sheets": [], "supports": []}
+    for k, bp in enumerate(fp.boards):
+        report(progress, "fab: writing panels", k, len(fp.boards))
+        rec = _write_board(bp, out / "panels", out, f"panel-{k:02d}", f"panel {k} ({bp.board.width:.0f} x {bp.board.length:.0f} mm)",
+                           o.bed, fp.panel.process, fp.panel)
+        rec.update({"index": k, "stock_panel": bp.board.stock, "stock_offset_x_mm": _r(bp.board.stock_offset_x),
+                    "size_mm": [_r(bp.board.width), _r(bp.board.length)], "grain": "y", "grain_vector": [0.0, 1.0],
+                    "thickness_mm": fp.panel.thickness_mm, "material": fp.panel.material,
+                    "strips": bp.board.strips, "parts": [p.key for p in bp.placements]})
+        doc["panels"].append(rec)
+        doc["placements"] += [_placement_record(pl, parts[pl.key]) for pl in bp.placements]
+    report(progress, "fab: writing panels", len(fp.boards), len(fp.boards))
+    for k, sp in enumerate(fp.sheets):
+        rec = _write_board(sp, out / "stickers", out, f"sheet-{k:02d}", f"PTFE sheet {k}", (max(o.bed[0], sp.board.width), max(o.bed[1], sp.board.length)), fp.foil.process, None)
+        rec.update({"index": k, "size_mm": [_r(sp.board.width), _r(sp.board.length)], "foil": fp.foil.id,
+                    "stickers": [{**_placement_record(pl, parts[pl.key]), "notch": parts[pl.key].info["notch"],
+                                  "connection": parts[pl.key].info["connection"], "member": parts[pl.key].info["member"]}
+                                 for pl in sp.placements]})
+        doc["sticker_sheets"].append(rec)
+    doc["stickers"] = sum(len(s["stickers"]) for s in doc["sticker_sheets"])
+    doc["notches"] = len(fp.design.notches)
+    for b in fp.blocks:
+        stem = out / "supports" / f"support-{b.index:02d}"
+        files = {}
+        for name, mesh in (("block", supports.block_mesh(b)), ("mould", supports.mould_mesh(b, fp.concrete)),
+                           ("anchor", supports.anchor_mesh(b, fp.concrete))):
+            write_atomic(f"{stem}-{name}.stl", mesh.export(file_type="stl"))
+            files[f"{name}_stl"] = f"supports/support-{b.index:02d}-{name}.stl"
+        dxf.write_features(f"{stem}-formwork.dxf", supports.formwork_features(b, fp.concrete))
+        files["formwork_dxf"] = f"supports/support-{b.index:02d}-formwork.dxf"
+        vol = b.volume_mm3()
+        doc["supports"].append({
+            "index": b.index, "connection": b.connection, "point_mm": [_r(v) for v in b.point],
+            "normal": [_r(v, 8) for v in b.normal], "tilt_deg": _r(b.tilt_deg, 4),
+            "wedge_angles_deg": {"slope_x": _r(b.slope_x_deg, 4), "slope_y": _r(b.slope_y_deg, 4), "tilt": _r(b.tilt_deg, 4),
+                                 "azimuth": _r(math.degrees(math.atan2(-b.normal[1], -b.normal[0])), 4)},
+            "footprint_mm": [_r(b.side), _r(b.side)], "corners_xy_mm": np.round(b.corners_xy, 3).tolist(),
+            "corner_heights_mm": np.round(b.heights, 3).tolist(), "ground_z_mm": _r(b.ground_z),
+            "volume_l": _r(vol * 1e-6, 4), "mass_kg": _r(vol * 1e-9 * fp.concrete.density_kg_m3, 3), **files})
+    s = summary(fp)
+    table = bom.rows(s)
+    write_atomic(out / "bom.csv", bom.to_csv(table))
+    doc["bom"] = "bom.csv"
+    doc["summary"] = {k: (v if not hasattr(v, "id") else v.id) for k, v in s.items()}
+    doc["plan"] = "plan.html"
+    write_atomic(out / "plan.html", plan.render(fp, doc, table))
+    write_json(out / "job.json", doc)
+    return doc
