@@ -100,7 +100,8 @@ def validate(design: FabDesign, opts: FabOptions) -> presets.PanelPreset:
     panel = choose_panel(design, opts)
     if panel.length_mm <= 0 or panel.width_mm <= 0:
         raise EggValueError("panel size must be positive; e.g. --panel 2500x1250mm")
-    if bw > panel.width_mm and bd > panel.length_mm:
+    pl, pw = panel.length_mm, panel.width_mm
+    if (bw > pw and bd > pl) or (bw > pl and bd > pw):
         raise EggValueError(
             f"the bed ({bw:g} x {bd:g} mm) is larger than the panel ({panel.length_mm:g} x {panel.width_mm:g} mm); "
             "check --bed WIDTHxDEPTH and --panel LENGTHxWIDTH (the panel needs no pass-through on that bed)")
