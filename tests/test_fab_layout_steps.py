@@ -1,0 +1,93 @@
+"""Nesting and pass-through segments against invariants and closed forms."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from shapely.geometry import LineString, Point, box
+from shapely.ops import unary_union
+
+from fab import nesting, segments
+from fab.geometry import Circle, Feature, Poly, path_length
+
+
+def test_fab_bfd_closed_form_and_capacity():
+    assert len(nesting.best_fit_decreasing([50.0] * 10, 100.0)) == 5
+    rng = np.random.default_rng(1)
+    sizes = list(rng.uniform(50, 900, 60))
+    bins = nesting.best_fit_decreasing(sizes, 1000.0)
+    assert sorted(i for b in bins for i in b) == list(range(60))  # every item exactly once
+    assert all(sum(sizes[i] for i in b) <= 1000.0 + 1e-9 for b in bins)
+    assert len(bins) >= math.ceil(sum(sizes) / 1000.0)
+    # best fit never leaves two bins that could be merged
+    loads = sorted(sum(sizes[i] for i in b) for b in bins)
+    assert loads[0] + loads[1] > 1000.0
+
+
+def test_fab_rip_boards_fit_the_bed():
+    rips = nesting.rip_boards(1250.0, 1000.0, 3.0)
+    assert len(rips) == 2 and all(w <= 1000.0 for _, w in rips)
+    assert rips[-1][0] + rips[-1][1] == pytest.approx(1250.0)
+    assert nesting.rip_boards(600.0, 1000.0, 3.0) == [(0.0, 600.0)]
+
+
+def test_fab_cross_grain_needs_permission():
+    with pytest.raises(ValueError, match="1/5"):
+        nesting.check_grain("along", nesting.NestOptions(cross_grain=True))
+    assert "1/5" in nesting.check_grain("across", nesting.NestOptions(allow_cross_grain=True))
+    assert nesting.check_grain("along", nesting.NestOptions()) is None
+
+
+def test_fab_tabs_remove_exactly_the_bridges():
+    rect = np.array([[0, 0], [20, 0], [20, 900], [0, 900], [0, 0]], float)
+    pieces = segments.add_tabs(rect, 1.0, 300.0)
+    assert sum(path_length(p) for p in pieces) == pytest.approx(2 * 920 - 6 * 1.0)
+    assert len(pieces) == 6
+
+
+def _random_board(seed, n_strips=8, length=1800.0, w=30.0, gap=2.2):
+    rng = np.random.default_rng(seed)
+    feats, strips = [], []
+    for j in range(n_strips):
+        x0 = 15 + j * (w + gap)
+        strips.append((x0, x0 + w))
+        feats.append(Feature("CUT", Poly.of([[x0, 6], [x0 + w, 6], [x0 + w, length - 6], [x0, length - 6]]), {}))
+        for y in np.sort(rng.uniform(30, length - 30, 12)):
+            feats.append(Feature("HOLES", Circle(x0 + w / 2, float(y), 2.6), {}))
+    return feats, strips, length, 15 * 2 + n_strips * (w + gap)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_fab_segments_partition_the_paths_and_fit_the_bed(seed):
+    feats, strips, L, W = _random_board(seed)
+    opts = segments.SegmentOptions(bed_width=1000.0, bed_depth=500.0, overlap=20.0)
+    segs = segments.plan_segments(W, L, feats, strips, opts, tab=0.0)
+    assert len(segs) >= math.ceil((L - 500) / 480) + 1
+    holes = [Point(f.shape.cx, f.shape.cy).buffer(f.shape.r) for f in feats if f.layer == "HOLES"]
+    for s in segs:
+        # no zone boundary runs through a hole
+        edge = s.zone.boundary
+        assert all(not edge.intersects(h) for h in holes)
+        for paths in s.paths.values():
+            for p in paths:
+                assert p[:, 1].min() >= s.feed_offset - 1e-9 and p[:, 1].max() <= s.feed_offset + 500 + 1e-9
+    # each hole in exactly one segment, outlines cut once with no gap
+    assert sum(len(s.paths.get("HOLES", [])) for s in segs) == len(holes)
+    outline = sum(LineString(f.shape.polyline()).length for f in feats if f.layer == "CUT")
+    pieces = [LineString(p) for s in segs for p in s.paths.get("CUT", [])]
+    assert sum(p.length for p in pieces) == pytest.approx(outline, rel=1e-9)
+    assert unary_union(pieces).length == pytest.approx(outline, rel=1e-9)  # no double cut
+    # registration marks of segment k lie in the overlap seen by both windows k and k+1
+    for a, b in zip(segs, segs[1:]):
+        assert b.feed_offset > a.feed_offset
+        for x, y in a.engrave_marks:
+            assert a.window[1] <= y <= a.window[3] and b.window[1] <= y <= b.window[3]
+        assert a.engrave_marks == b.align_marks
+
+
+def test_fab_segments_refuse_a_board_wider_than_the_bed():
+    feats, strips, L, W = _random_board(0)
+    with pytest.raises(ValueError, match="wide"):
+        segments.plan_segments(W, L, feats, strips, segments.SegmentOptions(bed_width=100.0))
