@@ -175,7 +175,8 @@ def add_labels(part: Part, conn_labels: bool = True, label_height: float | None 
                 omitted += 1
     name = part.info.get("label", part.key)
     text = f"{name} UP"
-    spot = _place_text(text, part.u0 + 3.0, h, part, blocked, 1, max_shift=max(part.length - 10, 1))
+    roomy = [b.buffer(0.6 * h) for b in blocked]  # keep the member label apart from connection ids
+    spot = _place_text(text, part.u0 + 3.0, h, part, roomy, 1, max_shift=max(part.length - 10, 1))
     if spot:
         u, tw = spot
         part.features += [Feature("ENGRAVE", p, {"kind": "label", "text": text}) for p in text_outlines(text, u, 0.0, h, anchor="left")]

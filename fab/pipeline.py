@@ -69,21 +69,32 @@ class FabPlan:
     lamella_stats: dict = field(default_factory=dict)
 
 
-def choose_panel(design: FabDesign, opts: FabOptions) -> presets.PanelPreset:
+def choose_panel(design: FabDesign, opts: FabOptions) -> tuple[presets.PanelPreset, str | None]:
+    """The panel preset and, if its thickness had to follow the design, a note saying so.
+
+    An explicit ``--material`` must match the design's lamella thickness. Without it the preset of
+    the design's material is used (poplar-plywood-3mm if there is none), at the design's thickness.
+    """
+    from dataclasses import replace
+
+    note = None
     if opts.material:
         p = presets.panel(opts.material)
+        if abs(p.thickness_mm - design.thickness_mm) > 0.05:
+            raise EggValueError(
+                f"panel {p.id} is {p.thickness_mm:.1f} mm thick but the design's lamellas are {design.thickness_mm:.2f} mm; "
+                f"pick a matching --material ({', '.join(presets.panels())}) or re-run egg layout with that thickness")
     else:
-        same = [p for p in presets.panels().values()
-                if p.material == design.material and abs(p.thickness_mm - design.thickness_mm) < 0.05]
-        p = same[0] if same else presets.panel("poplar-plywood-3mm")
-    if abs(p.thickness_mm - design.thickness_mm) > 0.05:
-        raise EggValueError(
-            f"panel {p.id} is {p.thickness_mm:.1f} mm thick but the design's lamellas are {design.thickness_mm:.2f} mm; "
-            f"pick a matching --material ({', '.join(presets.panels())}) or re-run egg layout with that thickness")
+        same = [p for p in presets.panels().values() if p.material == design.material]
+        exact = [p for p in same if abs(p.thickness_mm - design.thickness_mm) < 0.05]
+        p = (exact or same or [presets.panel("poplar-plywood-3mm")])[0]
+        if abs(p.thickness_mm - design.thickness_mm) > 0.05:
+            note = (f"no {p.thickness_mm:g} mm stock matches the design: panels of {p.id} are planned at the design's "
+                    f"{design.thickness_mm:.2f} mm thickness; order that stock or re-run egg layout with --thickness {p.thickness_mm:g}mm")
+            p = replace(p, thickness_mm=design.thickness_mm)
     if opts.panel:
-        from dataclasses import replace
         p = replace(p, length_mm=float(opts.panel[0]), width_mm=float(opts.panel[1]))
-    return p
+    return p, note
 
 
 def validate(design: FabDesign, opts: FabOptions) -> presets.PanelPreset:
@@ -97,7 +108,7 @@ def validate(design: FabDesign, opts: FabOptions) -> presets.PanelPreset:
     bw, bd = opts.bed
     if bw <= 0 or bd <= 0:
         raise EggValueError(f"bed {bw:g} x {bd:g} mm must be positive; e.g. --bed 1000x500mm")
-    panel = choose_panel(design, opts)
+    panel, _ = choose_panel(design, opts)
     if panel.length_mm <= 0 or panel.width_mm <= 0:
         raise EggValueError("panel size must be positive; e.g. --panel 2500x1250mm")
     pl, pw = panel.length_mm, panel.width_mm
@@ -162,7 +173,7 @@ def plan(design: FabDesign, opts: FabOptions = FabOptions(), progress=None) -> F
     hw = presets.hardware_for_width(design.width_mm)
     nopts = nesting.NestOptions(kerf=opts.kerf, spacing=opts.spacing, cross_grain=opts.cross_grain,
                                 allow_cross_grain=opts.allow_cross_grain, common_line=opts.common_line)
-    notes = []
+    notes = [n for n in [choose_panel(design, opts)[1]] if n]
     mat = egg_materials.table().get(design.material)
     penalty = nesting.check_grain(mat.grain if mat else "along", nopts)
     if penalty:

@@ -103,13 +103,13 @@ def hardware(preset_id: str) -> Hardware:
 
 
 def hardware_for_width(width_mm: float) -> Hardware:
-    """The largest hardware preset whose hole is at most half the lamella width."""
+    """The largest hardware preset whose hole is at most a third of the lamella width."""
     fits = [hardware(k) for k in _load("hardware")]
-    fits = [h for h in fits if h.hole_mm <= 0.5 * width_mm]
+    fits = [h for h in fits if h.hole_mm <= width_mm / 3]
     if not fits:
         raise EggValueError(
             f"lamella width {width_mm:.1f} mm is too narrow for any screw preset (smallest hole "
-            f"{min(hardware(k).hole_mm for k in _load('hardware')):.1f} mm needs twice that); widen the lamella"
+            f"{min(hardware(k).hole_mm for k in _load('hardware')):.1f} mm needs three times that); widen the lamella"
         )
     return max(fits, key=lambda h: h.hole_mm)
 

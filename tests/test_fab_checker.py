@@ -22,15 +22,22 @@ from fab.pipeline import FabOptions
 TOL = 0.1  # mm, the issue's tolerance for hole and slot positions
 
 
-@pytest.fixture(scope="module")
-def run(tmp_path_factory):
-    tmp = tmp_path_factory.mktemp("fab")
-    design = synthetic.grid_design(n_g=4, n_h=7, spacing=0.45, width=0.03)
+@pytest.fixture(scope="module", params=["synthetic", "pavilion"])
+def run(request, tmp_path_factory):
+    """(design dict, output folder, job.json, options) for a hand-built grid and the real pavilion."""
+    tmp = tmp_path_factory.mktemp(request.param)
     dpath = tmp / "design.json"
-    dpath.write_text(json.dumps(design))
-    opts = FabOptions(panel=(2500.0, 700.0), bed=(1000.0, 500.0), kerf=0.2, overlap=20.0)
+    if request.param == "synthetic":
+        dpath.write_text(json.dumps(synthetic.grid_design(n_g=4, n_h=7, spacing=0.45, width=0.03)))
+        opts = FabOptions(panel=(2500.0, 700.0), bed=(1000.0, 500.0), kerf=0.2, overlap=20.0)
+    else:
+        pytest.importorskip("egg.layout_cli")
+        from egg.cli import main
+
+        assert main(["layout", "example:pavilion", "--out", str(dpath)]) == 0
+        opts = FabOptions()
     doc = cli.run(dpath, tmp / "fab", opts)
-    return design, tmp / "fab", doc, opts
+    return json.loads(dpath.read_text()), tmp / "fab", doc, opts
 
 
 def _dxf(path):
