@@ -48,6 +48,7 @@ def register(subparsers) -> None:
     p.add_argument("--spacing", default="2mm", help="extra gap between parts besides the kerf (default 2mm)")
     p.add_argument("--tab", default="1mm", help="bridge width on outlines, 0 for none (default 1mm)")
     p.add_argument("--end-allowance", default="15mm", help="extra strip length at both member ends (default 15mm)")
+    p.add_argument("--common-line", action="store_true", help="cut shared edges of neighbouring parts once (parts a kerf apart)")
     p.add_argument("--cross-grain", action="store_true", help="lay lamellas across the face grain (needs --allow-cross-grain)")
     p.add_argument("--allow-cross-grain", action="store_true", help="accept lamellas across the grain (about 1/5 of the stiffness)")
     p.set_defaults(func=handle)
@@ -60,6 +61,7 @@ def options_from_args(args):
         material=args.material, panel=parse_size_mm(args.panel, "--panel") if args.panel else None,
         bed=parse_size_mm(args.bed, "--bed"), kerf=_mm(args.kerf), overlap=_mm(args.overlap), spacing=_mm(args.spacing),
         tab=_mm(args.tab), end_allowance=_mm(args.end_allowance), cross_grain=args.cross_grain,
+        common_line=args.common_line,
         allow_cross_grain=args.allow_cross_grain)
 
 

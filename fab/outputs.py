@@ -34,7 +34,8 @@ def _placement_record(pl, part) -> dict:
     rec = {"part": pl.key, "kind": pl.kind, "member": pl.member, "panel": pl.board, "strip": pl.strip,
            "origin_mm": [_r(t.tx), _r(t.ty)], "rotation_deg": _r(math.degrees(t.theta), 6),
            "u_range_mm": [_r(pl.u0), _r(pl.u1)], "width_mm": _r(pl.width), "length_mm": _r(pl.u1 - pl.u0),
-           "bbox_mm": [_r(v) for v in pl.bbox()]}
+           "bbox_mm": [_r(v) for v in pl.bbox()],
+           "along_grain": abs(math.sin(t.theta)) > 0.999}
     for key in ("piece", "pieces", "notch", "connection", "joint_u_mm", "between"):
         if key in part.info:
             rec[key] = part.info[key]
@@ -71,7 +72,7 @@ def _write_board(bp, folder: Path, root: Path, stem: str, title: str, bed, proce
         bed_layers = to_bed(s)
         vj = job.vector_job(name, s, bed, process)
         write_json(seg_dir / f"seg-{s.index:02d}.json", vj)
-        dxf.write_paths(seg_dir / f"seg-{s.index:02d}.dxf", bed_layers, frame=(0, 0, bed[0], bed[1]))
+        dxf.write_paths(seg_dir / f"seg-{s.index:02d}.dxf", bed_layers)
         svg.write(seg_dir / f"seg-{s.index:02d}.svg", bed_layers, (bed[0], bed[1]))
         prev = bp.segments[s.index - 1].feed_offset if s.index else 0.0
         segs.append({

@@ -129,8 +129,31 @@ def validate(design: FabDesign, opts: FabOptions) -> presets.PanelPreset:
     return panel
 
 
-def _board_features(parts_by_key: dict[str, Part], placements: list[nesting.Placement]) -> list[Feature]:
-    feats = []
+def common_line_paths(outlines: list[Poly], kerf: float) -> list[Poly]:
+    """Tool paths that cut shared edges once (common-line cutting; outlines kerf apart).
+
+    Each outline is offset outward by kerf/2 (the beam's centre line); neighbours then touch
+    along their shared edges, and shapely's union of the rings' linework merges the coincident
+    segments into one cut.
+    """
+    import shapely
+    from shapely.geometry import LinearRing, Polygon
+    from shapely.ops import linemerge, unary_union
+
+    rings = [LinearRing(Polygon(o.points).buffer(kerf / 2, join_style="mitre").exterior.coords) for o in outlines]
+    # snap to a 1e-6 mm grid first: edges that should coincide must coincide exactly
+    merged = linemerge(unary_union(shapely.set_precision(rings, 1e-6)))
+    out = []
+    for g in getattr(merged, "geoms", [merged]):
+        pts = np.asarray(g.coords)
+        out.append(Poly.of(pts, closed=bool(np.allclose(pts[0], pts[-1]))))
+    return out
+
+
+def _board_features(parts_by_key: dict[str, Part], placements: list[nesting.Placement],
+                    common_line: float | None = None) -> list[Feature]:
+    """Features of a board; with ``common_line`` = kerf the outlines become shared tool paths."""
+    feats, outlines = [], []
     for pl in placements:
         part = parts_by_key[pl.key]
         t = pl.transform
@@ -138,7 +161,11 @@ def _board_features(parts_by_key: dict[str, Part], placements: list[nesting.Plac
             g = f.moved(t)
             g.meta.update(part=pl.key)
             feats.append(g)
-        feats.append(Feature("CUT", part.outline.moved(t), {"kind": "outline", "part": pl.key}))
+        outlines.append(part.outline.moved(t))
+        if common_line is None:
+            feats.append(Feature("CUT", outlines[-1], {"kind": "outline", "part": pl.key}))
+    if common_line is not None:
+        feats += [Feature("CUT", p, {"kind": "common-line"}) for p in common_line_paths(outlines, common_line)]
     order = {"ENGRAVE": 0, "MARKS": 1, "HOLES": 2, "CUT": 3}
     return sorted(feats, key=lambda f: order.get(f.layer, 9))
 
@@ -152,7 +179,7 @@ def _plan_boards(parts: list[Part], stock_len: float, stock_w: float, bed: tuple
     for k, b in enumerate(boards):
         report(progress, label, k, len(boards))
         pls = [p for p in placements if p.board == b.index]
-        feats = _board_features(by_key, pls)
+        feats = _board_features(by_key, pls, nopts.kerf if nopts.common_line else None)
         strips = []
         if not nopts.cross_grain:
             w = max(p.width for p in parts)
@@ -161,7 +188,8 @@ def _plan_boards(parts: list[Part], stock_len: float, stock_w: float, bed: tuple
             for f in feats:
                 if f.layer == "CUT":
                     f.meta["solid"] = True
-        segs = segments.plan_segments(b.width, b.length, feats, strips, sopts, tab, tab_pitch)
+        segs = segments.plan_segments(b.width, b.length, feats, strips, sopts, tab, tab_pitch,
+                                      column_split=0.25 if nopts.common_line else 0.5)
         out.append(BoardPlan(b, feats, segs, pls))
     report(progress, label, len(boards), len(boards))
     return out, stats

@@ -27,6 +27,8 @@ from .geometry import EPS_MM, Feature, Poly, path_length
 from .labels import cross_mark
 
 LAYER_ORDER = ("ENGRAVE", "MARKS", "HOLES", "CUT")
+#: distance (mm) a boundary keeps from a part lying across the feed (fits a kerf-wide gap)
+SOLID_MARGIN = 0.05
 PROCESS = {"ENGRAVE": "engrave", "MARKS": "mark", "HOLES": "cut", "CUT": "cut"}
 
 
@@ -63,11 +65,16 @@ class Segment:
 
 
 def add_tabs(outline: np.ndarray, tab: float, pitch: float) -> list[np.ndarray]:
-    """Open polylines of a closed rectangular outline with ``tab``-wide bridges on its long edges.
+    """Open polylines of a cut path with ``tab``-wide bridges on its long edges.
 
-    Each long edge gets ``max(1, round(L / pitch))`` bridges evenly spaced; ``tab <= 0`` keeps
-    the outline closed. ``outline`` is (n+1, 2) with the first point repeated.
+    Every edge at least half as long as the longest gets ``max(1, round(L / pitch))`` bridges
+    evenly spaced; ``tab <= 0`` keeps the path whole. A closed ``outline`` repeats its first point.
     """
+    outline = np.asarray(outline, float)
+    keep = np.concatenate([[True], np.hypot(*np.diff(outline, axis=0).T) > EPS_MM])
+    outline = outline[keep]  # drop repeated points (zero-length edges)
+    if len(outline) < 2:
+        return []
     if tab <= 0:
         return [outline]
     gaps = []  # (edge index, t0, t1) in edge arc length
@@ -90,18 +97,23 @@ def add_tabs(outline: np.ndarray, tab: float, pitch: float) -> list[np.ndarray]:
             current = [a + d * t1]
         current.append(b)
     pieces.append(np.array(current))
-    if len(pieces) > 1:  # the last piece continues into the first
+    closed = np.allclose(outline[0], outline[-1])
+    if closed and len(pieces) > 1:  # the last piece continues into the first
         pieces[0] = np.vstack([pieces[-1][:-1], pieces[0]])
         pieces.pop()
     return [p for p in pieces if path_length(p) > EPS_MM]
 
 
-def _columns(board_width: float, strips: list[tuple[float, float]]) -> list[tuple[float, float]]:
-    """x ranges of the strip columns, split at the middle of the gaps, covering the board."""
+def _columns(board_width: float, strips: list[tuple[float, float]], split: float = 0.5) -> list[tuple[float, float]]:
+    """x ranges of the strip columns, split at ``split`` of each gap, covering the board.
+
+    Common-line cutting runs the shared cut in the middle of the gap, so the columns are then
+    split at a quarter of the gap: a zone boundary never runs along a cut.
+    """
     strips = sorted(strips)
     if not strips:
         return [(0.0, board_width)]
-    cuts = [0.0] + [0.5 * (strips[i][1] + strips[i + 1][0]) for i in range(len(strips) - 1)] + [board_width]
+    cuts = [0.0] + [strips[i][1] + split * (strips[i + 1][0] - strips[i][1]) for i in range(len(strips) - 1)] + [board_width]
     return list(zip(cuts[:-1], cuts[1:]))
 
 
@@ -110,12 +122,16 @@ def _forbidden(features: list[Feature], columns, clearance: float) -> list[list[
     for f in features:
         x0, y0, x1, y1 = f.shape.bounds()
         if f.layer == "CUT":
-            # never run a boundary along a part's short edge: block its end lines
             for j, (c0, c1) in enumerate(columns):
                 if x1 > c0 and x0 < c1:
-                    out[j] += [(y0 - clearance, y0 + clearance), (y1 - clearance, y1 + clearance)]
-                    if f.meta.get("solid"):
-                        out[j].append((y0 - clearance, y1 + clearance))
+                    if f.meta.get("solid"):  # parts across the feed: boundaries only in the gaps
+                        out[j].append((y0 - SOLID_MARGIN, y1 + SOLID_MARGIN))
+                    else:  # never run a boundary along a cut edge across the feed: block its y
+                        pts = f.shape.polyline()
+                        for a, b in zip(pts[:-1], pts[1:]):
+                            if abs(b[1] - a[1]) < 1e-6 and max(a[0], b[0]) > c0 and min(a[0], b[0]) < c1:
+                                out[j].append((a[1] - clearance, a[1] + clearance))
+                        out[j] += [(y0 - clearance, y0 + clearance), (y1 - clearance, y1 + clearance)]
             continue
         for j, (c0, c1) in enumerate(columns):
             if x1 > c0 and x0 < c1:
@@ -136,7 +152,7 @@ def _best_boundary(lo: float, hi: float, blocked: list[tuple[float, float]]) -> 
 
 def plan_segments(board_width: float, board_length: float, features: list[Feature],
                   strips: list[tuple[float, float]], opts: SegmentOptions, tab: float = 1.0,
-                  tab_pitch: float = 300.0) -> list[Segment]:
+                  tab_pitch: float = 300.0, column_split: float = 0.5) -> list[Segment]:
     """Split a board's features into pass-through segments (see the module docstring).
 
     ``features`` are in the board frame; ``strips`` are the x ranges of the strips (columns);
@@ -146,7 +162,7 @@ def plan_segments(board_width: float, board_length: float, features: list[Featur
         raise EggValueError(f"the board is {board_width:.1f} mm wide but the bed only {opts.bed_width:.1f} mm; rip the panel narrower")
     if opts.overlap < opts.mark_size + 2 or opts.overlap >= opts.bed_depth / 2:
         raise EggValueError(f"overlap {opts.overlap:.1f} mm must be at least {opts.mark_size + 2:.1f} mm (the marks) and under half the bed depth; change --overlap")
-    columns = _columns(board_width, strips)
+    columns = _columns(board_width, strips, column_split)
     blocked = _forbidden(features, columns, opts.clearance)
     bounds = [[-10.0] * len(columns)]
     offsets = [0.0]

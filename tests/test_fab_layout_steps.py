@@ -91,3 +91,29 @@ def test_fab_segments_refuse_a_board_wider_than_the_bed():
     feats, strips, L, W = _random_board(0)
     with pytest.raises(ValueError, match="wide"):
         segments.plan_segments(W, L, feats, strips, segments.SegmentOptions(bed_width=100.0))
+
+
+def test_fab_common_line_cuts_shared_edges_once():
+    from shapely.geometry import LinearRing
+
+    from fab import design_input, pipeline, synthetic
+
+    design = design_input.from_document(synthetic.grid_design(n_g=3, n_h=5, spacing=0.3))
+    kerf, tab = 0.2, 1.0
+    fp = pipeline.plan(design, pipeline.FabOptions(common_line=True, kerf=kerf, tab=tab))
+    for bp in fp.boards:
+        rects = [box(*pl.bbox()) for pl in bp.placements]
+        for i, a in enumerate(rects):  # parts a kerf apart, never closer
+            for b in rects[i + 1:]:
+                assert a.distance(b) >= kerf - 1e-6
+        rings = [LinearRing(r.buffer(kerf / 2, join_style="mitre").exterior.coords) for r in rects]
+        import shapely
+
+        expected = unary_union(shapely.set_precision(rings, 1e-6)).length  # beam path, shared edges once
+        naive = sum(r.length for r in rings)            # what separate outlines would cut
+        pieces = [LineString(p) for s in bp.segments for p in s.paths.get("CUT", [])]
+        total = sum(p.length for p in pieces)
+        assert unary_union(pieces).length == pytest.approx(total, rel=1e-9)  # nothing cut twice
+        n_tabs = round((expected - total) / tab)
+        assert n_tabs >= 1 and expected - total == pytest.approx(n_tabs * tab, abs=1e-6)
+        assert total < naive - 0.5 * sum(r.length for r in rects) / len(rects)  # shared lines saved
