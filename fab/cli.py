@@ -108,18 +108,36 @@ def handle(args) -> int:
 
 
 def demo_step(out_dir: Path, design_path: Path, progress) -> dict:
-    """The fabrication step of ``egg demo``: writes ``out_dir`` and returns its files for the summary."""
+    """The fabrication step of ``egg demo``: writes ``out_dir/fab/`` and returns the summary entry.
+
+    ``out_dir`` is the demo's folder (it also holds design.json); the returned dict follows
+    egg.demo: ``figures`` (a table), ``pictures`` (PNG paths relative to ``out_dir``) and links.
+    """
+    import time
+
     from .pipeline import FabOptions
 
-    doc = run(Path(design_path), Path(out_dir), FabOptions(), progress)
+    start = time.perf_counter()
     out_dir = Path(out_dir)
-    files = {"job": out_dir / "job.json", "bom": out_dir / "bom.csv", "plan": out_dir / "plan.html",
-             "panel_previews": [out_dir / p["png"] for p in doc["panels"]],
-             "panel_svgs": [out_dir / p["svg"] for p in doc["panels"]],
-             "sticker_previews": [out_dir / s["png"] for s in doc["sticker_sheets"]],
-             "support_stls": [out_dir / s["block_stl"] for s in doc["supports"]]}
+    fab_dir = out_dir / "fab"
+    doc = run(Path(design_path), fab_dir, FabOptions(), progress)
     s = doc["summary"]
-    return {"files": files, "summary": {
-        "lamella pieces": s["pieces"], "stock panels": s["stock_panels"], "yield": round(s["yield"], 3),
-        "segments": s["segments"], "stickers": doc["stickers"], "supports": len(doc["supports"]),
-        "laser time (min)": round(s["laser_time_min"], 1)}}
+    rel = lambda p: str((fab_dir / p).relative_to(out_dir))  # noqa: E731
+    return {
+        "figures": {
+            "lamella pieces / splice plates": f"{s['pieces']} / {s['splice_plates']}",
+            "stock panels (area lower bound)": f"{s['stock_panels']} ({s['panels_lower_bound']})",
+            "yield": f"{100 * s['yield']:.1f}%",
+            "boards / pass-through segments": f"{s['boards']} / {s['segments']}",
+            "PTFE stickers (= notches)": f"{doc['stickers']} ({doc['notches']})",
+            "supports": len(doc["supports"]),
+            "concrete (l)": round(s["concrete_volume_l"], 2),
+            "laser time (min)": round(s["laser_time_min"], 1),
+            "fab time (s)": round(time.perf_counter() - start, 2),
+            "notes": "; ".join(doc["notes"]) or "none",
+        },
+        "pictures": [rel(p["png"]) for p in doc["panels"]] + [rel(sh["png"]) for sh in doc["sticker_sheets"][:1]],
+        "fabrication job": rel("job.json"),
+        "cutting and assembly plan": rel("plan.html"),
+        "bill of materials": rel("bom.csv"),
+    }

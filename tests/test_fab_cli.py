@@ -75,3 +75,18 @@ def test_fab_replaces_existing_output_folder_whole(tmp_path, design):
             assert (out / rel).is_file()
         for seg in panel["segments"]:
             assert (out / seg["vector"]).is_file() and (out / seg["dxf"]).is_file()
+
+
+def test_fab_demo_step_writes_beside_the_design_and_links_exist(tmp_path, design):
+    from fab.cli import demo_step
+
+    (tmp_path / "keep.txt").write_text("the demo's other files stay")
+    info = demo_step(tmp_path, design, None)
+    assert (tmp_path / "keep.txt").is_file() and design.is_file()
+    for key, value in info.items():
+        if key == "figures":
+            assert info["figures"]["PTFE stickers (= notches)"].split()[0] == str(len(json.loads(design.read_text())["notches"]))
+        elif key == "pictures":
+            assert value and all((tmp_path / p).is_file() for p in value)
+        else:
+            assert (tmp_path / value).is_file()
