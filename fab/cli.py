@@ -97,7 +97,7 @@ def handle(args) -> int:
 
     from egg.progress import stderr_progress
 
-    doc = run(args.design, args.out, options_from_args(args), stderr_progress())
+    doc = run(args.design, args.out, options_from_args(args), stderr_progress(sys.stderr))
     s = doc["summary"]
     print(f"egg fab: {s['pieces']} lamella pieces on {s['boards']} boards from {s['stock_panels']} panel(s) "
           f"(yield {100 * s['yield']:.1f}%), {s['segments']} segments, {doc['stickers']} stickers, "
