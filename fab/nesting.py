@@ -163,9 +163,11 @@ def nest(parts, stock_length: float, stock_width: float, bed_width: float, saw_k
     area = stock_length * stock_width
     lb_area = math.ceil(part_area / area - 1e-9)
     lb_strips = math.ceil(sum(sizes) / (strip_len + gap) - 1e-9)
+    lb_panels_strips = math.ceil(lb_strips / (per_board * len(rips)) - 1e-9)
     return boards, placements, {
         "stock_panels": n_stock, "boards": len(boards), "strips": len(bins), "strips_lower_bound": lb_strips,
         "strips_per_board": per_board, "part_area_mm2": part_area, "panel_area_mm2": area,
         "yield": part_area / (n_stock * area), "stock_panels_area_lower_bound": lb_area,
         "yield_upper_bound": part_area / (lb_area * area) if lb_area else 0.0, "gap_mm": gap,
+        "stock_panels_strip_lower_bound": lb_panels_strips,
     }
