@@ -102,15 +102,14 @@ def max_piece_length(stock_length: float, board_width: float, opts: NestOptions)
     return (board_width - 2 * opts.margin_x) if opts.cross_grain else (stock_length - 2 * opts.margin_y)
 
 
-def check_grain(design_material_grain: str, opts: NestOptions) -> str | None:
+def check_grain(opts: NestOptions) -> str | None:
     """Refuse cross-grain lamellas unless allowed; returns the stiffness penalty note if allowed."""
-    across = opts.cross_grain or design_material_grain == "across"
-    if across and not opts.allow_cross_grain:
+    if opts.cross_grain and not opts.allow_cross_grain:
         raise EggValueError(
             "lamellas across the face grain have about 1/5 of the bending stiffness (E_perp ~ E_par / 5, SCF 2020 "
             "Sec. 6: the first medium-scale model failed this way); cut along the grain, or pass --allow-cross-grain "
             "to accept the penalty")
-    if across:
+    if opts.cross_grain:
         return ("cross-grain lamellas: E across the face grain is about 1/5 of E along it, so each lamella is about "
                 "5x less stiff in bending (SCF 2020, Sec. 6)")
     return None

@@ -123,9 +123,7 @@ def validate(design: FabDesign, opts: FabOptions) -> presets.PanelPreset:
             "use a wider --panel/--bed or a narrower lamella")
     if design.width_mm > panel.length_mm:
         raise EggValueError(f"the lamella ({design.width_mm:.1f} mm) is wider than the panel; use a larger --panel")
-    mat = egg_materials.table().get(design.material)
-    nesting.check_grain(mat.grain if mat else "along", nesting.NestOptions(
-        cross_grain=opts.cross_grain, allow_cross_grain=opts.allow_cross_grain))
+    nesting.check_grain(nesting.NestOptions(cross_grain=opts.cross_grain, allow_cross_grain=opts.allow_cross_grain))
     return panel
 
 
@@ -203,9 +201,13 @@ def plan(design: FabDesign, opts: FabOptions = FabOptions(), progress=None) -> F
                                 allow_cross_grain=opts.allow_cross_grain, common_line=opts.common_line)
     notes = [n for n in [choose_panel(design, opts)[1]] if n]
     mat = egg_materials.table().get(design.material)
-    penalty = nesting.check_grain(mat.grain if mat else "along", nopts)
+    penalty = nesting.check_grain(nopts)
     if penalty:
         notes.append(penalty)
+    if mat and mat.grain == "across" and not opts.cross_grain:
+        notes.append(f"the design was simulated with {mat.id} across the grain (E = {mat.E / 1e9:.1f} GPa); these lamellas "
+                     "are cut along the grain and will be about 5x stiffer than simulated; re-run egg simulate with the "
+                     "along-grain material")
     if mat and mat.id != panel.material:
         notes.append(f"the design was sized for {mat.id} but the panel is {panel.material}; re-run egg simulate with that material")
     board_w = nesting.rip_boards(panel.width_mm, opts.bed[0], panel.saw_kerf_mm)[0][1]

@@ -75,6 +75,7 @@ def render(fp, doc: dict, bom_rows) -> str:
           f"{s['mass_kg']:.1f}"] for s in doc["supports"]],
         ["block", "connection", "tilt (deg)", "slope x (deg)", "slope y (deg)", "corner heights (mm)", "volume (l)", "mass (kg)"]) +
         "<p>Cast each block upside down in its mould (printed STL or plywood formwork DXF) with the anchor rod along the "
-        "normal; place blocks at the support points, fix the grid to two supports, then deploy.</p>")
+        "normal (the anchor STL shows its position: drill the printed mould's floor there; the formwork floor board has "
+        "the hole). Place the blocks at the support points, fix the grid to two supports, then deploy.</p>")
     out.append("</body></html>")
     return "\n".join(out)

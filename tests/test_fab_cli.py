@@ -48,16 +48,30 @@ def test_fab_lamella_wider_than_panel(tmp_path, capsys):
     assert not (tmp_path / "out").exists()
 
 
-def test_fab_cross_grain_refused_unless_allowed(tmp_path, capsys):
+def test_fab_cross_grain_refused_unless_allowed(tmp_path, design, capsys):
+    out = tmp_path / "out"
+    rc = main(["fab", str(design), "--out", str(out), "--cross-grain"])
+    err = capsys.readouterr().err
+    assert rc == 2 and "1/5" in err and "--allow-cross-grain" in err and not out.exists()
+    rc = main(["fab", str(design), "--out", str(out), "--cross-grain", "--allow-cross-grain"])
+    assert rc == 0
+    doc = json.loads((out / "job.json").read_text())
+    assert any("1/5" in n for n in doc["notes"])  # the stiffness penalty is stated
+    lam = [p for p in doc["placements"] if p["kind"] == "lamella"]
+    assert lam and not any(p["along_grain"] for p in lam)
+    for p in lam:  # long axis across the grain (panel x), still inside the board
+        x0, y0, x1, y1 = p["bbox_mm"]
+        board = doc["panels"][p["panel"]]["size_mm"]
+        assert x1 - x0 > y1 - y0 and 0 <= x0 and x1 <= board[0] and 0 <= y0 and y1 <= board[1]
+
+
+def test_fab_across_grain_material_is_cut_along_the_grain_with_a_note(tmp_path, capsys):
     path = tmp_path / "birch.json"
     path.write_text(json.dumps(synthetic.grid_design(n_g=3, n_h=3, spacing=0.2, material="birch-plywood")))
-    rc = main(["fab", str(path), "--out", str(tmp_path / "out"), "--material", "birch-plywood-3mm"])
-    err = capsys.readouterr().err
-    assert rc == 2 and "1/5" in err and "--allow-cross-grain" in err
-    rc = main(["fab", str(path), "--out", str(tmp_path / "out"), "--material", "birch-plywood-3mm", "--allow-cross-grain"])
-    assert rc == 0
+    assert main(["fab", str(path), "--out", str(tmp_path / "out"), "--material", "birch-plywood-3mm"]) == 0
     doc = json.loads((tmp_path / "out" / "job.json").read_text())
-    assert any("1/5" in n for n in doc["notes"])  # the stiffness penalty is stated
+    assert all(p["along_grain"] for p in doc["placements"] if p["kind"] == "lamella")
+    assert any("simulated" in n for n in doc["notes"])
 
 
 def test_fab_replaces_existing_output_folder_whole(tmp_path, design):

@@ -35,9 +35,9 @@ def test_fab_rip_boards_fit_the_bed():
 
 def test_fab_cross_grain_needs_permission():
     with pytest.raises(ValueError, match="1/5"):
-        nesting.check_grain("along", nesting.NestOptions(cross_grain=True))
-    assert "1/5" in nesting.check_grain("across", nesting.NestOptions(allow_cross_grain=True))
-    assert nesting.check_grain("along", nesting.NestOptions()) is None
+        nesting.check_grain(nesting.NestOptions(cross_grain=True))
+    assert "1/5" in nesting.check_grain(nesting.NestOptions(cross_grain=True, allow_cross_grain=True))
+    assert nesting.check_grain(nesting.NestOptions()) is None
 
 
 def test_fab_tabs_remove_exactly_the_bridges():
