@@ -6,13 +6,10 @@ Lengths in mm.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 
-from egg import __version__
 from egg import materials as egg_materials
 from egg.errors import EggValueError
 from egg.progress import report
@@ -280,7 +277,3 @@ def board_layers(bp: BoardPlan) -> dict[str, list[np.ndarray]]:
 
 def mark_features(bp: BoardPlan) -> list[Feature]:
     return [Feature("MARKS", Poly.of(p, closed=False), {"kind": "registration"}) for s in bp.segments for p in s.paths.get("MARKS", [])]
-
-
-def math_ok(x: float) -> bool:
-    return math.isfinite(x)

@@ -23,7 +23,7 @@ from shapely.ops import unary_union
 
 from egg.errors import EggValueError
 
-from .geometry import EPS_MM, Feature, Poly, path_length
+from .geometry import EPS_MM, Feature, path_length
 from .labels import cross_mark
 
 LAYER_ORDER = ("ENGRAVE", "MARKS", "HOLES", "CUT")

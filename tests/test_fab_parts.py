@@ -4,12 +4,11 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
 import pytest
 from shapely.affinity import rotate, translate
 from shapely.geometry import LineString, Point, Polygon, box
 
-from fab import design_input, lamellas, stickers, synthetic
+from fab import design_input, stickers, synthetic
 from fab.geometry import Circle, Poly, Slot
 from fab.lamellas import LamellaOptions, build_lamellas
 
