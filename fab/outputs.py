@@ -125,7 +125,8 @@ def write(fp: FabPlan, out: Path, progress=None) -> dict:
         rec = _write_board(sp, out / "stickers", out, f"sheet-{k:02d}", f"PTFE sheet {k}", (max(o.bed[0], sp.board.width), max(o.bed[1], sp.board.length)), fp.foil.process, None)
         rec.update({"index": k, "size_mm": [_r(sp.board.width), _r(sp.board.length)], "foil": fp.foil.id,
                     "stickers": [{**_placement_record(pl, parts[pl.key]), "notch": parts[pl.key].info["notch"],
-                                  "connection": parts[pl.key].info["connection"], "member": parts[pl.key].info["member"]}
+                                  "connection": parts[pl.key].info["connection"], "member": parts[pl.key].info["member"],
+                                  "face": parts[pl.key].info["face"], "angle_deg": round(parts[pl.key].info["angle_deg"], 3)}
                                  for pl in sp.placements]})
         doc["sticker_sheets"].append(rec)
     doc["stickers"] = sum(len(s["stickers"]) for s in doc["sticker_sheets"])

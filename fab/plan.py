@@ -39,14 +39,18 @@ def render(fp, doc: dict, bom_rows) -> str:
     for p in doc["panels"]:
         out.append(f"<li>Board <b>{p['index']}</b>: from stock panel {p['stock_panel']}, {p['size_mm'][0]:.1f} mm wide "
                    f"starting {p['stock_offset_x_mm']:.1f} mm from its long edge, full length {p['size_mm'][1]:.0f} mm. "
-                   "Saw ALONG the face grain. Write the board number on the leading (front) edge.</li>")
+                   "Saw ALONG the face grain. Write the board number on the end that goes first (its front edge, y = 0).</li>")
     out.append("</ol>")
     for p in doc["panels"]:
         out.append(f"<h2>Step 2.{p['index']}: laser-cut board {p['index']}</h2>")
         out.append(f"<p><img src='{p['svg']}' alt='board {p['index']}'></p>")
-        out.append("<p>Face grain runs along the feed (the board's length). Put the board's front-left corner on the bed "
-                   "origin against the left fence; open the back flap. Each segment cuts engraving, then marks, then holes, "
-                   "then outlines. Do not remove parts until the last segment: bridges keep them in the board.</p>")
+        out.append("<p>Face grain runs along the feed (the board's length). Open the pass-through flaps, lay the board "
+                   "with its numbered end at the front of the bed and its front-left corner on the bed origin against the "
+                   "left fence; the rest sticks out through the back flap. Before each further segment move the board "
+                   "toward the front of the machine by the push distance (its uncut part comes in through the back flap) "
+                   "and align the two engraved crosses on the listed bed positions (laser pointer or camera). Each segment "
+                   "cuts engraving, then marks, then holes, then outlines. Do not remove parts until the last segment: "
+                   "bridges keep them in the board.</p>")
         rows = []
         for s in p["segments"]:
             marks = "; ".join(f"({x:.1f}, {y:.1f})" for x, y in s["align_marks_bed_mm"]) or "board corner on the bed origin"
@@ -56,7 +60,8 @@ def render(fp, doc: dict, bom_rows) -> str:
                                  "job file", "laser min"]))
     out.append("<h2>Step 3: PTFE stickers</h2><p>Cut each foil sheet (one job each). Caution: laser-cutting PTFE releases "
                "toxic fumes; use a knife plotter or a laser and extraction approved for PTFE. Stick sticker N<i>k</i> on the "
-               "top face of its lamella centred on the notch slot (the slot cut-outs line up).</p>")
+               "face of its lamella that touches the crossing lamella, its slot over the notch slot: the engraved (top) face "
+               "of family 0 lamellas, the plain (bottom) face of family 1 lamellas (family 1 lies on top).</p>")
     for s in doc["sticker_sheets"]:
         out.append(f"<p>Sheet {s['index']}: {len(s['stickers'])} stickers, file {s['segments'][0]['vector']}<br>"
                    f"<img src='{s['svg']}' alt='sheet {s['index']}' style='max-width:30em'></p>")

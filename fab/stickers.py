@@ -58,6 +58,7 @@ def build_stickers(design: FabDesign, hole_d: float, inset: float = 0.5, margin:
         key = f"N{n.index}"
         part = Part(key=key, kind="sticker", member=n.member, u0=u0, u1=u1, width=width,
                     info={"notch": n.index, "connection": n.connection, "member": n.member,
+                          "face": "top" if design.members[n.member].family == 0 else "bottom",
                           "from_mm": n.from_mm, "to_mm": n.to_mm, "angle_deg": math.degrees(theta)})
         part.features.append(Feature("HOLES", Slot(n.from_mm, 0.0, n.to_mm, 0.0, hole_d / 2 + slot_clearance),
                                      {"kind": "sticker_slot", "notch": n.index, "connection": n.connection}))
