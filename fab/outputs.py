@@ -29,6 +29,21 @@ def _r(x: float, d: int = 4) -> float:
     return round(float(x), d)
 
 
+def _count_tabs(bp, tab: float, pitch: float) -> int:
+    """Number of bridges left in the board's CUT paths (see fab.segments.add_tabs)."""
+    from .segments import add_tabs
+
+    if tab <= 0:
+        return 0
+    n = 0
+    for f in bp.features:
+        if f.layer == "CUT":
+            pts = f.shape.polyline()
+            pieces = add_tabs(pts, tab, pitch)
+            n += len(pieces) if np.allclose(pts[0], pts[-1]) else len(pieces) - 1
+    return n
+
+
 def _placement_record(pl, part) -> dict:
     t = pl.transform
     rec = {"part": pl.key, "kind": pl.kind, "member": pl.member, "panel": pl.board, "strip": pl.strip,
@@ -117,7 +132,9 @@ def write(fp: FabPlan, out: Path, progress=None) -> dict:
         rec.update({"index": k, "stock_panel": bp.board.stock, "stock_offset_x_mm": _r(bp.board.stock_offset_x),
                     "size_mm": [_r(bp.board.width), _r(bp.board.length)], "grain": "y", "grain_vector": [0.0, 1.0],
                     "thickness_mm": fp.panel.thickness_mm, "material": fp.panel.material,
-                    "strips": bp.board.strips, "parts": [p.key for p in bp.placements]})
+                    "strips": bp.board.strips, "parts": [p.key for p in bp.placements],
+                    "tabs": {"count": _count_tabs(bp, o.tab, o.tab_pitch), "width_mm": o.tab,
+                             "note": "bridges are gaps in the CUT paths: cut length = outline length - count x width"}})
         doc["panels"].append(rec)
         doc["placements"] += [_placement_record(pl, parts[pl.key]) for pl in bp.placements]
     report(progress, "fab: writing panels", len(fp.boards), len(fp.boards))

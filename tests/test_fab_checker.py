@@ -172,10 +172,9 @@ def test_fab_every_path_in_exactly_one_segment_and_inside_the_bed(run):
                         found_holes.append(panel_pts[:-1].mean(0))
         # no double cut: the pieces overlap nowhere; no gap: their length is the outline minus bridges
         total = sum(g.length for g in cut_pieces)
-        tabs = doc["settings"]["tab_mm"]
-        n_tabs_min = 2 * n_parts
-        assert total <= outline_len - n_tabs_min * tabs + 1e-3
-        assert total >= outline_len - n_tabs_min * tabs * 20
+        tabs = panel["tabs"]
+        assert tabs["count"] >= 2 * n_parts  # at least one bridge on each long edge of every part
+        assert total == pytest.approx(outline_len - tabs["count"] * tabs["width_mm"], abs=1e-3)
         for i, a in enumerate(cut_pieces):
             for b in cut_pieces[i + 1:]:
                 if a.distance(b) < 1e-9:
