@@ -49,6 +49,8 @@ def rows(summary: dict) -> list[list]:
         ["grid mass", round(lam_mass + hw_mass, 3), "kg", f"lamellas {lam_mass:.3f} kg + hardware {hw_mass:.3f} kg"],
         ["laser time", round(s["laser_time_min"], 1), "min", f"estimated over {s['segments']} segments from path lengths and speeds"],
     ]
+    for name, minutes, cut_mm, engrave_mm in s.get("segment_times", []):
+        out.append([f"laser segment {name}", round(minutes, 2), "min", f"cut {cut_mm / 1000:.2f} m, engrave/mark {engrave_mm / 1000:.2f} m"])
     return out
 
 

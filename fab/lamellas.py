@@ -163,29 +163,37 @@ def add_labels(part: Part, conn_labels: bool = True, label_height: float | None 
         for f in [f for f in part.features if f.layer == "HOLES"]:
             text = f"C{f.meta['connection']}"
             b = f.shape.bounds()
-            for u_pref, d in ((b[2] + gap, 1), (b[0] - gap, -1)):
-                spot = _place_text(text, u_pref, h, part, blocked, d, max_shift=3 * h)
-                if spot:
-                    u, tw = spot
-                    polys = text_outlines(text, u, 0.0, h, anchor="left")
-                    part.features += [Feature("ENGRAVE", p, {"kind": "label", "text": text}) for p in polys]
-                    blocked.append(sbox(u, -h / 2, u + tw, h / 2).buffer(gap))
+            placed = False
+            for hh in (h, 0.7 * h, 0.5 * h):  # smaller text where connections crowd
+                for u_pref, d in ((b[2] + gap, 1), (b[0] - gap, -1)):
+                    spot = _place_text(text, u_pref, hh, part, blocked, d, max_shift=3 * hh)
+                    if spot:
+                        u, tw = spot
+                        polys = text_outlines(text, u, 0.0, hh, anchor="left")
+                        part.features += [Feature("ENGRAVE", p, {"kind": "label", "text": text}) for p in polys]
+                        blocked.append(sbox(u, -hh / 2, u + tw, hh / 2).buffer(gap))
+                        placed = True
+                        break
+                if placed:
                     break
-            else:
-                omitted += 1
+            omitted += not placed
     name = part.info.get("label", part.key)
     text = f"{name} UP"
-    roomy = [b.buffer(0.6 * h) for b in blocked]  # keep the member label apart from connection ids
-    spot = _place_text(text, part.u0 + 3.0, h, part, roomy, 1, max_shift=max(part.length - 10, 1))
+    for hh in (h, 0.7 * h, 0.5 * h):
+        roomy = [b.buffer(0.4 * hh) for b in blocked]  # keep the member label apart from connection ids
+        spot = _place_text(text, part.u0 + 3.0, hh, part, roomy, 1, max_shift=max(part.length - 10, 1))
+        if spot:
+            break
     if spot:
         u, tw = spot
-        part.features += [Feature("ENGRAVE", p, {"kind": "label", "text": text}) for p in text_outlines(text, u, 0.0, h, anchor="left")]
-        blocked.append(sbox(u, -h / 2, u + tw, h / 2).buffer(gap))
-        alen = 2.5 * h
-        spot2 = _place_text("->", u + tw + 2 * gap, h, part, blocked, 1, max_shift=max(part.length - 10, 1))
+        part.features += [Feature("ENGRAVE", p, {"kind": "label", "text": text}) for p in text_outlines(text, u, 0.0, hh, anchor="left")]
+        blocked.append(sbox(u, -hh / 2, u + tw, hh / 2).buffer(gap))
+        spot2 = _place_text("-->", u + tw + 2 * gap, hh, part, blocked, 1, max_shift=max(part.length - 10, 1))
         if spot2:
-            ua, _ = spot2
-            part.features.append(Feature("ENGRAVE", arrow_outline(ua + alen / 2, 0.0, alen, 0.8 * h), {"kind": "arrow", "text": "direction"}))
+            ua, alen = spot2  # the arrow takes the free box found for a "-->" of this height
+            part.features.append(Feature("ENGRAVE", arrow_outline(ua + alen / 2, 0.0, alen, 0.8 * hh), {"kind": "arrow", "text": "direction"}))
+        else:
+            omitted += 1
     else:
         omitted += 1
     return omitted

@@ -170,7 +170,7 @@ def write(fp: FabPlan, out: Path, progress=None) -> dict:
     table = bom.rows(s)
     write_atomic(out / "bom.csv", bom.to_csv(table))
     doc["bom"] = "bom.csv"
-    doc["summary"] = {k: (v if not hasattr(v, "id") else v.id) for k, v in s.items()}
+    doc["summary"] = {k: (v if not hasattr(v, "id") else v.id) for k, v in s.items() if k != "segment_times"}
     doc["plan"] = "plan.html"
     write_atomic(out / "plan.html", plan.render(fp, doc, table))
     write_json(out / "job.json", doc)

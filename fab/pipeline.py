@@ -258,6 +258,8 @@ def summary(fp: FabPlan) -> dict:
         "foil_area_m2": len(fp.sheets) * fp.foil.sheet_length_mm * fp.foil.sheet_width_mm * 1e-6, "sticker_area_m2": area_st,
         "supports": len(fp.blocks), "concrete_volume_l": vol, "concrete_mass_kg": vol * 1e-3 * fp.concrete.density_kg_m3,
         "segments": n_segs, "laser_time_min": sum(laser_minutes(s, fp.panel) for b in fp.boards for s in b.segments),
+        "segment_times": [(f"panel-{k:02d} seg-{s.index:02d}", laser_minutes(s, fp.panel), s.length("CUT") + s.length("HOLES"),
+                           s.length("ENGRAVE") + s.length("MARKS")) for k, b in enumerate(fp.boards) for s in b.segments],
     }
 
 
