@@ -215,3 +215,17 @@ def test_fab_support_block_top_face_is_the_tangent_plane(run):
         assert np.max(up @ n) == pytest.approx(1.0, abs=1e-6)  # STL stores float32
         mould = trimesh.load(out / s["mould_stl"])
         assert mould.is_watertight and mould.volume > 0
+
+
+def test_fab_svg_previews_are_in_millimetres_and_show_every_segment_window(run):
+    import xml.etree.ElementTree as ET
+
+    _, out, doc, _ = run
+    for panel in doc["panels"]:
+        root = ET.parse(out / panel["svg"]).getroot()
+        assert root.get("width").endswith("mm") and root.get("height").endswith("mm")
+        vb = [float(v) for v in root.get("viewBox").split()]
+        assert vb[2:] == pytest.approx(panel["size_mm"], abs=1e-3)
+        rects = [r for r in root.iter("{http://www.w3.org/2000/svg}rect") if r.get("stroke-dasharray")]
+        assert len(rects) == len(panel["segments"])
+        assert (out / panel["png"]).stat().st_size > 1000
