@@ -230,6 +230,11 @@ def plan(design: FabDesign, opts: FabOptions = FabOptions(), progress=None) -> F
             notes.append(f"foil sheets ({foil.sheet_length_mm:.0f} x {foil.sheet_width_mm:.0f} mm) exceed the bed; cut them with a plotter or trim them")
     conc = presets.concrete()
     blocks = supports.plan_blocks(design, conc)
+    steep = [b for b in blocks if b.tilt_deg > conc.steep_tilt_deg]
+    if steep:
+        notes.append(f"{len(steep)} support(s) ({', '.join(f'block {b.index}: {b.tilt_deg:.0f} deg' for b in steep)}) are "
+                     f"steeper than {conc.steep_tilt_deg:.0f} deg: the grid may slide off the incline before it is screwed "
+                     "to the anchor; fix it there first")
     return FabPlan(design, opts, panel, hw, pieces, plates, boards, nstats, stk, sheets, foil, blocks, conc, notes, lstats)
 
 

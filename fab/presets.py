@@ -86,6 +86,7 @@ class Concrete:
     mould_floor_mm: float
     formwork_t_mm: float
     max_tilt_deg: float
+    steep_tilt_deg: float = 45.0
 
 
 def panel(preset_id: str) -> PanelPreset:

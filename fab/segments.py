@@ -15,6 +15,7 @@ registration crosses there that the operator (or a camera) aligns in segment k+1
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -182,7 +183,8 @@ def plan_segments(board_width: float, board_length: float, features: list[Featur
                     "use a deeper bed or a smaller --overlap")
             nxt.append(y)
         bounds.append(nxt)
-        f_next = min(nxt) - opts.overlap
+        # feed offsets on a 1 um grid: bed coordinates rounded in the job files then add up exactly
+        f_next = math.floor((min(nxt) - opts.overlap) * 1000.0) / 1000.0
         if f_next <= f + EPS_MM:
             raise EggValueError("the pass-through feed does not advance; use a smaller --overlap or a deeper bed")
         offsets.append(f_next)

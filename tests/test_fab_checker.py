@@ -21,9 +21,13 @@ from fab.pipeline import FabOptions
 TOL = 0.1  # mm, the issue's tolerance for hole and slot positions
 
 
-@pytest.fixture(scope="module", params=["synthetic", "pavilion"])
+@pytest.fixture(scope="module", params=["synthetic", "pavilion", "archway"])
 def run(request, tmp_path_factory):
-    """(design dict, output folder, job.json, options) for a hand-built grid and the real pavilion."""
+    """(design dict, output folder, job.json, options) for a hand-built grid and two real layouts.
+
+    The archway has spliced lamellas and steep supports; it caught feed offsets whose rounding in
+    the job files made neighbouring segments overlap by 1e-4 mm (fixed: offsets on a 1 um grid).
+    """
     tmp = tmp_path_factory.mktemp(request.param)
     dpath = tmp / "design.json"
     if request.param == "synthetic":
@@ -33,7 +37,7 @@ def run(request, tmp_path_factory):
         pytest.importorskip("egg.layout_cli")
         from egg.cli import main
 
-        assert main(["layout", "example:pavilion", "--out", str(dpath)]) == 0
+        assert main(["layout", f"example:{request.param}", "--out", str(dpath)]) == 0
         opts = FabOptions()
     doc = cli.run(dpath, tmp / "fab", opts)
     return json.loads(dpath.read_text()), tmp / "fab", doc, opts
