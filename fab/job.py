@@ -30,6 +30,9 @@ def vector_job(name: str, segment: Segment, bed: tuple[float, float], material: 
         if paths:
             doc["layers"].append({"name": layer, "process": PROCESS[layer], "paths": [_round_path(p) for p in paths]})
     doc["feed_offset_mm"] = round(segment.feed_offset, DIGITS)
+    # bed = panel - (0, feed_offset): between segments the panel moves toward bed -y (the front),
+    # its uncut part coming in through the back flap
+    doc["push_direction_bed"] = [0.0, -1.0]
     doc["registration"] = {
         "align_marks_bed_mm": [[round(x, DIGITS), round(y - segment.feed_offset, DIGITS)] for x, y in segment.align_marks],
         "engrave_marks_bed_mm": [[round(x, DIGITS), round(y - segment.feed_offset, DIGITS)] for x, y in segment.engrave_marks],

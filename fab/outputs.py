@@ -92,6 +92,7 @@ def _write_board(bp, folder: Path, root: Path, stem: str, title: str, bed, proce
         prev = bp.segments[s.index - 1].feed_offset if s.index else 0.0
         segs.append({
             "index": s.index, "feed_offset_mm": _r(s.feed_offset), "push_mm": _r(s.feed_offset - prev),
+            "push_direction_bed": [0.0, -1.0],
             "window_mm": [_r(v) for v in s.window],
             "zone_mm": [[_r(x), _r(y)] for x, y in np.asarray(s.zone.exterior.coords)] if s.zone.geom_type == "Polygon" else None,
             "vector": str((seg_dir / f"seg-{s.index:02d}.json").relative_to(root)),
@@ -122,7 +123,8 @@ def write(fp: FabPlan, out: Path, progress=None) -> dict:
                         "hole_mm": fp.hardware.hole_mm, "hardware": fp.hardware.id},
            "frames": {"panel": "x across the face grain, y along the grain = feed direction, origin at the board's front-left corner (mm)",
                       "part": "u = arc length from the member's start (mm), v across; panel xy = R(rotation) (u, v) + origin",
-                      "bed": "origin front-left of the bed, x along the width, y along the depth = feed; bed = panel - (0, feed_offset)"},
+                      "bed": "origin front-left of the bed, x along the width, y along the depth = feed; bed = panel - (0, feed_offset): "
+                             "before segment k the panel moves push_mm toward bed -y (the front), its uncut part entering through the back flap"},
            "notes": list(fp.notes), "nesting": fp.nest_stats, "lamellas": fp.lamella_stats,
            "panels": [], "placements": [], "sticker_sheets": [], "supports": []}
     for k, bp in enumerate(fp.boards):
