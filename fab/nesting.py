@@ -97,6 +97,24 @@ def best_fit_decreasing(sizes: list[float], capacity: float) -> list[list[int]]:
     return bins
 
 
+def balance_strips(sizes: list[float], items: list[int], n_strips: int, capacity: float) -> list[list[int]] | None:
+    """LPT (Graham 1969: longest first onto the least-loaded strip) over ``n_strips``; None if
+    some strip would overflow ``capacity``. Shortens the used board length, hence the segments."""
+    loads = [0.0] * n_strips
+    out: list[list[int]] = [[] for _ in range(n_strips)]
+    for i in sorted(items, key=lambda i: -sizes[i]):
+        j = min(range(n_strips), key=lambda k: loads[k])
+        if loads[j] + sizes[i] > capacity + 1e-9:
+            return None
+        loads[j] += sizes[i]
+        out[j].append(i)
+    return [b for b in out if b]
+
+
+def _makespan(bins, sizes) -> float:
+    return max((sum(sizes[i] for i in b) for b in bins), default=0.0)
+
+
 def max_piece_length(stock_length: float, board_width: float, opts: NestOptions) -> float:
     """Longest part (mm) a strip can hold."""
     return (board_width - 2 * opts.margin_x) if opts.cross_grain else (stock_length - 2 * opts.margin_y)
@@ -136,6 +154,13 @@ def nest(parts, stock_length: float, stock_width: float, bed_width: float, saw_k
     per_board = int((across + gap) // (width + gap))
     sizes = [p.length + gap for p in parts]
     bins = best_fit_decreasing(sizes, strip_len + gap)
+    # per board, spread the pieces over all its strips when that uses less of the board's length
+    regrouped = []
+    for b0 in range(0, len(bins), per_board):
+        group = bins[b0:b0 + per_board]
+        lpt = balance_strips(sizes, [i for b in group for i in b], per_board, strip_len + gap)
+        regrouped += lpt if lpt is not None and _makespan(lpt, sizes) < _makespan(group, sizes) - 1e-9 else group
+    bins = regrouped
     boards: list[Board] = []
     placements: list[Placement] = []
     for s, items in enumerate(bins):

@@ -135,6 +135,7 @@ def write(fp: FabPlan, out: Path, progress=None) -> dict:
                     "size_mm": [_r(bp.board.width), _r(bp.board.length)], "grain": "y", "grain_vector": [0.0, 1.0],
                     "thickness_mm": fp.panel.thickness_mm, "material": fp.panel.material,
                     "strips": bp.board.strips, "parts": [p.key for p in bp.placements],
+                    "used_length_mm": _r(max((p.bbox()[3] for p in bp.placements), default=0.0)),
                     "tabs": {"count": _count_tabs(bp, o.tab, o.tab_pitch), "width_mm": o.tab,
                              "note": "bridges are gaps in the CUT paths: cut length = outline length - count x width"}})
         doc["panels"].append(rec)

@@ -117,3 +117,17 @@ def test_fab_common_line_cuts_shared_edges_once():
         n_tabs = round((expected - total) / tab)
         assert n_tabs >= 1 and expected - total == pytest.approx(n_tabs * tab, abs=1e-6)
         assert total < naive - 0.5 * sum(r.length for r in rects) / len(rects)  # shared lines saved
+
+
+def test_fab_lpt_balancing_never_overflows_and_shortens_the_board():
+    rng = np.random.default_rng(3)
+    sizes = list(rng.uniform(100, 700, 25))
+    bins = nesting.best_fit_decreasing(sizes, 2500.0)
+    lpt = nesting.balance_strips(sizes, list(range(25)), 12, 2500.0)
+    assert lpt is not None and sorted(i for b in lpt for i in b) == list(range(25))
+    loads = [sum(sizes[i] for i in b) for b in lpt]
+    assert max(loads) <= 2500.0
+    # Graham's bound: LPT makespan <= (4/3 - 1/(3m)) OPT, and OPT >= max(mean load, largest item)
+    opt_lb = max(sum(sizes) / 12, max(sizes))
+    assert max(loads) <= (4 / 3 - 1 / 36) * opt_lb * 1.0001 or max(loads) <= max(sum(sizes[i] for i in b) for b in bins)
+    assert nesting.balance_strips([2000.0, 2000.0], [0, 1], 1, 2500.0) is None
