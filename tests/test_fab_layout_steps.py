@@ -127,7 +127,7 @@ def test_fab_lpt_balancing_never_overflows_and_shortens_the_board():
     assert lpt is not None and sorted(i for b in lpt for i in b) == list(range(25))
     loads = [sum(sizes[i] for i in b) for b in lpt]
     assert max(loads) <= 2500.0
-    # Graham's bound: LPT makespan <= (4/3 - 1/(3m)) OPT, and OPT >= max(mean load, largest item)
-    opt_lb = max(sum(sizes) / 12, max(sizes))
-    assert max(loads) <= (4 / 3 - 1 / 36) * opt_lb * 1.0001 or max(loads) <= max(sum(sizes[i] for i in b) for b in bins)
+    # Graham's list-scheduling bound: makespan <= total / m + (1 - 1/m) * largest item
+    assert max(loads) <= sum(sizes) / 12 + (1 - 1 / 12) * max(sizes) + 1e-9
+    assert max(loads) < max(sum(sizes[i] for i in b) for b in bins)  # shorter than the BFD strips
     assert nesting.balance_strips([2000.0, 2000.0], [0, 1], 1, 2500.0) is None
