@@ -63,11 +63,19 @@ def build_stickers(design: FabDesign, hole_d: float, inset: float = 0.5, margin:
         part.features.append(Feature("HOLES", Slot(n.from_mm, 0.0, n.to_mm, 0.0, hole_d / 2 + slot_clearance),
                                      {"kind": "sticker_slot", "notch": n.index, "connection": n.connection}))
         text = f"N{n.index}"
-        h = min(0.3 * width, 3.0)
-        tw, _ = text_size(text, h)
-        room_hi = u1 - (hi + hole_d / 2 + slot_clearance)
-        if room_hi > tw + 2:
-            x = hi + hole_d / 2 + slot_clearance + 1
-            part.features += [Feature("ENGRAVE", p, {"kind": "label", "text": text}) for p in text_outlines(text, x, 0.0, h, anchor="left")]
+        edge = hole_d / 2 + slot_clearance + 1.0
+        for h in (min(0.3 * width, 3.0), min(0.2 * width, 2.0)):
+            tw, _ = text_size(text, h)
+            if u1 - (hi + edge) > tw + 1.0:      # after the slot
+                x, anchor = hi + edge, "left"
+            elif (lo - edge) - u0 > tw + 1.0:    # before the slot
+                x, anchor = lo - edge, "right"
+            else:
+                continue
+            part.features += [Feature("ENGRAVE", p, {"kind": "label", "text": text})
+                              for p in text_outlines(text, x, 0.0, h, anchor=anchor)]
+            break
+        else:
+            part.info["unlabelled"] = True
         out.append(part)
     return out

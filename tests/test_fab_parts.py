@@ -82,6 +82,9 @@ def test_fab_stickers_cover_the_contact_area_with_the_slot_cut_out(design):
         assert len(slot) == 1
         assert slot[0].shape.x0 == pytest.approx(n.from_mm) and slot[0].shape.x1 == pytest.approx(n.to_mm)
         assert 2 * slot[0].shape.r >= 5.2
+        labels = [_geom(f.shape) for f in s.features if f.layer == "ENGRAVE"]
+        assert labels  # every sticker is labelled, on the sticker, clear of its slot
+        assert all(sticker.contains(g) and not g.intersects(_geom(slot[0].shape)) for g in labels)
 
 
 def test_fab_hardware_preset_fits_the_lamella():
