@@ -80,7 +80,9 @@ def render(fp, doc: dict, bom_rows) -> str:
           f"{s['mass_kg']:.1f}"] for s in doc["supports"]],
         ["block", "connection", "tilt (deg)", "slope x (deg)", "slope y (deg)", "corner heights (mm)", "volume (l)", "mass (kg)"]) +
         "<p>Cast each block upside down in its mould (printed STL or plywood formwork DXF) with the anchor rod along the "
-        "normal (the anchor STL shows its position: drill the printed mould's floor there; the formwork floor board has "
-        "the hole). Place the blocks at the support points, fix the grid to two supports, then deploy.</p>")
+        "normal through the hole in the mould floor (printed moulds have the bore when the manifold3d boolean engine is "
+        "installed; otherwise drill it where the anchor STL shows; the formwork floor board has "
+        "the hole); the rod's protruding end passes through the mould floor, so stand the mould on two battens. "
+        "Place the blocks at the support points, fix the grid to two supports, then deploy.</p>")
     out.append("</body></html>")
     return "\n".join(out)

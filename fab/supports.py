@@ -105,13 +105,49 @@ def anchor_mesh(b: Block, conc: Concrete):
     return cyl
 
 
+def has_boolean_engine() -> bool:
+    try:
+        import manifold3d  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
 def mould_mesh(b: Block, conc: Concrete):
     """An open-top mould to cast the block upside down (the inclined face is the mould floor).
 
-    Built explicitly (no boolean engine): an outer box minus the cavity, watertight. In the
-    mould frame z' = (ground_z + H) - z, where H = max corner height, the cavity floor is the
-    block's top face and the rim is the block's ground face (poured and struck flat).
+    In the mould frame z' = (ground_z + f + H) - z (H = max corner height, f = floor thickness)
+    the cavity floor is the block's top face and the rim is its ground face (poured and struck
+    flat). With the manifold3d boolean engine the mould is box - cavity - anchor bore, so the
+    floor holds the anchor rod along the normal; without it the same mould is built explicitly,
+    watertight, without the bore (drill it at the anchor STL's position).
     """
+    if has_boolean_engine():
+        return _mould_boolean(b, conc)
+    return _mould_explicit(b, conc)
+
+
+def _mould_boolean(b: Block, conc: Concrete):
+    import trimesh
+
+    H = float(b.heights.max())
+    f, w = conc.mould_floor_mm, conc.mould_wall_mm
+    c = b.corners_xy - b.corners_xy.mean(0)
+    top = f + H
+    outer = trimesh.creation.box(extents=(b.side + 2 * w, b.side + 2 * w, top))
+    outer.apply_translation((0, 0, top / 2))
+    cavity = trimesh.convex.convex_hull(np.vstack([np.column_stack([c, top - b.heights]),
+                                                   np.column_stack([c, np.full(4, top + 1.0)])]))
+    n = np.array([b.normal[0], b.normal[1], -b.normal[2]])   # the normal, mirrored with z
+    p = np.array([*(b.top_point[:2] - b.corners_xy.mean(0)), top - (b.top_point[2] - b.ground_z)])
+    L = 2 * (top / max(abs(n[2]), 0.1) + conc.anchor_depth_mm + 20.0)  # pierces the whole floor
+    bore = trimesh.creation.cylinder(radius=conc.anchor_d_mm / 2 + 0.2, height=L, sections=32)
+    bore.apply_transform(trimesh.geometry.align_vectors([0, 0, 1.0], n))
+    bore.apply_translation(p)
+    return trimesh.boolean.difference([outer, cavity, bore], engine="manifold")
+
+
+def _mould_explicit(b: Block, conc: Concrete):
     import trimesh
 
     H = float(b.heights.max())

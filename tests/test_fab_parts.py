@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import pytest
 from shapely.affinity import rotate, translate
 from shapely.geometry import LineString, Point, Polygon, box
@@ -94,3 +95,43 @@ def test_fab_hardware_preset_fits_the_lamella():
     assert hardware_for_width(30.0).screw == "M5"
     with pytest.raises(ValueError, match="too narrow"):
         hardware_for_width(4.0)
+
+
+def _inside(mesh, pts):
+    """Winding number > 1/2 (solid angles, Van Oosterom & Strackee 1983), independent of trimesh."""
+    tri = mesh.triangles[None, :, :, :] - np.asarray(pts)[:, None, None, :]
+    a, b, c = tri[..., 0, :], tri[..., 1, :], tri[..., 2, :]
+    la, lb, lc = (np.linalg.norm(v, axis=-1) for v in (a, b, c))
+    num = np.einsum("ijk,ijk->ij", a, np.cross(b, c))
+    den = la * lb * lc + np.einsum("ijk,ijk->ij", a, b) * lc + np.einsum("ijk,ijk->ij", b, c) * la + np.einsum("ijk,ijk->ij", c, a) * lb
+    return np.abs(2 * np.arctan2(num, den).sum(axis=1) / (4 * np.pi)) > 0.5
+
+
+def test_fab_mould_is_watertight_and_holds_the_anchor_along_the_normal():
+    trimesh = pytest.importorskip("trimesh")
+    from fab import presets, supports
+
+    design = design_input.from_document(synthetic.grid_design(n_g=3, n_h=3, spacing=0.3, tilt_deg=30.0))
+    conc = presets.concrete()
+    for b in supports.plan_blocks(design, conc):
+        explicit = supports._mould_explicit(b, conc)
+        assert explicit.is_watertight
+        # explicit mould = outer box - cavity: volume by the closed form
+        H = b.heights.max()
+        outer = (b.side + 2 * conc.mould_wall_mm) ** 2 * (conc.mould_floor_mm + H)
+        assert explicit.volume == pytest.approx(outer - b.volume_mm3(), rel=1e-9)
+        if not supports.has_boolean_engine():
+            continue
+        mould = supports.mould_mesh(b, conc)
+        assert mould.is_watertight and mould.volume < explicit.volume
+        # points on the anchor axis below the cavity floor are not inside the mould (the bore)
+        n = np.array([b.normal[0], b.normal[1], -b.normal[2]])
+        top = conc.mould_floor_mm + H
+        p = np.array([*(b.top_point[:2] - b.corners_xy.mean(0)), top - (b.top_point[2] - b.ground_z)])
+        t = np.linspace(0.5, (p[2] - 0.5) / -n[2], 20)  # from the cavity floor down to the outer bottom
+        pts = p + t[:, None] * n
+        assert not _inside(mould, pts).any()
+        # and the floor next to the bore is solid
+        side = np.cross(n, [1.0, 0, 0])
+        side /= np.linalg.norm(side)
+        assert _inside(mould, pts[5:15] + (conc.anchor_d_mm / 2 + 2.0) * side).all()
