@@ -230,6 +230,9 @@ def plan(design: FabDesign, opts: FabOptions = FabOptions(), progress=None) -> F
             notes.append(f"foil sheets ({foil.sheet_length_mm:.0f} x {foil.sheet_width_mm:.0f} mm) exceed the bed; cut them with a plotter or trim them")
     conc = presets.concrete()
     blocks = supports.plan_blocks(design, conc)
+    if blocks and not supports.has_boolean_engine():
+        notes.append("the printed moulds have no anchor bore (install manifold3d for it): drill the mould floor where "
+                     "the anchor STL shows, or use the plywood formwork")
     steep = [b for b in blocks if b.tilt_deg > conc.steep_tilt_deg]
     if steep:
         notes.append(f"{len(steep)} support(s) ({', '.join(f'block {b.index}: {b.tilt_deg:.0f} deg' for b in steep)}) are "
