@@ -64,16 +64,9 @@ def connect(surface: Surface, family0: list[Member], family1: list[Member]) -> l
     for h in family1:
         if h.boundary:
             continue
-        normals = surface.nearest_vertex_normals(h.surface)
-        curve = polylines.sided_curve(h.surface, normals)
-        start_off = curve.project(np.array([g.surface[0] for g in inner_g]))[2]
-        curves = {1.0: curve, -1.0: polylines.sided_curve(h.surface, normals, sign=-1.0)}
-        for sign in (1.0, -1.0):
-            group = [g for g, off in zip(inner_g, start_off) if (off > 0) == (sign > 0)]
-            if not group:
-                continue
-            for g, hit in zip(group, polylines.first_crossings([g.surface for g in group], curves[sign])):
-                crossing[g.id, h.id] = hit
+        curve = polylines.sided_curve(h.surface, surface.nearest_vertex_normals(h.surface))
+        for g, hit in zip(inner_g, polylines.first_crossings([g.surface for g in inner_g], curve)):
+            crossing[g.id, h.id] = hit
     result = []
     for i, g in enumerate(family0):
         for j, h in enumerate(family1):

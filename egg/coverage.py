@@ -6,7 +6,8 @@ d(A, x) + d(x, B) = d(A, B). With distance fields from sample points of both sid
 method, one factorisation and one solve per sample, geometry-central), the *gap*
 min over (A, B) of d(A, x) + d(x, B) - d(A, B) is ~0 where members can pass and grows over a
 peak that shortest geodesics avoid. Two separate corridors of near-shortest paths between one
-pair (A, B) mean two distinct near-equal shortest geodesics: the sign of non-uniqueness.
+The second sign of non-uniqueness, two distinct near-equal shortest geodesics between one pair
+of boundary points, comes from the distance maps, where a fan of shots folds over.
 """
 
 from __future__ import annotations
@@ -57,7 +58,7 @@ class Coverage:
         for r in self.regions:
             x, y, z = r.worst
             out.append(f"no shortest geodesic between opposite sides covers {r.area * 1e4:.0f} cm^2 around "
-                       f"({x:.3f}, {y:.3f}, {z:.3f}) m (gap {1000 * r.gap:.0f} mm): split the patch over it")
+                       f"({x:.3f}, {y:.3f}, {z:.3f}) m (gap {1000 * r.gap:.0f} mm): use smaller patches whose boundary runs over it")
         if self.double_paths:
             d = self.double_paths[0]
             out.append(f"{len(self.double_paths)} pairs of boundary points have two near-equal shortest geodesics "
@@ -80,44 +81,32 @@ def _components(mask: np.ndarray, edges: np.ndarray):
     return [idx[labels == k] for k in range(n)]
 
 
-def diagnose(surface: Surface, patch: GeodesicPatch, inside: np.ndarray, samples: int = 16,
-             threshold: float = 0.02, corridor: float = 0.005, progress: Progress | None = None) -> Coverage:
+def diagnose(surface: Surface, patch: GeodesicPatch, inside: np.ndarray, maps: dict, samples: int = 16,
+             threshold: float = 0.02, progress: Progress | None = None) -> Coverage:
     """Coverage of the patch by shortest geodesics of both families.
 
-    ``threshold`` and ``corridor`` are fractions of the mean side length: a vertex is uncovered
-    when its gap exceeds ``threshold`` of it, and near-shortest corridors are the sets within
-    ``corridor`` of it of the shortest distance.
+    A vertex is uncovered when its gap exceeds ``threshold`` of the mean side length; regions
+    smaller than 25 vertex areas are sampling noise and dropped. ``maps`` are the two distance
+    maps (:func:`egg.distance_maps.surface_map`), whose folds give the double paths.
     """
     import potpourri3d as pp3d
 
     solver = pp3d.MeshHeatMethodDistanceSolver(surface.vertices, surface.faces)
     scale = float(patch.lengths.mean())
     edges = np.asarray(surface.mesh.edges_unique)
-    area = np.asarray(surface.mesh.area_faces)
     vertex_area = np.zeros(len(surface.vertices))
-    np.add.at(vertex_area, surface.faces.ravel(), np.repeat(area / 3, 3))
+    np.add.at(vertex_area, surface.faces.ravel(), np.repeat(np.asarray(surface.mesh.area_faces) / 3, 3))
     gap = np.full(len(surface.vertices), np.inf)
-    doubles = []
     for family in (0, 1):
         frame = distance_maps.family_frame(surface, patch, family)
-        ua = np.linspace(0, frame.start_length, samples)
-        ub = np.linspace(0, frame.end_length, samples)
-        va = [surface.snap_to_vertex(p) for p in polylines.point_at(frame.start, ua)[0]]
-        vb = [surface.snap_to_vertex(p) for p in polylines.point_at(frame.end, ub)[0]]
-        report(progress, f"coverage, family {family}", 0, 2 * samples)
+        va = [surface.snap_to_vertex(p) for p in polylines.point_at(frame.start, np.linspace(0, frame.start_length, samples))[0]]
+        vb = [surface.snap_to_vertex(p) for p in polylines.point_at(frame.end, np.linspace(0, frame.end_length, samples))[0]]
+        report(progress, f"coverage, family {family}", 0, 1)
         da = np.array([solver.compute_distance(v) for v in va])
         db = np.array([solver.compute_distance(v) for v in vb])
-        report(progress, f"coverage, family {family}", 2 * samples, 2 * samples)
-        dab = da[:, vb]
-        excess = da[:, None, :] + db[None, :, :] - dab[:, :, None]
+        report(progress, f"coverage, family {family}", 1, 1)
+        excess = da[:, None, :] + db[None, :, :] - da[:, vb][:, :, None]
         gap = np.minimum(gap, excess.min(axis=(0, 1)))
-        patch_area = vertex_area[inside].sum()
-        for i in range(2, samples - 2):
-            for j in range(2, samples - 2):
-                near = inside & (excess[i, j] < corridor * dab[i, j])
-                big = [c for c in _components(near, edges) if vertex_area[c].sum() > 0.005 * patch_area]
-                if len(big) >= 2:
-                    doubles.append(DoublePath(family, float(ua[i]), float(ub[j])))
     gap = np.where(inside, np.maximum(gap, 0.0), np.nan)
     with np.errstate(invalid="ignore"):
         uncovered = inside & (gap > threshold * scale)
@@ -129,5 +118,6 @@ def diagnose(surface: Surface, patch: GeodesicPatch, inside: np.ndarray, samples
         k = comp[np.argmax(gap[comp])]
         regions.append(Region(len(comp), a, surface.vertices[k].tolist(), float(gap[k])))
     regions.sort(key=lambda r: -r.area)
+    doubles = [DoublePath(fam, u1, u2) for fam, m in maps.items() for u1, u2 in m.doubles]
     share = float(vertex_area[uncovered].sum() / max(vertex_area[inside].sum(), 1e-300))
     return Coverage(gap, threshold * scale, uncovered, regions, doubles, share)

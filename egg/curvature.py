@@ -50,7 +50,7 @@ class InjectivityCheck:
         return (f"shortest geodesics may be non-unique: K_max = {self.k_max:.3g} 1/m^2 at "
                 f"({x:.3f}, {y:.3f}, {z:.3f}) m gives pi/sqrt(K_max) = {self.bound:.3f} m, shorter than the "
                 f"longest geodesic ({self.longest:.3f} m); members near that point may leave gaps "
-                f"(split the patch into modules over the peak, or smooth it)")
+                f"(use smaller patches whose boundary runs over the peak, or smooth it)")
 
 
 def injectivity(surface: Surface, inside: np.ndarray, longest: float, k: np.ndarray | None = None) -> InjectivityCheck:

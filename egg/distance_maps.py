@@ -196,10 +196,12 @@ def surface_map(surface: Surface, patch: GeodesicPatch, family: int, rows: int =
     folds, doubles = [], []
     for i, origin in enumerate(origins(surface, frame, u1)):
         report(progress, f"distance map, family {family}", i, rows)
-        angles = np.linspace(0, np.pi, coarse + 2)[1:-1]
-        hits = fire(surface, frame, origin, angles, reach)
-        on_end = [k for k, h in enumerate(hits) if h.where == "end"]
-        if not on_end:
+        for n in (coarse, 8 * coarse):  # a narrow view of the end side needs a denser fan
+            hits = fire(surface, frame, origin, np.linspace(0, np.pi, n + 2)[1:-1], reach)
+            on_end = [k for k, h in enumerate(hits) if h.where == "end"]
+            if on_end:
+                break
+        else:
             raise_no_hits(family, u1[i])
         k0, k1 = on_end[0], on_end[-1]
         lo_in = hits[k0] if k0 == 0 else _bracket(surface, frame, origin, reach, hits[k0], hits[k0 - 1], 7)[0]
@@ -210,7 +212,8 @@ def surface_map(surface: Surface, patch: GeodesicPatch, family: int, rows: int =
         values = np.array([[h.length, h.theta, total_turning(h.shot.points)] for h in fan])
         branches = _monotone_branches(v)
         if len(branches) > 1:
-            folds.append((float(u1[i]), float(max(np.ptp(v[b]) for b in branches[1:]))))
+            # length of the end side reached by more than one sheet of the fan
+            folds.append((float(u1[i]), float(sum(np.ptp(v[b]) for b in branches) - np.ptp(v))))
         # D is the shortest of the branches: where the fan folds over, several geodesics from
         # the same start reach the same end point and only the shortest counts
         per_branch = np.stack([_branch_interp(u2, v[b], values[b], k in (0, len(branches) - 1))
@@ -220,7 +223,9 @@ def surface_map(surface: Surface, patch: GeodesicPatch, family: int, rows: int =
         D[i], theta[i], turning[i] = chosen[:, 0], chosen[:, 1], chosen[:, 2]
         if len(branches) > 1:
             lengths = np.sort(np.where(np.isnan(per_branch[..., 0]), np.inf, per_branch[..., 0]), axis=0)
-            near = np.nonzero(np.isfinite(lengths[1]) & (lengths[1] - lengths[0] < 5e-3 * lengths[0]))[0]
+            lengths[~np.isfinite(lengths)] = np.nan
+            with np.errstate(invalid="ignore"):
+                near = np.nonzero(lengths[1] - lengths[0] < 5e-3 * lengths[0])[0]
             doubles += [(float(u1[i]), float(u2[j])) for j in near]
     report(progress, f"distance map, family {family}", rows, rows)
     return DistanceMap(family, u1, u2, D, theta, turning, folds, doubles)

@@ -8,6 +8,7 @@ start from. ``egg examples`` lists them; ``egg layout example:NAME`` uses them.
 - ``saddle``: the hyperbolic paraboloid z = (x^2 - y^2) / (2 R), negative K = -1/R^2 at the centre.
 - ``dome``: a spherical cap of radius 1 m (constant K = 1 m^-2); the sides are great circles.
 - ``archway``: an arch over a passage whose crown rises towards both ends (negative K).
+- ``peak``: a central peak that no shortest geodesic between opposite sides crosses.
 - ``cylinder``: a developable half-cylinder, useful to see the criterion degenerate.
 """
 
@@ -74,6 +75,10 @@ def _archway(u, v):
     return np.stack([u, v, crown * np.cos(0.5 * np.pi * u / span)], axis=-1)
 
 
+def _peak(u, v):
+    return 0.15 * np.exp(-(u**2 + v**2) / (2 * 0.1**2))
+
+
 def _cylinder(u, v, radius=0.4):
     return np.stack([radius * np.sin(u), v, radius * np.cos(u)], axis=-1)
 
@@ -99,6 +104,10 @@ EXAMPLES = {
         "archway", "an arch of 1 m span whose crown rises towards both ends (negative K)",
         _archway, (-0.5, 0.5, -0.45, 0.45), (161, 145),
         ((-0.45, -0.4, 0.0), (0.45, -0.4, 0.0), (0.45, 0.4, 0.0), (-0.45, 0.4, 0.0))),
+    "peak": Example(
+        "peak", "a central peak (0.15 m high) that shortest geodesics avoid: `egg check` shows the gap",
+        _height(_peak), (-0.5, 0.5, -0.5, 0.5), (141, 141),
+        ((-0.45, -0.45, 0.0), (0.45, -0.45, 0.0), (0.45, 0.45, 0.0), (-0.45, 0.45, 0.0)), (12, 12)),
     "cylinder": Example(
         "cylinder", "half-cylinder of radius 0.4 m: developable, so no EGG layout exists",
         _cylinder, (-1.3, 1.3, -0.5, 0.5), (161, 81),

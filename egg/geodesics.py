@@ -18,8 +18,13 @@ from .surface import Surface
 
 
 def shortest_path(surface: Surface, v0: int, v1: int) -> np.ndarray:
-    """The shortest geodesic from vertex ``v0`` to ``v1`` as a polyline ``(n, 3)``, metres."""
-    return np.asarray(surface.edge_flip.find_geodesic_path(int(v0), int(v1)), dtype=float)
+    """The shortest geodesic from vertex ``v0`` to ``v1`` as a polyline ``(n, 3)``, metres.
+
+    Always solved from the lower vertex id, so the path from v1 to v0 is exactly this one
+    reversed (neighbouring modules share their common side point for point)."""
+    a, b = sorted((int(v0), int(v1)))
+    path = np.asarray(surface.edge_flip.find_geodesic_path(a, b), dtype=float)
+    return path if a == int(v0) else path[::-1].copy()
 
 
 @dataclass

@@ -80,8 +80,9 @@ def check_patch(surface: Surface, corners, alpha_samples: int = 721, progress: P
     for fam, m in maps.items():
         if m.folds:
             u, jump = max(m.folds, key=lambda x: x[1])
-            warnings.append(f"family {fam}: geodesics from the start side fold over (by {1000 * jump:.1f} mm at "
-                            f"{u:.3f} m along it): shortest geodesics are not unique there and members may leave gaps")
+            warnings.append(f"family {fam}: the geodesics shot from the start side fold over ({len(m.folds)} of "
+                            f"{len(m.u1)} start points; worst at {u:.3f} m along it, where {1000 * jump:.0f} mm of the "
+                            "opposite side is reached twice): shortest geodesics are not unique there")
     return PatchCheck(patch, maps, crit, scan, inj, developable, warnings)
 
 
@@ -134,7 +135,7 @@ def layout(surface: Surface, corners, alpha: float | str = "auto", members: tupl
     report(progress, "exact members", 2, 2)
     by_id = {m.id: m for m in fam0 + fam1}
     for m in by_id.values():
-        if abs(m.length - m.plane_length) > tol.length_rel * m.length:
+        if abs(m.length - m.plane_length) > tol.length_rel_fallback * m.length:
             raise InfeasiblePatchError(f"member {m.id}: surface and plane lengths differ by "
                                        f"{abs(m.length - m.plane_length):.2e} m; refine the mesh (--refine)")
     connections = conn.connect(surface, fam0, fam1)

@@ -88,10 +88,11 @@ def register(subparsers) -> None:
     p = subparsers.add_parser(
         "check", help="feasibility report of a patch (no layout)",
         description="Check a patch: convex geodesic quad, diagonal criterion over alpha, feasible alpha domain, "
-                    "Gaussian curvature and the injectivity bound pi/sqrt(K_max).")
+                    "Gaussian curvature and the injectivity bound pi/sqrt(K_max), and the coverage by shortest "
+                    "geodesics (regions none crosses, pairs of boundary points with two near-equal ones).")
     _add_surface_args(p)
     p.add_argument("--json", type=Path, help="also write the report as JSON")
-    p.add_argument("--pictures", type=Path, metavar="DIR", help="write the criterion plot into DIR")
+    p.add_argument("--pictures", type=Path, metavar="DIR", help="write the criterion and coverage plots into DIR")
     p.set_defaults(func=cmd_check)
 
     p = subparsers.add_parser("demo", help="run the whole pipeline on the built-in pavilion example",
@@ -165,14 +166,20 @@ def cmd_check(args) -> int:
     from .files import write_json
     from .progress import stderr_progress
 
+    from . import coverage
+
     surf, corners = _load(args)
-    check = layout.check_patch(surf, corners, progress=stderr_progress())
+    progress = stderr_progress()
+    check = layout.check_patch(surf, corners, progress=progress)
     p = check.patch
+    cover = coverage.diagnose(surf, p, layout.inside_patch(surf, p), check.maps, progress=progress)
     print("side lengths (m): " + ", ".join(f"{x:.4f}" for x in p.lengths))
     print("surface corner angles (deg): " + ", ".join(f"{np.degrees(a):.1f}" for a in p.angles))
     print(f"geodesic diagonals e = {check.criterion.e:.4f} m, f = {check.criterion.f:.4f} m")
     print(f"K_max = {check.injectivity.k_max:.4g} 1/m^2, pi/sqrt(K_max) = {check.injectivity.bound:.4f} m")
-    for w in check.warnings:
+    print(f"coverage: {100 * cover.uncovered_share:.1f}% of the patch is not crossed by any shortest geodesic "
+          "between opposite sides")
+    for w in check.warnings + cover.messages():
         print(f"warning: {w}")
     problem = check.problem()
     lo_hi = check.domain
@@ -186,11 +193,16 @@ def cmd_check(args) -> int:
                           "value": np.nan_to_num(check.criterion.value, nan=0.0).tolist(),
                           "feasible": check.scan.feasible.tolist()},
             "k_max": check.injectivity.k_max, "k_max_at": check.injectivity.where,
-            "injectivity_bound": check.injectivity.bound, "warnings": check.warnings})
+            "injectivity_bound": check.injectivity.bound,
+            "coverage": {"uncovered_share": cover.uncovered_share, "threshold": cover.threshold,
+                         "regions": [vars(r) for r in cover.regions],
+                         "double_paths": [vars(d) for d in cover.double_paths]},
+            "warnings": check.warnings + cover.messages()})
     if args.pictures:
         from . import pictures
 
         pictures.criterion_plot(check, None, Path(args.pictures) / "criterion.png")
+        pictures.coverage_view(surf, p, cover, Path(args.pictures) / "coverage.png")
     if problem:
         print(f"infeasible: {problem}")
         return 2

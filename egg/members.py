@@ -95,7 +95,10 @@ def _solve_at(surface: Surface, frame: FamilyFrame, origin: Origin, theta0: floa
         step *= 1.8
     else:
         return None
-    theta = brentq(f, a, b, xtol=tol.shooting_angle, rtol=1e-15, maxiter=100)
+    try:
+        theta = brentq(f, a, b, xtol=tol.shooting_angle, rtol=1e-15, maxiter=100)
+    except ValueError:  # a shot inside the bracket missed the end side
+        return None
     f(theta)
     return cache[theta][1], abs(cache[theta][0])
 
@@ -105,13 +108,14 @@ def solve_member(surface: Surface, frame: FamilyFrame, u1: float, theta0: float,
     """The exact member from start ``u1`` (m): shoot until length and planar distance agree.
 
     On a mesh, geodesics passing either side of a vertex with an angle defect part ways, so
-    ell(theta) can jump across the root. The start is then nudged by a fraction of an edge
-    length until a member with matching lengths (to ``tol.length_rel``) is found.
+    ell(theta) can jump across the root. The start is then nudged by up to 1.2 edge lengths
+    until a member with matching lengths (to ``tol.length_rel``) is found; failing that, the
+    best one is kept if it is within ``tol.length_rel_fallback``.
     Returns ``(u1, hit)``.
     """
-    step = 0.3 * surface.mean_edge_length
+    step = 0.15 * surface.mean_edge_length
     best = None
-    for k in range(9):
+    for k in range(17):
         du = (k + 1) // 2 * step * (1 if k % 2 else -1)
         u = float(np.clip(u1 + du, step, frame.start_length - step))
         origin = distance_maps.origins(surface, frame, np.array([u]))[0]
@@ -127,6 +131,8 @@ def solve_member(surface: Surface, frame: FamilyFrame, u1: float, theta0: float,
         raise InfeasiblePatchError(
             f"no member of family {frame.family} from {u1:.3f} m has matching lengths on surface and plane; "
             "try another --alpha inside the reported domain")
+    if best[2] <= tol.length_rel_fallback * best[1].length:
+        return best[0], best[1]
     raise InfeasiblePatchError(
         f"member of family {frame.family} at {u1:.3f} m: surface and plane lengths differ by {best[2]:.2e} m "
         "whatever its start; refine the mesh (--refine) so geodesics pass smaller vertex defects")

@@ -111,3 +111,23 @@ def criterion_plot(check, alpha: float | None, path: Path) -> Path:
     ax.set_title("Diagonal criterion: feasible where negative and both cladding functions are monotone")
     ax.legend()
     return _save(fig, path)
+
+
+def coverage_view(surface, patch, coverage, path: Path) -> Path:
+    """The patch coloured by the coverage gap (mm): where no shortest geodesic passes."""
+    plt = _plt()
+    fig = plt.figure(figsize=(9, 6))
+    ax = fig.add_subplot(projection="3d")
+    v = surface.vertices
+    gap = np.nan_to_num(coverage.gap[surface.faces].mean(axis=1), nan=-1.0) * 1000
+    keep = gap >= 0
+    coll = ax.plot_trisurf(v[:, 0], v[:, 1], v[:, 2], triangles=surface.faces[keep], cmap="magma", linewidth=0)
+    coll.set_array(gap[keep])
+    fig.colorbar(coll, ax=ax, label="gap to the nearest shortest geodesic path (mm)")
+    for side in patch.sides:
+        ax.plot(side[:, 0], side[:, 1], side[:, 2], color="k", lw=1.5)
+    for r in coverage.regions:
+        ax.scatter(*r.worst, color="cyan", s=60, marker="x")
+    ax.set_box_aspect(np.ptp(v, axis=0) + 1e-9)
+    ax.set_title(f"Coverage by shortest geodesics: {100 * coverage.uncovered_share:.1f}% of the patch uncovered")
+    return _save(fig, path)

@@ -49,13 +49,15 @@ class SidedCurve:
     """A polyline on the surface that can tell on which side of it a point lies.
 
     ``inward`` is the unit in-surface normal of each segment, ``(n-1, 3)``: positive offsets
-    are on its side. Built by :func:`sided_curve`.
+    are on its side. A ``closed`` curve repeats its first point at the end. Built by
+    :func:`sided_curve`.
     """
 
     points: np.ndarray
     cum: np.ndarray
     inward: np.ndarray
     tree: cKDTree
+    closed: bool = False
 
     def project(self, query: np.ndarray):
         """Nearest points of the curve to ``query (k, 3)``.
@@ -65,7 +67,11 @@ class SidedCurve:
         """
         pts, n = self.points, len(self.points)
         _, j = self.tree.query(query)
-        seg = np.concatenate([np.clip(j - 1, 0, n - 2), np.clip(j, 0, n - 2)])
+        if self.closed:  # the segments before and after vertex j, around the loop
+            j = j % (n - 1)
+            seg = np.concatenate([(j - 1) % (n - 1), j])
+        else:
+            seg = np.concatenate([np.clip(j - 1, 0, n - 2), np.clip(j, 0, n - 2)])
         q = np.concatenate([query, query])
         a = pts[seg]
         ab = pts[seg + 1] - a
@@ -96,16 +102,17 @@ def sided_curve(points: np.ndarray, normals: np.ndarray, sign: float = 1.0) -> S
     n = normals[:-1] + normals[1:]
     b = sign * np.cross(n, t)
     b /= np.maximum(np.linalg.norm(b, axis=1, keepdims=True), 1e-300)
-    return SidedCurve(points, arclength(points), b, cKDTree(points))
+    closed = len(points) > 2 and np.array_equal(points[0], points[-1])
+    return SidedCurve(points, arclength(points), b, cKDTree(points), closed)
 
 
 def first_crossings(paths: list[np.ndarray], curve: SidedCurve, eps: float = 0.0, stride: int = 8):
-    """For each path, where it first passes from the positive to the non-positive side of ``curve``.
+    """For each path, where it first crosses ``curve`` (changes side, either way).
 
     Returns one entry per path, ``None`` or ``(i, t, s_curve)``: the crossing lies on segment
     ``i-1 .. i`` of the path at fraction ``t``, and at arc length ``s_curve`` on the curve. Only
-    genuine crossings count: both path points must lie within one segment length of the curve.
-    The side is first tested on every ``stride``-th point of all paths at once (one projection),
+    genuine crossings count: both path points must lie within one segment length of the curve
+    (far from it, the side of the nearest point can flip where that point jumps). The side is first tested on every ``stride``-th point of all paths at once (one projection),
     then exactly in the windows where it changes.
     """
     coarse = [np.unique(np.concatenate([np.arange(0, len(p), stride), [len(p) - 1]])) for p in paths]
@@ -114,7 +121,7 @@ def first_crossings(paths: list[np.ndarray], curve: SidedCurve, eps: float = 0.0
     windows, owners = [], []
     for k, (p, c) in enumerate(zip(paths, coarse)):
         off = off_c[bounds[k]:bounds[k + 1]]
-        flips = np.nonzero((off[:-1] > eps) & (off[1:] <= eps))[0]
+        flips = np.nonzero((off[:-1] > eps) != (off[1:] > eps))[0]
         if len(flips):
             windows.append(np.unique(np.concatenate([np.arange(c[f], c[f + 1] + 1) for f in flips])))
             owners.append(k)
@@ -132,7 +139,7 @@ def first_crossings(paths: list[np.ndarray], curve: SidedCurve, eps: float = 0.0
 
 def _first_in_window(path, window, s, d, off, eps, curve: SidedCurve):
     seg_len = np.linalg.norm(path[window] - path[np.maximum(window - 1, 0)], axis=1)
-    for w in np.nonzero((off[:-1] > eps) & (off[1:] <= eps) & (np.diff(window) == 1))[0] + 1:
+    for w in np.nonzero(((off[:-1] > eps) != (off[1:] > eps)) & (np.diff(window) == 1))[0] + 1:
         reach = seg_len[w] * 1.01 + 1e-12
         if d[w] > reach or d[w - 1] > reach:
             continue

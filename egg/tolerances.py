@@ -7,6 +7,8 @@ from dataclasses import dataclass
 class Tolerances:
     #: relative length agreement required for condition (i) after exact refinement
     length_rel: float = 1e-6
+    #: accepted when no nudge of the start reaches ``length_rel`` (highly curved coarse meshes)
+    length_rel_fallback: float = 2e-5
     #: default fabrication tolerance below which a sliding mismatch needs no notch (m)
     notch: float = 1e-4
     #: a face whose area is below this fraction of the mean face area is degenerate
