@@ -10,6 +10,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -32,7 +33,12 @@ class PatchCheck:
     scan: cladding.AlphaScan
     injectivity: curvature.InjectivityCheck
     developable: bool
-    warnings: list[str] = field(default_factory=list)
+    #: warnings where the shooting fans fold over (non-unique shortest geodesics)
+    folds: list[str] = field(default_factory=list)
+
+    @property
+    def warnings(self) -> list[str]:
+        return ([] if self.injectivity.unique else [self.injectivity.message()]) + self.folds
 
     @property
     def domain(self):
@@ -76,14 +82,14 @@ def check_patch(surface: Surface, corners, alpha_samples: int = 721, progress: P
     inj = curvature.injectivity(surface, inside, longest)
     developable = crit.is_developable(inj.total_abs_curvature)
     scan = cladding.scan(maps, patch.lengths, crit.holds, alphas)
-    warnings = [] if inj.unique else [inj.message()]
+    folds = []
     for fam, m in maps.items():
         if m.folds:
             u, jump = max(m.folds, key=lambda x: x[1])
-            warnings.append(f"family {fam}: the geodesics shot from the start side fold over ({len(m.folds)} of "
+            folds.append(f"family {fam}: the geodesics shot from the start side fold over ({len(m.folds)} of "
                             f"{len(m.u1)} start points; worst at {u:.3f} m along it, where {1000 * jump:.0f} mm of the "
                             "opposite side is reached twice): shortest geodesics are not unique there")
-    return PatchCheck(patch, maps, crit, scan, inj, developable, warnings)
+    return PatchCheck(patch, maps, crit, scan, inj, developable, folds)
 
 
 @dataclass
@@ -134,10 +140,6 @@ def layout(surface: Surface, corners, alpha: float | str = "auto", members: tupl
     fam1 = mem.layout_family(surface, patch, curves[1], quad, members[1], spacing, members[0])
     report(progress, "exact members", 2, 2)
     by_id = {m.id: m for m in fam0 + fam1}
-    for m in by_id.values():
-        if abs(m.length - m.plane_length) > tol.length_rel_fallback * m.length:
-            raise InfeasiblePatchError(f"member {m.id}: surface and plane lengths differ by "
-                                       f"{abs(m.length - m.plane_length):.2e} m; refine the mesh (--refine)")
     connections = conn.connect(surface, fam0, fam1)
     notches = notch_mod.notches(connections, by_id, notch_tolerance)
     ids = sup.default_supports(by_id, connections) if supports is None else list(supports)
@@ -146,11 +148,7 @@ def layout(surface: Surface, corners, alpha: float | str = "auto", members: tupl
     size = float(np.ptp(np.vstack(patch.sides), axis=0).max())
     section = lam.size(size, width, thickness, material)
     longest = max(m.length for m in by_id.values())
-    inj = check.injectivity
-    warnings = [w for w in check.warnings if not w.startswith("shortest geodesics may be non-unique")]
-    if longest >= inj.bound:
-        warnings.insert(0, curvature.InjectivityCheck(inj.k_max, inj.where, inj.bound, longest, False,
-                                                      inj.total_abs_curvature).message())
-    warnings += section.warnings()
+    inj = dataclasses.replace(check.injectivity, longest=longest, unique=longest < check.injectivity.bound)
+    warnings = ([] if inj.unique else [inj.message()]) + check.folds + section.warnings()
     return Layout(surface, check, float(alpha), quad, curves, fam0 + fam1, connections, notches, support_list,
                   section, notch_tolerance, spacing, warnings)
