@@ -85,7 +85,7 @@ class SidedCurve:
         off = (rel * self.inward[seg]).sum(1)[pick]
         # nearest point at a vertex shared by both candidate segments: the side is decided by
         # the pseudo-normal (sum of both inward normals), as for a corner of a polygon
-        at_vertex = (seg[:k] != seg[k:]) & np.isclose(d[:k], d[k:], rtol=1e-9, atol=1e-15)
+        at_vertex = (seg[:k] != seg[k:]) & (np.abs(d[:k] - d[k:]) <= 1e-9 * d[k:] + 1e-15)
         if at_vertex.any():
             both = self.inward[seg[:k][at_vertex]] + self.inward[seg[k:][at_vertex]]
             off[at_vertex] = (rel[pick[at_vertex]] * both).sum(1)
