@@ -23,3 +23,19 @@ def test_angles_convert_to_radians():
 def test_bad_units_are_clear_errors(bad):
     with pytest.raises(EggValueError):
         parse_length(bad)
+
+
+def test_atomic_writes_have_ordinary_permissions(tmp_path):
+    import os
+    import stat
+
+    from egg.files import write_atomic
+
+    mask = os.umask(0o022)
+    try:
+        path = write_atomic(tmp_path / "out.gcode", "G21\n")
+    finally:
+        os.umask(mask)
+    assert stat.S_IMODE(path.stat().st_mode) == 0o644
+    assert path.read_text() == "G21\n"
+    assert [p.name for p in tmp_path.iterdir()] == ["out.gcode"]  # no temporary file left
