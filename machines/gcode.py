@@ -1,0 +1,110 @@
+"""GRBL 1.1 laser-mode G-code from a segment vector job.
+
+Rules (GRBL 1.1 laser mode, gnea/grbl wiki "Grbl v1.1 Laser Mode"):
+- ``G21 G90`` (mm, absolute); ``M4`` dynamic power by default (power scales with speed, off when
+  stopped), ``M3`` constant power on request;
+- S only on motion lines: a line with only ``S`` forces a planner sync and stalls the job;
+- ``G0`` travels: the beam is always off on G0 in laser mode;
+- layers in the job's order, with engraving/marks first, then holes/inner features, then outlines,
+  so parts stay in the panel while it is cut; within a layer a travel-minimising order
+  (:mod:`machines.ordering`); ``passes`` whole-layer passes;
+- a safe header (``M5`` before anything, beam off) and footer (``M5``, park with ``G0``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from egg.errors import EggValueError
+
+from . import ordering
+from .presets import MachineProfile, MaterialPreset
+from .vectorjob import VectorJob
+
+_RANK = {"engrave": 0, "mark": 0}
+
+
+def layer_rank(name: str, process: str) -> int:
+    """Processing rank of a layer: engrave/marks 0, holes and inner cuts 1, outlines 2."""
+    if process in _RANK:
+        return 0
+    upper = name.upper()
+    if any(k in upper for k in ("HOLE", "INNER", "SLOT", "NOTCH")):
+        return 1
+    return 2
+
+
+@dataclass(frozen=True)
+class GcodeOptions:
+    """``laser``: "M4" (dynamic, default) or "M3"; ``decimals`` of coordinates (mm)."""
+
+    laser: str = "M4"
+    decimals: int = 3
+    optimise: bool = True
+
+
+def _fmt(v: float, d: int) -> str:
+    s = f"{v:.{d}f}".rstrip("0").rstrip(".")
+    return "0" if s in ("-0", "") else s
+
+
+def generate(job: VectorJob, material: MaterialPreset, machine: MachineProfile,
+             options: GcodeOptions = GcodeOptions()) -> str:
+    """G-code text for ``job`` on ``machine`` with the processes of ``material``. Coordinates in mm."""
+    if options.laser not in ("M3", "M4"):
+        raise EggValueError(f"laser mode must be M3 or M4, not {options.laser!r}")
+    w, d = machine.bed_mm
+    x0, y0, x1, y1 = job.bounds_mm
+    if x0 < -1e-6 or y0 < -1e-6 or x1 > w + 1e-6 or y1 > d + 1e-6:
+        raise EggValueError(f"job {job.name!r} spans x {x0:.1f}..{x1:.1f}, y {y0:.1f}..{y1:.1f} mm, outside the "
+                            f"{w:g} x {d:g} mm bed of {machine.id}; choose a larger machine profile or re-segment in `egg fab`")
+    dec = options.decimals
+    out = [
+        f"; egg machine gcode: job {job.name}, material {material.id}, machine {machine.id}",
+        f"; egg s_max={machine.s_max:g} laser={options.laser}",
+        "G21 G90 G94",
+        "M5",
+        f"{options.laser} S0",
+    ]
+    pos = np.array([0.0, 0.0])
+    layers = sorted(job.layers, key=lambda l: layer_rank(l.name, l.process))  # stable: keeps job order
+    n_path = 0
+    for layer in layers:
+        if not layer.paths:
+            continue
+        proc = material.process(layer.process)
+        feed = min(proc.speed_mm_min, machine.max_feed_mm_min)
+        s = _fmt(proc.s_value(machine.s_max), 1)
+        paths = ordering.order_paths(list(layer.paths), start=pos) if options.optimise else list(layer.paths)
+        out.append(f"; layer {layer.name}: {layer.process}, {proc.power_pct:g} % power, F{feed:g} mm/min, "
+                   f"{proc.passes} pass(es), {len(paths)} paths")
+        for k in range(proc.passes):
+            for path in paths:
+                n_path += 1
+                out.append(f"; path {n_path} layer {layer.name} pass {k + 1}")
+                out.append(f"G0 X{_fmt(path[0][0], dec)} Y{_fmt(path[0][1], dec)}")
+                first = True
+                last = path[0]
+                for pt in path[1:]:
+                    if float(np.abs(pt - last).max()) < 10.0 ** -dec:
+                        continue
+                    tail = f" F{feed:g} S{s}" if first else ""
+                    out.append(f"G1 X{_fmt(pt[0], dec)} Y{_fmt(pt[1], dec)}{tail}")
+                    first, last = False, pt
+                pos = path[-1]
+    px, py = machine.park_mm
+    out += ["M5", f"G0 X{_fmt(px, dec)} Y{_fmt(py, dec)}", "; end"]
+    return "\n".join(out) + "\n"
+
+
+def frame(bounds_mm: tuple[float, float, float, float], feed_mm_min: float = 3000.0) -> str:
+    """G-code that traces the bounding box (xmin, ymin, xmax, ymax) in mm with the beam off (M5, S0)."""
+    x0, y0, x1, y1 = bounds_mm
+    f = _fmt(feed_mm_min, 1)
+    pts = [(x0, y0), (x1, y0), (x1, y1), (x0, y1), (x0, y0)]
+    out = ["; egg machine frame: beam off (M5, S0)", "G21 G90 G94", "M5", f"G0 X{_fmt(x0, 3)} Y{_fmt(y0, 3)}"]
+    out += [f"G1 X{_fmt(x, 3)} Y{_fmt(y, 3)} F{f} S0" for x, y in pts[1:]]
+    out.append("M5")
+    return "\n".join(out) + "\n"

@@ -1,0 +1,208 @@
+"""The serial link to a GRBL controller: open any pyserial URL, wake it up, learn its buffers.
+
+``serial.serial_for_url`` takes ``/dev/ttyUSB0``, ``COM3``, ``socket://host:port``, ``rfc2217://``,
+``loop://`` and ``spy://``. Wake-up after the GRBL streaming guide: send ``\\r\\n\\r\\n``, wait about 2 s
+(an Arduino resets when the port opens and prints its banner), flush. ``$I`` gives the RX buffer
+size (last field of ``[OPT:...]``; 128 on classic GRBL when absent). Settings writes use
+send-response: one line, then wait for its ``ok`` (the firmware stops listening during EEPROM writes).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+from egg.errors import EggError, EggValueError
+
+from . import protocol
+
+
+#: the shortest time between two status queries (GRBL documents 5 Hz as the useful maximum)
+STATUS_INTERVAL_S = 0.2
+
+
+class LinkLost(EggError):
+    """The serial connection broke (cable pulled, controller off, socket closed)."""
+
+
+@dataclass
+class ControllerInfo:
+    version: str | None = None
+    banner: str | None = None
+    rx_buffer: int = 128
+    planner_blocks: int = 15
+    options: str = ""
+    messages: list = field(default_factory=list)
+
+
+class Link:
+    """Line-oriented access to a pyserial-compatible ``port``. ``clock`` defaults to the port's own
+    ``clock()`` (the simulator's time) or ``time.monotonic``."""
+
+    def __init__(self, port, clock=None):
+        self.port = port
+        self.clock = clock or getattr(port, "clock", None) or time.monotonic
+        self._buf = bytearray()
+        self._last_query = -math.inf
+        self.info = ControllerInfo()
+        self.log: list[str] = []
+
+    # raw I/O ---------------------------------------------------------------
+    def write(self, data: bytes) -> None:
+        try:
+            self.port.write(data)
+        except OSError as exc:  # serial.SerialException subclasses IOError
+            raise LinkLost(f"lost the connection while writing ({exc})") from None
+
+    def read_lines(self, timeout: float = 0.01) -> list[str]:
+        """Complete lines received within ``timeout`` seconds (stripped, without empty lines)."""
+        try:
+            self.port.timeout = timeout
+            data = self.port.read(max(1, self.port.in_waiting))
+            if data:
+                self.port.timeout = 0
+                more = self.port.in_waiting
+                if more:
+                    data += self.port.read(more)
+        except OSError as exc:
+            raise LinkLost(f"lost the connection while reading ({exc})") from None
+        self._buf += data
+        out = []
+        while b"\n" in self._buf:
+            raw, _, rest = bytes(self._buf).partition(b"\n")
+            self._buf = bytearray(rest)
+            text = raw.decode(errors="replace").strip()
+            if text:
+                out.append(text)
+                self.log.append(text)
+        return out
+
+    def flush_input(self) -> None:
+        try:
+            self.port.reset_input_buffer()
+        except OSError as exc:
+            raise LinkLost(f"lost the connection ({exc})") from None
+        self._buf.clear()
+
+    def wait(self, seconds: float) -> list[str]:
+        """Collect lines for ``seconds`` of link time."""
+        end = self.clock() + seconds
+        out = []
+        while self.clock() < end:
+            out += self.read_lines(min(0.05, max(0.001, end - self.clock())))
+        return out
+
+    # protocol --------------------------------------------------------------
+    def wake(self, wait_s: float = 2.0) -> ControllerInfo:
+        """Wake the controller, detect its banner, flush, then ask ``$I`` for its buffer sizes."""
+        self.write(b"\r\n\r\n")
+        for line in self.wait(wait_s):
+            if protocol.kind(line) == "banner":
+                self.info.banner, self.info.version = line, protocol.banner_version(line)
+        self.flush_input()
+        status, lines = self.command("$I", timeout=5.0)
+        for line in lines:
+            opt = protocol.parse_opt(line)
+            if opt:
+                self.info.planner_blocks, self.info.rx_buffer = opt
+                self.info.options = line
+            if line.startswith("[VER:"):
+                self.info.version = self.info.version or line[5:].split(":")[0]
+        if status == "timeout" and not self.info.banner:
+            raise EggError("no reply from the controller to $I; check the port URL, baud rate and that it runs GRBL")
+        return self.info
+
+    def command(self, line: str, timeout: float = 5.0) -> tuple[str, list[str]]:
+        """Send-response: send one line, wait for its ``ok``/``error:N``; returns (status, other lines)."""
+        self.write((line + "\n").encode())
+        end = self.clock() + timeout
+        got = []
+        while self.clock() < end:
+            for r in self.read_lines(0.02):
+                k = protocol.kind(r)
+                if k == "ok":
+                    return "ok", got
+                if k == "error":
+                    return r, got
+                if k == "alarm":
+                    return r, got
+                got.append(r)
+        return "timeout", got
+
+    def poll(self) -> bool:
+        """Send ``?`` unless one went out less than 0.2 s ago (GRBL: at most 5 Hz); True if sent."""
+        now = self.clock()
+        if now - self._last_query < STATUS_INTERVAL_S:
+            return False
+        self._last_query = now
+        self.write(b"?")
+        return True
+
+    def status(self, timeout: float = 2.0) -> protocol.Status:
+        """Ask ``?`` (respecting the 5 Hz limit) and return the next status report."""
+        pending = []
+        while not self.poll():
+            pending += self.read_lines(0.02)
+        for r in pending:
+            if protocol.kind(r) == "status":
+                return protocol.parse_status(r)
+        end = self.clock() + timeout
+        while self.clock() < end:
+            for r in self.read_lines(0.02):
+                if protocol.kind(r) == "status":
+                    return protocol.parse_status(r)
+        raise EggError("the controller sent no status report; check the connection")
+
+    def settings(self) -> dict[int, float]:
+        """``$$`` as {number: value}."""
+        status, lines = self.command("$$", timeout=5.0)
+        if status != "ok":
+            raise EggError(f"the controller refused $$ ({status}); unlock it ($X) or wait until it is idle")
+        out = {}
+        for line in lines:
+            if protocol.kind(line) == "setting":
+                k, v = line[1:].split("=", 1)
+                try:
+                    out[int(k)] = float(v.split()[0])
+                except ValueError:
+                    pass
+        return out
+
+    def write_setting(self, key: int, value: float) -> None:
+        """Write ``$key=value`` with send-response (an EEPROM write: the controller is deaf meanwhile)."""
+        status, _ = self.command(f"${key}={value:g}", timeout=5.0)
+        if status != "ok":
+            raise EggError(f"the controller refused ${key}={value:g} ({status}); it must be idle and unlocked")
+
+    def close(self) -> None:
+        try:
+            self.port.close()
+        except OSError:
+            pass
+
+
+def open_port(url: str, baud: int = 115200, timeout: float = 0.05):
+    """A pyserial port for ``url`` (device path, socket://, rfc2217://, loop://)."""
+    import serial
+
+    try:
+        return serial.serial_for_url(url, baudrate=baud, timeout=timeout)
+    except (serial.SerialException, ValueError) as exc:
+        raise EggValueError(f"cannot open {url!r} ({exc}); give a serial device like /dev/ttyUSB0 or socket://HOST:PORT") from None
+
+
+def check_settings(settings: dict, max_s: float, s_max_file: float | None = None) -> list[str]:
+    """Problems that make a laser job unsafe on this controller, as fix-it sentences (empty = fine)."""
+    problems = []
+    if int(settings.get(32, 0)) != 1:
+        problems.append("laser mode is off ($32=0): G0 travels and stops would keep the beam on; "
+                        "enable it with `egg machine status --port URL --set 32=1`")
+    s30 = settings.get(30)
+    if s30 is not None and max_s > s30 + 1e-9:
+        problems.append(f"the job uses S up to {max_s:g} but the controller's full power is $30={s30:g}; "
+                        f"regenerate the G-code with --s-max {s30:g} or set $30 to {max_s:g}")
+    if s30 is not None and s_max_file is not None and abs(s_max_file - s30) > 1e-9:
+        problems.append(f"the file was made for S full power {s_max_file:g} but $30={s30:g}: every power would be off "
+                        f"by {s30 / s_max_file:.2f}x; regenerate with --s-max {s30:g}")
+    return problems

@@ -1,0 +1,142 @@
+"""Material process presets and machine profiles: frozen dataclasses loaded from TOML data files.
+
+This is vpype's ``PlotterConfig`` pattern: the numbers live in ``machines/data/processes.toml`` and
+``machines/data/machines.toml``; a user may pass their own TOML file with the same layout. Units are
+in the names (``speed_mm_min``, ``bed_mm``); power is in percent of the machine's maximum.
+"""
+
+from __future__ import annotations
+
+import tomllib
+from dataclasses import dataclass, field
+from functools import lru_cache
+from importlib import resources
+from pathlib import Path
+
+from egg.errors import EggFileError, EggValueError
+
+PROCESSES = ("cut", "engrave", "mark")
+
+
+@dataclass(frozen=True)
+class Process:
+    """Laser parameters of one process on one material (power %, speed mm/min, passes, Hz)."""
+
+    power_pct: float
+    speed_mm_min: float
+    passes: int = 1
+    frequency_hz: float = 1000.0
+
+    def s_value(self, s_max: float) -> float:
+        """GRBL spindle word S for this power on a controller whose full power is ``s_max`` ($30)."""
+        return self.power_pct / 100.0 * s_max
+
+
+@dataclass(frozen=True)
+class MaterialPreset:
+    """A material with its processes (``cut``, ``engrave``, ``mark``, ...)."""
+
+    id: str
+    name: str
+    thickness_mm: float
+    processes: dict = field(default_factory=dict)
+    warning: str = ""
+
+    def process(self, name: str) -> Process:
+        if name not in self.processes:
+            raise EggValueError(
+                f"material {self.id!r} has no {name!r} process; it has {', '.join(sorted(self.processes))}: "
+                f"add [{self.id}.{name}] to the process table"
+            )
+        return self.processes[name]
+
+
+@dataclass(frozen=True)
+class MachineProfile:
+    """A laser: bed size (mm), S range, kinematics for time estimates, serial defaults, park point."""
+
+    id: str
+    name: str
+    kind: str
+    bed_mm: tuple
+    s_max: float
+    max_feed_mm_min: float
+    accel_mm_s2: float
+    junction_deviation_mm: float = 0.01
+    rx_buffer: int = 128
+    planner_blocks: int = 15
+    baud: int = 115200
+    park_mm: tuple = (0.0, 0.0)
+
+
+def _read_toml(path: Path | None, default: str) -> dict:
+    if path is None:
+        return tomllib.loads(resources.files("machines").joinpath("data", default).read_text())
+    path = Path(path)
+    if not path.is_file():
+        raise EggFileError(f"{path}: no such preset file; check the path")
+    try:
+        return tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as exc:
+        raise EggFileError(f"{path}: not valid TOML ({exc}); fix the file") from None
+
+
+def _load_materials(path: Path | None) -> dict[str, MaterialPreset]:
+    out = {}
+    for key, value in _read_toml(path, "processes.toml").items():
+        value = dict(value)
+        procs = {}
+        for name in list(value):
+            if isinstance(value[name], dict):
+                try:
+                    procs[name] = Process(**value.pop(name))
+                except TypeError as exc:
+                    raise EggValueError(f"process table [{key}.{name}]: {exc}; use power_pct, speed_mm_min, passes, frequency_hz") from None
+        for name, proc in procs.items():
+            if not (0.0 <= proc.power_pct <= 100.0) or proc.speed_mm_min <= 0 or proc.passes < 1:
+                raise EggValueError(f"process [{key}.{name}] out of range: power_pct must be 0..100, speed_mm_min > 0, passes >= 1")
+        out[key] = MaterialPreset(id=key, name=value.get("name", key), thickness_mm=float(value.get("thickness_mm", 0.0)),
+                                  processes=procs, warning=value.get("warning", ""))
+    return out
+
+
+def _load_machines(path: Path | None) -> dict[str, MachineProfile]:
+    out = {}
+    for key, value in _read_toml(path, "machines.toml").items():
+        value = dict(value)
+        value["bed_mm"] = tuple(float(v) for v in value.get("bed_mm", (0, 0)))
+        value["park_mm"] = tuple(float(v) for v in value.get("park_mm", (0, 0)))
+        try:
+            out[key] = MachineProfile(id=key, **value)
+        except TypeError as exc:
+            raise EggValueError(f"machine profile [{key}]: {exc}; see machines/data/machines.toml for the fields") from None
+    return out
+
+
+@lru_cache(maxsize=8)
+def materials(path: str | None = None) -> dict[str, MaterialPreset]:
+    """All material presets, by id (the built-in table, or the TOML file at ``path``)."""
+    return _load_materials(Path(path) if path else None)
+
+
+@lru_cache(maxsize=8)
+def machines(path: str | None = None) -> dict[str, MachineProfile]:
+    """All machine profiles, by id (the built-in table, or the TOML file at ``path``)."""
+    return _load_machines(Path(path) if path else None)
+
+
+def material(material_id: str, path: str | None = None) -> MaterialPreset:
+    """The preset called ``material_id``; a clear error lists the known ids otherwise."""
+    table = materials(path)
+    if material_id not in table:
+        raise EggValueError(f"unknown material preset {material_id!r}; choose one of {', '.join(sorted(table))} "
+                            "or add it to the process table")
+    return table[material_id]
+
+
+def machine(machine_id: str, path: str | None = None) -> MachineProfile:
+    """The machine profile called ``machine_id``; a clear error lists the known ids otherwise."""
+    table = machines(path)
+    if machine_id not in table:
+        raise EggValueError(f"unknown machine profile {machine_id!r}; choose one of {', '.join(sorted(table))}")
+    return table[machine_id]

@@ -1,0 +1,185 @@
+"""A G-code program as the sender sees it: clean lines, modal state, positions and path boundaries.
+
+Any G-code file can be read, not only ours. Comments (``;...`` and ``(...)``) and blank lines are
+dropped before sending: GRBL acknowledges them, other firmwares do not, and they cost buffer bytes.
+A *path boundary* is a ``G0`` travel: the beam is off there (laser mode), so a job can be resumed
+from it once the modal state (units, distance mode, laser mode, feed, power) is restored.
+Coordinates in mm (``G20`` inches are converted for positions only).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from egg.errors import EggFileError, EggValueError
+
+_COMMENT = re.compile(r"\([^)]*\)|;.*$")
+_WORD = re.compile(r"([A-Z])\s*([-+]?(?:\d+\.?\d*|\.\d+))")
+#: header comment our generator writes: the S value of full power the file was made for
+_SMAX = re.compile(r"egg\s+s_max\s*=\s*([0-9.]+)", re.I)
+
+
+def clean(line: str) -> str:
+    """Upper-case, comment-free, whitespace-free form of one G-code line (GRBL's own normalisation)."""
+    return re.sub(r"\s+", "", _COMMENT.sub("", line)).upper()
+
+
+def words(line: str) -> list[tuple[str, float]]:
+    """The (letter, value) words of a clean line."""
+    return [(k, float(v)) for k, v in _WORD.findall(line)]
+
+
+@dataclass
+class Modal:
+    """Modal state after a line: units, distance mode, spindle (laser) mode, feed mm/min, S, motion."""
+
+    units: str = "G21"
+    distance: str = "G90"
+    spindle: str = "M5"
+    feed: float | None = None
+    s: float = 0.0
+    motion: int = 0
+
+    def copy(self) -> "Modal":
+        return Modal(self.units, self.distance, self.spindle, self.feed, self.s, self.motion)
+
+
+@dataclass(frozen=True)
+class Line:
+    """One line to send. ``source`` is the 1-based line number in the file; positions in mm."""
+
+    text: str
+    source: int
+    motion: bool
+    start: tuple
+    end: tuple
+    beam: bool
+    modal: Modal = field(compare=False, repr=False)
+
+
+@dataclass
+class Program:
+    """Clean lines of a G-code program, with ``boundaries`` (indices of G0 travels) and metadata."""
+
+    lines: list
+    boundaries: list
+    sha256: str
+    s_max: float | None = None
+    path: str | None = None
+
+    @property
+    def max_s(self) -> float:
+        return max((l.modal.s for l in self.lines if l.motion), default=0.0)
+
+    def bounds(self, beam_only: bool = True) -> tuple[float, float, float, float]:
+        """(xmin, ymin, xmax, ymax) in mm of beam-on moves (or of all moves)."""
+        pts = [p for l in self.lines if l.motion and (l.beam or not beam_only) for p in (l.start, l.end)]
+        if not pts:
+            raise EggValueError("the program has no laser moves to frame; pass a cutting job")
+        xs, ys = [p[0] for p in pts], [p[1] for p in pts]
+        return (min(xs), min(ys), max(xs), max(ys))
+
+    def resume_point(self, executed_index: int) -> int:
+        """The last path boundary b with every line before b executed (``executed_index`` = last done line)."""
+        best = 0
+        for b in self.boundaries:
+            if b <= executed_index + 1:
+                best = b
+        return best
+
+    def resume_lines(self, start: int) -> list[tuple[str, int | None, int | None]]:
+        """(text, source line, program index) to send to resume at ``start``: modal preamble, then lines.
+
+        The preamble restores units and distance mode and the laser mode with S0 (beam stays off);
+        feed and power are put on the first cutting move (never a bare S line).
+        """
+        if start <= 0:
+            return [(l.text, l.source, i) for i, l in enumerate(self.lines)]
+        m = self.lines[start - 1].modal
+        pre = [f"{m.units}{m.distance}", f"{m.spindle}S0" if m.spindle in ("M3", "M4") else "M5"]
+        out = [(t, None, None) for t in pre]
+        injected = False
+        for i in range(start, len(self.lines)):
+            line = self.lines[i]
+            text = line.text
+            if not injected and line.motion and line.modal.motion in (1, 2, 3):
+                letters = {k for k, _ in words(text)}
+                if "F" not in letters and m.feed is not None:
+                    text += f"F{m.feed:g}"
+                if "S" not in letters:
+                    text += f"S{line.modal.s:g}"
+                injected = True
+            out.append((text, line.source, i))
+        return out
+
+
+def parse(text: str, path: str | None = None) -> Program:
+    """Parse G-code text into a :class:`Program` (positions tracked in mm, absolute machine frame)."""
+    modal = Modal()
+    pos = (0.0, 0.0, 0.0)
+    lines, boundaries = [], []
+    s_max = None
+    for n, raw in enumerate(text.splitlines(), start=1):
+        if s_max is None and (m := _SMAX.search(raw)):
+            s_max = float(m.group(1))
+        c = clean(raw)
+        if not c or c.startswith("%"):
+            continue
+        if c.startswith("$"):
+            lines.append(Line(c, n, False, pos, pos, False, modal.copy()))
+            continue
+        ws = words(c)
+        axes = {}
+        explicit_motion = None
+        for k, v in ws:
+            if k == "G":
+                g = int(round(v)) if abs(v - round(v)) < 1e-9 else v
+                if g in (0, 1, 2, 3):
+                    explicit_motion = g
+                elif g in (20, 21):
+                    modal.units = f"G{g}"
+                elif g in (90, 91):
+                    modal.distance = f"G{g}"
+            elif k == "M" and int(v) in (3, 4, 5):
+                modal.spindle = f"M{int(v)}"
+            elif k == "F":
+                modal.feed = v
+            elif k == "S":
+                modal.s = v
+            elif k in "XYZ":
+                axes[k] = v
+        if explicit_motion is not None:
+            modal.motion = explicit_motion
+        motion = bool(axes) and modal.motion in (0, 1, 2, 3)
+        start = pos
+        if motion:
+            scale = 25.4 if modal.units == "G20" else 1.0
+            new = list(pos)
+            for i, k in enumerate("XYZ"):
+                if k in axes:
+                    new[i] = (pos[i] if modal.distance == "G91" else 0.0) + axes[k] * scale
+            pos = tuple(new)
+        beam = motion and modal.motion != 0 and modal.spindle in ("M3", "M4") and modal.s > 0
+        if motion and modal.motion == 0:
+            boundaries.append(len(lines))
+        lines.append(Line(c, n, motion, start, pos, beam, modal.copy()))
+    digest = hashlib.sha256(text.encode()).hexdigest()
+    return Program(lines=lines, boundaries=boundaries, sha256=digest, s_max=s_max, path=path)
+
+
+def read(path: str | Path) -> Program:
+    """Read a G-code file into a :class:`Program`."""
+    path = Path(path)
+    if not path.is_file():
+        raise EggFileError(f"{path}: no such G-code file; check the path or run `egg machine gcode` first")
+    try:
+        text = path.read_text()
+    except UnicodeDecodeError:
+        raise EggFileError(f"{path}: not a text G-code file") from None
+    prog = parse(text, path=str(path))
+    if not prog.lines:
+        raise EggValueError(f"{path}: no G-code lines in the file")
+    return prog

@@ -1,0 +1,86 @@
+"""One job on one GRBL controller, from the shell or a script: connect, check, stream, resume, frame.
+
+This is what ``egg machine stream|status|frame`` call. ``port`` may be a URL for
+:func:`machines.link.open_port` or an open pyserial-compatible object (e.g. a
+:class:`machines.sim_link.SimSerial`).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from egg.errors import EggError
+
+from . import journal as journal_mod
+from . import program as program_mod
+from .grbl_sim import ideal_time
+from .link import Link, check_settings, open_port
+from .stream import StreamOptions, StreamResult, Streamer
+
+
+def connect(port, baud: int = 115200, wake_s: float = 2.0) -> Link:
+    """Open (if a URL) and wake the controller; ``link.info`` holds banner, version and buffer sizes."""
+    if isinstance(port, str):
+        port = open_port(port, baud=baud)
+    link = Link(port)
+    link.wake(wait_s=wake_s)
+    return link
+
+
+def prepare(link: Link, program: program_mod.Program, allow_alarm: bool = False) -> dict:
+    """Refuse to start on a locked controller or with unsafe settings; returns the settings."""
+    st = link.status()
+    if st.base_state == "Alarm" and not allow_alarm:
+        raise EggError("the controller is in alarm (locked): home it with `egg machine status --port URL --home` "
+                       "or unlock with --unlock after checking the head position")
+    settings = link.settings()
+    problems = check_settings(settings, program.max_s, program.s_max)
+    if problems:
+        raise EggError("; ".join(problems))
+    return settings
+
+
+def estimate(program: program_mod.Program, settings: dict | None, planner_blocks: int) -> list[float]:
+    """Planner-ideal completion time (s) of every program line on a controller with ``settings``."""
+    sim_settings = {k: v for k, v in (settings or {}).items() if k in (11, 110, 111, 120, 121, 30, 32)}
+    texts = [l.text for l in program.lines if not l.text.startswith("$")]
+    _, done = ideal_time(texts, settings=sim_settings, planner_blocks=planner_blocks)
+    out, k, last = [], 0, 0.0
+    for l in program.lines:
+        if not l.text.startswith("$"):
+            last = done[k]
+            k += 1
+        out.append(last)
+    return out
+
+
+def stream(link: Link, program: program_mod.Program, options: StreamOptions = StreamOptions(), resume: bool = False,
+           progress=None, control=None, with_estimate: bool = True) -> tuple[StreamResult, Streamer]:
+    """Check the controller and stream ``program``; with ``resume``, start from the journal's path boundary."""
+    settings = prepare(link, program)
+    start = 0
+    if resume:
+        if not options.journal or not Path(options.journal).is_file():
+            raise EggError(f"no journal at {options.journal}: nothing to resume; stream the job without --resume")
+        rec = journal_mod.read(options.journal, sha256=program.sha256)
+        if rec.state == "done":
+            raise EggError(f"{options.journal}: the job already finished; stream it without --resume to run it again")
+        start = rec.resume_index
+    est = estimate(program, settings, link.info.planner_blocks) if with_estimate else None
+    streamer = Streamer(link, program, options, start=start, progress=progress, control=control, estimate=est)
+    return streamer.run(), streamer
+
+
+def dry_run(link: Link, program: program_mod.Program, progress=None) -> StreamResult:
+    """Validate the job in GRBL's check mode (``$C``): parsed and answered, nothing moves."""
+    prepare(link, program)
+    return Streamer(link, program, StreamOptions(check_mode=True), progress=progress).run()
+
+
+def frame(link: Link, bounds_mm: tuple, feed_mm_min: float = 3000.0) -> StreamResult:
+    """Trace the bounding box (xmin, ymin, xmax, ymax, mm) with the beam off (M5 and S0)."""
+    from .gcode import frame as frame_gcode
+
+    prog = program_mod.parse(frame_gcode(bounds_mm, feed_mm_min))
+    prepare(link, prog)
+    return Streamer(link, prog, StreamOptions()).run()

@@ -1,0 +1,361 @@
+"""Streaming G-code to GRBL: character counting, status polling, faults, hold/resume/abort, check mode.
+
+Character counting (GRBL streaming guide, ``stream.py`` in gnea/grbl): the bytes of every line sent
+and not yet answered, newline included, never exceed the controller's RX buffer (``$I``), so no byte
+is ever dropped while the buffer is kept as full as possible. Each ``ok``/``error:N`` answers the
+oldest line in flight. Faults:
+
+- ``error:N``: feed hold, then soft reset (``0x18``: buffered moves stop, beam off), report the
+  line and the meaning of N; or, with ``on_error="skip"``, note it and go on;
+- ``ALARM:N``: the controller has stopped and switched the beam off; reset it (flushes what is
+  queued), report, explain ``$X``/``$H``;
+- a banner mid-job: the controller reset by itself: stop, say so;
+- a lost connection: report the last acknowledged and the last executed line;
+- abort (a user request): feed hold, wait until stopped, soft reset.
+
+The last *executed* line is worked out from status reports: ``Bf:`` (free planner blocks) when the
+controller reports it, else the machine position matched against the moves in flight, else the
+conservative bound (acknowledged moves minus a full planner). The job's end is when every line is
+acknowledged (the last is a ``G4 P0``, whose ``ok`` comes only after all motion) and the controller
+reports ``Idle``.
+"""
+
+from __future__ import annotations
+
+import collections
+import math
+from dataclasses import dataclass, field
+
+from . import journal as journal_mod
+from . import protocol
+from .link import Link, LinkLost
+from .program import Program
+
+SYNC_LINE = "G4P0"
+
+
+@dataclass
+class StreamOptions:
+    on_error: str = "stop"  # stop | skip
+    poll_hz: float = 5.0
+    check_mode: bool = False
+    stall_timeout_s: float = 30.0
+    journal: str | None = None
+    journal_interval_s: float = 1.0
+    port_name: str = ""
+
+
+@dataclass
+class StreamResult:
+    """Outcome of a stream: ``status`` in done, error, alarm, reset, lost, aborted, checked."""
+
+    status: str
+    message: str
+    lines_total: int
+    acked: int = 0
+    last_acked_line: int | None = None
+    last_executed_line: int | None = None
+    last_executed_index: int = -1
+    resume_index: int = 0
+    error: dict | None = None
+    alarm: int | None = None
+    skipped: list = field(default_factory=list)
+    elapsed_s: float = 0.0
+    beam_off: bool = True
+
+    @property
+    def ok(self) -> bool:
+        return self.status in ("done", "checked") and not (self.status == "checked" and self.skipped)
+
+
+class _Stop(Exception):
+    pass
+
+
+def _seg_dist(p, a, b) -> float:
+    ax, ay = b[0] - a[0], b[1] - a[1]
+    L2 = ax * ax + ay * ay
+    t = 0.0 if L2 == 0 else max(0.0, min(1.0, ((p[0] - a[0]) * ax + (p[1] - a[1]) * ay) / L2))
+    return math.hypot(p[0] - a[0] - t * ax, p[1] - a[1] - t * ay)
+
+
+class Streamer:
+    """Stream ``program`` (from program index ``start``) over ``link``; see the module docstring.
+
+    ``control()`` is polled every loop and may return "hold", "resume" or "abort".
+    ``progress(step, done, total)`` is an :mod:`egg.progress` callback; ``eta_s`` holds the
+    remaining time from ``estimate`` (completion time in s of each program line, planner-ideal).
+    """
+
+    def __init__(self, link: Link, program: Program, options: StreamOptions = StreamOptions(), start: int = 0,
+                 progress=None, control=None, estimate: list[float] | None = None):
+        self.link, self.program, self.opt = link, program, options
+        self.entries = program.resume_lines(start) + [(SYNC_LINE, None, None)]
+        self.rx = link.info.rx_buffer
+        self.blocks = link.info.planner_blocks
+        self.progress, self.control, self.estimate = progress, control, estimate
+        self.sent = collections.deque()
+        self.inflight = 0
+        self.next = 0
+        self.acked = 0
+        self.acked_motion: list[int] = []
+        self.last_acked_index = start - 1
+        self.last_acked_line = None
+        self.executed_index = start - 1
+        self.skipped: list[dict] = []
+        self.outcome: StreamResult | None = None
+        self.stopping = False
+        self.expect_banner = False
+        self.all_acked = False
+        self.status: protocol.Status | None = None
+        self.eta_s: float | None = None
+        self._last_journal = -math.inf
+        self._last_progress = -math.inf
+        interval = 1.0 / min(max(options.poll_hz, 0.1), 5.0)  # never faster than 5 Hz
+        self.poll_interval = interval
+        self._last_poll = -math.inf
+        for text, src, _ in self.entries:
+            if len(text) + 1 > self.rx:
+                raise ValueError(f"line {src} is {len(text) + 1} bytes, longer than the controller's {self.rx}-byte buffer")
+
+    # ------------------------------------------------------------- bookkeeping
+    def _entry_line(self, e: int) -> int | None:
+        return self.entries[e][1]
+
+    def _acked_entry(self, e: int, executed: bool = True) -> None:
+        self.acked += 1
+        idx = self.entries[e][2]
+        if idx is not None:
+            self.last_acked_index = idx
+            self.last_acked_line = self.entries[e][1]
+            if executed and self.program.lines[idx].motion:
+                self.acked_motion.append(idx)
+        if self.next == len(self.entries) and not self.sent:
+            self.all_acked = True
+
+    def _update_executed(self, st: protocol.Status) -> None:
+        n = len(self.acked_motion)
+        if st.base_state in ("Idle", "Check") and not self.stopping:
+            self.executed_index = max(self.executed_index, self.last_acked_index)
+            return
+        if st.bf is not None:
+            k = n - (self.blocks - st.bf[0])
+        elif st.position is not None:
+            window = self.acked_motion[-(self.blocks + 1):]
+            k = n - self.blocks
+            for j, idx in enumerate(window):
+                line = self.program.lines[idx]
+                if _seg_dist(st.position, line.start, line.end) < 0.05:
+                    k = n - len(window) + j
+                    break
+        else:
+            k = n - self.blocks
+        if k > 0:
+            self.executed_index = max(self.executed_index, self.acked_motion[k - 1])
+
+    def _line_of(self, idx: int) -> int | None:
+        return self.program.lines[idx].source if 0 <= idx < len(self.program.lines) else None
+
+    def _result(self, status: str, message: str, **kw) -> StreamResult:
+        return StreamResult(status=status, message=message, lines_total=len(self.program.lines), acked=self.acked,
+                            last_acked_line=self.last_acked_line, last_executed_line=self._line_of(self.executed_index),
+                            last_executed_index=self.executed_index,
+                            resume_index=(len(self.program.lines) if status in ("done",) else
+                                          self.program.resume_point(self.executed_index)),
+                            skipped=list(self.skipped), **kw)
+
+    def _journal(self, force: bool = False, state: str = "running", message: str = "") -> None:
+        if not self.opt.journal:
+            return
+        now = self.link.clock()
+        if not force and now - self._last_journal < self.opt.journal_interval_s:
+            return
+        self._last_journal = now
+        rec = journal_mod.JournalRecord(
+            program=self.program.path or "", sha256=self.program.sha256, lines=len(self.program.lines),
+            port=self.opt.port_name, state=state, last_acked_index=self.last_acked_index,
+            last_executed_index=self.executed_index, last_acked_line=self.last_acked_line,
+            last_executed_line=self._line_of(self.executed_index),
+            resume_index=len(self.program.lines) if state == "done" else self.program.resume_point(self.executed_index),
+            message=message)
+        journal_mod.write(self.opt.journal, rec)
+
+    def _report_progress(self, force: bool = False) -> None:
+        now = self.link.clock()
+        if self.estimate and self.executed_index < len(self.estimate):
+            done_t = self.estimate[self.executed_index] if self.executed_index >= 0 else 0.0
+            self.eta_s = max(0.0, self.estimate[-1] - done_t)
+        if self.progress and (force or now - self._last_progress >= 0.2):
+            self._last_progress = now
+            self.progress("check" if self.opt.check_mode else "stream", min(self.acked, len(self.entries)), len(self.entries))
+
+    # ------------------------------------------------------------- replies
+    def _handle(self, line: str) -> None:
+        k = protocol.kind(line)
+        if k == "ok":
+            if not self.sent:
+                if self.stopping:
+                    return
+                self._finish_stop("error", "the controller acknowledged more lines than were sent (counters out of "
+                                  "step); check that no other program talks to the port")
+                return
+            n, e = self.sent.popleft()
+            self.inflight -= n
+            self._acked_entry(e)
+        elif k == "error":
+            if not self.sent:
+                return
+            n, e = self.sent.popleft()
+            self.inflight -= n
+            code = protocol.code(line)
+            info = {"line": self._entry_line(e), "text": self.entries[e][0], "code": code, "meaning": protocol.error_text(code)}
+            if self.stopping:
+                return
+            if self.opt.on_error == "skip" or self.opt.check_mode:
+                self.skipped.append(info)
+                self._acked_entry(e, executed=False)
+                return
+            self._safe_stop()
+            msg = (f"error:{code} on line {info['line']} ({info['text']}): {info['meaning']}; the job was stopped with the "
+                   "beam off (feed hold + reset); fix the line, or stream with --on-error skip, then --resume")
+            self._finish_stop("error", msg, error=info)
+        elif k == "alarm":
+            code = protocol.code(line)
+            if self.stopping and code == 3:
+                return
+            self.stopping = True
+            self._reset_and_wait()
+            msg = (f"ALARM:{code}: {protocol.alarm_text(code)}; the controller stopped and switched the beam off; "
+                   f"last executed line {self._line_of(self.executed_index)}, resume with --resume after $H or $X")
+            self._finish_stop("alarm", msg, alarm=code)
+        elif k == "banner":
+            if self.expect_banner:
+                self.expect_banner = False
+                return
+            self.stopping = True
+            msg = (f"the controller reset during the job (banner '{line}' after line {self.last_acked_line} was acknowledged); "
+                   f"everything buffered is lost and the beam is off; the last executed line was "
+                   f"{self._line_of(self.executed_index)}: check the head position (home with $H), then --resume")
+            self._finish_stop("reset", msg)
+        elif k == "status":
+            self.status = protocol.parse_status(line)
+            self._update_executed(self.status)
+            if self.all_acked and self.status.base_state in ("Idle", "Check") and not self.stopping:
+                self.executed_index = self.last_acked_index
+                what = "checked" if self.opt.check_mode else "done"
+                n_err = len(self.skipped)
+                msg = (f"{len(self.program.lines)} lines {'checked' if self.opt.check_mode else 'streamed'}"
+                       + (f", {n_err} error(s)" if n_err else ""))
+                self.outcome = self._result(what, msg)
+
+    def _finish_stop(self, status: str, message: str, **kw) -> None:
+        if self.outcome is None:
+            self.outcome = self._result(status, message, **kw)
+        raise _Stop()
+
+    def _poll(self) -> None:
+        now = self.link.clock()
+        if now - self._last_poll >= self.poll_interval and self.link.poll():
+            self._last_poll = now
+
+    # ------------------------------------------------------------- stopping
+    def _drain(self, seconds: float, until) -> bool:
+        """Read replies for up to ``seconds``, polling status; True when ``until(line)`` matched."""
+        end = self.link.clock() + seconds
+        while self.link.clock() < end:
+            self._poll()
+            for line in self.link.read_lines(0.02):
+                k = protocol.kind(line)
+                if k == "status":
+                    self.status = protocol.parse_status(line)
+                    self._update_executed(self.status)
+                elif k in ("ok", "error") and self.sent:
+                    n, e = self.sent.popleft()
+                    self.inflight -= n
+                    if k == "ok":
+                        self._acked_entry(e)
+                if until(line):
+                    return True
+        return False
+
+    def _reset_and_wait(self) -> None:
+        self.link.write(b"\x18")
+        self._drain(5.0, lambda l: protocol.kind(l) == "banner")
+        self.sent.clear()
+        self.inflight = 0
+
+    def _safe_stop(self) -> None:
+        """Feed hold, wait for the stop (decelerating keeps the position), then soft reset."""
+        self.stopping = True
+        self.link.write(b"!")
+        self._drain(10.0, lambda l: protocol.kind(l) == "status" and protocol.parse_status(l).state in ("Hold:0", "Idle", "Alarm", "Check"))
+        self._reset_and_wait()
+
+    def abort(self) -> None:
+        self._safe_stop()
+        self._finish_stop("aborted", f"aborted by the operator: held, then reset (beam off); last executed line "
+                          f"{self._line_of(self.executed_index)}; continue later with --resume")
+
+    # ------------------------------------------------------------- main loop
+    def run(self) -> StreamResult:
+        t0 = self.link.clock()
+        self._journal(force=True)
+        try:
+            if self.opt.check_mode:
+                status, _ = self.link.command("$C", timeout=5.0)
+                if status != "ok":
+                    raise LinkLost(f"the controller refused check mode ($C: {status}); it must be idle and unlocked")
+            last_heard = self.link.clock()
+            while self.outcome is None:
+                now = self.link.clock()
+                if self.control:
+                    cmd = self.control()
+                    if cmd == "hold":
+                        self.link.write(b"!")
+                    elif cmd == "resume":
+                        self.link.write(b"~")
+                    elif cmd == "abort":
+                        self.abort()
+                chunk = bytearray()
+                while self.next < len(self.entries):
+                    n = len(self.entries[self.next][0]) + 1
+                    if self.inflight + n > self.rx:
+                        break
+                    chunk += self.entries[self.next][0].encode() + b"\n"
+                    self.sent.append((n, self.next))
+                    self.inflight += n
+                    self.next += 1
+                if chunk:
+                    self.link.write(bytes(chunk))
+                self._poll()
+                lines = self.link.read_lines(0.01)
+                if lines:
+                    last_heard = self.link.clock()
+                for line in lines:
+                    self._handle(line)
+                    if self.outcome is not None:
+                        break
+                if self.link.clock() - last_heard > self.opt.stall_timeout_s:
+                    raise LinkLost(f"no reply from the controller for {self.opt.stall_timeout_s:g} s")
+                self._report_progress()
+                self._journal()
+        except _Stop:
+            pass
+        except LinkLost as exc:
+            self.outcome = self._result(
+                "lost", f"{exc}: last acknowledged line {self.last_acked_line}, last executed line "
+                f"{self._line_of(self.executed_index)}; the controller may still run up to {self.blocks} buffered "
+                "moves: stop it at the machine (reset/e-stop) if it is moving, then --resume", beam_off=False)
+        if self.opt.check_mode and self.outcome.status == "checked":
+            self.expect_banner = True
+            try:
+                self.link.command("$C", timeout=5.0)
+                self._drain(3.0, lambda l: protocol.kind(l) == "banner")
+            except LinkLost:
+                pass
+            if self.skipped:
+                self.outcome.message += "; " + "; ".join(f"line {s['line']}: error:{s['code']} {s['meaning']}" for s in self.skipped[:5])
+        self.outcome.elapsed_s = self.link.clock() - t0
+        self._report_progress(force=True)
+        self._journal(force=True, state=self.outcome.status, message=self.outcome.message)
+        return self.outcome
