@@ -55,7 +55,8 @@ def estimate(program: program_mod.Program, settings: dict | None, planner_blocks
 
 
 def stream(link: Link, program: program_mod.Program, options: StreamOptions = StreamOptions(), resume: bool = False,
-           progress=None, control=None, with_estimate: bool = True) -> tuple[StreamResult, Streamer]:
+           progress=None, control=None, with_estimate: bool = True,
+           observer=None) -> tuple[StreamResult, Streamer]:
     """Check the controller and stream ``program``; with ``resume``, start from the journal's path boundary."""
     settings = prepare(link, program)
     start = 0
@@ -68,6 +69,8 @@ def stream(link: Link, program: program_mod.Program, options: StreamOptions = St
         start = rec.resume_index
     est = estimate(program, settings, link.info.planner_blocks) if with_estimate else None
     streamer = Streamer(link, program, options, start=start, progress=progress, control=control, estimate=est)
+    if observer:
+        observer(streamer)
     return streamer.run(), streamer
 
 

@@ -1,0 +1,140 @@
+"""Trotec-style jobs: a folder per segment with a colour-mapped vector file, a job ticket and steps.
+
+Trotec's job software maps hairline stroke colours to processes through the material template; by
+default black (and greys) engrave and red cuts, from a table of 16 driver colours (NOTES.md). We
+use red for outlines, a second cut colour for holes so they run before outlines (the template
+processes colours in its list order), black for engraving and blue for registration marks. The
+vector files are drawn in millimetres with the page's top edge at the back of the bed (the
+machine's home corner is back-left): page y = bed depth - bed y.
+"""
+
+from __future__ import annotations
+
+import io
+from dataclasses import dataclass
+from pathlib import Path
+
+from egg.errors import EggValueError
+from egg.files import write_atomic, write_json
+
+from .gcode import layer_rank
+from .presets import MachineProfile, MaterialPreset
+from .vectorjob import VectorJob
+
+DRIVER_COLOURS = ("#000000", "#FF0000", "#0000FF", "#996633", "#00FFFF", "#336699", "#006633", "#FFFF00",
+                  "#009933", "#00FF00", "#999933", "#FF6600", "#660066", "#FF00FF", "#9900CC", "#663300")
+#: stroke width of a hairline, mm (the driver treats strokes this thin as vector lines)
+HAIRLINE_MM = 0.01
+
+
+def layer_colour(name: str, process: str) -> str:
+    """Driver colour of a layer: CUT red, HOLES/inner cuts orange, ENGRAVE black, MARKS blue."""
+    if process == "engrave":
+        return "#000000"
+    if process == "mark":
+        return "#0000FF"
+    return "#FF6600" if layer_rank(name, process) == 1 else "#FF0000"
+
+
+@dataclass(frozen=True)
+class SegmentInfo:
+    """Where a segment sits in the pass-through sequence (offsets in mm along the feed, +y)."""
+
+    panel: str = "0"
+    index: int = 0
+    count: int = 1
+    feed_offset_mm: float = 0.0
+    previous_offset_mm: float | None = None
+
+
+def svg_text(job: VectorJob) -> str:
+    """SVG with hairline strokes in the driver colours, 1 user unit = 1 mm."""
+    w, d = job.bed_mm
+    out = [f'<svg xmlns="http://www.w3.org/2000/svg" width="{w:g}mm" height="{d:g}mm" viewBox="0 0 {w:g} {d:g}">',
+           f"<title>{job.name}</title>"]
+    for layer in sorted(job.layers, key=lambda l: layer_rank(l.name, l.process)):
+        col = layer_colour(layer.name, layer.process)
+        out.append(f'<g id="{layer.name}" fill="none" stroke="{col}" stroke-width="{HAIRLINE_MM:g}">')
+        for p in layer.paths:
+            pts = " ".join(f"{x:.3f},{d - y:.3f}" for x, y in p)
+            out.append(f'<polyline points="{pts}"/>')
+        out.append("</g>")
+    out.append("</svg>")
+    return "\n".join(out) + "\n"
+
+
+def pdf_bytes(job: VectorJob) -> bytes:
+    """The same drawing as a PDF page of the bed's size (hairlines 0.05 pt), via matplotlib."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    w, d = job.bed_mm
+    fig = plt.figure(figsize=(w / 25.4, d / 25.4))
+    ax = fig.add_axes((0, 0, 1, 1))
+    ax.set_xlim(0, w)
+    ax.set_ylim(0, d)
+    ax.axis("off")
+    for layer in sorted(job.layers, key=lambda l: layer_rank(l.name, l.process)):
+        col = layer_colour(layer.name, layer.process)
+        for p in layer.paths:
+            ax.plot(p[:, 0], p[:, 1], color=col, linewidth=0.05, solid_capstyle="butt")
+    buf = io.BytesIO()
+    fig.savefig(buf, format="pdf")
+    plt.close(fig)
+    return buf.getvalue()
+
+
+def operator_steps(job: VectorJob, material: MaterialPreset, seg: SegmentInfo, template: str) -> list[str]:
+    """What the operator does for this segment of the pass-through feed."""
+    steps = []
+    if seg.index == 0:
+        steps += ["Open the pass-through flap(s) of the laser.",
+                  f"Lay the {material.name} panel {seg.panel} on the bed, grain along the bed's y axis, its leading "
+                  "edge at the front-left stop (bed origin).",
+                  f"Focus on the panel surface ({material.thickness_mm:g} mm material)."]
+    else:
+        delta = seg.feed_offset_mm - (seg.previous_offset_mm or 0.0)
+        steps += [f"Push panel {seg.panel} through by {delta:.1f} mm along +y (towards the back flap); it is then "
+                  f"{seg.feed_offset_mm:.1f} mm past its first position.",
+                  "Re-align it: the registration marks engraved in the previous segment must sit under the red pointer "
+                  "at the same x and the feed distance above; square the panel against the side stop.",
+                  "Check that no cut part of the previous segment hangs loose (parts stay held by their tabs)."]
+    steps += [f"Open job '{job.name}' from the queue and choose the material template '{template}'.",
+              "Check the colour table against ticket.json (colours run in the listed order: holes before outlines).",
+              f"Start the job (segment {seg.index + 1} of {seg.count}); stay at the machine with the lid closed."]
+    if material.warning:
+        steps.insert(0, "WARNING: " + material.warning + ".")
+    return steps
+
+
+def write_job(job: VectorJob, material: MaterialPreset, machine: MachineProfile, out_dir: str | Path,
+              seg: SegmentInfo = SegmentInfo()) -> Path:
+    """Write one segment's job folder (SVG, PDF, ticket.json, steps.txt) into ``out_dir``; returns it."""
+    if machine.kind != "trotec":
+        raise EggValueError(f"machine {machine.id!r} is a {machine.kind} machine; choose a trotec profile for job folders")
+    out = Path(out_dir)
+    template = f"egg {material.id}"
+    colours = []
+    for order, layer in enumerate(sorted(job.layers, key=lambda l: layer_rank(l.name, l.process))):
+        if not layer.paths:
+            continue
+        proc = material.process(layer.process)
+        colours.append({
+            "order": order + 1, "colour": layer_colour(layer.name, layer.process), "layer": layer.name,
+            "process": "engrave" if layer.process == "engrave" else "cut",
+            "power_pct": proc.power_pct, "speed_mm_min": proc.speed_mm_min,
+            "speed_pct": round(min(100.0, 100.0 * proc.speed_mm_min / machine.max_feed_mm_min), 3),
+            "frequency_hz": proc.frequency_hz, "passes": proc.passes, "paths": len(layer.paths)})
+    steps = operator_steps(job, material, seg, template)
+    write_atomic(out / f"{job.name}.svg", svg_text(job))
+    write_atomic(out / f"{job.name}.pdf", pdf_bytes(job))
+    write_atomic(out / "steps.txt", "\n".join(f"{i + 1}. {s}" for i, s in enumerate(steps)) + "\n")
+    write_json(out / "ticket.json", {
+        "schema": "egg.trotecjob/1", "job": job.name, "machine": machine.id, "bed_mm": list(job.bed_mm),
+        "material": material.id, "material_template": template, "thickness_mm": material.thickness_mm,
+        "segment": {"panel": seg.panel, "index": seg.index, "count": seg.count, "feed_offset_mm": seg.feed_offset_mm},
+        "colours": colours, "files": {"svg": f"{job.name}.svg", "pdf": f"{job.name}.pdf", "steps": "steps.txt"},
+        "steps": steps, "warning": material.warning})
+    return out
