@@ -18,8 +18,9 @@ from egg.errors import EggError, EggValueError
 from . import protocol
 
 
-#: the shortest time between two status queries (GRBL documents 5 Hz as the useful maximum)
-STATUS_INTERVAL_S = 0.2
+#: the shortest time between two status queries: GRBL documents 5 Hz as the useful maximum; the margin
+#: keeps the controller-side spacing >= 0.2 s when line bytes queued ahead of a ``?`` delay it on the wire
+STATUS_INTERVAL_S = 0.22
 
 
 class LinkLost(EggError):
@@ -131,7 +132,7 @@ class Link:
         return "timeout", got
 
     def poll(self) -> bool:
-        """Send ``?`` unless one went out less than 0.2 s ago (GRBL: at most 5 Hz); True if sent."""
+        """Send ``?`` unless one went out less than STATUS_INTERVAL_S ago (GRBL: at most 5 Hz); True if sent."""
         now = self.clock()
         if now - self._last_query < STATUS_INTERVAL_S:
             return False

@@ -28,7 +28,7 @@ from dataclasses import dataclass, field
 
 from . import journal as journal_mod
 from . import protocol
-from .link import Link, LinkLost
+from .link import STATUS_INTERVAL_S, Link, LinkLost
 from .program import Program
 
 SYNC_LINE = "G4P0"
@@ -111,8 +111,7 @@ class Streamer:
         self.eta_s: float | None = None
         self._last_journal = -math.inf
         self._last_progress = -math.inf
-        interval = 1.0 / min(max(options.poll_hz, 0.1), 5.0)  # never faster than 5 Hz
-        self.poll_interval = interval
+        self.poll_interval = max(1.0 / max(options.poll_hz, 0.1), STATUS_INTERVAL_S)  # never faster than 5 Hz
         self._last_poll = -math.inf
         for text, src, _ in self.entries:
             if len(text) + 1 > self.rx:

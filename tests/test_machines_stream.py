@@ -1,0 +1,216 @@
+"""Streaming to the simulated GRBL controller, including every fault (machines.stream, machines.session)."""
+
+import math
+
+import pytest
+
+from egg.errors import EggError
+from machines import gcode, journal, presets, program, session, vectorjob
+from machines.grbl_sim import Fault, GrblSim, ideal_time
+from machines.sim_link import SimSerial
+from machines.stream import SYNC_LINE, StreamOptions
+from machines_testjobs import vector_job
+
+
+@pytest.fixture(scope="module")
+def prog():
+    job = vectorjob.from_dict(vector_job(n_parts=2))
+    text = gcode.generate(job, presets.material(job.material), presets.machine("grbl-laser"))
+    return program.parse(text, path="job.gcode")
+
+
+def _run(prog, faults=(), options=None, report_buffer=None, control=None, sim=None, resume=False):
+    sim = sim or GrblSim(faults=faults, report_buffer=report_buffer)
+    link = session.connect(SimSerial(sim))
+    res, streamer = session.stream(link, prog, options or StreamOptions(), control=control, resume=resume)
+    return sim, res, streamer
+
+
+def _gcode_received(sim):
+    return [l for l in sim.received if not l.startswith("$")]
+
+
+def _line_index_of_gcode_count(prog, n):
+    """Program index of the n-th G-code line sent (1-based), for a run from the start."""
+    return [i for i, l in enumerate(prog.lines) if not l.text.startswith("$")][n - 1]
+
+
+def test_stream_delivers_every_line_in_order(prog):
+    sim, res, _ = _run(prog)
+    assert res.status == "done" and res.ok
+    assert _gcode_received(sim) == [l.text for l in prog.lines] + [SYNC_LINE]
+    assert sim.dropped == 0 and sim.max_rx <= 127
+    assert not sim.laser_on and sim.state == "Idle"
+    gaps = [b - a for a, b in zip(sim.status_times, sim.status_times[1:])]
+    assert min(gaps) >= 0.2 - 1e-9  # at most 5 Hz
+    ideal, _ = ideal_time([l.text for l in prog.lines] + [SYNC_LINE])
+    assert ideal / res.elapsed_s >= 0.9
+
+
+def test_error_stops_safely_and_names_the_line(prog):
+    n = 25
+    sim, res, _ = _run(prog, [Fault("error", line=n, code=33)])
+    idx = _line_index_of_gcode_count(prog, n)
+    assert res.status == "error"
+    assert res.error["line"] == prog.lines[idx].source and res.error["code"] == 33
+    assert "motion command target is invalid" in res.message
+    assert not sim.laser_on and not sim.planner.blocks and sim.modal.spindle == 5
+    assert sim.alarm == 0  # held before the reset: position kept, no ALARM:3
+    executed = max(m.line for m in sim.toolpath)
+    sim.advance(10.0)
+    assert max(m.line for m in sim.toolpath) == executed  # buffered moves did not keep running
+    assert res.last_executed_line is not None and res.last_executed_line <= res.last_acked_line
+
+
+def test_error_skip_goes_on(prog):
+    sim, res, _ = _run(prog, [Fault("error", line=25, code=33)], StreamOptions(on_error="skip"))
+    assert res.status == "done" and len(res.skipped) == 1
+    assert res.skipped[0]["line"] == prog.lines[_line_index_of_gcode_count(prog, 25)].source
+
+
+def test_alarm_stops_reports_and_explains(prog):
+    sim, res, _ = _run(prog, [Fault("alarm", line=40, code=1)])
+    assert res.status == "alarm" and res.alarm == 1
+    assert "$H" in res.message and "hard limit" in res.message
+    assert not sim.laser_on and sim.state == "Alarm" and not sim.planner.blocks
+
+
+def test_banner_mid_job_means_controller_reset(prog):
+    sim, res, _ = _run(prog, [Fault("reset", line=50)])
+    assert res.status == "reset" and "reset" in res.message
+    assert not sim.laser_on and sim.resets == 1
+
+
+def test_lost_connection_reports_acked_and_executed(prog):
+    sim, res, _ = _run(prog, [Fault("disconnect", line=60)])
+    assert res.status == "lost" and not res.beam_off
+    assert res.last_acked_line is not None and res.last_executed_line is not None
+    assert res.last_executed_line <= res.last_acked_line
+    assert f"last acknowledged line {res.last_acked_line}" in res.message
+
+
+@pytest.mark.parametrize("report_buffer", [False, True])
+def test_executed_estimate_is_conservative(prog, report_buffer):
+    sim, res, _ = _run(prog, [Fault("disconnect", line=70)], report_buffer=report_buffer)
+    # the simulator numbers lines from the wake-up's $I (1) and the settings' $$ (2): program index i is line i + 3
+    ran = max(m.line for m in sim.toolpath if m.t_end <= sim.status_times[-1] and m.end != m.start)
+    assert sim.received[2:4] == [prog.lines[0].text, prog.lines[1].text]
+    assert 0 < res.last_executed_index + 3 <= ran
+    if report_buffer:  # with Bf: the count is exact up to the moves that ended since the last report
+        assert ran - (res.last_executed_index + 3) <= 16
+
+
+def test_hold_and_resume(prog):
+    events = {"hold": 2.0, "resume": 4.0}
+    sims = {}
+
+    def control():
+        t = sims["sim"].t
+        for k, at in list(events.items()):
+            if t >= at:
+                del events[k]
+                return k
+        return None
+
+    sims["sim"] = GrblSim()
+    sim, res, _ = _run(prog, control=control, sim=sims["sim"])
+    assert res.status == "done" and not events
+    ideal, _ = ideal_time([l.text for l in prog.lines] + [SYNC_LINE])
+    assert res.elapsed_s >= ideal + 1.9  # about 2 s held
+    assert _gcode_received(sim) == [l.text for l in prog.lines] + [SYNC_LINE]
+
+
+def test_abort_is_hold_then_reset(prog):
+    sims = {"sim": GrblSim()}
+    sent = {"done": False}
+
+    def control():
+        if sims["sim"].t > 3.0 and not sent["done"]:
+            sent["done"] = True
+            return "abort"
+        return None
+
+    sim, res, _ = _run(prog, control=control, sim=sims["sim"])
+    assert res.status == "aborted"
+    assert not sim.laser_on and not sim.planner.blocks and sim.alarm == 0 and sim.state == "Idle"
+    n = len(sim.toolpath)
+    sim.advance(10.0)
+    assert len(sim.toolpath) == n
+
+
+def test_journal_and_resume_from_a_path_boundary(prog, tmp_path):
+    jpath = tmp_path / "job.gcode.journal.json"
+    opts = StreamOptions(journal=str(jpath))
+    sim1, res1, _ = _run(prog, [Fault("disconnect", line=80)], opts)
+    assert res1.status == "lost"
+    rec = journal.read(jpath, sha256=prog.sha256)
+    assert rec.state == "lost" and rec.resume_index in prog.boundaries
+    assert rec.resume_index <= rec.last_executed_index + 1
+    b = rec.resume_index
+    sim2, res2, _ = _run(prog, (), opts, resume=True)
+    assert res2.status == "done"
+    got = _gcode_received(sim2)
+    m = prog.lines[b - 1].modal
+    assert got[:2] == [f"{m.units}{m.distance}", f"{m.spindle}S0"]
+    assert got[2] == prog.lines[b].text  # the G0 of the boundary
+    first_cut = next(t for t in got[3:] if t.startswith("G1"))
+    assert "F" in first_cut and "S" in first_cut
+    # every beam-on move of the program ran in one of the two runs
+    want = {(l.start[:2], l.end[:2]) for l in prog.lines if l.beam}
+    ran = {(m.start[:2], m.end[:2]) for s in (sim1, sim2) for m in s.toolpath if m.beam}
+    rounded = lambda S: {tuple(round(c, 3) for p in e for c in p) for e in S}
+    assert rounded(want) <= rounded(ran)
+    assert journal.read(jpath).state == "done"
+    with pytest.raises(EggError, match="already finished"):
+        _run(prog, (), opts, resume=True)
+
+
+def test_resume_refuses_another_program(prog, tmp_path):
+    jpath = tmp_path / "j.json"
+    _run(prog, [Fault("disconnect", line=30)], StreamOptions(journal=str(jpath)))
+    other = program.parse("G21G90\nG0X1Y1\n")
+    with pytest.raises(EggError, match="different version"):
+        _run(other, (), StreamOptions(journal=str(jpath)), resume=True)
+
+
+def test_check_mode_dry_run(prog):
+    sim = GrblSim(faults=[Fault("error", line=30, code=20)])
+    link = session.connect(SimSerial(sim))
+    res = session.dry_run(link, prog)
+    assert res.status == "checked" and len(res.skipped) == 1 and not res.ok
+    assert not sim.toolpath  # nothing moved
+    assert sim.state == "Idle" and not sim.check  # left check mode (which resets)
+
+
+def test_settings_are_checked_before_streaming(prog):
+    for settings, match in (({32: 0}, r"\$32"), ({30: 255}, r"\$30=255")):
+        link = session.connect(SimSerial(GrblSim(settings=settings)))
+        with pytest.raises(EggError, match=match):
+            session.stream(link, prog)
+
+
+def test_locked_controller_is_refused(prog):
+    link = session.connect(SimSerial(GrblSim(settings={22: 1})))
+    with pytest.raises(EggError, match="alarm"):
+        session.stream(link, prog)
+
+
+def test_rx_buffer_size_comes_from_dollar_i(prog):
+    sim = GrblSim(rx_size=1024, planner_blocks=32)
+    link = session.connect(SimSerial(sim))
+    assert (link.info.rx_buffer, link.info.planner_blocks) == (1024, 32)
+    res, _ = session.stream(link, prog)
+    assert res.status == "done" and sim.dropped == 0 and sim.max_rx > 127
+
+
+def test_framing_keeps_the_beam_off(prog):
+    sim = GrblSim()
+    link = session.connect(SimSerial(sim))
+    bounds = prog.bounds()
+    res = session.frame(link, bounds)
+    assert res.status == "done"
+    assert sim.toolpath and not any(m.beam for m in sim.toolpath)
+    trace = sim.toolpath[1:]  # after the travel from the origin to the first corner
+    xs = [c for m in trace for c in (m.start[0], m.end[0])]
+    ys = [c for m in trace for c in (m.start[1], m.end[1])]
+    assert (min(xs), min(ys), max(xs), max(ys)) == pytest.approx(bounds)

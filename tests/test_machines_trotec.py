@@ -1,0 +1,85 @@
+"""Trotec-style job folders and the queue spooler (machines.trotec, machines.spool)."""
+
+import json
+import re
+import xml.etree.ElementTree as ET
+
+import numpy as np
+import pytest
+
+from egg.errors import EggFileError, EggValueError
+from machines import presets, trotec, vectorjob
+from machines.spool import placed, spool
+from machines_testjobs import vector_job
+
+
+def _write(tmp_path, name="seg", index=0, prev=None):
+    job = vectorjob.from_dict(vector_job(name=name))
+    info = trotec.SegmentInfo(panel="0", index=index, count=2, feed_offset_mm=350.0 * index, previous_offset_mm=prev)
+    return job, trotec.write_job(job, presets.material(job.material), presets.machine("trotec-speedy-500"),
+                                 tmp_path / name, info)
+
+
+def test_svg_hairlines_in_driver_colours_with_flipped_y(tmp_path):
+    job, folder = _write(tmp_path)
+    root = ET.parse(folder / "seg.svg").getroot()
+    ns = {"s": "http://www.w3.org/2000/svg"}
+    assert root.get("width") == "400mm" and root.get("viewBox") == "0 0 400 400"
+    groups = {g.get("id"): g for g in root.findall("s:g", ns)}
+    assert [g.get("id") for g in root.findall("s:g", ns)] == ["ENGRAVE", "MARKS", "HOLES", "CUT"]
+    assert groups["CUT"].get("stroke") == "#FF0000" and groups["ENGRAVE"].get("stroke") == "#000000"
+    for g in groups.values():
+        assert g.get("stroke") in trotec.DRIVER_COLOURS and float(g.get("stroke-width")) <= 0.025
+    for layer in job.layers:
+        polys = groups[layer.name].findall("s:polyline", ns)
+        assert len(polys) == len(layer.paths)
+        first = np.array([list(map(float, p.split(","))) for p in polys[0].get("points").split()])
+        np.testing.assert_allclose(first, np.c_[layer.paths[0][:, 0], 400.0 - layer.paths[0][:, 1]], atol=1e-3)
+
+
+def test_pdf_page_is_the_bed(tmp_path):
+    _, folder = _write(tmp_path)
+    data = (folder / "seg.pdf").read_bytes()
+    assert data.startswith(b"%PDF")
+    box = re.search(rb"/MediaBox\s*\[\s*0 0 ([\d.]+) ([\d.]+)\s*\]", data)
+    assert float(box.group(1)) == pytest.approx(400 / 25.4 * 72, abs=0.5)
+
+
+def test_ticket_lists_colours_in_order_with_parameters(tmp_path):
+    job, folder = _write(tmp_path, index=1, prev=0.0)
+    t = json.loads((folder / "ticket.json").read_text())
+    mat, mach = presets.material(job.material), presets.machine("trotec-speedy-500")
+    layers = [c["layer"] for c in t["colours"]]
+    assert layers.index("HOLES") < layers.index("CUT")
+    cut = next(c for c in t["colours"] if c["layer"] == "CUT")
+    assert cut["power_pct"] == mat.process("cut").power_pct and cut["passes"] == mat.process("cut").passes
+    assert cut["speed_pct"] == pytest.approx(100 * mat.process("cut").speed_mm_min / mach.max_feed_mm_min, abs=1e-3)
+    assert t["material_template"] == "egg poplar-plywood-3mm"
+    steps = (folder / "steps.txt").read_text()
+    assert "350.0 mm" in steps and "Re-align" in steps
+
+
+def test_trotec_needs_a_trotec_profile(tmp_path):
+    job = vectorjob.from_dict(vector_job())
+    with pytest.raises(EggValueError, match="trotec profile"):
+        trotec.write_job(job, presets.material(job.material), presets.machine("grbl-laser"), tmp_path / "x")
+
+
+def test_spooler_places_in_order_and_waits_for_the_operator(tmp_path):
+    folders = [_write(tmp_path, name=f"s{i}", index=i, prev=350.0 * (i - 1) if i else None)[1] for i in range(3)]
+    queue = tmp_path / "queue"
+    prompts = []
+
+    def wait(prompt):
+        prompts.append(prompt)
+        assert sorted(p.name for p in queue.iterdir() if p.is_dir()) == [f"{k:03d}-s{k}" for k in range(len(prompts))]
+        return len(prompts) < 2  # the operator stops after the second job
+
+    done = spool(folders, queue, wait=wait)
+    assert [p.name for p in done] == ["000-s0", "001-s1"]
+    assert "s1" in prompts[0] and "Push panel" in prompts[0]
+    assert placed(queue) == ["000-s0", "001-s1"]
+    assert not [p for p in queue.iterdir() if p.name.startswith(".")]  # no partial copies left
+    assert (queue / "001-s1" / "ticket.json").is_file()
+    with pytest.raises(EggFileError, match="already in the queue"):
+        spool(folders[:1], queue)
