@@ -46,6 +46,7 @@ class Link:
         self.clock = clock or getattr(port, "clock", None) or time.monotonic
         self._buf = bytearray()
         self._last_query = -math.inf
+        self._timeout = None
         self.info = ControllerInfo()
         self.log: list[str] = []
 
@@ -59,13 +60,15 @@ class Link:
     def read_lines(self, timeout: float = 0.01) -> list[str]:
         """Complete lines received within ``timeout`` seconds (stripped, without empty lines)."""
         try:
-            self.port.timeout = timeout
-            data = self.port.read(max(1, self.port.in_waiting))
-            if data:
-                self.port.timeout = 0
-                more = self.port.in_waiting
-                if more:
-                    data += self.port.read(more)
+            waiting = self.port.in_waiting
+            if waiting:
+                data = self.port.read(waiting)
+            else:
+                if self._timeout != timeout:  # setting it reconfigures a real port: only when it changes
+                    self.port.timeout = self._timeout = timeout
+                data = self.port.read(1)
+                if data and self.port.in_waiting:
+                    data += self.port.read(self.port.in_waiting)
         except OSError as exc:
             raise LinkLost(f"lost the connection while reading ({exc})") from None
         self._buf += data

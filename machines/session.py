@@ -33,6 +33,9 @@ def prepare(link: Link, program: program_mod.Program, allow_alarm: bool = False)
     if st.base_state == "Alarm" and not allow_alarm:
         raise EggError("the controller is in alarm (locked): home it with `egg machine status --port URL --home` "
                        "or unlock with --unlock after checking the head position")
+    if st.base_state not in ("Idle", "Alarm"):
+        raise EggError(f"the controller is busy (state {st.state}): wait until it is idle, or stop it "
+                       "(reset) before starting a job")
     settings = link.settings()
     problems = check_settings(settings, program.max_s, program.s_max)
     if problems:

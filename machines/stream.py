@@ -91,7 +91,9 @@ class Streamer:
                  progress=None, control=None, estimate: list[float] | None = None):
         self.link, self.program, self.opt = link, program, options
         self.entries = program.resume_lines(start) + [(SYNC_LINE, None, None)]
-        self.rx = link.info.rx_buffer
+        # the RX ring buffer stores one byte less than its size: count against size - 1 to stay safe on
+        # strict controllers (classic GRBL: 127 of 128)
+        self.rx = link.info.rx_buffer - 1
         self.blocks = link.info.planner_blocks
         self.progress, self.control, self.estimate = progress, control, estimate
         self.sent = collections.deque()
@@ -105,6 +107,7 @@ class Streamer:
         self.skipped: list[dict] = []
         self.outcome: StreamResult | None = None
         self.stopping = False
+        self.frozen = False  # after a reset or alarm the planner is flushed, not executed: stop estimating
         self.expect_banner = False
         self.all_acked = False
         self.status: protocol.Status | None = None
@@ -133,6 +136,8 @@ class Streamer:
             self.all_acked = True
 
     def _update_executed(self, st: protocol.Status) -> None:
+        if self.frozen:
+            return
         n = len(self.acked_motion)
         if st.base_state in ("Idle", "Check") and not self.stopping:
             self.executed_index = max(self.executed_index, self.last_acked_index)
@@ -222,7 +227,7 @@ class Streamer:
             code = protocol.code(line)
             if self.stopping and code == 3:
                 return
-            self.stopping = True
+            self.stopping = self.frozen = True
             self._reset_and_wait()
             msg = (f"ALARM:{code}: {protocol.alarm_text(code)}; the controller stopped and switched the beam off; "
                    f"last executed line {self._line_of(self.executed_index)}, resume with --resume after $H or $X")
@@ -231,7 +236,7 @@ class Streamer:
             if self.expect_banner:
                 self.expect_banner = False
                 return
-            self.stopping = True
+            self.stopping = self.frozen = True
             msg = (f"the controller reset during the job (banner '{line}' after line {self.last_acked_line} was acknowledged); "
                    f"everything buffered is lost and the beam is off; the last executed line was "
                    f"{self._line_of(self.executed_index)}: check the head position (home with $H), then --resume")
@@ -278,6 +283,7 @@ class Streamer:
         return False
 
     def _reset_and_wait(self) -> None:
+        self.frozen = True
         self.link.write(b"\x18")
         self._drain(5.0, lambda l: protocol.kind(l) == "banner")
         self.sent.clear()

@@ -100,6 +100,17 @@ def test_executed_estimate_is_conservative(prog, report_buffer):
         assert ran - (res.last_executed_index + 3) <= 16
 
 
+@pytest.mark.parametrize("report_buffer", [False, True])
+@pytest.mark.parametrize("fault", [Fault("error", line=45, code=33), Fault("alarm", line=45, code=1), Fault("reset", line=45)])
+def test_executed_estimate_after_a_stop_never_runs_ahead(prog, fault, report_buffer):
+    fault = Fault(fault.kind, line=fault.line, code=fault.code)
+    sim, res, _ = _run(prog, [fault], report_buffer=report_buffer)
+    assert res.status in ("error", "alarm", "reset")
+    ran = max(m.line for m in sim.toolpath if m.end != m.start)
+    assert res.last_executed_index + 3 <= ran  # flushed moves are not counted as executed
+    assert res.resume_index <= res.last_executed_index + 1
+
+
 def test_hold_and_resume(prog):
     events = {"hold": 2.0, "resume": 4.0}
     sims = {}
