@@ -239,7 +239,7 @@ def _status(args) -> int:
         st = link.status()
         print(f"state: {st.state}, position {st.position}")
         settings = link.settings()
-        print(f"laser mode $32={settings.get(32, '?'):g}, full power $30={settings.get(30, '?'):g}, "
+        print(f"laser mode $32={settings.get(32, 0):g}, full power $30={settings.get(30, 0):g}, "
               f"max rate $110={settings.get(110, 0):g} mm/min, accel $120={settings.get(120, 0):g} mm/s^2")
         if int(settings.get(32, 0)) != 1:
             print("WARNING: laser mode is off; enable it with --set 32=1 before any laser job")

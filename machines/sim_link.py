@@ -3,8 +3,8 @@
 :class:`SimSerial` is what tests hand to the sender instead of ``serial.serial_for_url(...)``: its
 ``read`` waits in *simulated* time (the controller's clock runs while the host waits), so a test of
 a ten-minute job takes well under a second and is deterministic. Bytes written travel over a
-modelled wire at ``baud`` (10 bits per byte), so the host's streaming strategy shows in the
-throughput. ``clock()`` is the simulated time the sender should use for its 5 Hz status polling.
+modelled wire at ``baud`` (10 bits per byte), and replies reach the host ``reply_latency_s`` later (USB-serial
+adapters add 1-16 ms), so the host's streaming strategy shows in the throughput. ``clock()`` is the simulated time the sender should use for its 5 Hz status polling.
 
 :class:`SimServer` serves the same simulator on ``socket://127.0.0.1:PORT`` (real time, optionally
 sped up by ``time_scale``) so ``egg machine stream --port socket://...`` runs end to end.
@@ -27,9 +27,12 @@ from .grbl_sim import GrblSim
 class SimSerial:
     """A pyserial-like port wired to a :class:`GrblSim`, in simulated time."""
 
-    def __init__(self, sim: GrblSim | None = None, baud: int | None = 115200, timeout: float | None = 0.05):
+    def __init__(self, sim: GrblSim | None = None, baud: int | None = 115200, timeout: float | None = 0.05,
+                 reply_latency_s: float = 0.002):
         self.sim = sim or GrblSim()
         self.baud = baud
+        self.latency = reply_latency_s
+        self._outbox = collections.deque()  # (time visible to the host, bytes)
         self.timeout = timeout
         self.write_timeout = None
         self._wire = collections.deque()  # (arrival time, bytes)
@@ -73,13 +76,17 @@ class SimSerial:
 
     def _pull(self) -> None:
         self._deliver()
-        self._inbox += self.sim.take_output()
+        out = self.sim.take_output()
+        if out:
+            self._outbox.append((self.sim.t + self.latency, out))
+        while self._outbox and self._outbox[0][0] <= self.sim.t + 1e-12:
+            self._inbox += self._outbox.popleft()[1]
 
     def _run(self, seconds: float) -> None:
-        """Let ``seconds`` of simulated time pass, stopping early when the controller has output."""
+        """Let ``seconds`` of simulated time pass, stopping early when a reply reaches the host."""
         end = self.sim.t + seconds
         while self.sim.t < end - 1e-12 and not self._inbox:
-            nxt = self._wire[0][0] if self._wire else math.inf
+            nxt = min(self._wire[0][0] if self._wire else math.inf, self._outbox[0][0] if self._outbox else math.inf)
             self.sim.advance(max(0.0, min(end, nxt) - self.sim.t), until_output=True)
             self._pull()
             if self.sim.disconnected:
@@ -113,6 +120,7 @@ class SimSerial:
     def reset_input_buffer(self) -> None:
         self._pull()
         self._inbox.clear()
+        self._outbox.clear()
 
     def reset_output_buffer(self) -> None:
         self._wire.clear()

@@ -333,7 +333,9 @@ class Streamer:
                 if chunk:
                     self.link.write(bytes(chunk))
                 self._poll()
-                lines = self.link.read_lines(0.01)
+                # a read returns as soon as a reply arrives, so waiting up to the next poll costs no latency
+                wait = self._last_poll + self.poll_interval - self.link.clock()
+                lines = self.link.read_lines(min(0.05, max(0.002, wait)))
                 if lines:
                     last_heard = self.link.clock()
                 for line in lines:

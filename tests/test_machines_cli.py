@@ -71,3 +71,24 @@ def test_stream_over_socket_end_to_end(tmp_path, capsys):
         assert sim.dropped == 0 and not sim.laser_on
     out = capsys.readouterr().out
     assert "lines streamed" in out and "RX buffer 128 bytes" in out
+
+
+def test_status_writes_settings_with_send_response(tmp_path, capsys):
+    sim = GrblSim(settings={32: 0})
+    with SimServer(sim, time_scale=50.0) as server:
+        assert main(["machine", "status", "--port", server.url, "--wake", "0.2"]) == 1  # laser mode off: warned
+        assert main(["machine", "status", "--port", server.url, "--wake", "0.2", "--set", "32=1"]) == 0
+    with server.lock:
+        assert sim.settings[32] == 1 and sim.dropped == 0
+    assert "laser mode is off" in capsys.readouterr().out
+
+
+def test_port_urls(tmp_path):
+    from egg.errors import EggValueError
+    from machines.link import Link, open_port
+
+    link = Link(open_port("loop://", timeout=0.05))  # pyserial's loopback: what is written comes back
+    link.write(b"ok\r\n")
+    assert link.read_lines(0.2) == ["ok"]
+    with pytest.raises(EggValueError, match="socket://"):
+        open_port("nosuchscheme://x")
