@@ -112,6 +112,7 @@ class Streamer:
         self.all_acked = False
         self.status: protocol.Status | None = None
         self.eta_s: float | None = None
+        self._eta_index, self._eta_since = None, 0.0
         self._last_journal = -math.inf
         self._last_progress = -math.inf
         self.poll_interval = max(1.0 / max(options.poll_hz, 0.1), STATUS_INTERVAL_S)  # never faster than 5 Hz
@@ -187,8 +188,12 @@ class Streamer:
     def _report_progress(self, force: bool = False) -> None:
         now = self.link.clock()
         if self.estimate and self.executed_index < len(self.estimate):
+            if self.executed_index != self._eta_index:
+                self._eta_index, self._eta_since = self.executed_index, now
             done_t = self.estimate[self.executed_index] if self.executed_index >= 0 else 0.0
-            self.eta_s = max(0.0, self.estimate[-1] - done_t)
+            nxt = self.estimate[min(self.executed_index + 1, len(self.estimate) - 1)]
+            # count down through the executing line, never below what the lines after it need
+            self.eta_s = max(self.estimate[-1] - nxt, self.estimate[-1] - done_t - (now - self._eta_since), 0.0)
         if self.progress and (force or now - self._last_progress >= 0.2):
             self._last_progress = now
             self.progress("check" if self.opt.check_mode else "stream", min(self.acked, len(self.entries)), len(self.entries))

@@ -225,3 +225,19 @@ def test_framing_keeps_the_beam_off(prog):
     xs = [c for m in trace for c in (m.start[0], m.end[0])]
     ys = [c for m in trace for c in (m.start[1], m.end[1])]
     assert (min(xs), min(ys), max(xs), max(ys)) == pytest.approx(bounds)
+
+
+def test_time_estimate_counts_down(prog):
+    sim = GrblSim()
+    link = session.connect(SimSerial(sim))
+    seen, ref = [], []
+    res, _ = session.stream(link, prog, progress=lambda *a: seen.append((sim.t, ref[0].eta_s)), observer=ref.append)
+    assert res.status == "done"
+    etas = [(t, e) for t, e in seen if e is not None]
+    total = etas[0][1]
+    ideal, _ = ideal_time([l.text for l in prog.lines])
+    assert total == pytest.approx(ideal, rel=0.02)  # the estimate is the planner's time
+    assert all(b[1] <= a[1] + 1e-9 for a, b in zip(etas, etas[1:]))  # never goes up
+    assert etas[-1][1] == pytest.approx(0.0, abs=1e-6)
+    mid = [e + t for t, e in etas[len(etas) // 4: 3 * len(etas) // 4]]
+    assert max(mid) - min(mid) < 0.1 * ideal  # elapsed + remaining stays close to the total
