@@ -25,22 +25,20 @@ from dataclasses import dataclass, field
 
 from .planner import Planner, profile, profile_time, walk
 from .program import clean
+from .grbl_system import WAIT, system_command
 
 VERSION = "1.1h"
 BANNER = f"Grbl {VERSION} ['$' for help]"
 REALTIME = {0x3F, 0x21, 0x7E, 0x18, 0x85}
 LINE_BUFFER = 80
-EEPROM_WRITE_S = 0.025
 DEFAULT_SETTINGS = {
     0: 10, 1: 25, 2: 0, 3: 0, 4: 0, 5: 0, 6: 0, 10: 1, 11: 0.010, 12: 0.002, 13: 0, 20: 0, 21: 0, 22: 0, 23: 0,
     24: 25.0, 25: 500.0, 26: 250, 27: 1.0, 30: 1000, 31: 0, 32: 1, 100: 80.0, 101: 80.0, 102: 80.0,
     110: 6000.0, 111: 6000.0, 112: 500.0, 120: 1000.0, 121: 1000.0, 122: 10.0, 130: 400.0, 131: 400.0, 132: 50.0,
 }
 _WORD = re.compile(r"([A-Z])([-+]?(?:\d+\.?\d*|\.\d+))")
-_SETTING = re.compile(r"^\$(\d+)=([-+]?(?:\d+\.?\d*|\.\d+))$")
 _G_OK = {0, 1, 4, 17, 20, 21, 54, 90, 91, 94}
 _M_OK = {2, 3, 4, 5, 7, 8, 9, 30}
-WAIT = object()
 NO_REPLY = object()
 
 
@@ -302,72 +300,7 @@ class GrblSim:
         return self._gcode(line)
 
     def _system(self, line: str):
-        if line == "$H":
-            r = self._wait_busy()
-            if r is not None:
-                if r == 0:
-                    self.planner.clear((0.0, 0.0, 0.0))
-                    self.locked, self.alarm = False, 0
-                return r
-        idle = not self._busy() or (self.check and not self.planner.blocks)
-        if line == "$":
-            self._say("[HLP:$$ $# $G $I $N $x=val $Nx=line $J=line $SLP $C $X $H ~ ! ? ctrl-x]")
-            return 0
-        if line == "$G":
-            m = self.modal
-            self._say(f"[GC:G{m.motion} G54 G17 G{m.units} G{m.distance} G94 M{m.spindle} M9 T0 F{m.feed:g} S{m.s:g}]")
-            return 0
-        if line == "$X":
-            if self.locked:
-                self.locked, self.alarm = False, 0
-                self._say("[MSG:Caution: Unlocked]")
-            return 0
-        if not idle:
-            return 8
-        if line == "$$":
-            for k, v in self.settings.items():
-                self._say(f"${k}={v:.3f}" if isinstance(v, float) and not float(v).is_integer() else f"${k}={int(v) if float(v).is_integer() else v}")
-            return 0
-        if line == "$I":
-            self._say(f"[VER:{VERSION}.20190830:]")
-            self._say(f"[OPT:V,{self.planner_blocks},{self.rx_size}]")
-            return 0
-        if line == "$#":
-            for name in ("G54", "G55", "G56", "G57", "G58", "G59", "G28", "G30", "G92"):
-                self._say(f"[{name}:0.000,0.000,0.000]")
-            return 0
-        if line == "$N":
-            self._say("$N0=")
-            self._say("$N1=")
-            return 0
-        if line == "$C":
-            if self.check:
-                self._say("[MSG:Disabled]")
-                self._reset_after = True
-            else:
-                if self.locked:
-                    return 9
-                self.check = True
-                self._check_pos = self.planner.position
-                self._say("[MSG:Enabled]")
-            return 0
-        if line == "$H":
-            if not self.settings[22]:
-                return 5
-            self.busy_until = self.t + 2.0
-            return WAIT
-        m = _SETTING.match(line)
-        if m:
-            key, value = int(m.group(1)), float(m.group(2))
-            if key not in self.settings:
-                return 3
-            if value < 0:
-                return 4
-            self.settings[key] = value
-            self._apply_kinematics()
-            self.eeprom_until = self.t + EEPROM_WRITE_S
-            return 0
-        return 3
+        return system_command(self, line)
 
     def _gcode(self, line: str):
         if self.locked:

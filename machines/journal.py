@@ -12,7 +12,6 @@ import datetime
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
-from egg import __version__
 from egg.errors import EggValueError
 from egg.files import read_json, write_json
 
@@ -41,9 +40,18 @@ def default_path(program_path: str | Path) -> Path:
     return p.with_name(p.name + ".journal.json")
 
 
+def _version() -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("egg-toolkit")
+    except PackageNotFoundError:
+        return "unknown"
+
+
 def write(path: str | Path, record: JournalRecord) -> None:
     record.updated = datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")
-    write_json(path, {"schema": SCHEMA, "version": __version__, **asdict(record)})
+    write_json(path, {"schema": SCHEMA, "version": _version(), **asdict(record)})
 
 
 def read(path: str | Path, sha256: str | None = None) -> JournalRecord:

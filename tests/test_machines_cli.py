@@ -92,3 +92,24 @@ def test_port_urls(tmp_path):
     assert link.read_lines(0.2) == ["ok"]
     with pytest.raises(EggValueError, match="socket://"):
         open_port("nosuchscheme://x")
+
+
+def test_machines_imports_no_geometry():
+    """machines/ knows polylines only: it may use egg.errors, egg.files and egg.progress, never fab/."""
+    import ast
+    from pathlib import Path
+
+    import machines
+
+    allowed = {"egg.errors", "egg.files", "egg.progress"}
+    for path in Path(machines.__file__).parent.glob("*.py"):
+        if path.name == "camera.py":
+            continue
+        for node in ast.walk(ast.parse(path.read_text())):
+            names = [a.name for a in node.names] if isinstance(node, ast.Import) else \
+                [node.module] if isinstance(node, ast.ImportFrom) and node.level == 0 and node.module else []
+            for name in names:
+                top = name.split(".")[0]
+                assert top != "fab", f"{path.name} imports {name}"
+                if top == "egg":
+                    assert name in allowed or name == "egg.cli", f"{path.name} imports {name}"

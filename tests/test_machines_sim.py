@@ -82,7 +82,12 @@ def test_settings_write_drops_bytes_streamed_behind_it():
     sim.take_output()
     sim.feed(b"$30=255\nG0X1\n")  # the controller is deaf during the EEPROM write
     assert sim.settings[30] == 255 and sim.dropped == len(b"G0X1\n")
+    assert _lines(sim) == []  # the ok comes after the write
+    sim.advance(0.05)
     assert _lines(sim) == ["ok"]
+    sim.feed(b"G0X1\n")  # send-response: the next line after the ok arrives intact
+    sim.run_until_idle()
+    assert _lines(sim) == ["ok"] and sim.position[0] == 1.0
 
 
 def test_feed_hold_decelerates_then_resumes():
