@@ -42,6 +42,8 @@ def register(subparsers) -> None:
     s.add_argument("--check", action="store_true", help="dry run in GRBL check mode ($C): nothing moves")
     s.add_argument("--yes", action="store_true", help="do not wait for the operator between segments")
     s.add_argument("--gcode-dir", help="where G-code made from a fab job goes (default: gcode/ beside job.json)")
+    s.add_argument("--set", action="append", default=[], metavar="N=V",
+                   help="write setting $N=V before the job (send-response), e.g. --set 32=1 for laser mode")
     s.set_defaults(func=_stream)
 
     st = sub.add_parser("status", help="connect, report banner, buffers, state and settings check")
@@ -85,7 +87,7 @@ def register(subparsers) -> None:
 
 
 # ---------------------------------------------------------------------- helpers
-def _programs(args, out_dir: Path | None = None):
+def _programs(args, out_dir: Path | None = None, single_out: Path | None = None):
     """[(key, Program, path)] for the input: G-code directly, vector jobs and fab jobs via generate."""
     from egg.errors import EggValueError
     from egg.files import write_atomic
@@ -112,13 +114,15 @@ def _programs(args, out_dir: Path | None = None):
     else:
         jobs = [(path.stem, vectorjob.read(path))]
         out_dir = out_dir or path.parent
+    if single_out is not None and len(jobs) != 1:
+        raise EggValueError(f"the input has {len(jobs)} segments; give --out a folder or pick one with --segment")
     out = []
     for key, job in jobs:
         material = presets.material(args.material or job.material)
         if material.warning:
             print(f"egg machine: warning: {material.id}: {material.warning}", file=sys.stderr)
         text = gcode.generate(job, material, machine, opts)
-        target = out_dir / f"{key}.gcode"
+        target = single_out if single_out is not None else out_dir / f"{key}.gcode"
         if not target.is_file() or target.read_text() != text:
             write_atomic(target, text)
         out.append((key, program.parse(text, path=str(target)), target))
@@ -148,18 +152,12 @@ def _print_result(res) -> int:
 # ---------------------------------------------------------------------- handlers
 def _gcode(args) -> int:
     out = Path(args.out)
-    single = out.suffix.lower() == ".gcode"
-    progs = _programs(args, out_dir=None if single else out)
-    if single:
-        if len(progs) != 1:
-            from egg.errors import EggValueError
-            raise EggValueError(f"the input has {len(progs)} segments; give --out a folder or pick one with --segment")
-        from egg.files import write_atomic
-        write_atomic(out, Path(progs[0][2]).read_text())
-        print(out)
-    else:
-        for _, _, p in progs:
-            print(p)
+    single = out.suffix.lower() in (".gcode", ".nc", ".ngc")
+    if Path(args.input).suffix.lower() in (".gcode", ".nc", ".ngc", ".gc"):
+        from egg.errors import EggValueError
+        raise EggValueError(f"{args.input} is G-code already; give fab/job.json or a segment vector job")
+    for _, _, p in _programs(args, out_dir=None if single else out, single_out=out if single else None):
+        print(p)
     return 0
 
 
@@ -172,17 +170,19 @@ def _stream(args) -> int:
     ref = {}
     rc = 0
     try:
+        _apply_settings(link, args.set)
         for k, (key, prog, path) in enumerate(progs):
             if k > 0 and not args.yes:
                 input(f"Segment {key} next: push the panel through and re-align it, then press Enter (Ctrl-C stops) ")
             opts = StreamOptions(on_error=args.on_error, journal=args.journal if (args.journal and len(progs) == 1)
                                  else str(journal.default_path(path)), port_name=args.port)
             show = _progress_printer(ref)
-            if args.check:
-                res = session.dry_run(link, prog, progress=show)
-            else:
-                res, _ = session.stream(link, prog, opts, resume=args.resume, observer=lambda s: ref.__setitem__("s", s),
-                                        progress=show, control=_keyboard_control())
+            with _ctrl_c_aborts() as control:
+                if args.check:
+                    res = session.dry_run(link, prog, progress=show)
+                else:
+                    res, _ = session.stream(link, prog, opts, resume=args.resume, observer=lambda s: ref.__setitem__("s", s),
+                                            progress=show, control=control)
             sys.stderr.write("\n")
             rc = _print_result(res)
             if rc:
@@ -192,32 +192,49 @@ def _stream(args) -> int:
     return rc
 
 
-def _keyboard_control():
-    """Ctrl-C during streaming means abort (hold, then reset): the handler turns it into a request."""
-    import signal
+def _apply_settings(link, items) -> None:
+    from egg.errors import EggValueError
 
-    state = {"abort": False}
+    for item in items:
+        try:
+            key, value = item.lstrip("$").split("=", 1)
+            key, value = int(key), float(value)
+        except ValueError:
+            raise EggValueError(f"--set {item!r}: write it as N=V, e.g. --set 32=1") from None
+        link.write_setting(key, value)
+        print(f"set ${key}={value:g}")
 
-    def on_int(signum, frame):
-        state["abort"] = True
 
-    try:
-        signal.signal(signal.SIGINT, on_int)
-    except ValueError:  # not in the main thread
-        return None
+class _ctrl_c_aborts:
+    """While streaming, Ctrl-C means abort (feed hold, then soft reset) instead of killing the sender."""
 
-    def control():
-        if state["abort"]:
-            state["abort"] = False
-            signal.signal(signal.SIGINT, signal.default_int_handler)
+    def __enter__(self):
+        import signal
+
+        self.flag = False
+        try:
+            self.old = signal.signal(signal.SIGINT, self._on_int)
+        except ValueError:  # not in the main thread (tests): no keyboard control
+            self.old = None
+        return self.control if self.old is not None else None
+
+    def _on_int(self, signum, frame):
+        self.flag = True
+
+    def control(self):
+        if self.flag:
+            self.flag = False
             return "abort"
         return None
-    return control
+
+    def __exit__(self, *exc):
+        import signal
+
+        if self.old is not None:
+            signal.signal(signal.SIGINT, self.old)
 
 
 def _status(args) -> int:
-    from egg.errors import EggError, EggValueError
-
     from . import session
 
     link = session.connect(args.port, baud=args.baud, wake_s=args.wake)
@@ -229,13 +246,7 @@ def _status(args) -> int:
             print("unlock ($X):", link.command("$X")[0])
         if args.home:
             print("home ($H):", link.command("$H", timeout=120.0)[0])
-        for item in args.set:
-            try:
-                key, value = item.lstrip("$").split("=", 1)
-                link.write_setting(int(key), float(value))
-            except ValueError:
-                raise EggValueError(f"--set {item!r}: write it as N=V, e.g. --set 32=1") from None
-            print(f"set ${key}={value}")
+        _apply_settings(link, args.set)
         st = link.status()
         print(f"state: {st.state}, position {st.position}")
         settings = link.settings()
@@ -244,8 +255,6 @@ def _status(args) -> int:
         if int(settings.get(32, 0)) != 1:
             print("WARNING: laser mode is off; enable it with --set 32=1 before any laser job")
             return 1
-    except EggError:
-        raise
     finally:
         link.close()
     return 0

@@ -288,11 +288,14 @@ class Streamer:
         return False
 
     def _reset_and_wait(self) -> None:
+        """Soft reset (flushes planner and RX buffer, beam off), wait for the banner, then confirm M5."""
         self.frozen = True
         self.link.write(b"\x18")
         self._drain(5.0, lambda l: protocol.kind(l) == "banner")
         self.sent.clear()
         self.inflight = 0
+        # belt and braces: spindle/laser off in the parser state too (answered error:9 when alarm-locked)
+        self.link.command("M5", timeout=2.0)
 
     def _safe_stop(self) -> None:
         """Feed hold, wait for the stop (decelerating keeps the position), then soft reset."""

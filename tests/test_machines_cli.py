@@ -113,3 +113,16 @@ def test_machines_imports_no_geometry():
                 assert top != "fab", f"{path.name} imports {name}"
                 if top == "egg":
                     assert name in allowed or name == "egg.cli", f"{path.name} imports {name}"
+
+
+def test_stream_refuses_laser_mode_off_unless_set(tmp_path, capsys):
+    vj = tmp_path / "seg.json"
+    vj.write_text(json.dumps(vector_job(n_parts=1)))
+    sim = GrblSim(settings={32: 0})
+    with SimServer(sim, time_scale=200.0) as server:
+        args = ["machine", "stream", str(vj), "--port", server.url, "--wake", "0.2"]
+        assert main(args) == 2
+        assert "laser mode is off ($32=0)" in capsys.readouterr().err
+        assert main(args + ["--set", "32=1"]) == 0
+    with server.lock:
+        assert sim.settings[32] == 1 and sim.dropped == 0 and not sim.laser_on
