@@ -9,6 +9,7 @@ send-response: one line, then wait for its ``ok`` (the firmware stops listening 
 
 from __future__ import annotations
 
+import collections
 import math
 import time
 from dataclasses import dataclass, field
@@ -48,7 +49,7 @@ class Link:
         self._last_query = -math.inf
         self._timeout = None
         self.info = ControllerInfo()
-        self.log: list[str] = []
+        self.log = collections.deque(maxlen=2000)  # the last lines received, for diagnostics
 
     # raw I/O ---------------------------------------------------------------
     def write(self, data: bytes) -> None:
@@ -60,15 +61,14 @@ class Link:
     def read_lines(self, timeout: float = 0.01) -> list[str]:
         """Complete lines received within ``timeout`` seconds (stripped, without empty lines)."""
         try:
-            waiting = self.port.in_waiting
-            if waiting:
-                data = self.port.read(waiting)
-            else:
-                if self._timeout != timeout:  # setting it reconfigures a real port: only when it changes
-                    self.port.timeout = self._timeout = timeout
-                data = self.port.read(1)
-                if data and self.port.in_waiting:
-                    data += self.port.read(self.port.in_waiting)
+            if self._timeout != timeout:  # setting it reconfigures a real port: only when it changes
+                self.port.timeout = self._timeout = timeout
+            data = self.port.read(1)  # waits up to ``timeout`` for the first byte
+            if data:
+                # then take everything already there without waiting (pyserial's socket:// reports
+                # in_waiting as 0/1 only, so read a large block with a zero timeout instead)
+                self.port.timeout = self._timeout = 0
+                data += self.port.read(65536)
         except OSError as exc:
             raise LinkLost(f"lost the connection while reading ({exc})") from None
         self._buf += data

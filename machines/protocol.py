@@ -55,6 +55,7 @@ class Status:
     feed_mm_min: float | None
     s: float | None
     line: int | None
+    wco: tuple | None = None
 
     @property
     def position(self) -> tuple | None:
@@ -87,7 +88,7 @@ def parse_status(line: str) -> Status:
     return Status(state=fields[0], mpos=nums("MPos"), wpos=nums("WPos"),
                   bf=tuple(int(x) for x in bf) if bf else None,
                   feed_mm_min=fs[0] if fs else None, s=fs[1] if fs and len(fs) > 1 else None,
-                  line=int(ln[0]) if ln else None)
+                  line=int(ln[0]) if ln else None, wco=nums("WCO"))
 
 
 def parse_opt(line: str) -> tuple[int, int] | None:

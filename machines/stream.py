@@ -26,6 +26,8 @@ import collections
 import math
 from dataclasses import dataclass, field
 
+from egg.errors import EggValueError
+
 from . import journal as journal_mod
 from . import protocol
 from .link import STATUS_INTERVAL_S, Link, LinkLost
@@ -107,6 +109,7 @@ class Streamer:
         self.skipped: list[dict] = []
         self.outcome: StreamResult | None = None
         self.stopping = False
+        self._wco = (0.0, 0.0, 0.0)  # work coordinate offset: program positions are WPos = MPos - WCO
         self.frozen = False  # after a reset or alarm the planner is flushed, not executed: stop estimating
         self.expect_banner = False
         self.all_acked = False
@@ -119,7 +122,7 @@ class Streamer:
         self._last_poll = -math.inf
         for text, src, _ in self.entries:
             if len(text) + 1 > self.rx:
-                raise ValueError(f"line {src} is {len(text) + 1} bytes, longer than the controller's {self.rx}-byte buffer")
+                raise EggValueError(f"line {src} is {len(text) + 1} bytes, longer than the controller's {self.rx}-byte buffer; split it")
 
     # ------------------------------------------------------------- bookkeeping
     def _entry_line(self, e: int) -> int | None:
@@ -146,11 +149,14 @@ class Streamer:
         if st.bf is not None:
             k = n - (self.blocks - st.bf[0])
         elif st.position is not None:
+            if st.wco is not None:
+                self._wco = st.wco  # reported every few status reports only
+            pos = st.wpos if st.wpos is not None else tuple(m - w for m, w in zip(st.mpos, self._wco))
             window = self.acked_motion[-(self.blocks + 1):]
             k = n - self.blocks
             for j, idx in enumerate(window):
                 line = self.program.lines[idx]
-                if _seg_dist(st.position, line.start, line.end) < 0.05:
+                if _seg_dist(pos, line.start, line.end) < 0.05:
                     k = n - len(window) + j
                     break
         else:

@@ -241,3 +241,21 @@ def test_time_estimate_counts_down(prog):
     assert etas[-1][1] == pytest.approx(0.0, abs=1e-6)
     mid = [e + t for t, e in etas[len(etas) // 4: 3 * len(etas) // 4]]
     assert max(mid) - min(mid) < 0.1 * ideal  # elapsed + remaining stays close to the total
+
+
+def test_executed_line_from_position_with_work_offset(prog):
+    """Without Bf:, the executing move is found by position; WCO turns MPos into program coordinates."""
+    from machines import protocol
+    from machines.link import Link
+    from machines.stream import Streamer
+
+    link = Link(SimSerial(GrblSim()))
+    st = Streamer(link, prog)
+    motion = [i for i, l in enumerate(prog.lines) if l.motion]
+    st.acked_motion = motion[:20]
+    target = prog.lines[motion[12]]
+    mid = [(a + b) / 2 for a, b in zip(target.start, target.end)]
+    off = (100.0, 50.0, 0.0)
+    mpos = ",".join(f"{m + o:.3f}" for m, o in zip(mid, off))
+    st._update_executed(protocol.parse_status(f"<Run|MPos:{mpos}|FS:420,1000|WCO:100.000,50.000,0.000>"))
+    assert st.executed_index == motion[11]  # the move before the one under the head
