@@ -18,7 +18,8 @@ def register(subparsers) -> None:
     def common_job(q):
         q.add_argument("input", help="fab/job.json, a segment vector job (.json) or a G-code file")
         q.add_argument("--segment", help="which segment of fab/job.json: N (0-based overall) or PANEL:INDEX; default all")
-        q.add_argument("--machine", default="grbl-laser", help="machine profile id (machines/data/machines.toml)")
+        q.add_argument("--machine", default="auto",
+                       help="machine profile id (machines/data/machines.toml); default auto: the smallest GRBL bed that fits")
         q.add_argument("--material", help="material preset id; default: the one the vector job names")
         q.add_argument("--m3", action="store_true", help="constant power M3 instead of dynamic M4")
         q.add_argument("--s-max", type=float, help="S of full power (the controller's $30); default from the profile")
@@ -57,13 +58,14 @@ def register(subparsers) -> None:
     common_job(f)
     port_args(f)
     f.add_argument("--feed", type=float, default=3000.0, help="framing feed in mm/min (default 3000)")
+    f.add_argument("--marks", action="store_true", help="then stop 2 s over each registration mark of the segment")
     f.set_defaults(func=_frame)
 
     sp = sub.add_parser("spool", help="write Trotec-style job folders and place them in a queue folder, in order")
     sp.add_argument("input", help="fab/job.json or a segment vector job")
     sp.add_argument("--queue", required=True, help="the job software's queue folder")
     sp.add_argument("--jobs", help="where the job folders are written (default: trotec/ beside the input)")
-    sp.add_argument("--machine", default="trotec-speedy-500", help="Trotec machine profile id")
+    sp.add_argument("--machine", default="auto", help="Trotec machine profile id (default auto: the smallest bed that fits)")
     sp.add_argument("--material", help="material preset id; default: the one the vector job names")
     sp.add_argument("--yes", action="store_true", help="do not wait for the operator between segments")
     sp.set_defaults(func=_spool)
@@ -98,14 +100,10 @@ def _programs(args, out_dir: Path | None = None, single_out: Path | None = None)
     if path.suffix.lower() in (".gcode", ".nc", ".ngc", ".gc", ".txt"):
         if getattr(args, "segment", None):
             raise EggValueError("--segment applies to fab/job.json, not to a G-code file")
-        return [(path.stem, program.read(path), path)]
+        return [(path.stem, program.read(path), path, None)]
     if not path.is_file():
         from egg.errors import EggFileError
         raise EggFileError(f"{path}: no such file; give fab/job.json, a vector job or a .gcode file")
-    machine = presets.machine(args.machine)
-    if args.s_max:
-        import dataclasses
-        machine = dataclasses.replace(machine, s_max=args.s_max)
     opts = gcode.GcodeOptions(laser="M3" if args.m3 else "M4")
     if vectorjob.is_fab_job(path):
         segs = vectorjob.select_segments(vectorjob.fab_segments(path), args.segment)
@@ -118,6 +116,10 @@ def _programs(args, out_dir: Path | None = None, single_out: Path | None = None)
         raise EggValueError(f"the input has {len(jobs)} segments; give --out a folder or pick one with --segment")
     out = []
     for key, job in jobs:
+        machine = presets.machine_for_bed(job.bed_mm) if args.machine == "auto" else presets.machine(args.machine)
+        if args.s_max:
+            import dataclasses
+            machine = dataclasses.replace(machine, s_max=args.s_max)
         material = presets.material(args.material or job.material)
         if material.warning:
             print(f"egg machine: warning: {material.id}: {material.warning}", file=sys.stderr)
@@ -125,7 +127,7 @@ def _programs(args, out_dir: Path | None = None, single_out: Path | None = None)
         target = single_out if single_out is not None else out_dir / f"{key}.gcode"
         if not target.is_file() or target.read_text() != text:
             write_atomic(target, text)
-        out.append((key, program.parse(text, path=str(target)), target))
+        out.append((key, program.parse(text, path=str(target)), target, job))
     return out
 
 
@@ -156,7 +158,7 @@ def _gcode(args) -> int:
     if Path(args.input).suffix.lower() in (".gcode", ".nc", ".ngc", ".gc"):
         from egg.errors import EggValueError
         raise EggValueError(f"{args.input} is G-code already; give fab/job.json or a segment vector job")
-    for _, _, p in _programs(args, out_dir=None if single else out, single_out=out if single else None):
+    for _, _, p, _ in _programs(args, out_dir=None if single else out, single_out=out if single else None):
         print(p)
     return 0
 
@@ -171,7 +173,7 @@ def _stream(args) -> int:
     rc = 0
     try:
         _apply_settings(link, args.set)
-        for k, (key, prog, path) in enumerate(progs):
+        for k, (key, prog, path, _) in enumerate(progs):
             if k > 0 and not args.yes:
                 input(f"Segment {key} next: push the panel through and re-align it, then press Enter (Ctrl-C stops) ")
             opts = StreamOptions(on_error=args.on_error, journal=args.journal if (args.journal and len(progs) == 1)
@@ -266,10 +268,12 @@ def _frame(args) -> int:
     progs = _programs(args)
     link = session.connect(args.port, baud=args.baud, wake_s=args.wake)
     try:
-        for key, prog, _ in progs:
+        for key, prog, _, job in progs:
             b = prog.bounds()
-            print(f"framing {key}: x {b[0]:.1f}..{b[2]:.1f} mm, y {b[1]:.1f}..{b[3]:.1f} mm, beam off")
-            res = session.frame(link, b, feed_mm_min=args.feed)
+            marks = job.align_marks_mm if (args.marks and job is not None) else ()
+            print(f"framing {key}: x {b[0]:.1f}..{b[2]:.1f} mm, y {b[1]:.1f}..{b[3]:.1f} mm, beam off"
+                  + (f", then {len(marks)} registration marks" if marks else ""))
+            res = session.frame(link, b, feed_mm_min=args.feed, marks_mm=marks)
             if _print_result(res):
                 return 1
     finally:
@@ -284,7 +288,6 @@ def _spool(args) -> int:
     from .spool import spool
 
     path = Path(args.input)
-    machine = presets.machine(args.machine)
     if vectorjob.is_fab_job(path):
         segs = vectorjob.fab_segments(path)
     else:
@@ -294,11 +297,13 @@ def _spool(args) -> int:
     folders, prev = [], {}
     for seg in segs:
         job = vectorjob.read(seg.vector)
+        machine = presets.machine_for_bed(job.bed_mm, "trotec") if args.machine == "auto" else presets.machine(args.machine)
         material = presets.material(args.material or job.material)
-        count = sum(1 for s in segs if s.panel == seg.panel)
-        info = trotec.SegmentInfo(panel=seg.panel, index=seg.index, count=count, feed_offset_mm=seg.feed_offset_mm,
-                                  previous_offset_mm=prev.get(seg.panel))
-        prev[seg.panel] = seg.feed_offset_mm
+        count = sum(1 for s in segs if (s.sheet, s.panel) == (seg.sheet, seg.panel))
+        info = trotec.SegmentInfo(panel=seg.panel if seg.sheet == "panel" else f"sheet {seg.panel}", index=seg.index,
+                                  count=count, feed_offset_mm=seg.feed_offset_mm,
+                                  previous_offset_mm=prev.get((seg.sheet, seg.panel)), push_mm=seg.push_mm)
+        prev[(seg.sheet, seg.panel)] = seg.feed_offset_mm
         folders.append(trotec.write_job(job, material, machine, jobs_dir / seg.key, info))
 
     def wait(prompt: str) -> bool:
@@ -358,7 +363,7 @@ def _simulate(args) -> int:
         from .vectorjob import is_fab_job
         if is_fab_job(args.input):
             args.segment = "0"
-    key, prog, _ = _programs(args)[0]
+    key, prog, _, _ = _programs(args)[0]
     from .simulate import simulate
 
     rep = simulate(prog, faults=faults, png=args.png, report=args.report,

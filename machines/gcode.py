@@ -99,12 +99,16 @@ def generate(job: VectorJob, material: MaterialPreset, machine: MachineProfile,
     return "\n".join(out) + "\n"
 
 
-def frame(bounds_mm: tuple[float, float, float, float], feed_mm_min: float = 3000.0) -> str:
-    """G-code that traces the bounding box (xmin, ymin, xmax, ymax) in mm with the beam off (M5, S0)."""
+def frame(bounds_mm: tuple[float, float, float, float], feed_mm_min: float = 3000.0, marks_mm=(),
+          dwell_s: float = 2.0) -> str:
+    """G-code that traces the bounding box (xmin, ymin, xmax, ymax) in mm with the beam off (M5, S0),
+    then stops ``dwell_s`` over each registration mark in ``marks_mm`` so the operator can align the panel."""
     x0, y0, x1, y1 = bounds_mm
     f = _fmt(feed_mm_min, 1)
     pts = [(x0, y0), (x1, y0), (x1, y1), (x0, y1), (x0, y0)]
     out = ["; egg machine frame: beam off (M5, S0)", "G21 G90 G94", "M5", f"G0 X{_fmt(x0, 3)} Y{_fmt(y0, 3)}"]
     out += [f"G1 X{_fmt(x, 3)} Y{_fmt(y, 3)} F{f} S0" for x, y in pts[1:]]
+    for k, (x, y) in enumerate(marks_mm):
+        out += [f"; registration mark {k + 1}", f"G1 X{_fmt(x, 3)} Y{_fmt(y, 3)} F{f} S0", f"G4 P{_fmt(dwell_s, 2)}"]
     out.append("M5")
     return "\n".join(out) + "\n"

@@ -140,3 +140,13 @@ def machine(machine_id: str, path: str | None = None) -> MachineProfile:
     if machine_id not in table:
         raise EggValueError(f"unknown machine profile {machine_id!r}; choose one of {', '.join(sorted(table))}")
     return table[machine_id]
+
+
+def machine_for_bed(bed_mm: tuple, kind: str = "grbl", path: str | None = None) -> MachineProfile:
+    """The smallest profile of ``kind`` whose bed holds ``bed_mm`` (width, depth); for ``--machine auto``."""
+    fits = [m for m in machines(path).values() if m.kind == kind and m.bed_mm[0] >= bed_mm[0] - 1e-6
+            and m.bed_mm[1] >= bed_mm[1] - 1e-6]
+    if not fits:
+        raise EggValueError(f"no {kind} machine profile has a bed of at least {bed_mm[0]:g} x {bed_mm[1]:g} mm; "
+                            "add one to machines.toml or pass --machine")
+    return min(fits, key=lambda m: m.bed_mm[0] * m.bed_mm[1])

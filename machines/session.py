@@ -83,10 +83,11 @@ def dry_run(link: Link, program: program_mod.Program, progress=None) -> StreamRe
     return Streamer(link, program, StreamOptions(check_mode=True), progress=progress).run()
 
 
-def frame(link: Link, bounds_mm: tuple, feed_mm_min: float = 3000.0) -> StreamResult:
-    """Trace the bounding box (xmin, ymin, xmax, ymax, mm) with the beam off (M5 and S0)."""
+def frame(link: Link, bounds_mm: tuple, feed_mm_min: float = 3000.0, marks_mm=()) -> StreamResult:
+    """Trace the bounding box (xmin, ymin, xmax, ymax, mm) with the beam off (M5 and S0), then
+    visit the registration marks ``marks_mm`` (a 2 s stop over each)."""
     from .gcode import frame as frame_gcode
 
-    prog = program_mod.parse(frame_gcode(bounds_mm, feed_mm_min))
+    prog = program_mod.parse(frame_gcode(bounds_mm, feed_mm_min, marks_mm))
     prepare(link, prog)
     return Streamer(link, prog, StreamOptions()).run()

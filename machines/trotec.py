@@ -45,6 +45,7 @@ class SegmentInfo:
     count: int = 1
     feed_offset_mm: float = 0.0
     previous_offset_mm: float | None = None
+    push_mm: float | None = None
 
 
 def svg_text(job: VectorJob) -> str:
@@ -95,11 +96,16 @@ def operator_steps(job: VectorJob, material: MaterialPreset, seg: SegmentInfo, t
                   "edge at the front-left stop (bed origin).",
                   f"Focus on the panel surface ({material.thickness_mm:g} mm material)."]
     else:
-        delta = seg.feed_offset_mm - (seg.previous_offset_mm or 0.0)
+        delta = seg.push_mm if seg.push_mm is not None else seg.feed_offset_mm - (seg.previous_offset_mm or 0.0)
+        if job.align_marks_mm:
+            where = "; ".join(f"({x:.1f}, {y:.1f})" for x, y in job.align_marks_mm)
+            align = (f"Re-align it: the registration marks engraved in the previous segment must sit under the red "
+                     f"pointer at bed x, y = {where} mm; square the panel against the side stop.")
+        else:
+            align = ("Re-align it: the registration marks engraved in the previous segment must sit under the red pointer "
+                     "at the same x and the feed distance further back; square the panel against the side stop.")
         steps += [f"Push panel {seg.panel} through by {delta:.1f} mm along +y (towards the back flap); it is then "
-                  f"{seg.feed_offset_mm:.1f} mm past its first position.",
-                  "Re-align it: the registration marks engraved in the previous segment must sit under the red pointer "
-                  "at the same x and the feed distance above; square the panel against the side stop.",
+                  f"{seg.feed_offset_mm:.1f} mm past its first position.", align,
                   "Check that no cut part of the previous segment hangs loose (parts stay held by their tabs)."]
     steps += [f"Open job '{job.name}' from the queue and choose the material template '{template}'.",
               "Check the colour table against ticket.json (colours run in the listed order: holes before outlines).",

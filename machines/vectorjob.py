@@ -33,10 +33,14 @@ class Layer:
 
 @dataclass(frozen=True)
 class VectorJob:
+    """A segment job. ``align_marks_mm``: where the marks engraved by the previous segment must lie
+    on the bed for this one (fab's ``registration.align_marks_bed_mm``), mm; may be empty."""
+
     name: str
     bed_mm: tuple
     material: str
     layers: tuple
+    align_marks_mm: tuple = ()
 
     @property
     def bounds_mm(self) -> tuple[float, float, float, float]:
@@ -77,8 +81,13 @@ def from_dict(doc: dict, where: str = "vector job") -> VectorJob:
         layers.append(Layer(name=str(layer.get("name", process.upper())), process=process, paths=tuple(paths)))
     if not any(layer.paths for layer in layers):
         raise EggValueError(f"{where}: the job has no paths; check the segment window in `egg fab`")
+    marks = (doc.get("registration") or {}).get("align_marks_bed_mm") or []
+    try:
+        marks = tuple((float(x), float(y)) for x, y in marks)
+    except (TypeError, ValueError):
+        raise EggValueError(f"{where}: registration.align_marks_bed_mm must be a list of [x, y] in mm") from None
     return VectorJob(name=str(doc.get("name", "job")), bed_mm=(float(bed[0]), float(bed[1])),
-                     material=str(doc.get("material", "")), layers=tuple(layers))
+                     material=str(doc.get("material", "")), layers=tuple(layers), align_marks_mm=marks)
 
 
 def read(path: str | Path) -> VectorJob:
@@ -88,23 +97,29 @@ def read(path: str | Path) -> VectorJob:
 
 def to_dict(job: VectorJob) -> dict:
     """The ``egg.vectorjob/1`` document of ``job`` (inverse of :func:`from_dict`)."""
-    return {"schema": SCHEMA, "units": "mm", "name": job.name, "bed": list(job.bed_mm), "material": job.material,
-            "layers": [{"name": l.name, "process": l.process, "paths": [p.tolist() for p in l.paths]} for l in job.layers]}
+    doc = {"schema": SCHEMA, "units": "mm", "name": job.name, "bed": list(job.bed_mm), "material": job.material,
+           "layers": [{"name": l.name, "process": l.process, "paths": [p.tolist() for p in l.paths]} for l in job.layers]}
+    if job.align_marks_mm:
+        doc["registration"] = {"align_marks_bed_mm": [list(m) for m in job.align_marks_mm]}
+    return doc
 
 
 @dataclass(frozen=True)
 class Segment:
-    """One pass-through segment of fab/job.json: ``vector`` is an absolute path to its vector job."""
+    """One pass-through segment of fab/job.json: ``vector`` is an absolute path to its vector job.
+    ``sheet`` is "panel" for lamella panels and "sheet" for PTFE sticker sheets."""
 
     panel: str
     index: int
     feed_offset_mm: float
     vector: Path
     window_mm: tuple
+    sheet: str = "panel"
+    push_mm: float | None = None
 
     @property
     def key(self) -> str:
-        return f"panel-{self.panel}-segment-{self.index:02d}"
+        return f"{self.sheet}-{self.panel}-segment-{self.index:02d}"
 
 
 def is_fab_job(path: str | Path) -> bool:
@@ -116,22 +131,28 @@ def is_fab_job(path: str | Path) -> bool:
 
 
 def fab_segments(job_path: str | Path) -> list[Segment]:
-    """All segments of a fab/job.json in processing order (panel by panel, segment index order)."""
+    """All segments of a fab/job.json in processing order: lamella panels, then PTFE sticker sheets,
+    each sheet's segments in index order."""
     job_path = Path(job_path)
     doc = read_json(job_path)
     if doc.get("schema") != "egg.fab/1":
         raise EggValueError(f"{job_path}: not an egg.fab/1 job (schema={doc.get('schema')!r}); pass fab/job.json from `egg fab`")
     out = []
-    for p, panel in enumerate(doc.get("panels", [])):
-        pid = str(panel.get("id", panel.get("index", p)))
-        for seg in sorted(panel.get("segments", []), key=lambda s: int(s.get("index", 0))):
-            if "vector" not in seg:
-                raise EggValueError(f"{job_path}: panel {pid} segment {seg.get('index')} has no 'vector' file; regenerate with `egg fab`")
-            vec = (job_path.parent / seg["vector"]).resolve()
-            if not vec.is_file():
-                raise EggFileError(f"{vec}: vector job of panel {pid} segment {seg.get('index')} is missing; rerun `egg fab`")
-            out.append(Segment(panel=pid, index=int(seg.get("index", 0)), feed_offset_mm=float(seg.get("feed_offset_mm", 0.0)),
-                               vector=vec, window_mm=tuple(seg.get("window_mm", (0, 0, 0, 0)))))
+    for sheet, field_name in (("panel", "panels"), ("sheet", "sticker_sheets")):
+        for p, panel in enumerate(doc.get(field_name) or []):
+            pid = str(panel.get("id", panel.get("index", p)))
+            for seg in sorted(panel.get("segments", []), key=lambda s: int(s.get("index", 0))):
+                if "vector" not in seg:
+                    raise EggValueError(f"{job_path}: {sheet} {pid} segment {seg.get('index')} has no 'vector' file; "
+                                        "regenerate with `egg fab`")
+                vec = (job_path.parent / seg["vector"]).resolve()
+                if not vec.is_file():
+                    raise EggFileError(f"{vec}: vector job of {sheet} {pid} segment {seg.get('index')} is missing; rerun `egg fab`")
+                push = seg.get("push_mm")
+                out.append(Segment(panel=pid, index=int(seg.get("index", 0)),
+                                   feed_offset_mm=float(seg.get("feed_offset_mm", 0.0)), vector=vec,
+                                   window_mm=tuple(seg.get("window_mm", (0, 0, 0, 0))), sheet=sheet,
+                                   push_mm=float(push) if push is not None else None))
     if not out:
         raise EggValueError(f"{job_path}: the job lists no segments; run `egg fab` again")
     return out
@@ -143,13 +164,15 @@ def select_segments(segments: list[Segment], spec: str | None) -> list[Segment]:
         return segments
     if ":" in spec:
         panel, index = spec.split(":", 1)
-        chosen = [s for s in segments if s.panel == panel and str(s.index) == index]
+        chosen = [s for s in segments if s.panel == panel and str(s.index) == index and s.sheet == "panel"]
+        if panel.startswith("sheet-"):  # sheet-K:S picks a sticker sheet
+            chosen = [s for s in segments if s.sheet == "sheet" and s.panel == panel[6:] and str(s.index) == index]
     else:
         try:
             chosen = [segments[int(spec)]]
         except (ValueError, IndexError):
             chosen = []
     if not chosen:
-        raise EggValueError(f"no segment {spec!r}; give a number 0..{len(segments) - 1} or PANEL:INDEX "
-                            f"(known: {', '.join(f'{s.panel}:{s.index}' for s in segments)})")
+        known = ", ".join(f"{'sheet-' if s.sheet == 'sheet' else ''}{s.panel}:{s.index}" for s in segments)
+        raise EggValueError(f"no segment {spec!r}; give a number 0..{len(segments) - 1} or PANEL:INDEX (known: {known})")
     return chosen

@@ -113,3 +113,26 @@ def test_ordering_never_worse_and_closed_paths_rotated():
     a = np.array(circle(100, 100, 10, 8))
     only = ordering.order_paths([a], start=(100.0, 80.0))[0]
     assert np.allclose(only[0], [100, 90], atol=1e-9)
+
+
+def test_presets_cover_the_ids_fab_writes_and_beds_pick_a_machine():
+    for pid in ("poplar-plywood-3mm", "birch-plywood-3mm", "limewood-1mm", "ptfe-foil-0.1mm"):
+        assert "cut" in presets.material(pid).processes
+    assert presets.machine_for_bed((400, 400)).id == "grbl-laser"
+    assert presets.machine_for_bed((1000, 500)).id == "grbl-laser-1000x500"
+    assert presets.machine_for_bed((1000, 500), "trotec").id == "trotec-speedy-500"
+    with pytest.raises(EggValueError, match="no grbl machine profile"):
+        presets.machine_for_bed((3000, 2000))
+
+
+def test_fab_segments_panels_then_sticker_sheets(tmp_path):
+    from machines_testjobs import fab_job
+
+    job = fab_job(tmp_path, n_segments=2, n_parts=1, sticker_sheet=True)
+    segs = vectorjob.fab_segments(job)
+    assert [(s.sheet, s.panel, s.index) for s in segs] == [("panel", "0", 0), ("panel", "0", 1), ("sheet", "0", 0)]
+    assert [s.key for s in vectorjob.select_segments(segs, "sheet-0:0")] == ["sheet-0-segment-00"]
+    assert vectorjob.select_segments(segs, "0:1")[0].push_mm == 350.0
+    assert vectorjob.read(segs[1].vector).align_marks_mm == ((5.0, 5.0), (300.0, 5.0))
+    with pytest.raises(EggValueError, match="known: 0:0, 0:1, sheet-0:0"):
+        vectorjob.select_segments(segs, "7:7")

@@ -259,3 +259,13 @@ def test_executed_line_from_position_with_work_offset(prog):
     mpos = ",".join(f"{m + o:.3f}" for m, o in zip(mid, off))
     st._update_executed(protocol.parse_status(f"<Run|MPos:{mpos}|FS:420,1000|WCO:100.000,50.000,0.000>"))
     assert st.executed_index == motion[11]  # the move before the one under the head
+
+
+def test_framing_visits_the_registration_marks(prog):
+    sim = GrblSim()
+    link = session.connect(SimSerial(sim))
+    marks = ((5.0, 5.0), (150.0, 8.0))
+    res = session.frame(link, prog.bounds(), marks_mm=marks)
+    assert res.status == "done" and not any(m.beam for m in sim.toolpath)
+    ends = [tuple(round(c, 6) for c in m.end[:2]) for m in sim.toolpath]
+    assert ends[-2:] == list(marks)

@@ -83,3 +83,16 @@ def test_spooler_places_in_order_and_waits_for_the_operator(tmp_path):
     assert (queue / "001-s1" / "ticket.json").is_file()
     with pytest.raises(EggFileError, match="already in the queue"):
         spool(folders[:1], queue)
+
+
+def test_steps_name_the_push_and_the_mark_positions(tmp_path):
+    doc = vector_job(name="s1")
+    doc["registration"] = {"align_marks_bed_mm": [[5.0, 12.5], [300.0, 12.5]]}
+    job = vectorjob.from_dict(doc)
+    info = trotec.SegmentInfo(panel="0", index=1, count=3, feed_offset_mm=420.0, previous_offset_mm=0.0, push_mm=420.0)
+    steps = trotec.operator_steps(job, presets.material(job.material), info, "egg poplar-plywood-3mm")
+    text = "\n".join(steps)
+    assert "by 420.0 mm" in text and "(5.0, 12.5); (300.0, 12.5)" in text
+    foil = presets.material("ptfe-foil-0.1mm")
+    first = trotec.operator_steps(job, foil, trotec.SegmentInfo(), "t")[0]
+    assert first.startswith("WARNING") and "PTFE" in first
