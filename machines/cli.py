@@ -300,9 +300,9 @@ def _spool(args) -> int:
         machine = presets.machine_for_bed(job.bed_mm, "trotec") if args.machine == "auto" else presets.machine(args.machine)
         material = presets.material(args.material or job.material)
         count = sum(1 for s in segs if (s.sheet, s.panel) == (seg.sheet, seg.panel))
-        info = trotec.SegmentInfo(panel=seg.panel if seg.sheet == "panel" else f"sheet {seg.panel}", index=seg.index,
-                                  count=count, feed_offset_mm=seg.feed_offset_mm,
-                                  previous_offset_mm=prev.get((seg.sheet, seg.panel)), push_mm=seg.push_mm)
+        info = trotec.SegmentInfo(panel=seg.panel, index=seg.index, count=count, feed_offset_mm=seg.feed_offset_mm,
+                                  previous_offset_mm=prev.get((seg.sheet, seg.panel)), push_mm=seg.push_mm,
+                                  kind=seg.sheet)
         prev[(seg.sheet, seg.panel)] = seg.feed_offset_mm
         folders.append(trotec.write_job(job, material, machine, jobs_dir / seg.key, info))
 

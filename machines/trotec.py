@@ -46,6 +46,7 @@ class SegmentInfo:
     feed_offset_mm: float = 0.0
     previous_offset_mm: float | None = None
     push_mm: float | None = None
+    kind: str = "panel"  # "panel" (lamella stock, grain along y) or "sheet" (PTFE sticker sheet)
 
 
 def svg_text(job: VectorJob) -> str:
@@ -91,10 +92,15 @@ def operator_steps(job: VectorJob, material: MaterialPreset, seg: SegmentInfo, t
     """What the operator does for this segment of the pass-through feed."""
     steps = []
     if seg.index == 0:
-        steps += ["Open the pass-through flap(s) of the laser.",
-                  f"Lay the {material.name} panel {seg.panel} on the bed, grain along the bed's y axis, its leading "
-                  "edge at the front-left stop (bed origin).",
-                  f"Focus on the panel surface ({material.thickness_mm:g} mm material)."]
+        if seg.count > 1:
+            steps.append("Open the pass-through flap(s) of the laser.")
+        if seg.kind == "sheet":
+            steps.append(f"Lay {material.name} sheet {seg.panel} flat on the bed at the front-left stop (bed origin), "
+                         "liner down; tape its corners so the air assist cannot lift it.")
+        else:
+            steps.append(f"Lay the {material.name} panel {seg.panel} on the bed, grain along the bed's y axis, its "
+                         "leading edge at the front-left stop (bed origin).")
+        steps.append(f"Focus on the {'sheet' if seg.kind == 'sheet' else 'panel'} surface ({material.thickness_mm:g} mm material).")
     else:
         delta = seg.push_mm if seg.push_mm is not None else seg.feed_offset_mm - (seg.previous_offset_mm or 0.0)
         if job.align_marks_mm:
