@@ -73,7 +73,8 @@ def register(subparsers) -> None:
     sm = sub.add_parser("simulate", help="run a job on the GRBL simulator (report, PNG) or serve it on a TCP port")
     sm.add_argument("input", nargs="?", help="G-code, vector job or fab/job.json (omit with --serve)")
     sm.add_argument("--segment", help="segment of fab/job.json (default: the first)")
-    sm.add_argument("--machine", default="grbl-laser", help="machine profile id")
+    sm.add_argument("--machine", default="auto", help="machine profile id (default auto: the smallest GRBL bed that fits);"
+                    " the simulator takes its bed, speeds and acceleration")
     sm.add_argument("--material", help="material preset id")
     sm.add_argument("--m3", action="store_true")
     sm.add_argument("--s-max", type=float)
@@ -363,11 +364,18 @@ def _simulate(args) -> int:
         from .vectorjob import is_fab_job
         if is_fab_job(args.input):
             args.segment = "0"
-    key, prog, _, _ = _programs(args)[0]
-    from .simulate import simulate
+    key, prog, _, job = _programs(args)[0]
+    from . import presets
+    from .simulate import machine_settings, simulate
 
-    rep = simulate(prog, faults=faults, png=args.png, report=args.report,
-                   report_buffer=args.buffer_report, title=key)
+    if args.machine != "auto":
+        machine = presets.machine(args.machine)
+    elif job is not None:
+        machine = presets.machine_for_bed(job.bed_mm)
+    else:
+        machine = presets.machine("grbl-laser")
+    rep = simulate(prog, faults=faults, png=args.png, report=args.report, report_buffer=args.buffer_report,
+                   title=key, settings=machine_settings(machine))
     for k, v in rep.items():
         if k != "moves":
             print(f"{k}: {v}")

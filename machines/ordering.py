@@ -20,10 +20,6 @@ def _rotate_closed(path: np.ndarray, k: int) -> np.ndarray:
     return np.vstack([ring, ring[:1]])
 
 
-def _nearest_vertex(path: np.ndarray, point: np.ndarray) -> int:
-    return int(np.argmin(((path[:-1] - point) ** 2).sum(axis=1)))
-
-
 def travel_length(paths: list[np.ndarray], start=(0.0, 0.0)) -> float:
     """Total beam-off travel (mm) from ``start`` through ``paths`` in the given order and direction."""
     pos = np.asarray(start, float)
@@ -44,36 +40,32 @@ def order_paths(paths: list[np.ndarray], start=(0.0, 0.0), max_sweeps: int = 30)
     if n == 0:
         return []
     paths = [np.asarray(p, float) for p in paths]
-    closed = [is_closed(p) for p in paths]
+    # candidate entry points: both ends of open paths, every vertex of closed ones
+    pts, owner, how = [], [], []
+    for i, p in enumerate(paths):
+        if is_closed(p):
+            pts.append(p[:-1])
+            owner += [i] * (len(p) - 1)
+            how += list(range(len(p) - 1))
+        else:
+            pts.append(p[[0, -1]])
+            owner += [i, i]
+            how += [-1, -2]  # -1: run forward, -2: run reversed
+    pts = np.vstack(pts)
+    owner = np.asarray(owner)
+    used = np.zeros(n, bool)
     pos = np.asarray(start, float)
-    # nearest neighbour (greedy) tour
-    left = set(range(n))
     tour: list[np.ndarray] = []
-    ends = np.array([[p[0], p[-1]] for p in paths])  # (n, 2, 2)
-    while left:
-        idx = np.fromiter(left, int)
-        best, best_d, best_how = -1, np.inf, None
-        d_start = ((ends[idx, 0] - pos) ** 2).sum(axis=1)
-        d_end = ((ends[idx, 1] - pos) ** 2).sum(axis=1)
-        for k, i in enumerate(idx):
-            if closed[i]:
-                v = _nearest_vertex(paths[i], pos)
-                d = float(((paths[i][v] - pos) ** 2).sum())
-                how = ("rot", v)
-            elif d_end[k] < d_start[k]:
-                d, how = float(d_end[k]), ("rev", 0)
-            else:
-                d, how = float(d_start[k]), ("fwd", 0)
-            if d < best_d:
-                best, best_d, best_how = int(i), d, how
-        p = paths[best]
-        if best_how[0] == "rot":
-            p = _rotate_closed(p, best_how[1])
-        elif best_how[0] == "rev":
-            p = p[::-1].copy()
+    for _ in range(n):  # nearest neighbour: the closest entry point of any path left
+        d = ((pts - pos) ** 2).sum(axis=1)
+        d[used[owner]] = np.inf
+        j = int(np.argmin(d))
+        i, k = int(owner[j]), how[j]
+        p = paths[i]
+        p = p.copy() if k == -1 else p[::-1].copy() if k == -2 else _rotate_closed(p, k)
         tour.append(p)
+        used[i] = True
         pos = p[-1]
-        left.discard(best)
     return _two_opt(tour, np.asarray(start, float), max_sweeps)
 
 
@@ -82,17 +74,16 @@ def _two_opt(tour: list[np.ndarray], start: np.ndarray, max_sweeps: int) -> list
     n = len(tour)
     if n < 3:
         return tour
+    entry = np.array([p[0] for p in tour])
+    exit_ = np.array([p[-1] for p in tour])
     for _ in range(max_sweeps):
         improved = False
         for i in range(n - 1):
-            entry = np.array([p[0] for p in tour])
-            exit_ = np.array([p[-1] for p in tour])
             a = exit_[i - 1] if i > 0 else start
             b = entry[i]
             js = np.arange(i + 1, n)
             c = exit_[js]
-            nxt = np.minimum(js + 1, n - 1)
-            d = entry[nxt]
+            d = entry[np.minimum(js + 1, n - 1)]
             last = js == n - 1
             d_ab = np.hypot(*(b - a))
             d_cd = np.where(last, 0.0, np.hypot(*(d - c).T))
@@ -103,6 +94,7 @@ def _two_opt(tour: list[np.ndarray], start: np.ndarray, max_sweeps: int) -> list
             if delta[k] < -1e-9:
                 j = int(js[k])
                 tour[i:j + 1] = [p[::-1].copy() for p in reversed(tour[i:j + 1])]
+                entry[i:j + 1], exit_[i:j + 1] = exit_[i:j + 1][::-1].copy(), entry[i:j + 1][::-1].copy()
                 improved = True
         if not improved:
             break

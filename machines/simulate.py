@@ -18,6 +18,13 @@ from .sim_link import SimSerial
 from .stream import StreamOptions
 
 
+def machine_settings(machine) -> dict:
+    """GRBL settings of the simulated controller for a machine profile: speeds, acceleration, $30, travel."""
+    return {110: machine.max_feed_mm_min, 111: machine.max_feed_mm_min, 120: machine.accel_mm_s2,
+            121: machine.accel_mm_s2, 11: machine.junction_deviation_mm, 30: machine.s_max, 32: 1,
+            130: machine.bed_mm[0], 131: machine.bed_mm[1]}
+
+
 def simulate(program: Program, faults=(), png: str | None = None, report: str | None = None,
              report_buffer: bool = False, title: str = "", settings: dict | None = None) -> dict:
     """Stream ``program`` into a simulated controller; returns the report dict (times s, lengths mm)."""
@@ -46,7 +53,8 @@ def simulate(program: Program, faults=(), png: str | None = None, report: str | 
     if png:
         from .render import draw_toolpath
 
-        draw_toolpath(sim.toolpath, png, title=f"{title}: {rep['job_time_s']:.1f} s, cut {cut / 1000:.2f} m")
+        bed = (sim.settings[130], sim.settings[131])
+        draw_toolpath(sim.toolpath, png, bed_mm=bed, title=f"{title}: {rep['job_time_s']:.1f} s, cut {cut / 1000:.2f} m")
         rep["png"] = str(png)
     if report:
         write_json(report, {"schema": "egg.machinesim/1", **rep})
