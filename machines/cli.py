@@ -43,6 +43,8 @@ def register(subparsers) -> None:
     s.add_argument("--check", action="store_true", help="dry run in GRBL check mode ($C): nothing moves")
     s.add_argument("--yes", action="store_true", help="do not wait for the operator between segments")
     s.add_argument("--gcode-dir", help="where G-code made from a fab job goes (default: gcode/ beside job.json)")
+    s.add_argument("--no-settings-check", action="store_true",
+                   help="for controllers that do not answer $$: skip the laser-mode and $30 check (warns)")
     s.add_argument("--set", action="append", default=[], metavar="N=V",
                    help="write setting $N=V before the job (send-response), e.g. --set 32=1 for laser mode")
     s.set_defaults(func=_stream)
@@ -182,10 +184,10 @@ def _stream(args) -> int:
             show = _progress_printer(ref)
             with _ctrl_c_aborts() as control:
                 if args.check:
-                    res = session.dry_run(link, prog, progress=show)
+                    res = session.dry_run(link, prog, progress=show, check_settings=not args.no_settings_check)
                 else:
                     res, _ = session.stream(link, prog, opts, resume=args.resume, observer=lambda s: ref.__setitem__("s", s),
-                                            progress=show, control=control)
+                                            progress=show, control=control, check_settings=not args.no_settings_check)
             sys.stderr.write("\n")
             rc = _print_result(res)
             if rc:

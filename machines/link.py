@@ -197,9 +197,11 @@ def open_port(url: str, baud: int = 115200, timeout: float = 0.05):
 
 
 def check_settings(settings: dict, max_s: float, s_max_file: float | None = None) -> list[str]:
-    """Problems that make a laser job unsafe on this controller, as fix-it sentences (empty = fine)."""
+    """Problems that make a laser job unsafe on this controller, as fix-it sentences (empty = fine).
+
+    A setting the controller does not list is not judged (grblHAL and stand-ins may omit some)."""
     problems = []
-    if int(settings.get(32, 0)) != 1:
+    if 32 in settings and int(settings[32]) != 1:
         problems.append("laser mode is off ($32=0): G0 travels and stops would keep the beam on; "
                         "enable it with `egg machine status --port URL --set 32=1`")
     s30 = settings.get(30)

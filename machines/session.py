@@ -14,7 +14,8 @@ from egg.errors import EggError
 from . import journal as journal_mod
 from . import program as program_mod
 from .grbl_sim import ideal_time
-from .link import Link, check_settings, open_port
+from .link import Link, open_port
+from .link import check_settings as settings_problems
 from .stream import StreamOptions, StreamResult, Streamer
 
 
@@ -27,8 +28,11 @@ def connect(port, baud: int = 115200, wake_s: float = 2.0) -> Link:
     return link
 
 
-def prepare(link: Link, program: program_mod.Program, allow_alarm: bool = False) -> dict:
-    """Refuse to start on a locked controller or with unsafe settings; returns the settings."""
+def prepare(link: Link, program: program_mod.Program, allow_alarm: bool = False, check: bool = True) -> dict:
+    """Refuse to start on a locked controller or with unsafe settings; returns the settings.
+
+    ``check=False`` (``--no-settings-check``) is for controllers that do not answer ``$$``: the
+    sender then cannot verify laser mode and power range, and says so on stderr."""
     st = link.status()
     if st.base_state == "Alarm" and not allow_alarm:
         raise EggError("the controller is in alarm (locked): home it with `egg machine status --port URL --home` "
@@ -36,8 +40,14 @@ def prepare(link: Link, program: program_mod.Program, allow_alarm: bool = False)
     if st.base_state not in ("Idle", "Alarm"):
         raise EggError(f"the controller is busy (state {st.state}): wait until it is idle, or stop it "
                        "(reset) before starting a job")
+    if not check:
+        import sys
+
+        print("egg machine: warning: settings not checked (--no-settings-check): make sure laser mode ($32=1) is on "
+              "and $30 matches the file's S range", file=sys.stderr)
+        return {}
     settings = link.settings()
-    problems = check_settings(settings, program.max_s, program.s_max)
+    problems = settings_problems(settings, program.max_s, program.s_max)
     if problems:
         raise EggError("; ".join(problems))
     return settings
@@ -59,9 +69,9 @@ def estimate(program: program_mod.Program, settings: dict | None, planner_blocks
 
 def stream(link: Link, program: program_mod.Program, options: StreamOptions = StreamOptions(), resume: bool = False,
            progress=None, control=None, with_estimate: bool = True,
-           observer=None) -> tuple[StreamResult, Streamer]:
+           observer=None, check_settings: bool = True) -> tuple[StreamResult, Streamer]:
     """Check the controller and stream ``program``; with ``resume``, start from the journal's path boundary."""
-    settings = prepare(link, program)
+    settings = prepare(link, program, check=check_settings)
     start = 0
     if resume:
         if not options.journal or not Path(options.journal).is_file():
@@ -77,9 +87,9 @@ def stream(link: Link, program: program_mod.Program, options: StreamOptions = St
     return streamer.run(), streamer
 
 
-def dry_run(link: Link, program: program_mod.Program, progress=None) -> StreamResult:
+def dry_run(link: Link, program: program_mod.Program, progress=None, check_settings: bool = True) -> StreamResult:
     """Validate the job in GRBL's check mode (``$C``): parsed and answered, nothing moves."""
-    prepare(link, program)
+    prepare(link, program, check=check_settings)
     return Streamer(link, program, StreamOptions(check_mode=True), progress=progress).run()
 
 

@@ -93,6 +93,8 @@ class Streamer:
                  progress=None, control=None, estimate: list[float] | None = None):
         self.link, self.program, self.opt = link, program, options
         self.entries = program.resume_lines(start) + [(SYNC_LINE, None, None)]
+        self.start_index = start
+        self.restarts = 0
         # the RX ring buffer stores one byte less than its size: count against size - 1 to stay safe on
         # strict controllers (classic GRBL: 127 of 128)
         self.rx = link.info.rx_buffer - 1
@@ -247,6 +249,11 @@ class Streamer:
             if self.expect_banner:
                 self.expect_banner = False
                 return
+            if not self.acked_motion and not self.stopping and self.start_index == 0 and self.restarts < 2:
+                # a late boot banner (an Arduino resets when the port opens) before any move was
+                # acknowledged: resynchronise and start the program again from its first line
+                if self._resync():
+                    return
             self.stopping = self.frozen = True
             msg = (f"the controller reset during the job (banner '{line}' after line {self.last_acked_line} was acknowledged); "
                    f"everything buffered is lost and the beam is off; the last executed line was "
@@ -292,6 +299,33 @@ class Streamer:
                 if until(line):
                     return True
         return False
+
+    def _wait_for(self, seconds: float, until) -> bool:
+        """Read (and drop) replies for up to ``seconds`` until ``until(line)``; polls status meanwhile."""
+        end = self.link.clock() + seconds
+        while self.link.clock() < end:
+            self._poll()
+            for line in self.link.read_lines(0.02):
+                if until(line):
+                    return True
+        return False
+
+    def _resync(self) -> bool:
+        """Hold, soft reset (flushes bytes still arriving from before the reset), flush, restart at line 0.
+
+        Bytes already on the wire when the controller reset reach the rebooted controller; the reset
+        we send travels behind them and clears them. True if the controller came back unlocked."""
+        self.link.write(b"!")
+        self._wait_for(5.0, lambda l: protocol.kind(l) == "status" and protocol.parse_status(l).state in ("Hold:0", "Idle", "Alarm"))
+        self.link.write(b"\x18")
+        self._wait_for(5.0, lambda l: protocol.kind(l) == "banner")
+        self.link.flush_input()
+        self.sent.clear()
+        self.inflight = self.next = self.acked = 0
+        self.all_acked = False
+        self.restarts += 1
+        ok = self._wait_for(2.0, lambda l: protocol.kind(l) == "status" and protocol.parse_status(l).base_state == "Idle")
+        return ok
 
     def _reset_and_wait(self) -> None:
         """Soft reset (flushes planner and RX buffer, beam off), wait for the banner, then confirm M5."""

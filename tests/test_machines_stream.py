@@ -269,3 +269,22 @@ def test_framing_visits_the_registration_marks(prog):
     assert res.status == "done" and not any(m.beam for m in sim.toolpath)
     ends = [tuple(round(c, 6) for c in m.end[:2]) for m in sim.toolpath]
     assert ends[-2:] == list(marks)
+
+
+def test_late_boot_banner_before_any_move_restarts_cleanly(prog):
+    sim, res, streamer = _run(prog, [Fault("reset", line=2)])  # resets while the header is being taken
+    assert res.status == "done" and streamer.restarts == 1
+    assert min(b - a for a, b in zip(sim.status_times, sim.status_times[1:])) >= 0.2 - 1e-9
+    got = _gcode_received(sim)
+    assert got[-(len(prog.lines) + 1):] == [l.text for l in prog.lines] + [SYNC_LINE]
+    want = {(l.start[:2], l.end[:2]) for l in prog.lines if l.beam}
+    assert want <= {(m.start[:2], m.end[:2]) for m in sim.toolpath if m.beam}
+
+
+def test_controller_without_settings_listing(prog, capsys):
+    sim = GrblSim()
+    link = session.connect(SimSerial(sim))
+    res, _ = session.stream(link, prog, check_settings=False)
+    assert res.status == "done"
+    assert "settings not checked" in capsys.readouterr().err
+    assert "$$" not in sim.received
