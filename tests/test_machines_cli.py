@@ -126,3 +126,18 @@ def test_stream_refuses_laser_mode_off_unless_set(tmp_path, capsys):
         assert main(args + ["--set", "32=1"]) == 0
     with server.lock:
         assert sim.settings[32] == 1 and sim.dropped == 0 and not sim.laser_on
+
+
+def test_stream_fab_job_waits_for_the_operator_between_segments(tmp_path, monkeypatch):
+    job = fab_job(tmp_path / "fab", n_segments=2, n_parts=1)
+    prompts = []
+    monkeypatch.setattr("builtins.input", lambda prompt="": prompts.append(prompt) or "")
+    sim = GrblSim()
+    with SimServer(sim, time_scale=300.0) as server:
+        assert main(["machine", "stream", str(job), "--port", server.url, "--wake", "0.2"]) == 0
+    assert len(prompts) == 1 and "panel-0-segment-01" in prompts[0]
+    gdir = tmp_path / "fab" / "gcode"
+    for key in ("panel-0-segment-00", "panel-0-segment-01"):
+        rec = json.loads((gdir / f"{key}.gcode.journal.json").read_text())
+        assert rec["state"] == "done"
+    assert not [p for p in gdir.iterdir() if p.name.startswith(".")]  # atomic writes leave no temporaries
