@@ -211,7 +211,10 @@ def _apply_settings(link, items) -> None:
 
 
 class _ctrl_c_aborts:
-    """While streaming, Ctrl-C means abort (feed hold, then soft reset) instead of killing the sender."""
+    """While streaming: Ctrl-C aborts (feed hold, then soft reset) instead of killing the sender, and on a
+    terminal the operator may type ``h`` (hold), ``r`` (resume) or ``a`` (abort) followed by Enter."""
+
+    KEYS = {"h": "hold", "hold": "hold", "r": "resume", "resume": "resume", "a": "abort", "abort": "abort"}
 
     def __enter__(self):
         import signal
@@ -221,6 +224,12 @@ class _ctrl_c_aborts:
             self.old = signal.signal(signal.SIGINT, self._on_int)
         except ValueError:  # not in the main thread (tests): no keyboard control
             self.old = None
+        try:
+            self.tty = sys.stdin is not None and sys.stdin.isatty()
+        except (AttributeError, ValueError):
+            self.tty = False
+        if self.tty:
+            sys.stderr.write("keys: h Enter = feed hold, r Enter = resume, a Enter or Ctrl-C = abort\n")
         return self.control if self.old is not None else None
 
     def _on_int(self, signum, frame):
@@ -230,6 +239,16 @@ class _ctrl_c_aborts:
         if self.flag:
             self.flag = False
             return "abort"
+        if self.tty:
+            import select
+
+            try:
+                ready, _, _ = select.select([sys.stdin], [], [], 0)
+            except (OSError, ValueError):  # e.g. Windows consoles: keys unavailable, Ctrl-C still works
+                self.tty = False
+                return None
+            if ready:
+                return self.KEYS.get(sys.stdin.readline().strip().lower())
         return None
 
     def __exit__(self, *exc):
