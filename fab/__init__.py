@@ -17,6 +17,8 @@ radians unless a name says ``_deg``; :mod:`fab.design_input` converts the design
     stickers     -> PTFE stickers per notch, nested on foil sheets
     supports     -> concrete blocks, moulds (STL) and formwork (DXF)
     dxf, svg, previews -> file writers
-    bom, plan, job -> bill of materials, HTML plan, fab/job.json
-    pipeline     -> everything above in one call; cli -> ``egg fab``
+    bom, plan, job -> bill of materials, HTML plan, vector jobs and the egg.fab/1 names
+    pipeline     -> the whole plan as data (no files); outputs -> every file + job.json
+    synthetic    -> small hand-built designs for tests and benchmarks
+    cli          -> ``egg fab`` and ``demo_step`` for ``egg demo``
 """

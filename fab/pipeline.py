@@ -16,7 +16,7 @@ from egg.progress import report
 
 from . import nesting, presets, segments, stickers, supports
 from .design_input import FabDesign
-from .geometry import Feature, Poly, shape_length
+from .geometry import Feature, Poly
 from .lamellas import LamellaOptions, Part, build_lamellas
 
 
@@ -269,10 +269,6 @@ def summary(fp: FabPlan) -> dict:
         "segment_times": [(f"panel-{k:02d} seg-{s.index:02d}", laser_minutes(s, fp.panel), s.length("CUT") + s.length("HOLES"),
                            s.length("ENGRAVE") + s.length("MARKS")) for k, b in enumerate(fp.boards) for s in b.segments],
     }
-
-
-def feature_length(features) -> float:
-    return sum(shape_length(f.shape) for f in features)
 
 
 def board_layers(bp: BoardPlan) -> dict[str, list[np.ndarray]]:
