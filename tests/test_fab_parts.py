@@ -108,7 +108,7 @@ def _inside(mesh, pts):
 
 
 def test_fab_mould_is_watertight_and_holds_the_anchor_along_the_normal():
-    trimesh = pytest.importorskip("trimesh")
+    pytest.importorskip("trimesh")
     from fab import presets, supports
 
     design = design_input.from_document(synthetic.grid_design(n_g=3, n_h=3, spacing=0.3, tilt_deg=30.0))
