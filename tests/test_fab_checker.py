@@ -183,6 +183,14 @@ def test_fab_every_path_in_exactly_one_segment_and_inside_the_bed(run):
             for b in cut_pieces[i + 1:]:
                 if a.distance(b) < 1e-9:
                     assert a.intersection(b).length < 1e-6
+        # every engraving, mark and hole/slot of the panel drawing appears in exactly one segment
+        counts = {}
+        for seg in panel["segments"]:
+            for layer in json.loads((out / seg["vector"]).read_text())["layers"]:
+                counts[layer["name"]] = counts.get(layer["name"], 0) + len(layer["paths"])
+        for layer in ("ENGRAVE", "MARKS"):
+            assert counts.get(layer, 0) == len(msp.query(f"LWPOLYLINE[layer=='{layer}']"))
+        assert counts.get("HOLES", 0) == len(msp.query("CIRCLE[layer=='HOLES']")) + len(msp.query("LWPOLYLINE[layer=='HOLES']"))
         # every round hole of the panel drawing is cut once (polygon centroid = circle centre)
         found = np.array(found_holes)
         for h in holes:
