@@ -78,6 +78,9 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return int(args.func(args) or 0)
     except EggError as exc:
+        from .progress import end_lines
+
+        end_lines()
         print(f"egg {args.command}: error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

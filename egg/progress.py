@@ -12,6 +12,9 @@ from typing import Callable, Optional
 
 Progress = Callable[[str, int, int], None]
 
+#: streams on which a progress line is still open (no newline yet)
+_open_lines: set = set()
+
 
 def report(progress: Optional[Progress], step: str, done: int = 1, total: int = 1) -> None:
     """Call ``progress`` if there is one."""
@@ -19,8 +22,10 @@ def report(progress: Optional[Progress], step: str, done: int = 1, total: int = 
         progress(step, done, total)
 
 
-def stderr_progress(stream=sys.stderr) -> Progress:
-    """A reporter that draws one updating line per step on ``stream``."""
+def stderr_progress(stream=None) -> Progress:
+    """A reporter that draws one updating line per step on ``stream`` (default: the current
+    ``sys.stderr``, looked up when called)."""
+    stream = sys.stderr if stream is None else stream
     start = time.perf_counter()
     state = {"step": None}
 
@@ -33,9 +38,19 @@ def stderr_progress(stream=sys.stderr) -> Progress:
         filled = int(width * done / max(total, 1))
         bar = "#" * filled + "." * (width - filled)
         stream.write(f"\r[{elapsed:6.1f}s] {step:<34} [{bar}] {done}/{total}")
+        _open_lines.add(stream)
         if done >= total:
             stream.write("\n")
+            _open_lines.discard(stream)
             state["step"] = None
         stream.flush()
 
     return _progress
+
+
+def end_lines() -> None:
+    """End any open progress line, so that a message printed next starts on its own line."""
+    for stream in list(_open_lines):
+        stream.write("\n")
+        stream.flush()
+    _open_lines.clear()

@@ -38,7 +38,8 @@ def layer_colour(name: str, process: str) -> str:
 
 @dataclass(frozen=True)
 class SegmentInfo:
-    """Where a segment sits in the pass-through sequence (offsets in mm along the feed, +y)."""
+    """Where a segment sits in the pass-through sequence (offsets in mm along the feed; the panel moves
+    towards the front of the bed, -y, by each push)."""
 
     panel: str = "0"
     index: int = 0
@@ -99,7 +100,7 @@ def operator_steps(job: VectorJob, material: MaterialPreset, seg: SegmentInfo, t
                          "liner down; tape its corners so the air assist cannot lift it.")
         else:
             steps.append(f"Lay the {material.name} panel {seg.panel} on the bed, grain along the bed's y axis, its "
-                         "leading edge at the front-left stop (bed origin).")
+                         "front edge at the front-left stop (bed origin); the rest of it sticks out through the back flap.")
         steps.append(f"Focus on the {'sheet' if seg.kind == 'sheet' else 'panel'} surface ({material.thickness_mm:g} mm material).")
     else:
         delta = seg.push_mm if seg.push_mm is not None else seg.feed_offset_mm - (seg.previous_offset_mm or 0.0)
@@ -109,9 +110,10 @@ def operator_steps(job: VectorJob, material: MaterialPreset, seg: SegmentInfo, t
                      f"pointer at bed x, y = {where} mm; square the panel against the side stop.")
         else:
             align = ("Re-align it: the registration marks engraved in the previous segment must sit under the red pointer "
-                     "at the same x and the feed distance further back; square the panel against the side stop.")
-        steps += [f"Push panel {seg.panel} through by {delta:.1f} mm along +y (towards the back flap); it is then "
-                  f"{seg.feed_offset_mm:.1f} mm past its first position.", align,
+                     "at the same x and the feed distance further to the front; square the panel against the side stop.")
+        steps += [f"Push panel {seg.panel} through by {delta:.1f} mm towards the front (bed -y), so that its uncut "
+                  f"part comes in through the back flap; it is then {seg.feed_offset_mm:.1f} mm from its first "
+                  "position.", align,
                   "Check that no cut part of the previous segment hangs loose (parts stay held by their tabs)."]
     steps += [f"Open job '{job.name}' from the queue and choose the material template '{template}'.",
               "Check the colour table against ticket.json (colours run in the listed order: holes before outlines).",

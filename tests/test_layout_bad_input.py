@@ -12,8 +12,8 @@ from egg.cli import main
 
 def run(capsys, *argv):
     code = main([str(a) for a in argv])
-    err = capsys.readouterr().err.strip().splitlines()
-    return code, [line for line in err if not line.startswith("[")]
+    err = capsys.readouterr().err.replace("\r", "\n").strip().splitlines()
+    return code, [line for line in err if line.strip() and not line.startswith("[")]
 
 
 def write_obj(path, vertices, faces):
