@@ -1,0 +1,171 @@
+"""The deployment check: photos + target + camera -> per-node deviations and verdicts.
+
+Pipeline: read photos -> detect tags -> sort out bad input (unreadable photo, no tags, tag id not
+in the design, the same id twice in one photo) -> reconstruct tag poses (bundle adjustment, or
+the single-photo quick mode) -> nodes behind the tags -> register on the supports -> compare.
+Nothing here stops at the first problem: every problem becomes a note, a ``missing`` or a
+``rejected`` entry, and every node that can be measured is still reported.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from egg.errors import EggValueError
+from egg.progress import Progress, report
+
+from .camera_model import CameraModel
+from .comparison import NodeResult, actions, bumps
+from .detection import Detection, TagDetector
+from .reconstruction import Reconstruction, reconstruct
+from .registration import Registration, register
+from .targets import Target
+
+
+@dataclass
+class Photo:
+    name: str
+    image: np.ndarray | None  # BGR or grey uint8; None when unreadable
+    detections: list[Detection] = field(default_factory=list)
+    used: dict[int, np.ndarray] = field(default_factory=dict)  # tag -> corners kept
+    note: str = ""
+
+
+@dataclass
+class CheckResult:
+    target: Target
+    camera: CameraModel
+    photos: list[Photo]
+    reconstruction: Reconstruction | None
+    registration: Registration | None
+    nodes: dict[int, NodeResult]
+    missing: list[dict]
+    rejected: list[dict]
+    bumps: list[dict]
+    actions: list[dict]
+    tolerance: float
+    tag_size: float
+    tag_offset: float
+    notes: list[str] = field(default_factory=list)
+
+
+def read_photo(path: str | Path) -> Photo:
+    """Read one photo; an unreadable file becomes a Photo with a note instead of an error."""
+    import cv2
+
+    path = Path(path)
+    if not path.is_file():
+        return Photo(path.name, None, note="file not found; check the path")
+    image = cv2.imread(str(path), cv2.IMREAD_COLOR)
+    if image is None:
+        return Photo(path.name, None, note="cannot read this image (not a JPEG/PNG/TIFF, or damaged); re-export it")
+    return Photo(path.name, image)
+
+
+def check(photos: list[Photo], target: Target, camera: CameraModel, *, tag_size: float, tag_offset: float = 0.0,
+          tolerance: float = 0.01, detector: TagDetector | None = None, min_views: int = 2,
+          progress: Progress | None = None) -> CheckResult:
+    """Run the whole check. Lengths in metres. ``photos`` as from :func:`read_photo`."""
+    if tag_size <= 0:
+        raise EggValueError("the tag size must be positive; pass the printed black-square side, e.g. --tag-size 40mm")
+    detector = detector or TagDetector("opencv")
+    node_of_tag = target.node_of_tag
+    rejected: list[dict] = []
+    notes: list[str] = []
+    size = None
+    for k, ph in enumerate(photos):
+        report(progress, "detecting tags", k, len(photos))
+        if ph.image is None:
+            continue
+        h, w = ph.image.shape[:2]
+        if size is None:
+            size = (w, h)
+        if (w, h) != size:
+            ph.note = f"photo is {w}x{h} but the others are {size[0]}x{size[1]}; take all photos in one mode"
+            continue
+        ph.detections = detector.detect(ph.image)
+        if not ph.detections:
+            ph.note = ("no tags found; check focus and light, and that tags are at least ~40 px wide "
+                       "(move closer or print bigger tags)")
+            continue
+        counts: dict[int, int] = {}
+        for d in ph.detections:
+            counts[d.tag] = counts.get(d.tag, 0) + 1
+        for d in ph.detections:
+            if d.tag not in node_of_tag:
+                rejected.append({"tag": d.tag, "photo": ph.name,
+                                 "reason": "tag id is not in the design (a tag from another sheet?); remove it or "
+                                           "pass the tag map written by `egg deploy tags`"})
+            elif counts[d.tag] > 1:
+                rejected.append({"tag": d.tag, "photo": ph.name,
+                                 "reason": f"the same tag id appears {counts[d.tag]} times in this photo; "
+                                           "a tag was printed twice - replace the wrong copy"})
+            else:
+                ph.used[d.tag] = d.corners
+    report(progress, "detecting tags", len(photos), len(photos))
+    usable = [ph for ph in photos if ph.used]
+    if size is None:
+        cam = camera
+    else:
+        cam = camera if tuple(camera.image_size) == size else camera.scaled_to(size)
+        if cam is not camera:
+            notes.append(f"calibration was made at {camera.image_size[0]}x{camera.image_size[1]}; "
+                         f"scaled to the photos' {size[0]}x{size[1]}")
+    index = target.index()
+    design_centres, design_normals = {}, {}
+    for c, t in target.tag_of.items():
+        if c in index:
+            n = target.normals[index[c]]
+            design_centres[t] = target.points[index[c]] + tag_offset * n
+            design_normals[t] = n
+    recon = None
+    if usable:
+        recon = reconstruct([ph.used for ph in usable], cam, design_centres, design_normals, tag_size, tag_offset,
+                            min_views=min_views, photo_names=[ph.name for ph in usable], progress=progress)
+        rejected += recon.rejected
+        for n in recon.photo_notes:
+            for ph in usable:
+                if ph.name == n["photo"]:
+                    ph.note = n["reason"]
+        if recon.mode == "single-photo":
+            notes.append("single-photo quick mode: each tag's pose comes from one view, so depth errors grow "
+                         "with distance squared; take 6-8 photos from around the grid for mm accuracy")
+    measured = {node_of_tag[t]: e.node for t, e in (recon.tags.items() if recon else []) if t in node_of_tag}
+    target_pts = {int(c): target.points[k] for k, c in enumerate(target.ids)}
+    reg = None
+    if measured:
+        reg = register(measured, target_pts, target.supports, inlier_tol=max(tolerance, 0.005))
+        if reg.note:
+            notes.append(reg.note)
+    nodes: dict[int, NodeResult] = {}
+    seen_tags = {d.tag for ph in photos for d in ph.detections}
+    missing = []
+    rejected_tags = {r["tag"] for r in rejected}
+    for k, c in enumerate(target.ids):
+        c = int(c)
+        t = target.tag_of[c]
+        r = NodeResult(c, t, target.points[k], target.normals[k])
+        est = recon.tags.get(t) if recon else None
+        if est is not None and reg is not None and reg.method != "none":
+            r.measured = reg.apply(est.node[None])[0]
+            r.uncertainty = float(np.hypot(est.sigma, reg.rms if np.isfinite(reg.rms) else 0.0))
+            r.views = est.views
+        elif t not in seen_tags:
+            r.reason = "tag not seen in any photo"
+            missing.append({"tag": t, "connection": c, "reason": "not seen in any photo; photograph this node"})
+        elif t in rejected_tags:
+            r.reason = "; ".join(sorted({x["reason"] for x in rejected if x["tag"] == t}))
+        elif reg is None or reg.method == "none":
+            r.reason = "measured, but the measurement could not be placed in the target frame"
+        else:
+            r.reason = "seen, but not in a usable photo"
+        nodes[c] = r
+    groups = bumps(nodes, target.neighbours, tolerance)
+    acts = actions(nodes, target.neighbours, tolerance, groups)
+    if not usable:
+        notes.append("no photo gave usable tags; nothing could be measured")
+    return CheckResult(target, cam, photos, recon, reg, nodes, missing, rejected, groups, acts, tolerance,
+                       tag_size, tag_offset, notes)

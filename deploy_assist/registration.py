@@ -1,0 +1,105 @@
+"""Rigid registration of the measured nodes to the target, on the supports.
+
+Registering on all nodes would absorb the very deformation we want to measure, so we register
+on the supports only (they are fixed to the ground and should be where the design puts them).
+One support may be bad (a wedge slipped, a tag misread): every subset of three supports
+proposes a pose (Kabsch / Umeyama, least squares with SVD; Umeyama, PAMI 1991), the pose with
+the most supports within ``inlier_tol`` (ties: least RMS) wins, and it is refitted on its
+inliers. With fewer than three measured supports we fall back to a trimmed fit on all nodes
+(iteratively dropping the worst 30 %) and say so in the report.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from itertools import combinations
+
+import numpy as np
+
+
+@dataclass
+class Registration:
+    """``measured -> target``: x_t = scale * R @ x_m + t. ``used``: connection ids fitted on."""
+
+    method: str
+    R: np.ndarray
+    t: np.ndarray
+    scale: float
+    rms: float
+    used: list[int]
+    outliers: list[int] = field(default_factory=list)
+    note: str = ""
+
+    def apply(self, points: np.ndarray) -> np.ndarray:
+        return self.scale * np.asarray(points) @ self.R.T + self.t
+
+    def rotate(self, vectors: np.ndarray) -> np.ndarray:
+        return np.asarray(vectors) @ self.R.T
+
+    def to_json(self) -> dict:
+        return {"method": self.method, "rotation": self.R.tolist(), "translation": self.t.tolist(),
+                "scale": float(self.scale), "rms": float(self.rms), "used": [int(u) for u in self.used],
+                "outliers": [int(u) for u in self.outliers], "note": self.note}
+
+
+def kabsch(src: np.ndarray, dst: np.ndarray, with_scale: bool = False) -> tuple[np.ndarray, np.ndarray, float]:
+    """Least-squares (R, t, s) with dst ~ s R src + t (Umeyama 1991). Points (n, 3), n >= 3."""
+    mu_s, mu_d = src.mean(axis=0), dst.mean(axis=0)
+    a, b = src - mu_s, dst - mu_d
+    U, S, Vt = np.linalg.svd(b.T @ a)
+    D = np.eye(3)
+    if np.linalg.det(U @ Vt) < 0:
+        D[2, 2] = -1
+    R = U @ D @ Vt
+    s = float(np.trace(np.diag(S) @ D) / np.sum(a**2)) if with_scale else 1.0
+    return R, mu_d - s * R @ mu_s, s
+
+
+def _rms(R, t, s, src, dst):
+    return float(np.sqrt(np.mean(np.sum((s * src @ R.T + t - dst) ** 2, axis=1))))
+
+
+def register(measured: dict[int, np.ndarray], target: dict[int, np.ndarray], supports: list[int], *,
+             inlier_tol: float = 0.02, with_scale: bool = False) -> Registration:
+    """Register ``measured`` (id -> (3,) m) onto ``target`` (id -> (3,) m) using ``supports``."""
+    common = [s for s in supports if s in measured and s in target]
+    if len(common) >= 3:
+        src = np.array([measured[s] for s in common])
+        dst = np.array([target[s] for s in common])
+        best = None
+        for trio in combinations(range(len(common)), 3):
+            idx = list(trio)
+            if np.linalg.matrix_rank(src[idx] - src[idx].mean(axis=0), tol=1e-6) < 2:
+                continue  # collinear supports fix no rotation about their line
+            R, t, s = kabsch(src[idx], dst[idx], with_scale)
+            err = np.linalg.norm(s * src @ R.T + t - dst, axis=1)
+            inl = err < inlier_tol
+            key = (int(inl.sum()), -float(np.sqrt(np.mean(err[inl] ** 2))) if inl.any() else -np.inf)
+            if best is None or key > best[0]:
+                best = (key, inl)
+        if best is not None and best[1].sum() >= 3:
+            inl = best[1]
+            R, t, s = kabsch(src[inl], dst[inl], with_scale)
+            used = [common[k] for k in np.flatnonzero(inl)]
+            out = [common[k] for k in np.flatnonzero(~inl)]
+            note = "" if not out else f"support(s) {out} disagree with the others by more than {inlier_tol * 1000:.0f} mm and were left out"
+            return Registration("supports-ransac-kabsch", R, t, s, _rms(R, t, s, src[inl], dst[inl]), used, out, note)
+    # fallback: trimmed least squares over all common nodes
+    ids = [i for i in measured if i in target]
+    if len(ids) < 3:
+        return Registration("none", np.eye(3), np.zeros(3), 1.0, float("nan"), [],
+                            note="fewer than 3 nodes measured; cannot place the measurement in the target frame")
+    src = np.array([measured[i] for i in ids])
+    dst = np.array([target[i] for i in ids])
+    keep = np.ones(len(ids), bool)
+    for _ in range(10):
+        R, t, s = kabsch(src[keep], dst[keep], with_scale)
+        err = np.linalg.norm(s * src @ R.T + t - dst, axis=1)
+        new = err <= np.quantile(err, 0.7) if len(ids) > 4 else keep
+        if np.array_equal(new, keep):
+            break
+        keep = new
+    return Registration("all-nodes-trimmed", R, t, s, _rms(R, t, s, src[keep], dst[keep]),
+                        [ids[k] for k in np.flatnonzero(keep)],
+                        note=f"only {len(common)} supports measured; registered on the best-fitting 70 % of all "
+                             "nodes instead, which hides part of the deformation - photograph the supports")

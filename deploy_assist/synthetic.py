@@ -1,0 +1,153 @@
+"""Small synthetic designs, deployed states and photo sets (for tests, benchmarks and demos).
+
+A design here is a grid of two member families on the shallow vault
+``z = h cos(pi x / a) cos(pi y / b)`` over ``[-a/2, a/2] x [-b/2, b/2]`` (metres), written as an
+egg.design/1 dict with the team's extra fields (integer ids, connection normals, member
+connection lists). It stands in for the layout engine's output in tests.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from egg import __version__
+
+from .camera_model import CameraModel
+from .render import Patch, look_at, render, tag_patch
+
+
+def _vault(x, y, a, b, h):
+    z = h * np.cos(np.pi * x / a) * np.cos(np.pi * y / b)
+    zx = -h * np.pi / a * np.sin(np.pi * x / a) * np.cos(np.pi * y / b)
+    zy = -h * np.pi / b * np.cos(np.pi * x / a) * np.sin(np.pi * y / b)
+    n = np.stack([-zx, -zy, np.ones_like(z)], axis=-1)
+    return z, n / np.linalg.norm(n, axis=-1, keepdims=True)
+
+
+def grid_design(n_g: int = 6, n_h: int = 4, size=(3.0, 2.0), height: float = 0.4,
+                thickness: float = 0.003) -> dict:
+    """An egg.design/1 dict: ``n_g`` family-0 members along x, ``n_h`` family-1 members along y.
+
+    Connection ``i * n_h + j`` joins member ``i`` (family 0, at y_j... see below) and member
+    ``n_g + j``. Supports: the four corners and the middles of the two long sides.
+    """
+    a, b = size
+    xs = np.linspace(-a / 2, a / 2, n_h)  # family-1 members sit at x = xs[j]
+    ys = np.linspace(-b / 2, b / 2, n_g)  # family-0 members sit at y = ys[i]
+    connections, members = [], []
+    pts = np.zeros((n_g, n_h, 3))
+    for i in range(n_g):
+        for j in range(n_h):
+            z, n = _vault(xs[j], ys[i], a, b, height)
+            pts[i, j] = (xs[j], ys[i], z)
+            cid = i * n_h + j
+            connections.append({
+                "id": cid, "members": [i, n_g + j], "point": pts[i, j].tolist(),
+                "point_plane": [float(xs[j]), float(ys[i])], "s": [0.0, 0.0], "s_plane": [0.0, 0.0],
+                "boundary": bool(i in (0, n_g - 1) or j in (0, n_h - 1)), "normal": n.tolist(),
+            })
+    for i in range(n_g):
+        seg = np.linalg.norm(np.diff(pts[i], axis=0), axis=1)
+        members.append({"id": i, "family": 0, "boundary": i in (0, n_g - 1), "length": float(seg.sum()),
+                        "surface": pts[i].tolist(), "plane": [[-a / 2, float(ys[i])], [a / 2, float(ys[i])]],
+                        "connections": [i * n_h + j for j in range(n_h)]})
+    for j in range(n_h):
+        seg = np.linalg.norm(np.diff(pts[:, j], axis=0), axis=1)
+        members.append({"id": n_g + j, "family": 1, "boundary": j in (0, n_h - 1), "length": float(seg.sum()),
+                        "surface": pts[:, j].tolist(), "plane": [[float(xs[j]), -b / 2], [float(xs[j]), b / 2]],
+                        "connections": [i * n_h + j for i in range(n_g)]})
+    for c in connections:  # arc lengths along both members
+        i, j = divmod(c["id"], n_h)
+        s_g = float(np.linalg.norm(np.diff(pts[i, : j + 1], axis=0), axis=1).sum())
+        s_h = float(np.linalg.norm(np.diff(pts[: i + 1, j], axis=0), axis=1).sum())
+        c["s"] = [s_g, s_h]
+        c["s_plane"] = [s_g, s_h]
+    support_ids = sorted({0, n_h - 1, (n_g - 1) * n_h, n_g * n_h - 1, n_h // 2, (n_g - 1) * n_h + n_h // 2})
+    supports = [{"connection": k, "point": connections[k]["point"], "normal": connections[k]["normal"]} for k in support_ids]
+    corners = [pts[0, 0].tolist(), pts[0, -1].tolist(), pts[-1, -1].tolist(), pts[-1, 0].tolist()]
+    return {
+        "schema": "egg.design/1", "version": __version__, "units": "m",
+        "surface": {"path": "synthetic:vault", "sha256": "", "vertices": 0, "faces": 0},
+        "corners": corners, "alpha": float(np.pi / 2), "alpha_range": [float(np.pi / 2), float(np.pi / 2)],
+        "members": members, "connections": connections, "notches": [], "supports": supports,
+        "lamella": {"width": 0.05, "thickness": thickness, "material": "poplar-plywood"},
+        "notch_tolerance": 0.002,
+    }
+
+
+def tag_rotation(normal, along) -> np.ndarray:
+    """Tag axes (columns x, y, z): z = ``normal``, x = ``along`` projected into the tag plane."""
+    z = np.asarray(normal, float) / np.linalg.norm(normal)
+    x = np.asarray(along, float) - np.dot(along, z) * z
+    x /= np.linalg.norm(x)
+    return np.stack([x, np.cross(z, x), z], axis=1)
+
+
+@dataclass
+class Scene:
+    """The truth of a synthetic site: deployed node positions and the tags stuck on them."""
+
+    ids: np.ndarray  # (n,) connection ids = tag ids
+    nodes: np.ndarray  # (n, 3) true deployed nodes, metres
+    normals: np.ndarray  # (n, 3) true tag normals
+    patches: list[Patch]
+    tag_size: float
+    tag_offset: float
+
+
+def deployed_scene(design: dict, displacement: dict[int, np.ndarray] | None = None, *, tag_size: float = 0.04,
+                   tag_offset: float = 0.003, rigid: tuple[np.ndarray, np.ndarray] | None = None,
+                   tilt_sigma: float = 0.0, rng: np.random.Generator | None = None) -> Scene:
+    """Tags on the design's connections, moved by ``displacement`` (id -> (3,) m), then the whole
+    site moved by the rigid motion ``rigid = (R, t)`` (the measuring frame is arbitrary)."""
+    rng = rng if rng is not None else np.random.default_rng(0)
+    displacement = displacement or {}
+    R0, t0 = rigid if rigid is not None else (np.eye(3), np.zeros(3))
+    ids, nodes, normals, patches = [], [], [], []
+    for c in design["connections"]:
+        p = np.asarray(c["point"], float) + np.asarray(displacement.get(c["id"], np.zeros(3)))
+        n = np.asarray(c["normal"], float)
+        if tilt_sigma > 0:
+            n = n + rng.normal(0, tilt_sigma, 3)
+            n /= np.linalg.norm(n)
+        R = tag_rotation(n, [1.0, 0.0, 0.0])
+        p, R = R0 @ p + t0, R0 @ R
+        ids.append(c["id"])
+        nodes.append(p)
+        normals.append(R[:, 2])
+        patches.append(tag_patch(c["id"], tag_size, p + tag_offset * R[:, 2], R))
+    return Scene(np.array(ids), np.array(nodes), np.array(normals), patches, tag_size, tag_offset)
+
+
+def phone_camera(width: int = 4000, height: int = 3000, hfov_deg: float = 69.0,
+                 dist=(0.08, -0.15, 0.0005, -0.0003, 0.05)) -> CameraModel:
+    """A 12-megapixel phone-like camera (default 4000 x 3000, 69 deg horizontal field of view)."""
+    f = width / 2 / np.tan(np.radians(hfov_deg) / 2)
+    K = np.array([[f, 0, (width - 1) / 2 + 7.3], [0, f, (height - 1) / 2 - 5.1], [0, 0, 1]])
+    return CameraModel(K, np.array(dist), (width, height))
+
+
+def viewpoints(n: int, centre, distance: float, elevation_deg: float = 50.0, jitter: float = 0.1,
+               rng: np.random.Generator | None = None) -> list[tuple[np.ndarray, np.ndarray]]:
+    """``n`` camera poses (R, t) on a ring around ``centre``, looking at it from above."""
+    rng = rng if rng is not None else np.random.default_rng(1)
+    centre = np.asarray(centre, float)
+    poses = []
+    for k in range(n):
+        az = 2 * np.pi * k / n + rng.normal(0, 0.1)
+        el = np.radians(elevation_deg) + rng.normal(0, 0.08)
+        d = distance * (1 + rng.normal(0, jitter))
+        eye = centre + d * np.array([np.cos(el) * np.cos(az), np.cos(el) * np.sin(az), np.sin(el)])
+        target = centre + rng.normal(0, 0.05 * distance, 3)
+        poses.append(look_at(eye, target, up=(0, 0, 1)))
+    return poses
+
+
+def photos(scene: Scene, camera: CameraModel, poses, *, blur_sigma: float = 0.8, noise_sigma: float = 0.01,
+           rng: np.random.Generator | None = None) -> list[np.ndarray]:
+    """Render one grey photo per pose."""
+    rng = rng if rng is not None else np.random.default_rng(2)
+    return [render(scene.patches, camera, R, t, blur_sigma=blur_sigma, noise_sigma=noise_sigma, rng=rng)
+            for R, t in poses]
