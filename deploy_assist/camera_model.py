@@ -138,3 +138,12 @@ def undistort_pixels(pixels: np.ndarray, K: np.ndarray, dist: np.ndarray) -> np.
         return out
     criteria = (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 20, 1e-10)
     return cv2.undistortPoints(pts, K, dist, None, None, None, criteria).reshape(-1, 2)
+
+
+def nominal_camera(image_size: tuple[int, int], hfov_deg: float = 69.0) -> CameraModel:
+    """A stand-in when there is no calibration: square pixels, centred principal point, the
+    given horizontal field of view (69 deg: a typical phone main camera), no distortion."""
+    w, h = image_size
+    f = w / 2 / np.tan(np.radians(hfov_deg) / 2)
+    return CameraModel(np.array([[f, 0, (w - 1) / 2], [0, f, (h - 1) / 2], [0, 0, 1]]), np.zeros(5), (w, h),
+                       extra={"nominal": True})

@@ -65,7 +65,7 @@ def read_photo(path: str | Path) -> Photo:
     return Photo(path.name, image)
 
 
-def check(photos: list[Photo], target: Target, camera: CameraModel, *, tag_size: float, tag_offset: float = 0.0,
+def check(photos: list[Photo], target: Target, camera: CameraModel | None, *, tag_size: float, tag_offset: float = 0.0,
           tolerance: float = 0.01, detector: TagDetector | None = None, min_views: int = 2,
           progress: Progress | None = None) -> CheckResult:
     """Run the whole check. Lengths in metres. ``photos`` as from :func:`read_photo`."""
@@ -86,7 +86,9 @@ def check(photos: list[Photo], target: Target, camera: CameraModel, *, tag_size:
         if (w, h) != size:
             ph.note = f"photo is {w}x{h} but the others are {size[0]}x{size[1]}; take all photos in one mode"
             continue
-        ph.detections = detector.detect(ph.image)
+        if not ph.detections:  # watch() passes frames it has already searched
+            ph.detections = detector.detect(ph.image)
+        ph.used = {}
         if not ph.detections:
             ph.note = ("no tags found; check focus and light, and that tags are at least ~40 px wide "
                        "(move closer or print bigger tags)")
@@ -107,6 +109,12 @@ def check(photos: list[Photo], target: Target, camera: CameraModel, *, tag_size:
                 ph.used[d.tag] = d.corners
     report(progress, "detecting tags", len(photos), len(photos))
     usable = [ph for ph in photos if ph.used]
+    if camera is None:  # no calibration: a nominal phone camera, clearly flagged
+        from .camera_model import nominal_camera
+
+        camera = nominal_camera(size or (4000, 3000))
+        notes.append("no camera calibration: assumed a 69 deg field of view and no lens distortion; "
+                     "deviations are approximate - calibrate the camera with `egg deploy calibrate`")
     if size is None:
         cam = camera
     else:

@@ -268,6 +268,8 @@ def reconstruct(photos_obs: list[dict[int, np.ndarray]], camera: CameraModel, de
         keep = new_keep
         if single:
             break
+    if progress is not None:
+        progress("bundle adjustment", 3, 3)
     r_all = residuals(x, np.ones(len(keep), bool)).reshape(-1, 4, 2)
     per_obs = np.sqrt(np.mean(np.sum(r_all**2, axis=2), axis=1))
     for k in np.flatnonzero(~keep):

@@ -1,0 +1,207 @@
+"""The outputs of a check: report.json (egg.deploy/1), annotated photos, deviation map, HTML.
+
+Written into one folder::
+
+    report.json          the egg.deploy/1 document (CONTRACTS.md), metres, target frame
+    deviation_map.png    top view of the grid, nodes coloured by normal deviation
+    photos/<name>.jpg    each photo with its tags outlined (green ok, red off, grey not measured)
+    index.html           one page for a tablet: summary, actions, map, table, photos
+
+Every file is written atomically; a partial result (some nodes unmeasured) is still written.
+"""
+
+from __future__ import annotations
+
+import html
+import io
+from pathlib import Path
+
+import numpy as np
+
+from egg import __version__
+from egg.files import write_atomic, write_json
+
+from .check import CheckResult
+
+OK, OFF, GREY = (60, 170, 60), (40, 40, 220), (150, 150, 150)  # BGR
+
+
+def report_json(result: CheckResult) -> dict:
+    """The egg.deploy/1 document."""
+    t = result.target
+    recon = result.reconstruction
+    reg = result.registration
+    counts = {"ok": 0, "off": 0, "unmeasured": 0}
+    nodes = []
+    for c in t.ids:
+        doc = result.nodes[int(c)].to_json(result.tolerance)
+        counts[doc["verdict"]] += 1
+        nodes.append(doc)
+    errors = [n["distance"] for n in nodes if n["distance"] is not None]
+    return {
+        "schema": "egg.deploy/1",
+        "version": __version__,
+        "design": t.design_ref or None,
+        "target": t.target_ref or None,
+        "camera": {"K": result.camera.K.tolist(), "dist": result.camera.dist.tolist(),
+                   "image_size": list(result.camera.image_size)},
+        "settings": {"tag_size": result.tag_size, "tag_offset": result.tag_offset, "tolerance": result.tolerance,
+                     "tag_family": "tag36h11"},
+        "mode": recon.mode if recon else "none",
+        "reprojection_rms_px": None if recon is None or not np.isfinite(recon.rms_px) else recon.rms_px,
+        "registration": reg.to_json() if reg else None,
+        "summary": {**counts, "max_distance": max(errors) if errors else None,
+                    "photos": len(result.photos), "photos_used": sum(1 for p in result.photos if p.used)},
+        "nodes": nodes,
+        "missing": result.missing,
+        "rejected": result.rejected,
+        "photos": [{"name": p.name, "tags": len(p.detections), "used": len(p.used), "note": p.note}
+                   for p in result.photos],
+        "bumps": result.bumps,
+        "actions": result.actions,
+        "notes": result.notes,
+    }
+
+
+def _colour(result: CheckResult, tag: int):
+    node = result.target.node_of_tag.get(tag)
+    if node is None or node not in result.nodes:
+        return GREY
+    v = result.nodes[node].verdict(result.tolerance)
+    return {"ok": OK, "off": OFF}.get(v, GREY)
+
+
+def annotate(result: CheckResult, photo, max_width: int = 2000) -> np.ndarray:
+    """A copy of the photo with tags outlined and labelled ("37 +42mm")."""
+    import cv2
+
+    img = photo.image if photo.image.ndim == 3 else cv2.cvtColor(photo.image, cv2.COLOR_GRAY2BGR)
+    scale = min(1.0, max_width / img.shape[1])
+    img = cv2.resize(img, None, fx=scale, fy=scale, interpolation=cv2.INTER_AREA) if scale < 1 else img.copy()
+    thick = max(1, int(round(img.shape[1] / 800)))
+    for d in photo.detections:
+        pts = (d.corners * scale).round().astype(np.int32).reshape(-1, 1, 2)
+        colour = _colour(result, d.tag) if d.tag in photo.used else GREY
+        cv2.polylines(img, [pts], True, colour, thick + 1, cv2.LINE_AA)
+        node = result.target.node_of_tag.get(d.tag)
+        label = f"{node if node is not None else '?' + str(d.tag)}"
+        if node is not None and result.nodes.get(node) and result.nodes[node].measured is not None:
+            label += f" {result.nodes[node].normal_deviation * 1000:+.0f}mm"
+        org = tuple(int(v) for v in (d.corners.min(axis=0) * scale + [0, -4]))
+        cv2.putText(img, label, org, cv2.FONT_HERSHEY_SIMPLEX, 0.4 * thick, colour, thick, cv2.LINE_AA)
+    if photo.note:
+        cv2.putText(img, photo.note[:90], (10, 30 * thick), cv2.FONT_HERSHEY_SIMPLEX, 0.5 * thick, OFF, thick, cv2.LINE_AA)
+    return img
+
+
+def deviation_map(result: CheckResult) -> bytes:
+    """PNG: members as lines through the target nodes (top view, x-y), nodes coloured by normal
+    deviation (mm, red = too high, blue = too low), unmeasured nodes as grey crosses."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    t = result.target
+    index = t.index()
+    fig, ax = plt.subplots(figsize=(10, 7), dpi=110)
+    drawn = set()
+    for u, vs in t.neighbours.items():
+        for v in vs:
+            if (v, u) in drawn:
+                continue
+            drawn.add((u, v))
+            p, q = t.points[index[u]], t.points[index[v]]
+            ax.plot([p[0], q[0]], [p[1], q[1]], color="0.8", lw=2, zorder=1)
+    lim = 2 * result.tolerance * 1000
+    xs, ys, cs = [], [], []
+    for c, r in result.nodes.items():
+        p = r.target
+        if r.measured is None:
+            ax.plot(p[0], p[1], "x", color="0.5", ms=8, zorder=2)
+            continue
+        xs.append(p[0]), ys.append(p[1]), cs.append(r.normal_deviation * 1000)
+        tan = r.tangential_deviation
+        if np.linalg.norm(tan) > 0.25 * result.tolerance:
+            ax.annotate("", xy=(p[0] + 5 * tan[0], p[1] + 5 * tan[1]), xytext=(p[0], p[1]),
+                        arrowprops={"arrowstyle": "->", "color": "k"}, zorder=4)
+    sc = ax.scatter(xs, ys, c=cs, cmap="coolwarm", vmin=-lim, vmax=lim, s=140, edgecolors="k", zorder=3)
+    for c, r in result.nodes.items():
+        off = r.verdict(result.tolerance) == "off"
+        ax.text(r.target[0], r.target[1], f" {c}", fontsize=7, color="darkred" if off else "k",
+                fontweight="bold" if off else "normal", zorder=5)
+    for s in t.supports:
+        if s in index:
+            p = t.points[index[s]]
+            ax.plot(p[0], p[1], "s", mfc="none", mec="g", ms=16, mew=2, zorder=2)
+    fig.colorbar(sc, ax=ax, label="normal deviation (mm, + = too high)")
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_title(f"Deviation map (tolerance {result.tolerance * 1000:.0f} mm; arrows: sideways deviation x5; "
+                 "green squares: supports)", fontsize=9)
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", bbox_inches="tight")
+    plt.close(fig)
+    return buf.getvalue()
+
+
+def _html(doc: dict, photo_files: list[str]) -> str:
+    e = html.escape
+    s = doc["summary"]
+    rows = []
+    for n in sorted(doc["nodes"], key=lambda n: -(n["distance"] or -1)):
+        mm = (lambda v: "" if v is None else f"{v * 1000:.1f}")
+        rows.append(f"<tr class='{n['verdict']}'><td>{n['connection']}</td><td>{n['verdict']}</td>"
+                    f"<td>{mm(n['distance'])}</td><td>{mm(n['normal_deviation'])}</td>"
+                    f"<td>{mm(n['uncertainty'])}</td><td>{n['views']}</td><td>{e(n.get('reason', ''))}</td></tr>")
+    acts = "".join(f"<li>{e(a['text'])}</li>" for a in doc["actions"]) or "<li>nothing to do: all measured nodes are within tolerance</li>"
+    probs = "".join(f"<li>tag {m['tag']} (node {m['connection']}): {e(m['reason'])}</li>" for m in doc["missing"])
+    probs += "".join(f"<li>tag {r['tag']} in {e(str(r['photo']))}: {e(r['reason'])}</li>" for r in doc["rejected"])
+    probs += "".join(f"<li>photo {e(p['name'])}: {e(p['note'])}</li>" for p in doc["photos"] if p["note"])
+    notes = "".join(f"<li>{e(n)}</li>" for n in doc["notes"])
+    imgs = "".join(f"<figure><img src='{e(f)}' alt='{e(f)}'><figcaption>{e(f)}</figcaption></figure>" for f in photo_files)
+    tol = doc["settings"]["tolerance"] * 1000
+    return f"""<!doctype html>
+<html lang="en"><head><meta charset="utf-8"><meta name="viewport" content="width=device-width, initial-scale=1">
+<title>Deployment check</title>
+<style>body{{font-family:sans-serif;font-size:18px;margin:1em;}} .big{{font-size:28px}}
+.ok td:nth-child(2){{color:#2a2}} .off td:nth-child(2){{color:#d22;font-weight:bold}} .unmeasured td:nth-child(2){{color:#888}}
+table{{border-collapse:collapse}} td,th{{border-bottom:1px solid #ddd;padding:4px 10px;text-align:right}}
+img{{max-width:100%}} li{{margin:.3em 0}}</style></head><body>
+<h1>Deployment check</h1>
+<p class="big"><span style="color:#2a2">{s['ok']} ok</span> &middot; <span style="color:#d22">{s['off']} off</span>
+&middot; <span style="color:#888">{s['unmeasured']} not measured</span> (tolerance {tol:.0f} mm)</p>
+<h2>What to do, largest first</h2><ol>{acts}</ol>
+<h2>Deviation map</h2><img src="deviation_map.png" alt="deviation map">
+<h2>Problems</h2><ul>{probs or '<li>none</li>'}</ul>
+<h2>Notes</h2><ul>{notes or '<li>none</li>'}</ul>
+<p>Mode: {e(doc['mode'])}; reprojection RMS {doc['reprojection_rms_px'] or 0:.2f} px; registration
+{e(doc['registration']['method'] if doc['registration'] else 'none')}.</p>
+<h2>Nodes</h2><table><tr><th>node</th><th>verdict</th><th>distance mm</th><th>normal mm (+ high)</th>
+<th>&plusmn; mm</th><th>views</th><th>why</th></tr>{''.join(rows)}</table>
+<h2>Photos</h2>{imgs}
+</body></html>
+"""
+
+
+def write_report(result: CheckResult, out_dir: str | Path, *, photos: bool = True) -> Path:
+    """Write the report folder; returns the path of report.json."""
+    import cv2
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    doc = report_json(result)
+    files = []
+    if photos:
+        for ph in result.photos:
+            if ph.image is None:
+                continue
+            ok, buf = cv2.imencode(".jpg", annotate(result, ph), [cv2.IMWRITE_JPEG_QUALITY, 85])
+            if ok:
+                name = f"photos/{Path(ph.name).stem}.jpg"
+                write_atomic(out / name, buf.tobytes())
+                files.append(name)
+    write_atomic(out / "deviation_map.png", deviation_map(result))
+    write_atomic(out / "index.html", _html(doc, files))
+    return write_json(out / "report.json", doc)
