@@ -1,0 +1,109 @@
+"""End-to-end deployment check on rendered photos of a perturbed grid with known truth."""
+
+import cv2
+import numpy as np
+import pytest
+
+from deploy_assist import synthetic as S
+from deploy_assist.check import Photo, check
+from deploy_assist.registration import kabsch, register
+from deploy_assist.report import report_json, write_report
+from deploy_assist.targets import target_from_design
+
+TAG, OFFSET, TOL = 0.05, 0.004, 0.01
+
+
+def _normal(design, c):
+    return np.array(design["connections"][c]["normal"])
+
+
+@pytest.fixture(scope="module")
+def site():
+    design = S.grid_design(5, 4, size=(1.2, 0.8), height=0.15)
+    # two neighbours along member 1 pushed up together (a wrong-way bump), one node sideways,
+    # one node just inside the tolerance
+    disp = {5: 0.025 * _normal(design, 5), 6: 0.03 * _normal(design, 6), 13: np.array([0.0, 0.02, 0.0]),
+            10: -0.006 * _normal(design, 10)}
+    Rr = cv2.Rodrigues(np.array([0.04, -0.03, 0.5]))[0]
+    scene = S.deployed_scene(design, disp, tag_size=TAG, tag_offset=OFFSET, rigid=(Rr, np.array([0.3, -0.2, 0.1])))
+    cam = S.phone_camera(1200, 900)
+    poses = S.viewpoints(5, scene.nodes.mean(axis=0), 1.25)
+    images = S.photos(scene, cam, poses)
+    return design, disp, scene, cam, images
+
+
+def _run(site, images=None, **kw):
+    design, disp, scene, cam, imgs = site
+    imgs = imgs if images is None else images
+    photos = [Photo(f"p{i}.jpg", im) for i, im in enumerate(imgs)]
+    return check(photos, target_from_design(design), cam, tag_size=TAG, tag_offset=OFFSET, tolerance=TOL, **kw)
+
+
+def test_recovered_deviations_and_verdicts(site, tmp_path):
+    design, disp, scene, cam, images = site
+    res = _run(site)
+    assert res.reconstruction.mode == "bundle"
+    assert res.registration.method == "supports-ransac-kabsch"
+    errs = []
+    for c, r in res.nodes.items():
+        truth = disp.get(c, np.zeros(3))
+        assert r.measured is not None, r.reason
+        errs.append(r.deviation - truth)
+        expect = "off" if np.linalg.norm(truth) > TOL else "ok"
+        assert r.verdict(TOL) == expect, (c, r.deviation, truth)
+        assert 0 < r.uncertainty < 0.005
+    rms = np.sqrt(np.mean(np.sum(np.square(errs), axis=1)))
+    assert rms < 0.002
+    # normal parts: signs and sizes of the pushed nodes
+    for c, r in res.nodes.items():
+        assert r.normal_deviation == pytest.approx(disp.get(c, np.zeros(3)) @ _normal(design, c), abs=0.003)
+    assert res.nodes[6].normal_deviation > 0 > res.nodes[10].normal_deviation
+    # the bump of neighbours 5 and 6 (consecutive on member 1) is flagged, and comes first
+    assert res.bumps and res.bumps[0]["nodes"] == [5, 6] and res.bumps[0]["direction"] == "too high"
+    texts = [a["text"] for a in res.actions]
+    assert texts[0].startswith("bump in the wrong direction")
+    node_actions = [a for a in res.actions if a["kind"] == "node"]
+    assert [a["connection"] for a in node_actions] == [6, 5, 13]
+    assert node_actions[0]["text"] == "node 6: 30 mm too high, push down"
+    assert "sideways" in node_actions[2]["text"]
+    # the report follows the contract
+    path = write_report(res, tmp_path / "report")
+    doc = report_json(res)
+    assert doc["schema"] == "egg.deploy/1" and path.is_file()
+    assert (tmp_path / "report" / "index.html").is_file() and (tmp_path / "report" / "deviation_map.png").is_file()
+    assert len(list((tmp_path / "report" / "photos").glob("*.jpg"))) == len(images)
+    keys = {"connection", "tag", "measured", "target", "deviation", "distance", "normal_deviation", "uncertainty",
+            "views", "verdict"}
+    assert all(keys <= set(n) for n in doc["nodes"])
+    assert {"method", "rotation", "translation", "scale", "rms", "used"} <= set(doc["registration"])
+
+
+def test_single_photo_quick_mode_states_lower_accuracy(site):
+    design, disp, scene, cam, images = site
+    res = _run(site, images[:1])
+    assert res.reconstruction.mode == "single-photo"
+    assert any("single-photo" in n for n in res.notes)
+    measured = [r for r in res.nodes.values() if r.measured is not None]
+    assert len(measured) == len(res.photos[0].used) >= 8
+    err = [np.linalg.norm(r.deviation - disp.get(r.connection, np.zeros(3))) for r in measured]
+    assert np.median(err) < 0.01  # cm-level, not mm-level
+    # no planar flips: every measured tag normal agrees with the truth
+    for t, e in res.reconstruction.tags.items():
+        assert res.registration.rotate(e.normal) @ _normal(design, t) > np.cos(np.radians(10))
+    assert all(np.isfinite(r.uncertainty) for r in measured)
+
+
+def test_registration_survives_one_bad_support():
+    rng = np.random.default_rng(0)
+    target = {i: rng.uniform(-1, 1, 3) for i in range(30)}
+    R = cv2.Rodrigues(np.array([0.2, -0.1, 0.7]))[0]
+    t = np.array([1.0, 2.0, -0.5])
+    measured = {i: R.T @ (p - t) for i, p in target.items()}  # target = R m + t
+    measured[3] = measured[3] + np.array([0.05, 0, 0])  # a slipped support
+    reg = register(measured, target, supports=[0, 1, 2, 3, 4, 5], inlier_tol=0.01)
+    assert reg.outliers == [3]
+    assert np.allclose(reg.R, R, atol=1e-9) and np.allclose(reg.t, t, atol=1e-9)
+    # closed form: Kabsch of an exact rotation returns it
+    src = np.array(list(measured.values()))[:6]
+    R2, t2, s2 = kabsch(src, src @ R.T + t)
+    assert np.allclose(R2, R) and s2 == 1.0
