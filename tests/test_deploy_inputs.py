@@ -1,0 +1,96 @@
+"""Every bad input gets a clear message, and the nodes that can be measured are still reported."""
+
+import json
+
+import cv2
+import numpy as np
+import pytest
+
+from deploy_assist import synthetic as S
+from deploy_assist.check import Photo, check, read_photo
+from deploy_assist.render import tag_patch
+from deploy_assist.targets import target_from_design
+from egg.cli import main
+
+TAG, TOL = 0.05, 0.01
+
+
+@pytest.fixture(scope="module")
+def site():
+    design = S.grid_design(4, 4, size=(0.9, 0.9), height=0.1)
+    scene = S.deployed_scene(design, tag_size=TAG)
+    # a stray tag (id 300, not in the design) and a second copy of tag 5 lying beside the grid
+    R = np.eye(3)
+    scene.patches.append(tag_patch(300, TAG, [0.62, 0.0, 0.0], R))
+    scene.patches.append(tag_patch(5, TAG, [0.0, 0.62, 0.0], R))
+    cam = S.phone_camera(1000, 750)
+    poses = S.viewpoints(4, [0, 0, 0], 1.3, elevation_deg=65)
+    return design, scene, cam, S.photos(scene, cam, poses)
+
+
+def test_bad_photos_and_bad_tags_are_listed_with_reasons(site, tmp_path):
+    design, scene, cam, images = site
+    bad = tmp_path / "bad.jpg"
+    bad.write_text("not an image")
+    blank = np.full((750, 1000), 120, np.uint8)
+    photos = [Photo(f"p{i}.jpg", im) for i, im in enumerate(images)]
+    photos += [read_photo(bad), read_photo(tmp_path / "nope.jpg"), Photo("blank.jpg", blank)]
+    res = check(photos, target_from_design(design), cam, tag_size=TAG, tolerance=TOL)
+    notes = {p.name: p.note for p in res.photos}
+    assert "cannot read" in notes["bad.jpg"]
+    assert "not found" in notes["nope.jpg"]
+    assert "no tags found" in notes["blank.jpg"]
+    reasons = {(r["tag"], r["reason"].split(";")[0]) for r in res.rejected}
+    assert any(t == 300 and "not in the design" in why for t, why in reasons)
+    assert any(t == 5 and "same tag id" in why for t, why in reasons)
+    # every other node is still measured, within tolerance (nothing was displaced)
+    for c, r in res.nodes.items():
+        if c == 5:
+            assert r.verdict(TOL) == "unmeasured" and "same tag id" in r.reason
+        else:
+            assert r.verdict(TOL) == "ok", (c, r.reason)
+
+
+def test_too_few_views_and_missing_tags(site):
+    design, scene, cam, images = site
+    # keep only two photos and hide tag 0 from one of them: seen once -> rejected, not guessed
+    imgs = [images[0].copy(), images[1]]
+    target = target_from_design(design)
+    probe = check([Photo("a", imgs[0])], target, cam, tag_size=TAG)
+    corners = probe.photos[0].used[0]
+    cv2.fillConvexPoly(imgs[0], np.round(corners).astype(np.int32), 120)
+    res = check([Photo("a", imgs[0]), Photo("b", imgs[1])], target, cam, tag_size=TAG, tolerance=TOL)
+    assert res.nodes[0].verdict(TOL) == "unmeasured"
+    assert any(r["tag"] == 0 and "only 1" in r["reason"] for r in res.rejected)
+    measured = [r for r in res.nodes.values() if r.measured is not None]
+    assert len(measured) >= 8
+    # a node no photo shows is listed as missing
+    design2 = json.loads(json.dumps(design))
+    design2["connections"].append({**design2["connections"][0], "id": 99})
+    res2 = check([Photo("a", images[0]), Photo("b", images[1])], target_from_design(design2), cam, tag_size=TAG)
+    assert [m["tag"] for m in res2.missing] == [99]
+
+
+def test_cli_missing_calibration_still_reports_and_bad_design_exits_2(site, tmp_path, capsys):
+    design, scene, cam, images = site
+    (tmp_path / "design.json").write_text(json.dumps(design))
+    paths = []
+    for i, im in enumerate(images):
+        p = tmp_path / f"p{i}.png"
+        cv2.imwrite(str(p), im)
+        paths.append(str(p))
+    out = tmp_path / "rep"
+    rc = main(["deploy", "check", *paths, "--design", str(tmp_path / "design.json"), "--camera",
+               str(tmp_path / "none.json"), "--tag-size", "50mm", "--out", str(out)])
+    assert rc == 0
+    err = capsys.readouterr().err
+    assert "no camera calibration" in err
+    doc = json.loads((out / "report.json").read_text())
+    assert doc["schema"] == "egg.deploy/1"
+    assert doc["summary"]["ok"] + doc["summary"]["off"] >= 10
+    assert any("no camera calibration" in n for n in doc["notes"])
+    (tmp_path / "broken.json").write_text("{")
+    rc = main(["deploy", "check", *paths, "--design", str(tmp_path / "broken.json"), "--camera",
+               str(tmp_path / "none.json"), "--tag-size", "50mm", "--out", str(tmp_path / "rep2")])
+    assert rc == 2 and "not valid JSON" in capsys.readouterr().err
+    assert not (tmp_path / "rep2").exists()
