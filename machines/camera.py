@@ -65,17 +65,20 @@ class ReplayCamera:
         self.loop = loop
 
     def read(self) -> np.ndarray | None:
+        """The next frame; unreadable image files are skipped; None at the end."""
         import cv2
 
-        if self._next >= len(self._frames):
-            if not self.loop:
-                return None
-            self._next = 0
-        item = self._frames[self._next]
-        self._next += 1
-        if isinstance(item, np.ndarray):
-            return item
-        return cv2.imread(str(item), cv2.IMREAD_COLOR)
+        for _ in range(len(self._frames) + 1):
+            if self._next >= len(self._frames):
+                if not self.loop:
+                    return None
+                self._next = 0
+            item = self._frames[self._next]
+            self._next += 1
+            frame = item if isinstance(item, np.ndarray) else cv2.imread(str(item), cv2.IMREAD_COLOR)
+            if frame is not None:
+                return frame
+        return None
 
     def close(self) -> None:
         self._next = len(self._frames)

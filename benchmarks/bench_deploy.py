@@ -1,0 +1,104 @@
+"""Deployment-check benchmark: 12-megapixel synthetic site photos.
+
+Figures printed:
+- detection time per 12 MP photo (target < 1 s), per backend;
+- bundle adjustment time for 150 nodes and 8 photos (target < 5 s);
+- accuracy on a 3 x 2 m grid (15 x 10 = 150 nodes) photographed from 8 (and 6) viewpoints at
+  4000 x 3000 px with 40 mm tags: RMS node deviation error (target <= 2 mm) and verdicts of the
+  nodes whose true deviation is clear of the tolerance by more than 2 mm.
+
+Run: python benchmarks/bench_deploy.py [--views 8] [--save DIR]
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+import numpy as np
+
+from deploy_assist import synthetic as S
+from deploy_assist.check import Photo, check
+from deploy_assist.detection import TagDetector
+from deploy_assist.targets import target_from_design
+
+TOL = 0.01
+
+
+def make_site(seed: int = 7):
+    rng = np.random.default_rng(seed)
+    design = S.grid_design(10, 15, size=(3.0, 2.0), height=0.35)
+    disp = {}
+    for c in design["connections"]:
+        if c["id"] in {s["connection"] for s in design["supports"]}:
+            continue
+        n = np.array(c["normal"])
+        # smooth sag plus random errors; a few clearly off nodes and a wrong-way bump
+        d = rng.normal(0, 0.004, 3) + n * rng.normal(0, 0.006)
+        disp[c["id"]] = d
+    for cid in (47, 48, 62):
+        disp[cid] = disp.get(cid, 0) + 0.035 * np.array(design["connections"][cid]["normal"])
+    disp[100] = disp.get(100, 0) + np.array([0.0, 0.025, 0.0])
+    scene = S.deployed_scene(design, disp, tag_size=0.04, tag_offset=0.004, tilt_sigma=0.03, rng=rng)
+    return design, disp, scene
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--views", type=int, nargs="+", default=[8, 6])
+    ap.add_argument("--save", type=Path)
+    args = ap.parse_args()
+    design, disp, scene = make_site()
+    cam = S.phone_camera()
+    target = target_from_design(design)
+    poses = S.viewpoints(max(args.views), scene.nodes.mean(axis=0), 2.6, elevation_deg=55)
+    t0 = time.perf_counter()
+    images = S.photos(scene, cam, poses, blur_sigma=0.9, noise_sigma=0.015)
+    print(f"rendered {len(images)} photos of {cam.image_size[0]}x{cam.image_size[1]} in {time.perf_counter() - t0:.1f} s")
+    if args.save:
+        import cv2
+
+        args.save.mkdir(parents=True, exist_ok=True)
+        for i, im in enumerate(images):
+            cv2.imwrite(str(args.save / f"site{i}.jpg"), im, [cv2.IMWRITE_JPEG_QUALITY, 95])
+    for backend in ("opencv", "pupil"):
+        try:
+            det = TagDetector(backend)
+        except Exception as exc:  # pupil-apriltags not installed
+            print(f"{backend}: skipped ({exc})")
+            continue
+        times, counts = [], []
+        for im in images:
+            t = time.perf_counter()
+            counts.append(len(det.detect(im)))
+            times.append(time.perf_counter() - t)
+        print(f"detection [{backend}]: {np.mean(times):.2f} s per 12 MP photo (max {max(times):.2f}; target < 1 s), "
+              f"{np.mean(counts):.0f} tags per photo")
+        for nv in args.views:
+            photos = [Photo(f"site{i}", im) for i, im in enumerate(images[:nv])]
+            t = time.perf_counter()
+            res = check(photos, target, cam, tag_size=0.04, tag_offset=0.004, tolerance=TOL, detector=det)
+            total = time.perf_counter() - t
+            errs, right, clear, unmeasured = [], 0, 0, 0
+            for c, r in res.nodes.items():
+                truth = np.asarray(disp.get(c, np.zeros(3)))
+                if r.measured is None:
+                    unmeasured += 1
+                    continue
+                errs.append(np.linalg.norm(r.deviation - truth))
+                dist = np.linalg.norm(truth)
+                if abs(dist - TOL) > 0.002:
+                    clear += 1
+                    right += r.verdict(TOL) == ("off" if dist > TOL else "ok")
+            rms = float(np.sqrt(np.mean(np.square(errs)))) * 1000
+            print(f"  {nv} views [{backend}]: bundle adjustment {res.reconstruction.seconds:.2f} s for "
+                  f"{len(res.reconstruction.tags)} tags (target < 5 s), whole check {total:.1f} s; "
+                  f"RMS node error {rms:.2f} mm (max {max(errs) * 1000:.2f}; target <= 2 mm); "
+                  f"verdicts right {right}/{clear} clear nodes; unmeasured {unmeasured}; "
+                  f"reprojection {res.reconstruction.rms_px:.2f} px")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,99 @@
+"""Printed material: tag sheets at true scale, the id map, size advice, the ChArUco board and
+calibration from rendered photos of it."""
+
+import json
+import math
+
+import cv2
+import numpy as np
+import pytest
+
+from deploy_assist import synthetic as S
+from deploy_assist.board import BoardSpec, board_image, write_board
+from deploy_assist.calibration import calibrate
+from deploy_assist.camera_model import CameraModel, read_camera, write_camera
+from deploy_assist.detection import TagDetector
+from deploy_assist.render import Patch, look_at, render
+from deploy_assist.tags import recommend_tag_size, tag_pixels, write_tag_sheets
+from egg.errors import EggValueError
+
+
+def test_tag_sheets_print_at_true_scale(tmp_path):
+    design = S.grid_design(3, 3)
+    paths = write_tag_sheets(design, 0.04, tmp_path / "tags.pdf")
+    assert paths[0].read_bytes()[:4] == b"%PDF"
+    doc = json.loads((tmp_path / "tags.json").read_text())
+    assert doc["tags"] == {str(i): i for i in range(9)} and doc["tag_size"] == 0.04
+    png = cv2.imread(str(tmp_path / "tags_p1.png"), cv2.IMREAD_GRAYSCALE)
+    dets = TagDetector("opencv").detect(png)
+    assert sorted(d.tag for d in dets) == list(range(6))  # 2 x 3 tags of 60 mm cells per A4 page
+    px_expected = 40 / 25.4 * 300  # 40 mm at 300 dpi
+    for d in dets:
+        assert d.side_px == pytest.approx(px_expected, rel=0.01)
+
+
+def test_size_advice_follows_the_40_px_rule():
+    hfov = math.radians(69)
+    s = recommend_tag_size(3.0, 4000, hfov)
+    assert tag_pixels(s, 3.0, 4000, hfov) >= 40 > tag_pixels(s - 0.005, 3.0, 4000, hfov)
+    assert round(s * 1000) % 5 == 0
+
+
+def test_too_many_nodes_for_36h11_is_refused(tmp_path):
+    design = S.grid_design(25, 25)  # 625 connections > 587 tags
+    with pytest.raises(EggValueError, match="587"):
+        write_tag_sheets(design, 0.04, tmp_path / "t.pdf")
+
+
+def test_board_and_calibration_recover_the_camera(tmp_path):
+    spec = BoardSpec()
+    paths = write_board(spec, tmp_path / "board.pdf")
+    assert json.loads(paths[-1].read_text())["dictionary"] == "DICT_5X5_100"
+    tex = board_image(spec).astype(np.float32) / 255
+    tex = cv2.copyMakeBorder(tex, 60, 60, 60, 60, cv2.BORDER_CONSTANT, value=1.0)  # white paper margin
+    w_m = (spec.squares_x + 1) * spec.square
+    h_m = (spec.squares_y + 1) * spec.square
+    K = np.array([[820.0, 0, 405.0], [0, 820.0, 296.0], [0, 0, 1]])
+    truth = CameraModel(K, [-0.12, 0.05, 0.001, -0.0008, 0.0], (800, 600))
+    rng = np.random.default_rng(3)
+    images = []
+    for k in range(8):
+        a = 2 * math.pi * k / 8
+        eye = np.array([0.12 * math.cos(a), 0.1 * math.sin(a), 0.0]) + np.array([0, 0, 0.32 + 0.04 * (k % 3)])
+        eye = eye + np.array([0.15 * math.cos(a), 0.12 * math.sin(a), 0])
+        R, t = look_at(eye, rng.normal(0, 0.02, 3), up=(0, 1, 0))
+        board = Patch(tex, (w_m, h_m), np.zeros(3), np.eye(3))
+        images.append((f"b{k}", render([board], truth, R, t, supersample=2, blur_sigma=0.6, rng=rng)))
+    cam, notes = calibrate(images, spec)
+    assert cam.rms_px < 0.5
+    assert cam.K[0, 0] == pytest.approx(820, rel=0.01) and cam.K[1, 1] == pytest.approx(820, rel=0.01)
+    assert cam.K[0, 2] == pytest.approx(405, abs=5) and cam.K[1, 2] == pytest.approx(296, abs=5)
+    assert cam.dist[0] == pytest.approx(-0.12, abs=0.03)
+    write_camera(tmp_path / "camera.json", cam)
+    again = read_camera(tmp_path / "camera.json")
+    assert np.allclose(again.K, cam.K) and again.image_size == (800, 600)
+    # too few usable photos (two good ones and an unreadable one) are refused
+    with pytest.raises(EggValueError, match="only 2 photos"):
+        calibrate(images[:2] + [("x", None)], spec)
+
+
+def test_calibration_refuses_a_large_reprojection_error():
+    spec = BoardSpec()
+    tex = board_image(spec).astype(np.float32) / 255
+    tex = cv2.copyMakeBorder(tex, 60, 60, 60, 60, cv2.BORDER_CONSTANT, value=1.0)
+    K = np.array([[820.0, 0, 399.5], [0, 820.0, 299.5], [0, 0, 1]])
+    truth = CameraModel(K, [0, 0, 0, 0, 0], (800, 600))
+    rng = np.random.default_rng(4)
+    images = []
+    for k in range(6):
+        a = 2 * math.pi * k / 6
+        R, t = look_at([0.2 * math.cos(a), 0.15 * math.sin(a), 0.33], [0, 0, 0], up=(0, 1, 0))
+        img = render([Patch(tex, ((spec.squares_x + 1) * spec.square, (spec.squares_y + 1) * spec.square),
+                            np.zeros(3), np.eye(3))], truth, R, t, supersample=2, rng=rng)
+        # a "bent board": shear the photo's right half so corners stop fitting one plane
+        h, w = img.shape
+        mapx, mapy = np.meshgrid(np.arange(w, dtype=np.float32), np.arange(h, dtype=np.float32))
+        mapy += (np.maximum(mapx - w / 2, 0) / w * 12.0 * (1 if k % 2 else -1)).astype(np.float32)
+        images.append((f"b{k}", cv2.remap(img, mapx, mapy, cv2.INTER_LINEAR)))
+    with pytest.raises(EggValueError, match="refusing this calibration"):
+        calibrate(images, spec, max_rms_px=0.5)
