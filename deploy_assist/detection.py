@@ -89,8 +89,12 @@ def refine_corners_by_edges(gray: np.ndarray, corners: np.ndarray, passes: int =
         offs = steps[None, None, None, :, None] * cell[:, :, None, None, :] * normal[:, :, None, None, :]
         pts = base[:, :, :, None, :] + offs  # (n, 4, 12, 21, 2)
         flat = pts.reshape(-1, 2).astype(np.float32)
-        vals = cv2.remap(img, flat[:, 0].reshape(1, -1), flat[:, 1].reshape(1, -1), cv2.INTER_LINEAR,
-                         borderMode=cv2.BORDER_REPLICATE).reshape(pts.shape[:-1])
+        m = flat.shape[0]
+        cols = 4096  # remap wants maps narrower than SHRT_MAX: fold the samples into rows
+        padded = np.zeros((-(-m // cols) * cols, 2), np.float32)
+        padded[:m] = flat
+        vals = cv2.remap(img, padded[:, 0].reshape(-1, cols), padded[:, 1].reshape(-1, cols), cv2.INTER_LINEAR,
+                         borderMode=cv2.BORDER_REPLICATE).ravel()[:m].reshape(pts.shape[:-1])
         dark = vals[..., :4].mean(axis=-1, keepdims=True)
         light = vals[..., -4:].mean(axis=-1, keepdims=True)
         level = (dark + light) / 2

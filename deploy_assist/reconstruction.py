@@ -25,6 +25,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+import scipy.linalg
 import scipy.sparse
 from scipy.optimize import least_squares
 
@@ -128,10 +129,41 @@ def _tag_candidates(corners: np.ndarray, tag_size: float, camera: CameraModel, c
     return out
 
 
-def _reproject(Rt, c, cam_pose, camera, tag_size):
-    Rc, tc = cam_pose
-    X = c + square_corners(tag_size) @ Rt.T
-    return project(X @ Rc.T + tc, camera.K, camera.dist)
+def _side(corners: np.ndarray) -> float:
+    return float(np.mean(np.linalg.norm(corners - np.roll(corners, -1, axis=0), axis=1)))
+
+
+def _score(cands, poses, observed, camera, tag_size) -> np.ndarray:
+    """Mean (over views) RMS corner error of each candidate tag pose. ``observed`` (V, 4, 2)."""
+    if not cands:
+        return np.zeros(0)
+    L = square_corners(tag_size)
+    X = np.array([c + L @ Rt.T for Rt, c, _ in cands])  # (C, 4, 3) world
+    Rc = np.array([p[0] for p in poses])  # (V, 3, 3)
+    tc = np.array([p[1] for p in poses])  # (V, 3)
+    Xc = np.einsum("vij,ckj->vcki", Rc, X) + tc[:, None, None, :]
+    uv = project(Xc.reshape(-1, 3), camera.K, camera.dist).reshape(len(poses), len(cands), 4, 2)
+    err = np.sqrt(np.mean(np.sum((uv - observed[:, None]) ** 2, axis=3), axis=2))  # (V, C)
+    return err.mean(axis=0)
+
+
+def _tag_covariances(J, nc: int, n_tags: int) -> np.ndarray:
+    """(n_tags, 6, 6) blocks of (J^T J)^-1 for the tag parameters, via the Schur complement of
+    the ``nc`` camera parameters; NaN where a block is singular."""
+    JtJ = (J.T @ J).toarray()
+    D = np.array([JtJ[nc + 6 * k: nc + 6 * k + 6, nc + 6 * k: nc + 6 * k + 6] for k in range(n_tags)])
+    try:
+        Dinv = np.linalg.inv(D)
+    except np.linalg.LinAlgError:
+        Dinv = np.linalg.pinv(D)
+    if nc == 0:
+        return Dinv
+    A = JtJ[:nc, :nc]
+    Bk = JtJ[:nc, nc:].reshape(nc, n_tags, 6).transpose(1, 0, 2)  # (T, nc, 6)
+    BD = Bk @ Dinv  # (T, nc, 6)
+    S = A - np.einsum("kni,kmi->nm", BD, Bk)
+    Sinv = np.linalg.pinv(S)
+    return Dinv + np.einsum("kni,nm,kmj->kij", BD, Sinv, BD)
 
 
 def _rotvec(R: np.ndarray) -> np.ndarray:
@@ -182,15 +214,14 @@ def reconstruct(photos_obs: list[dict[int, np.ndarray]], camera: CameraModel, de
             rejected.append({"tag": int(t), "photo": names[views[0]],
                              "reason": f"seen in only {len(views)} usable photo; needs {min_views} - take another photo that shows it"})
             continue
+        # IPPE candidates from the (up to) three views where the tag looks largest, each scored
+        # by its mean reprojection error over all views of the tag (vectorised)
+        by_size = sorted(views, key=lambda i: -_side(photos_obs[i][t]))[:3]
         cands = []
-        for i in views:
+        for i in by_size:
             cands += _tag_candidates(photos_obs[i][t], tag_size, camera, cams[i])
-        scores = []
-        for Rt, c, _ in cands:
-            err = [np.sqrt(np.mean(np.sum((_reproject(Rt, c, cams[i], camera, tag_size) - photos_obs[i][t]) ** 2, axis=1)))
-                   for i in views]
-            scores.append(float(np.mean(err)))
-        scores = np.array(scores)
+        scores = _score(cands, [cams[i] for i in views], np.array([photos_obs[i][t] for i in views]),
+                        camera, tag_size)
         best = int(np.argmin(scores))
         if len(views) == 1 and t in design_normals:
             # planar flip: among solutions that fit about as well, trust the design normal
@@ -276,14 +307,12 @@ def reconstruct(photos_obs: list[dict[int, np.ndarray]], camera: CameraModel, de
         rejected.append({"tag": int(obs_tag[k]), "photo": names[obs_cam[k]],
                          "reason": f"corners do not fit the other views ({per_obs[k]:.1f} px off); ignored in this photo"})
 
-    # covariance of the tag centres from the Gauss-Newton normal matrix (corner_sigma_px noise)
+    # covariance of the tag centres from the Gauss-Newton normal matrix J^T J (corner noise
+    # corner_sigma_px), by the Schur complement over the camera block: tags only couple
+    # through cameras, so their block of J^T J is block-diagonal (Triggs et al. 2000, Sec. 6)
     J = result.jac if scipy.sparse.issparse(result.jac) else scipy.sparse.csr_matrix(result.jac)
-    JtJ = (J.T @ J).toarray()
     nc = len(free) * 6
-    try:
-        cov = np.linalg.pinv(JtJ, rcond=1e-12) * corner_sigma_px**2
-    except np.linalg.LinAlgError:
-        cov = np.full(JtJ.shape, np.nan)
+    tag_cov = _tag_covariances(J, nc, len(tag_ids)) * corner_sigma_px**2
     xc, xt = unpack(x)
     Rts = rodrigues(xt[:, :3])
     tags: dict[int, TagEstimate] = {}
@@ -296,7 +325,7 @@ def reconstruct(photos_obs: list[dict[int, np.ndarray]], camera: CameraModel, de
         c = xt[k, 3:]
         R = Rts[k]
         node = c - tag_offset * R[:, 2]
-        block = cov[nc + 6 * k + 3: nc + 6 * k + 6, nc + 6 * k + 3: nc + 6 * k + 6]
+        block = tag_cov[k, 3:, 3:]
         rms = float(np.sqrt(np.mean(np.sum(r_all[mine] ** 2, axis=2))))
         tags[int(t)] = TagEstimate(int(t), c, R, node, block, int(mine.sum()), rms)
     out_cams: list = [None] * len(cams)

@@ -107,3 +107,24 @@ def test_registration_survives_one_bad_support():
     src = np.array(list(measured.values()))[:6]
     R2, t2, s2 = kabsch(src, src @ R.T + t)
     assert np.allclose(R2, R) and s2 == 1.0
+
+
+def test_schur_covariance_equals_the_dense_inverse():
+    import scipy.sparse
+
+    from deploy_assist.reconstruction import _tag_covariances
+
+    rng = np.random.default_rng(2)
+    nc, T = 12, 5
+    rows = []
+    for cam in range(2):  # each observation row block touches one camera and one tag
+        for k in range(T):
+            blk = np.zeros((8, nc + 6 * T))
+            blk[:, 6 * cam: 6 * cam + 6] = rng.normal(size=(8, 6))
+            blk[:, nc + 6 * k: nc + 6 * k + 6] = rng.normal(size=(8, 6))
+            rows.append(blk)
+    J = np.vstack(rows)
+    dense = np.linalg.inv(J.T @ J)
+    blocks = _tag_covariances(scipy.sparse.csr_matrix(J), nc, T)
+    for k in range(T):
+        assert np.allclose(blocks[k], dense[nc + 6 * k: nc + 6 * k + 6, nc + 6 * k: nc + 6 * k + 6])
