@@ -48,13 +48,18 @@ def main() -> int:
     ap = argparse.ArgumentParser()
     ap.add_argument("--views", type=int, nargs="+", default=[8, 6])
     ap.add_argument("--save", type=Path)
+    ap.add_argument("--distance", type=float, default=2.6, help="camera distance from the grid centre (m)")
+    ap.add_argument("--elevation", type=float, default=55.0, help="camera elevation (deg)")
+    ap.add_argument("--blur", type=float, default=0.9, help="Gaussian PSF sigma (px)")
+    ap.add_argument("--noise", type=float, default=0.015, help="sensor noise sigma (fraction of full scale)")
+    ap.add_argument("--backends", nargs="+", default=["opencv", "pupil"])
     args = ap.parse_args()
     design, disp, scene = make_site()
     cam = S.phone_camera()
     target = target_from_design(design)
-    poses = S.viewpoints(max(args.views), scene.nodes.mean(axis=0), 2.6, elevation_deg=55)
+    poses = S.viewpoints(max(args.views), scene.nodes.mean(axis=0), args.distance, elevation_deg=args.elevation)
     t0 = time.perf_counter()
-    images = S.photos(scene, cam, poses, blur_sigma=0.9, noise_sigma=0.015)
+    images = S.photos(scene, cam, poses, blur_sigma=args.blur, noise_sigma=args.noise)
     print(f"rendered {len(images)} photos of {cam.image_size[0]}x{cam.image_size[1]} in {time.perf_counter() - t0:.1f} s")
     if args.save:
         import cv2
@@ -62,7 +67,7 @@ def main() -> int:
         args.save.mkdir(parents=True, exist_ok=True)
         for i, im in enumerate(images):
             cv2.imwrite(str(args.save / f"site{i}.jpg"), im, [cv2.IMWRITE_JPEG_QUALITY, 95])
-    for backend in ("opencv", "pupil"):
+    for backend in args.backends:
         try:
             det = TagDetector(backend)
         except Exception as exc:  # pupil-apriltags not installed
@@ -80,13 +85,14 @@ def main() -> int:
             t = time.perf_counter()
             res = check(photos, target, cam, tag_size=0.04, tag_offset=0.004, tolerance=TOL, detector=det)
             total = time.perf_counter() - t
-            errs, right, clear, unmeasured = [], 0, 0, 0
+            errs, sig, right, clear, unmeasured = [], [], 0, 0, 0
             for c, r in res.nodes.items():
                 truth = np.asarray(disp.get(c, np.zeros(3)))
                 if r.measured is None:
                     unmeasured += 1
                     continue
                 errs.append(np.linalg.norm(r.deviation - truth))
+                sig.append(r.uncertainty)
                 dist = np.linalg.norm(truth)
                 if abs(dist - TOL) > 0.002:
                     clear += 1
@@ -96,7 +102,8 @@ def main() -> int:
                   f"{len(res.reconstruction.tags)} tags (target < 5 s), whole check {total:.1f} s; "
                   f"RMS node error {rms:.2f} mm (max {max(errs) * 1000:.2f}; target <= 2 mm); "
                   f"verdicts right {right}/{clear} clear nodes; unmeasured {unmeasured}; "
-                  f"reprojection {res.reconstruction.rms_px:.2f} px")
+                  f"reprojection {res.reconstruction.rms_px:.2f} px; stated uncertainty RMS "
+                  f"{np.sqrt(np.mean(np.square(sig))) * 1000:.2f} mm")
     return 0
 
 

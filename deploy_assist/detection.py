@@ -140,6 +140,19 @@ def refine_corners_by_edges(gray: np.ndarray, corners: np.ndarray, passes: int =
     return c
 
 
+_PUPIL: dict[int, object] = {}
+
+
+def _pupil_detector(threads: int):
+    """One pupil-apriltags Detector per process and thread count: re-creating it has crashed."""
+    if threads not in _PUPIL:
+        import pupil_apriltags
+
+        _PUPIL[threads] = pupil_apriltags.Detector(families="tag36h11", nthreads=threads, quad_decimate=2.0,
+                                                   refine_edges=1, decode_sharpening=0.25)
+    return _PUPIL[threads]
+
+
 class TagDetector:
     """Finds AprilTag 36h11 tags. ``backend`` is "opencv" (default), "pupil" or "auto" (pupil
     if installed). Create once and reuse: pupil-apriltags has crashed when re-created per image.
@@ -159,14 +172,13 @@ class TagDetector:
         self.refine_edges = refine_edges
         if backend == "pupil":
             try:
-                import pupil_apriltags
+                import pupil_apriltags  # noqa: F401
             except ImportError:
                 raise EggValueError(
                     "the pupil detector backend needs pupil-apriltags; `pip install pupil-apriltags` "
                     "or use --detector opencv"
                 ) from None
-            self._pupil = pupil_apriltags.Detector(families="tag36h11", nthreads=threads, quad_decimate=2.0,
-                                                   refine_edges=1, decode_sharpening=0.25)
+            self._pupil = _pupil_detector(threads)
         else:
             import cv2
 
