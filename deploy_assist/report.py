@@ -72,7 +72,8 @@ def _colour(result: CheckResult, tag: int):
 
 
 def annotate(result: CheckResult, photo, max_width: int = 2000) -> np.ndarray:
-    """A copy of the photo with tags outlined and labelled ("37 +42mm")."""
+    """A copy of the photo with tags outlined and labelled with the node id (and, for nodes that
+    are off, the normal deviation: "37 +42mm")."""
     import cv2
 
     img = photo.image if photo.image.ndim == 3 else cv2.cvtColor(photo.image, cv2.COLOR_GRAY2BGR)
@@ -85,10 +86,13 @@ def annotate(result: CheckResult, photo, max_width: int = 2000) -> np.ndarray:
         cv2.polylines(img, [pts], True, colour, thick + 1, cv2.LINE_AA)
         node = result.target.node_of_tag.get(d.tag)
         label = f"{node if node is not None else '?' + str(d.tag)}"
-        if node is not None and result.nodes.get(node) and result.nodes[node].measured is not None:
-            label += f" {result.nodes[node].normal_deviation * 1000:+.0f}mm"
-        org = tuple(int(v) for v in (d.corners.min(axis=0) * scale + [0, -4]))
-        cv2.putText(img, label, org, cv2.FONT_HERSHEY_SIMPLEX, 0.4 * thick, colour, thick, cv2.LINE_AA)
+        res = result.nodes.get(node) if node is not None else None
+        if res is not None and res.measured is not None and res.verdict(result.tolerance) == "off":
+            label += f" {res.normal_deviation * 1000:+.0f}mm"
+        side = d.side_px * scale
+        font = float(np.clip(side / 45.0, 0.3, 1.5))
+        org = tuple(int(v) for v in (d.corners.min(axis=0) * scale + [0, -3]))
+        cv2.putText(img, label, org, cv2.FONT_HERSHEY_SIMPLEX, font, colour, max(1, int(font * 1.5)), cv2.LINE_AA)
     if photo.note:
         cv2.putText(img, photo.note[:90], (10, 30 * thick), cv2.FONT_HERSHEY_SIMPLEX, 0.5 * thick, OFF, thick, cv2.LINE_AA)
     return img
@@ -122,7 +126,7 @@ def deviation_map(result: CheckResult) -> bytes:
             continue
         xs.append(p[0]), ys.append(p[1]), cs.append(r.normal_deviation * 1000)
         tan = r.tangential_deviation
-        if np.linalg.norm(tan) > 0.25 * result.tolerance:
+        if np.linalg.norm(tan) > 0.5 * result.tolerance:
             ax.annotate("", xy=(p[0] + 5 * tan[0], p[1] + 5 * tan[1]), xytext=(p[0], p[1]),
                         arrowprops={"arrowstyle": "->", "color": "k"}, zorder=4)
     sc = ax.scatter(xs, ys, c=cs, cmap="coolwarm", vmin=-lim, vmax=lim, s=140, edgecolors="k", zorder=3)
