@@ -67,8 +67,9 @@ def read_photo(path: str | Path) -> Photo:
 
 def check(photos: list[Photo], target: Target, camera: CameraModel | None, *, tag_size: float, tag_offset: float = 0.0,
           tolerance: float = 0.01, detector: TagDetector | None = None, min_views: int = 2,
-          progress: Progress | None = None) -> CheckResult:
-    """Run the whole check. Lengths in metres. ``photos`` as from :func:`read_photo`."""
+          scale: bool = True, progress: Progress | None = None) -> CheckResult:
+    """Run the whole check. Lengths in metres. ``photos`` as from :func:`read_photo`.
+    ``scale``: let the registration on (>= 4) supports fit one scale factor (see registration)."""
     if tag_size <= 0:
         raise EggValueError("the tag size must be positive; pass the printed black-square side, e.g. --tag-size 40mm")
     detector = detector or TagDetector("opencv")
@@ -145,7 +146,7 @@ def check(photos: list[Photo], target: Target, camera: CameraModel | None, *, ta
     target_pts = {int(c): target.points[k] for k, c in enumerate(target.ids)}
     reg = None
     if measured:
-        reg = register(measured, target_pts, target.supports, inlier_tol=max(tolerance, 0.005))
+        reg = register(measured, target_pts, target.supports, inlier_tol=max(tolerance, 0.005), with_scale=scale)
         if reg.note:
             notes.append(reg.note)
     nodes: dict[int, NodeResult] = {}

@@ -75,6 +75,9 @@ def register(subparsers) -> None:
         p.add_argument("--detector", default="opencv", choices=("opencv", "pupil", "auto"),
                        help="corner backend (default opencv with edge-refit corners)")
         p.add_argument("--min-views", type=int, default=2, help="photos needed per node (default 2)")
+        p.add_argument("--rigid", action="store_true",
+                       help="register on the supports without the global scale factor (default: rigid + scale "
+                            "when >= 4 supports are measured)")
         p.add_argument("--out", default="report", help="report folder (default report/)")
         p.set_defaults(func=_check if name == "check" else _watch)
 
@@ -168,7 +171,7 @@ def _check(args) -> int:
 
     target, camera, opts, detector = _common(args)
     photos = [read_photo(p) for p in args.photos]
-    result = check(photos, target, camera, detector=detector, min_views=args.min_views,
+    result = check(photos, target, camera, detector=detector, min_views=args.min_views, scale=not args.rigid,
                    progress=stderr_progress(), **opts)
     path = write_report(result, args.out)
     for ph in photos:
@@ -195,7 +198,7 @@ def _watch(args) -> int:
         print(f"update {k}: {_summary(result)}", flush=True)
 
     try:
-        result, updates = watch(cam, target, camera, args.out, window=args.window, every=args.every,
+        result, updates = watch(cam, target, camera, args.out, window=args.window, every=args.every, scale=not args.rigid,
                                 max_frames=args.max_frames, detector=detector, on_update=show, **opts)
     finally:
         cam.close()

@@ -29,7 +29,8 @@ def _similar(a: Photo, b: Photo, frac: float = 0.02) -> bool:
 
 def watch(camera, target, camera_model, out_dir, *, tag_size: float, tag_offset: float = 0.0,
           tolerance: float = 0.01, window: int = 8, every: int = 1, min_tags: int = 4,
-          max_frames: int | None = None, detector: TagDetector | None = None, on_update=None, sleep: float = 0.0):
+          max_frames: int | None = None, detector: TagDetector | None = None, on_update=None, sleep: float = 0.0,
+          scale: bool = True):
     """Run until the camera yields no frame (or ``max_frames``). Returns (last result, updates)."""
     detector = detector or TagDetector("opencv")
     known = set(target.node_of_tag)
@@ -53,7 +54,7 @@ def watch(camera, target, camera_model, out_dir, *, tag_size: float, tag_offset:
         else:
             frames.append(ph)
         result = check(list(frames), target, camera_model, tag_size=tag_size, tag_offset=tag_offset,
-                       tolerance=tolerance, detector=detector, min_views=2 if len(frames) > 1 else 1)
+                       tolerance=tolerance, detector=detector, min_views=2 if len(frames) > 1 else 1, scale=scale)
         write_report(result, out_dir)
         updates += 1
         if on_update is not None:

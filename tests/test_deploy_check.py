@@ -43,7 +43,8 @@ def test_recovered_deviations_and_verdicts(site, tmp_path):
     design, disp, scene, cam, images = site
     res = _run(site)
     assert res.reconstruction.mode == "bundle"
-    assert res.registration.method == "supports-ransac-kabsch"
+    assert res.registration.method.startswith("supports-ransac")
+    assert res.registration.scale == pytest.approx(1.0, abs=0.003)
     errs = []
     for c, r in res.nodes.items():
         truth = disp.get(c, np.zeros(3))
@@ -103,6 +104,15 @@ def test_registration_survives_one_bad_support():
     reg = register(measured, target, supports=[0, 1, 2, 3, 4, 5], inlier_tol=0.01)
     assert reg.outliers == [3]
     assert np.allclose(reg.R, R, atol=1e-9) and np.allclose(reg.t, t, atol=1e-9)
+    # a reconstruction 0.5 % too small (corner bias) is rescaled on the supports, and flagged
+    # only beyond 2 %; with three supports the fit stays rigid
+    small = {i: 0.995 * p for i, p in measured.items()}
+    reg = register(small, target, supports=[0, 1, 2, 3, 4, 5], inlier_tol=0.01, with_scale=True)
+    assert reg.scale == pytest.approx(1 / 0.995, rel=1e-9) and reg.outliers == [3] and reg.note.count("%") == 0
+    assert np.allclose(reg.apply(np.array([small[7]])), target[7], atol=1e-9)
+    wrong = {i: 0.95 * p for i, p in measured.items()}
+    assert "too small" in register(wrong, target, supports=[0, 1, 2, 4, 5], with_scale=True, inlier_tol=0.01).note
+    assert register(small, target, supports=[0, 1, 2], with_scale=True).scale == 1.0
     # closed form: Kabsch of an exact rotation returns it
     src = np.array(list(measured.values()))[:6]
     R2, t2, s2 = kabsch(src, src @ R.T + t)
