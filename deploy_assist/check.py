@@ -65,14 +65,20 @@ def read_photo(path: str | Path) -> Photo:
     return Photo(path.name, image)
 
 
-def check(photos: list[Photo], target: Target, camera: CameraModel | None, *, tag_size: float, tag_offset: float = 0.0,
+def check(photos: list[Photo], target: Target, camera: CameraModel | None, *, tag_size: float,
+          tag_offset: float | None = None,
           tolerance: float = 0.01, detector: TagDetector | None = None, min_views: int = 2,
           scale: bool = True, progress: Progress | None = None) -> CheckResult:
     """Run the whole check. Lengths in metres. ``photos`` as from :func:`read_photo`.
-    ``scale``: let the registration on (>= 4) supports fit one scale factor (see registration)."""
+    ``scale``: let the registration on (>= 4) supports fit one scale factor (see registration).
+    ``tag_offset`` (tag centre -> node along the tag normal) defaults to half the design's lamella
+    thickness: the tag lies on the top lamella, the node is mid-way through it (paper ~0.1 mm
+    neglected)."""
     if tag_size <= 0:
         raise EggValueError("the tag size must be positive; pass the printed black-square side, e.g. --tag-size 40mm")
     detector = detector or TagDetector("opencv")
+    if tag_offset is None:
+        tag_offset = target.thickness / 2
     node_of_tag = target.node_of_tag
     rejected: list[dict] = []
     notes: list[str] = []

@@ -69,7 +69,8 @@ def register(subparsers) -> None:
         else:
             p.add_argument("--calibration", required=True, help="camera.json from `egg deploy calibrate`")
         p.add_argument("--tag-size", required=True, help="printed black-square side, e.g. 40mm")
-        p.add_argument("--tag-offset", default="0mm", help="distance tag centre -> node along the tag normal (default 0mm)")
+        p.add_argument("--tag-offset", help="distance tag centre -> node along the tag normal "
+                       "(default: half the design's lamella thickness)")
         p.add_argument("--tolerance", default="10mm", help="allowed node deviation (default 10mm)")
         p.add_argument("--tag-map", help="tag id map .json from `egg deploy tags` (default: tag id = connection id)")
         p.add_argument("--detector", default="opencv", choices=("opencv", "pupil", "auto"),
@@ -151,7 +152,7 @@ def _common(args):
               "distortion, so the results are only approximate - run `egg deploy board` and "
               "`egg deploy calibrate PHOTOS... --out camera.json` and check again", file=sys.stderr)
         camera = None
-    opts = {"tag_size": parse_length(args.tag_size, "mm"), "tag_offset": parse_length(args.tag_offset, "mm"),
+    opts = {"tag_size": parse_length(args.tag_size, "mm"), "tag_offset": parse_length(args.tag_offset, "mm") if args.tag_offset else None,
             "tolerance": parse_length(args.tolerance, "mm")}
     return target, camera, opts, TagDetector(args.detector)
 

@@ -98,10 +98,13 @@ class Scene:
 
 
 def deployed_scene(design: dict, displacement: dict[int, np.ndarray] | None = None, *, tag_size: float = 0.04,
-                   tag_offset: float = 0.003, rigid: tuple[np.ndarray, np.ndarray] | None = None,
+                   tag_offset: float | None = None, rigid: tuple[np.ndarray, np.ndarray] | None = None,
                    tilt_sigma: float = 0.0, rng: np.random.Generator | None = None) -> Scene:
     """Tags on the design's connections, moved by ``displacement`` (id -> (3,) m), then the whole
-    site moved by the rigid motion ``rigid = (R, t)`` (the measuring frame is arbitrary)."""
+    site moved by the rigid motion ``rigid = (R, t)`` (the measuring frame is arbitrary).
+    ``tag_offset`` defaults to half the lamella thickness, as `egg deploy check` assumes."""
+    if tag_offset is None:
+        tag_offset = float(design.get("lamella", {}).get("thickness", 0.0)) / 2
     rng = rng if rng is not None else np.random.default_rng(0)
     displacement = displacement or {}
     R0, t0 = rigid if rigid is not None else (np.eye(3), np.zeros(3))

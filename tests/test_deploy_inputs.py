@@ -36,6 +36,7 @@ def test_bad_photos_and_bad_tags_are_listed_with_reasons(site, tmp_path):
     photos = [Photo(f"p{i}.jpg", im) for i, im in enumerate(images)]
     photos += [read_photo(bad), read_photo(tmp_path / "nope.jpg"), Photo("blank.jpg", blank)]
     res = check(photos, target_from_design(design), cam, tag_size=TAG, tolerance=TOL)
+    assert res.tag_offset == design["lamella"]["thickness"] / 2  # the default: tag on top of the lamella
     notes = {p.name: p.note for p in res.photos}
     assert "cannot read" in notes["bad.jpg"]
     assert "not found" in notes["nope.jpg"]
