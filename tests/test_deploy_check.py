@@ -138,3 +138,19 @@ def test_schur_covariance_equals_the_dense_inverse():
     blocks = _tag_covariances(scipy.sparse.csr_matrix(J), nc, T)
     for k in range(T):
         assert np.allclose(blocks[k], dense[nc + 6 * k: nc + 6 * k + 6, nc + 6 * k: nc + 6 * k + 6])
+
+
+def test_target_from_sim_json_replaces_the_design_points(site):
+    design, disp, scene, cam, images = site
+    # a simulation that predicted exactly the deployed shape: every node is then on target
+    sim = {"schema": "egg.sim/1", "nodes": [
+        {"connection": c["id"], "point": (np.array(c["point"]) + disp.get(c["id"], np.zeros(3))).tolist(),
+         "normal": c["normal"]} for c in design["connections"]]}
+    target = target_from_design(design, sim)
+    photos = [Photo(f"p{i}.jpg", im) for i, im in enumerate(images)]
+    res = check(photos, target, cam, tag_size=TAG, tag_offset=OFFSET, tolerance=TOL)
+    assert all(r.verdict(TOL) == "ok" for r in res.nodes.values())
+    assert max(r.distance for r in res.nodes.values()) < 0.002
+    assert res.actions == [] and res.bumps == []
+    with pytest.raises(Exception, match="egg.sim"):
+        target_from_design(design, {"schema": "egg.design/1"})
