@@ -194,17 +194,21 @@ def reconstruct(photos_obs: list[dict[int, np.ndarray]], camera: CameraModel, de
         min_views = 1
     rejected, notes = [], []
     cams: list = []
+    why_not: dict[int, str] = {}
     for i, obs in enumerate(photos_obs):
         pose, why = _pose_from_centres(obs, design_centres, camera)
         cams.append(pose)
         if pose is None:
+            why_not[i] = why
             notes.append({"photo": names[i], "reason": why})
+    if not single and sum(c is not None for c in cams) == 1:
+        single, mode, min_views = True, "single-photo", 1  # only one photo could be placed
     # observations of tags in placed photos
     seen: dict[int, list[int]] = {}
     for i, obs in enumerate(photos_obs):
         if cams[i] is None:
             for t in obs:
-                rejected.append({"tag": int(t), "photo": names[i], "reason": f"photo not usable: {notes[-1]['reason'] if notes else ''}"})
+                rejected.append({"tag": int(t), "photo": names[i], "reason": f"photo not usable: {why_not[i]}"})
             continue
         for t in obs:
             seen.setdefault(t, []).append(i)
