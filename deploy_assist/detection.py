@@ -159,25 +159,21 @@ class TagDetector:
     """
 
     def __init__(self, backend: str = "opencv", *, refine_edges: bool = True, threads: int = 2):
-        if backend == "auto":
-            try:
-                import pupil_apriltags  # noqa: F401
+        import importlib.util
 
-                backend = "pupil"
-            except ImportError:
-                backend = "opencv"
+        has_pupil = importlib.util.find_spec("pupil_apriltags") is not None
+        if backend == "auto":
+            backend = "pupil" if has_pupil else "opencv"
         if backend not in ("opencv", "pupil"):
             raise EggValueError(f"unknown detector backend {backend!r}; use opencv, pupil or auto")
         self.backend = backend
         self.refine_edges = refine_edges
         if backend == "pupil":
-            try:
-                import pupil_apriltags  # noqa: F401
-            except ImportError:
+            if not has_pupil:
                 raise EggValueError(
                     "the pupil detector backend needs pupil-apriltags; `pip install pupil-apriltags` "
                     "or use --detector opencv"
-                ) from None
+                )
             self._pupil = _pupil_detector(threads)
         else:
             import cv2
