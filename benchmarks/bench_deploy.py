@@ -1,6 +1,8 @@
 """Deployment-check benchmark: 12-megapixel synthetic site photos.
 
 Figures printed:
+- corner bias and RMS of each corner backend on rendered tags (the measured inward bias of
+  OpenCV's contour corners, and what the edge refit leaves);
 - detection time per 12 MP photo (target < 1 s), per backend;
 - bundle adjustment time for 150 nodes and 8 photos (target < 5 s);
 - accuracy on a 3 x 2 m grid (15 x 10 = 150 nodes) photographed from 8 (and 6) viewpoints at
@@ -54,6 +56,19 @@ def main() -> int:
     ap.add_argument("--noise", type=float, default=0.015, help="sensor noise sigma (fraction of full scale)")
     ap.add_argument("--backends", nargs="+", default=["opencv", "pupil"])
     args = ap.parse_args()
+    print("corner bias (rendered tags, mean inward px / RMS px / found of 24):")
+    for backend, refine in (("opencv", False), ("opencv", True), ("pupil", True)):
+        try:
+            det = TagDetector(backend, refine_edges=refine)
+        except Exception as exc:
+            print(f"  {backend}: skipped ({exc})")
+            continue
+        name = backend + (" + edge refit" if backend == "opencv" and refine else " contour" if backend == "opencv" else "")
+        cells = []
+        for side, blur in ((28, 1.0), (40, 0.8), (40, 1.5), (60, 1.0)):
+            b, r, n = S.corner_bias(det, side, blur)
+            cells.append(f"{side}px/blur {blur}: {b:+.3f} / {r:.3f} / {n}")
+        print(f"  {name:<22} " + "; ".join(cells))
     design, disp, scene = make_site()
     cam = S.phone_camera()
     target = target_from_design(design)

@@ -154,3 +154,38 @@ def photos(scene: Scene, camera: CameraModel, poses, *, blur_sigma: float = 0.8,
     rng = rng if rng is not None else np.random.default_rng(2)
     return [render(scene.patches, camera, R, t, blur_sigma=blur_sigma, noise_sigma=noise_sigma, rng=rng)
             for R, t in poses]
+
+
+def corner_bias(detector, side_px: float = 40.0, blur_sigma: float = 0.8, noise_sigma: float = 0.01,
+                n_tags: int = 24, seed: int = 1) -> tuple[float, float, int]:
+    """Measure a detector's corner error on rendered tags of ``side_px`` pixels, tilted up to
+    ~15 deg: returns (mean inward bias px, corner RMS error px, tags found). Inward = towards the
+    tag centre (the contour bias of OpenCV's corners is inward)."""
+    from .camera_model import project
+    from .render import tag_corners_world
+
+    rng = np.random.default_rng(seed)
+    K = np.array([[1000.0, 0, 399.5], [0, 1000.0, 299.5], [0, 0, 1]])
+    cam = CameraModel(K, np.zeros(5), (800, 600))
+    size = side_px / 1000.0  # at 1 m with f = 1000 px
+    patches, truth = [], {}
+    for i in range(n_tags):
+        c = np.array([(i % 6 - 2.5) * 0.1, (i // 6 - 1.5) * 0.1, 0.0])
+        nrm = np.array([0, 0, 1.0]) + rng.normal(0, 0.25, 3)
+        R = tag_rotation(nrm / np.linalg.norm(nrm), [np.cos(i), np.sin(i), 0])
+        patches.append(tag_patch(i, size, c, R))
+        truth[i] = tag_corners_world(size, c, R)
+    Rc, tc = look_at([0, 0, 1.0], [0, 0, 0], up=[0, 1, 0])
+    img = render(patches, cam, Rc, tc, blur_sigma=blur_sigma, noise_sigma=noise_sigma, rng=rng)
+    inward, err = [], []
+    for d in detector.detect(img):
+        if d.tag not in truth:
+            continue
+        t = project(truth[d.tag] @ Rc.T + tc, K, cam.dist)
+        e = d.corners - t
+        out = (t - t.mean(axis=0)) / np.linalg.norm(t - t.mean(axis=0), axis=1, keepdims=True)
+        inward.append(-(e * out).sum(axis=1))
+        err.append(e)
+    if not err:
+        return float("nan"), float("nan"), 0
+    return float(np.mean(inward)), float(np.sqrt(np.mean(np.sum(np.square(err), axis=-1)))), len(err)
