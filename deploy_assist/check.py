@@ -67,9 +67,12 @@ def read_photo(path: str | Path) -> Photo:
 
 def check(photos: list[Photo], target: Target, camera: CameraModel | None, *, tag_size: float,
           tag_offset: float | None = None,
-          tolerance: float = 0.01, detector: TagDetector | None = None, min_views: int = 2,
+          tolerance: float = 0.01, detector: TagDetector | None = None, min_views: int = 1,
           scale: bool = True, progress: Progress | None = None) -> CheckResult:
     """Run the whole check. Lengths in metres. ``photos`` as from :func:`read_photo`.
+    ``min_views``: photos needed per node; with the default 1 a node seen in one photo only (of
+    several) is measured from that view inside the bundle adjustment and flagged, its larger
+    uncertainty reported; 2 rejects it.
     ``scale``: let the registration on (>= 4) supports fit one scale factor (see registration).
     ``tag_offset`` (tag centre -> node along the tag normal) defaults to half the design's lamella
     thickness: the tag lies on the top lamella, the node is mid-way through it (paper ~0.1 mm
@@ -115,6 +118,13 @@ def check(photos: list[Photo], target: Target, camera: CameraModel | None, *, ta
             else:
                 ph.used[d.tag] = d.corners
     report(progress, "detecting tags", len(photos), len(photos))
+    # a tag id printed twice is ambiguous in every photo, also where only one copy shows
+    doubled = {r["tag"] for r in rejected if "same tag id" in r["reason"]}
+    for ph in photos:
+        for t in sorted(doubled & set(ph.used)):
+            del ph.used[t]
+            rejected.append({"tag": t, "photo": ph.name, "reason": "this tag id appears twice in another photo, so "
+                                                                 "this copy is ambiguous; replace the wrong copy"})
     usable = [ph for ph in photos if ph.used]
     if camera is None:  # no calibration: a nominal phone camera, clearly flagged
         from .camera_model import nominal_camera
@@ -178,6 +188,15 @@ def check(photos: list[Photo], target: Target, camera: CameraModel | None, *, ta
         else:
             r.reason = "seen, but not in a usable photo"
         nodes[c] = r
+    if recon is not None and recon.mode == "bundle":
+        weak = sorted(c for c, r in nodes.items() if r.measured is not None and r.views == 1)
+        for c in weak:
+            nodes[c].reason = ("seen in only 1 photo: measured from that view alone, so less accurate; "
+                               "take another photo that shows it")
+        if weak:
+            notes.append(f"{len(weak)} node(s) seen in only one photo ({', '.join(map(str, weak[:20]))}"
+                         f"{', ...' if len(weak) > 20 else ''}) were measured from that view alone, with a larger "
+                         "uncertainty; take more photos that show them")
     groups = bumps(nodes, target.neighbours, tolerance)
     acts = actions(nodes, target.neighbours, tolerance, groups)
     if not usable:

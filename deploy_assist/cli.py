@@ -75,7 +75,9 @@ def register(subparsers) -> None:
         p.add_argument("--tag-map", help="tag id map .json from `egg deploy tags` (default: tag id = connection id)")
         p.add_argument("--detector", default="opencv", choices=("opencv", "pupil", "auto"),
                        help="corner backend (default opencv with edge-refit corners)")
-        p.add_argument("--min-views", type=int, default=2, help="photos needed per node (default 2)")
+        p.add_argument("--min-views", type=int, default=1,
+                       help="photos needed per node (default 1: a node seen in only one of several photos is "
+                            "measured from that view and flagged as less accurate; 2 rejects it)")
         p.add_argument("--rigid", action="store_true",
                        help="register on the supports without the global scale factor (default: rigid + scale "
                             "when >= 4 supports are measured)")

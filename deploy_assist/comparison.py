@@ -67,7 +67,7 @@ class NodeResult:
             "uncertainty": self.uncertainty,
             "views": int(self.views),
             "verdict": self.verdict(tolerance),
-            **({"reason": self.reason} if self.measured is None and self.reason else {}),
+            **({"reason" if self.measured is None else "note": self.reason} if self.reason else {}),
         }
 
 

@@ -174,7 +174,7 @@ def _rotvec(R: np.ndarray) -> np.ndarray:
 
 def reconstruct(photos_obs: list[dict[int, np.ndarray]], camera: CameraModel, design_centres: dict[int, np.ndarray],
                 design_normals: dict[int, np.ndarray], tag_size: float, tag_offset: float = 0.0, *,
-                min_views: int = 2, corner_sigma_px: float = 0.15, photo_names: list[str] | None = None,
+                min_views: int = 1, corner_sigma_px: float = 0.15, photo_names: list[str] | None = None,
                 progress=None) -> Reconstruction:
     """Reconstruct tag poses and nodes.
 
@@ -227,7 +227,7 @@ def reconstruct(photos_obs: list[dict[int, np.ndarray]], camera: CameraModel, de
         scores = _score(cands, [cams[i] for i in views], np.array([photos_obs[i][t] for i in views]),
                         camera, tag_size)
         best = int(np.argmin(scores))
-        if len(views) == 1 and t in design_normals:
+        if len(views) == 1 and t in design_normals:  # (single-photo mode, or a tag seen once)
             # planar flip: among solutions that fit about as well, trust the design normal
             fits = [k for k in range(len(cands)) if scores[k] <= 2 * scores[best] + 0.5]
             best = max(fits, key=lambda k: float(cands[k][0][:, 2] @ design_normals[t]))

@@ -54,7 +54,7 @@ def watch(camera, target, camera_model, out_dir, *, tag_size: float, tag_offset:
         else:
             frames.append(ph)
         result = check(list(frames), target, camera_model, tag_size=tag_size, tag_offset=tag_offset,
-                       tolerance=tolerance, detector=detector, min_views=2 if len(frames) > 1 else 1, scale=scale)
+                       tolerance=tolerance, detector=detector, min_views=1, scale=scale)
         write_report(result, out_dir)
         updates += 1
         if on_update is not None:

@@ -60,11 +60,19 @@ def test_too_few_views_and_missing_tags(site):
     probe = check([Photo("a", imgs[0])], target, cam, tag_size=TAG)
     corners = probe.photos[0].used[0]
     cv2.fillConvexPoly(imgs[0], np.round(corners).astype(np.int32), 120)
-    res = check([Photo("a", imgs[0]), Photo("b", imgs[1])], target, cam, tag_size=TAG, tolerance=TOL)
+    photos = [Photo("a", imgs[0]), Photo("b", imgs[1])]
+    res = check(photos, target, cam, tag_size=TAG, tolerance=TOL, min_views=2)
     assert res.nodes[0].verdict(TOL) == "unmeasured"
     assert any(r["tag"] == 0 and "only 1" in r["reason"] for r in res.rejected)
     measured = [r for r in res.nodes.values() if r.measured is not None]
     assert len(measured) >= 8
+    # by default it is measured from its one view, flagged, with a larger uncertainty
+    res1 = check([Photo("a", imgs[0]), Photo("b", imgs[1])], target, cam, tag_size=TAG, tolerance=TOL)
+    r0 = res1.nodes[0]
+    assert r0.views == 1 and "only 1 photo" in r0.reason and r0.verdict(TOL) == "ok"
+    others = [r.uncertainty for c, r in res1.nodes.items() if r.views >= 2]
+    assert r0.uncertainty > np.median(others)
+    assert any("only one photo" in n for n in res1.notes)
     # a node no photo shows is listed as missing
     design2 = json.loads(json.dumps(design))
     design2["connections"].append({**design2["connections"][0], "id": 99})
