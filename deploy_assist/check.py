@@ -68,11 +68,13 @@ def read_photo(path: str | Path) -> Photo:
 def check(photos: list[Photo], target: Target, camera: CameraModel | None, *, tag_size: float,
           tag_offset: float | None = None,
           tolerance: float = 0.01, detector: TagDetector | None = None, min_views: int = 1,
-          scale: bool = True, progress: Progress | None = None) -> CheckResult:
+          scale: bool = True, single_view_max_sigma: float = 0.002,
+          progress: Progress | None = None) -> CheckResult:
     """Run the whole check. Lengths in metres. ``photos`` as from :func:`read_photo`.
     ``min_views``: photos needed per node; with the default 1 a node seen in one photo only (of
-    several) is measured from that view inside the bundle adjustment and flagged, its larger
-    uncertainty reported; 2 rejects it.
+    several) is measured from that view inside the bundle adjustment, and kept (flagged) only if
+    its single-view uncertainty is below ``single_view_max_sigma`` (m); 2 rejects all such nodes.
+    (On 12 MP benchmark photos with 25-35 px tags, single-view nodes were off by 1-12 mm.)
     ``scale``: let the registration on (>= 4) supports fit one scale factor (see registration).
     ``tag_offset`` (tag centre -> node along the tag normal) defaults to half the design's lamella
     thickness: the tag lies on the top lamella, the node is mid-way through it (paper ~0.1 mm
@@ -158,6 +160,13 @@ def check(photos: list[Photo], target: Target, camera: CameraModel | None, *, ta
         if recon.mode == "single-photo":
             notes.append("single-photo quick mode: each tag's pose comes from one view, so depth errors grow "
                          "with distance squared; take 6-8 photos from around the grid for mm accuracy")
+    if recon is not None and recon.mode == "bundle":
+        for t, e in list(recon.tags.items()):  # one view is kept only where it is precise on its own
+            if e.views == 1 and e.sigma > single_view_max_sigma:
+                rejected.append({"tag": t, "photo": "", "reason": (
+                    f"seen in only 1 photo, and from that view alone it is only known to +-{e.sigma * 1000:.0f} mm; "
+                    "take another photo that shows it")})
+                del recon.tags[t]
     measured = {node_of_tag[t]: e.node for t, e in (recon.tags.items() if recon else []) if t in node_of_tag}
     target_pts = {int(c): target.points[k] for k, c in enumerate(target.ids)}
     reg = None

@@ -77,7 +77,8 @@ def register(subparsers) -> None:
                        help="corner backend (default opencv with edge-refit corners)")
         p.add_argument("--min-views", type=int, default=1,
                        help="photos needed per node (default 1: a node seen in only one of several photos is "
-                            "measured from that view and flagged as less accurate; 2 rejects it)")
+                            "measured from that view, flagged, and kept only if it is known to +-2 mm from it; "
+                            "2 rejects it)")
         p.add_argument("--rigid", action="store_true",
                        help="register on the supports without the global scale factor (default: rigid + scale "
                             "when >= 4 supports are measured)")

@@ -66,13 +66,18 @@ def test_too_few_views_and_missing_tags(site):
     assert any(r["tag"] == 0 and "only 1" in r["reason"] for r in res.rejected)
     measured = [r for r in res.nodes.values() if r.measured is not None]
     assert len(measured) >= 8
-    # by default it is measured from its one view, flagged, with a larger uncertainty
-    res1 = check([Photo("a", imgs[0]), Photo("b", imgs[1])], target, cam, tag_size=TAG, tolerance=TOL)
-    r0 = res1.nodes[0]
-    assert r0.views == 1 and "only 1 photo" in r0.reason and r0.verdict(TOL) == "ok"
-    others = [r.uncertainty for c, r in res1.nodes.items() if r.views >= 2]
-    assert r0.uncertainty > np.median(others)
-    assert any("only one photo" in n for n in res1.notes)
+    # by default it is measured from its one view and kept only if that view pins it to 2 mm
+    res1 = check(photos, target, cam, tag_size=TAG, tolerance=TOL)
+    est = res1.reconstruction.tags.get(0)
+    assert est is None and res1.nodes[0].verdict(TOL) == "unmeasured"
+    assert any(r["tag"] == 0 and "only known to +-" in r["reason"] for r in res1.rejected)
+    # accepting any single view: measured, flagged, with a larger uncertainty than the others
+    res2 = check(photos, target, cam, tag_size=TAG, tolerance=TOL, single_view_max_sigma=1.0)
+    r0 = res2.nodes[0]
+    assert r0.views == 1 and "only 1 photo" in r0.reason and r0.uncertainty > 0.002
+    others = [r.uncertainty for c, r in res2.nodes.items() if r.views >= 2]
+    assert r0.uncertainty > 3 * np.median(others)
+    assert any("only one photo" in n for n in res2.notes)
     # a node no photo shows is listed as missing
     design2 = json.loads(json.dumps(design))
     design2["connections"].append({**design2["connections"][0], "id": 99})
