@@ -9,7 +9,7 @@ Figures printed:
   4000 x 3000 px with 40 mm tags: RMS node deviation error (target <= 2 mm) and verdicts of the
   nodes whose true deviation is clear of the tolerance by more than 2 mm.
 
-Run: python benchmarks/bench_deploy.py [--views 8] [--save DIR]
+Run: python benchmarks/bench_deploy.py [--views 8 6] [--save DIR] [--pavilion DIR]
 """
 
 from __future__ import annotations
@@ -46,6 +46,41 @@ def make_site(seed: int = 7):
     return design, disp, scene
 
 
+def pavilion(out: Path) -> None:
+    """The real layout of the built-in pavilion (SCF 2020 desktop model, 0.85 x 0.57 m) from
+    `egg layout`, 16 mm tags, a 12 mm wrong-way dip of three neighbours, 6 photos from 0.95 m."""
+    import json
+
+    from egg.cli import main as egg_main
+
+    out.mkdir(parents=True, exist_ok=True)
+    design_path = out / "design.json"
+    if not design_path.is_file():
+        egg_main(["layout", "example:pavilion", "--out", str(design_path)])
+    design = json.loads(design_path.read_text())
+    rng = np.random.default_rng(0)
+    supports = {s["connection"] for s in design["supports"]}
+    disp = {c["id"]: rng.normal(0, 0.0015, 3) for c in design["connections"] if c["id"] not in supports}
+    inner = [c["id"] for c in design["connections"] if not c["boundary"]]
+    mid = inner[len(inner) // 2]
+    member = next(m["connections"] for m in design["members"] if mid in m["connections"])
+    k = member.index(mid)
+    for g in member[k - 1:k + 2]:
+        disp[g] = disp.get(g, 0) - 0.012 * np.array(design["connections"][g]["normal"])
+    scene = S.deployed_scene(design, disp, tag_size=0.016)
+    cam = S.phone_camera()
+    poses = S.viewpoints(6, scene.nodes.mean(axis=0), 0.95, elevation_deg=60)
+    t = time.perf_counter()
+    images = S.photos(scene, cam, poses)
+    print(f"pavilion: {len(design['connections'])} nodes, rendered 6 photos in {time.perf_counter() - t:.0f} s")
+    t = time.perf_counter()
+    res = check([Photo(f"p{i}", im) for i, im in enumerate(images)], target_from_design(design), cam,
+                tag_size=0.016, tolerance=0.005)
+    errs = [np.linalg.norm(r.deviation - disp.get(c, np.zeros(3))) for c, r in res.nodes.items() if r.measured is not None]
+    print(f"  check {time.perf_counter() - t:.1f} s; RMS node error {np.sqrt(np.mean(np.square(errs))) * 1000:.2f} mm; "
+          f"{len(errs)}/{len(res.nodes)} measured; first action: {res.actions[0]['text'] if res.actions else '-'}")
+
+
 def main() -> int:
     ap = argparse.ArgumentParser()
     ap.add_argument("--views", type=int, nargs="+", default=[8, 6])
@@ -55,7 +90,11 @@ def main() -> int:
     ap.add_argument("--blur", type=float, default=0.9, help="Gaussian PSF sigma (px)")
     ap.add_argument("--noise", type=float, default=0.015, help="sensor noise sigma (fraction of full scale)")
     ap.add_argument("--backends", nargs="+", default=["opencv", "pupil"])
+    ap.add_argument("--pavilion", type=Path, metavar="DIR",
+                    help="also run the real pavilion layout (egg layout example:pavilion) in DIR")
     args = ap.parse_args()
+    if args.pavilion:
+        pavilion(args.pavilion)
     print("corner bias (rendered tags, mean inward px / RMS px / found of 24):")
     for backend, refine in (("opencv", False), ("opencv", True), ("pupil", True)):
         try:
