@@ -59,7 +59,7 @@ def register(subparsers) -> None:
         else:
             p.add_argument("--camera", dest="source", default="0",
                            help="camera device index N or stream URL, or a folder of images to replay (default 0)")
-            p.add_argument("--every", type=int, default=5, help="search every N-th frame (default 5)")
+            p.add_argument("--every", type=int, help="search every N-th frame (default 5 for a camera, 1 for a folder)")
             p.add_argument("--window", type=int, default=8, help="frames kept for the reconstruction (default 8)")
             p.add_argument("--max-frames", type=int, help="stop after this many frames")
         p.add_argument("--design", required=True, help="design.json")
@@ -196,13 +196,15 @@ def _watch(args) -> int:
 
     target, camera, opts, detector = _common(args)
     src = args.source
-    cam = ReplayCamera(src) if Path(src).is_dir() else OpenCVCamera(int(src) if src.isdigit() else src)
+    folder = Path(src).is_dir()
+    cam = ReplayCamera(src) if folder else OpenCVCamera(int(src) if src.isdigit() else src)
+    every = args.every or (1 if folder else 5)
 
     def show(result, k):
         print(f"update {k}: {_summary(result)}", flush=True)
 
     try:
-        result, updates = watch(cam, target, camera, args.out, window=args.window, every=args.every, scale=not args.rigid,
+        result, updates = watch(cam, target, camera, args.out, window=args.window, every=every, scale=not args.rigid,
                                 max_frames=args.max_frames, detector=detector, on_update=show, **opts)
     finally:
         cam.close()
