@@ -132,7 +132,7 @@ def _calibrate(args) -> int:
     if args.square:
         sq = parse_length(args.square, "mm")
         spec = dataclasses.replace(spec, square=sq, marker=spec.marker * sq / spec.square)
-    images = [(Path(p).name, cv2.imread(p, cv2.IMREAD_GRAYSCALE)) for p in args.photos]
+    images = [(p.name, cv2.imread(str(p), cv2.IMREAD_GRAYSCALE)) for p in _expand(args.photos)]
     cam, notes = calibrate(images, spec, max_rms_px=args.max_rms)
     for n in notes:
         print(f"note: {n}", file=sys.stderr)
@@ -167,6 +167,19 @@ def _summary(result) -> str:
     return f"{s['ok']} ok, {s['off']} off, {s['unmeasured']} not measured"
 
 
+def _expand(paths: list[str]) -> list[Path]:
+    """Photo arguments, a folder standing for the images in it (sorted by name)."""
+    from machines.camera import IMAGE_SUFFIXES
+
+    out: list[Path] = []
+    for p in map(Path, paths):
+        if p.is_dir():
+            out += sorted(q for q in p.iterdir() if q.suffix.lower() in IMAGE_SUFFIXES)
+        else:
+            out.append(p)
+    return out
+
+
 def _check(args) -> int:
     from egg.progress import stderr_progress
 
@@ -174,7 +187,7 @@ def _check(args) -> int:
     from .report import write_report
 
     target, camera, opts, detector = _common(args)
-    photos = [read_photo(p) for p in args.photos]
+    photos = [read_photo(p) for p in _expand(args.photos)]
     result = check(photos, target, camera, detector=detector, min_views=args.min_views, scale=not args.rigid,
                    progress=stderr_progress(), **opts)
     path = write_report(result, args.out)
