@@ -25,15 +25,15 @@ def board_points(images, spec: BoardSpec, min_corners: int = 8):
 
     board = make_board(spec)
     detector = cv2.aruco.CharucoDetector(board)
-    views, notes, size = [], [], None
+    views, notes = [], []
+    sizes = [im.shape[1::-1] for _, im in images if im is not None]
+    size = max(set(sizes), key=sizes.count) if sizes else None  # the most common photo size
     for name, image in images:
         if image is None:
             notes.append(f"{name}: cannot read the image")
             continue
         gray = cv2.cvtColor(image, cv2.COLOR_BGR2GRAY) if image.ndim == 3 else image
         h, w = gray.shape
-        if size is None:
-            size = (w, h)
         if (w, h) != size:
             notes.append(f"{name}: size {w}x{h} differs from {size[0]}x{size[1]}; skipped")
             continue

@@ -87,14 +87,13 @@ def check(photos: list[Photo], target: Target, camera: CameraModel | None, *, ta
     node_of_tag = target.node_of_tag
     rejected: list[dict] = []
     notes: list[str] = []
-    size = None
+    sizes = [ph.image.shape[1::-1] for ph in photos if ph.image is not None]
+    size = max(set(sizes), key=sizes.count) if sizes else None  # the most common photo size
     for k, ph in enumerate(photos):
         report(progress, "detecting tags", k, len(photos))
         if ph.image is None:
             continue
         h, w = ph.image.shape[:2]
-        if size is None:
-            size = (w, h)
         if (w, h) != size:
             ph.note = f"photo is {w}x{h} but the others are {size[0]}x{size[1]}; take all photos in one mode"
             continue
