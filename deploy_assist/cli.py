@@ -22,7 +22,20 @@ def _resolution(text: str) -> tuple[int, int]:
     return w, h
 
 
+def _missing_opencv(args) -> int:
+    from egg.errors import EggError
+
+    raise EggError("`egg deploy` needs OpenCV with the aruco module; "
+                   "`pip install opencv-contrib-python-headless` (5.x) and run it again")
+
+
 def register(subparsers) -> None:
+    import importlib.util
+
+    if importlib.util.find_spec("cv2") is None:  # the ezdxf pattern: disable, do not crash
+        p = subparsers.add_parser("deploy", help="(disabled: needs opencv-contrib-python-headless)")
+        p.set_defaults(func=_missing_opencv)
+        return
     deploy = subparsers.add_parser("deploy", help="deployment assist: tags, camera calibration, photo check of the built grid")
     sub = deploy.add_subparsers(dest="deploy_command", metavar="STEP")
     deploy.set_defaults(func=lambda args: (deploy.print_help(), 2)[1])
