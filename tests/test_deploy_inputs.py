@@ -108,3 +108,20 @@ def test_cli_missing_calibration_still_reports_and_bad_design_exits_2(site, tmp_
                str(tmp_path / "none.json"), "--tag-size", "50mm", "--out", str(tmp_path / "rep2")])
     assert rc == 2 and "not valid JSON" in capsys.readouterr().err
     assert not (tmp_path / "rep2").exists()
+
+
+def test_deploy_command_disables_itself_without_opencv(monkeypatch, capsys):
+    import argparse
+    import importlib.util
+
+    from deploy_assist import cli
+
+    real = importlib.util.find_spec
+    monkeypatch.setattr(importlib.util, "find_spec", lambda name, *a: None if name == "cv2" else real(name, *a))
+    parser = argparse.ArgumentParser(prog="egg")
+    cli.register(parser.add_subparsers(dest="command"))
+    args = parser.parse_args(["deploy"])
+    from egg.errors import EggError
+
+    with pytest.raises(EggError, match="opencv-contrib-python-headless"):
+        args.func(args)
