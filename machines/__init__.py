@@ -18,4 +18,5 @@ fab/ writes per pass-through segment). Units carried in names: ``feed_mm_min``, 
     trotec     -> colour-mapped job folders (SVG + PDF + ticket) for Trotec-style lasers
     spool      -> the queue folder spooler that waits for the operator between segments
     render     -> PNG drawing of a toolpath
+    camera     -> cameras for the deployment check: OpenCV VideoCapture and a mock replaying images
 """
