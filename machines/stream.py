@@ -360,7 +360,6 @@ class Streamer:
                     raise LinkLost(f"the controller refused check mode ($C: {status}); it must be idle and unlocked")
             last_heard = self.link.clock()
             while self.outcome is None:
-                now = self.link.clock()
                 if self.control:
                     cmd = self.control()
                     if cmd == "hold":

@@ -5,7 +5,6 @@ import pytest
 import trimesh
 
 from egg import geodesics, polylines, surface
-from egg.distance_maps import origins, family_frame
 
 
 @pytest.fixture(scope="module")

@@ -1,6 +1,5 @@
 """Streaming to the simulated GRBL controller, including every fault (machines.stream, machines.session)."""
 
-import math
 
 import pytest
 
