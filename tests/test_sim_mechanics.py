@@ -154,3 +154,30 @@ def test_cantilever_tip_load_matches_PL3_over_3EI_and_twist_can_be_prescribed():
     res = solve(s.build())
     assert res.converged
     assert res.energy == pytest.approx(LIME.GJ * 0.5**2 / (2 * 0.25 * 19 / 20), rel=1e-9)
+
+
+@pytest.mark.parametrize("alpha", [1.0, 10.0])
+def test_large_deflection_cantilever_matches_the_elastica(alpha):
+    # tip load P = alpha EI / L^2; the elastica theta'' = -alpha cos(theta), theta(0) = 0,
+    # theta'(1) = 0 solved independently with scipy's solve_bvp (alpha = 1: tip deflection
+    # 0.3017 L, Bisshopp and Drucker 1945)
+    from scipy.integrate import solve_bvp
+
+    s = np.linspace(0, 1, 400)
+    sol = solve_bvp(lambda t, y: np.vstack([y[1], -alpha * np.cos(y[0])]),
+                    lambda a, b: np.array([a[0], b[1]]), s, np.vstack([0.5 * s, 0.5 + 0 * s]), tol=1e-10)
+    th = sol.sol(s)[0]
+    ds = np.diff(s)
+    x_tip = np.sum(0.5 * (np.cos(th[1:]) + np.cos(th[:-1])) * ds)
+    y_tip = np.sum(0.5 * (np.sin(th[1:]) + np.sin(th[:-1])) * ds)
+    L, n = 0.2, 101
+    h = L / (n - 1.5)
+    st = Structure()
+    r = st.add_rod([[-h / 2, 0, 0], [L, 0, 0]], LIME, normal=(0, 0, 1), n=n)
+    st.clamp(r, 0)
+    st.add_load(r, -1, (0, 0, -alpha * LIME.B1 / L**2))
+    res = solve(st.build())
+    assert res.converged, res.status
+    tip = res.rod_points(r)[-1] / L
+    assert -tip[2] == pytest.approx(y_tip, abs=2e-4)
+    assert tip[0] == pytest.approx(x_tip, abs=2e-4)
