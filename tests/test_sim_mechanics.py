@@ -181,3 +181,24 @@ def test_large_deflection_cantilever_matches_the_elastica(alpha):
     tip = res.rod_points(r)[-1] / L
     assert -tip[2] == pytest.approx(y_tip, abs=2e-4)
     assert tip[0] == pytest.approx(x_tip, abs=2e-4)
+
+
+def test_lateral_torsional_buckling_of_a_lamella_loaded_on_edge_at_michells_load():
+    # a cantilever lamella loaded in its stiff plane buckles sideways with twist at
+    # P_cr = 4.013 sqrt(B1 GJ) / L^2 (Michell 1899; Timoshenko and Gere, Theory of Elastic
+    # Stability, Sec. 6.3): the anisotropic bending-twisting coupling of the rod model
+    sec = Section(0.01, 0.0005, 7e9, 2.7e9, 500.0)
+    L, n = 0.3, 61
+    h = L / (n - 1.5)
+    p_cr = 4.013 * np.sqrt(sec.B1 * sec.GJ) / L**2
+    lateral = {}
+    for ratio in (0.9, 1.15):
+        st = Structure()
+        r = st.add_rod([[-h / 2, 0, 0], [L, 0, 0]], sec, normal=(0, 1, 0), n=n)  # width vertical
+        st.clamp(r, 0)
+        st.add_load(r, -1, (0.0, 1e-4 * ratio * p_cr, -ratio * p_cr))  # tiny imperfection
+        res = solve(st.build(), options=SolverOptions(max_iter=600))
+        assert res.converged, res.status
+        lateral[ratio] = abs(res.rod_points(r)[-1, 1]) / L
+    assert lateral[0.9] < 0.005      # below: stays in its plane
+    assert lateral[1.15] > 0.1       # above: has buckled sideways
