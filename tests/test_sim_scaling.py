@@ -87,3 +87,9 @@ def test_cli_scale_unreachable_scheduler_is_a_clear_error(design, tmp_path, caps
     assert rc == 2
     assert "cannot reach the Dask scheduler" in capsys.readouterr().err
     assert not (tmp_path / "study" / "scaling.json").exists()
+
+
+def test_broken_design_fails_before_any_work(design):
+    broken = {**design, "supports": [], "members": design["members"][:1], "connections": []}
+    with pytest.raises(EggValueError):
+        run_study(broken, [1.0], ["limewood"], workers=1)

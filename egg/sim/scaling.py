@@ -97,6 +97,9 @@ def run_study(design: dict, factors, materials, gravity_modes=(False, True), fri
 
     for m in materials:
         mat_table.get(m)  # a clear error for an unknown id before any work starts
+    from .model import from_design
+
+    from_design(design, points=points)  # a clear error for a broken design, before any work
     todo = cases(materials, factors, gravity_modes)
     extra = (friction, points, max_iter)
     rows: list = [None] * len(todo)
