@@ -86,8 +86,14 @@ def simulate_command(args) -> int:
     from .simulate import sim_document, simulate
     from .solver import SolverOptions
 
+    from .. import materials
+    from .sliding import friction_mu
+
     if args.points < 6:
         raise EggValueError(f"--points {args.points} is too few; use at least 6")
+    friction_mu(args.friction)  # bad flags fail before any work
+    if args.material:
+        materials.get(args.material)
     design = read_design(args.design)
     progress = stderr_progress()
     out = simulate(design, scale=args.scale, gravity=args.gravity, material=args.material,
@@ -117,7 +123,10 @@ def scale_command(args) -> int:
     from .pictures import scaling_pictures
     from .scaling import parse_factors, run_study, summarise
 
+    from .sliding import friction_mu
+
     factors = parse_factors(args.factors)
+    friction_mu(args.friction)
     materials = [m.strip() for m in args.materials.split(",") if m.strip()]
     if not materials:
         raise EggValueError("--materials is empty; name at least one material id")
