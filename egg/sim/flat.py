@@ -16,13 +16,12 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import EggValueError
-from .energy import initial_frames
-from .frames import edge_vectors, initial_director
+from ..progress import report
 from .connections import end_kinematics
-from .energy import frame_at
+from .energy import frame_at, initial_frames
+from .frames import edge_vectors, initial_director
 from .simulate import _stage
 from .solver import solve
-from ..progress import report
 
 
 def kabsch(src: np.ndarray, dst: np.ndarray):
@@ -58,7 +57,7 @@ def flat_continuation(model, system, options, steps: int = 8, stages=None, progr
     stages = [] if stages is None else stages
     design, f = model.design, model.scale
     conns = {c["id"]: c for c in design["connections"]}
-    sup = [s for s in design.get("supports", [])]
+    sup = list(design.get("supports", []))
     if len(sup) < 3:
         raise EggValueError("the flat start needs at least 3 supports to place the grid; use --init surface")
     src = np.array([[*conns[s["connection"]]["point_plane"], 0.0] for s in sup], float) * f
@@ -125,7 +124,5 @@ def flat_continuation(model, system, options, steps: int = 8, stages=None, progr
 
 def _members_of(model, cid, con, i):
     """Member ids of the (rod a, rod b) ends of connection index i."""
-    ends = con["ends"][i]
-    sysm = model.structure
-    rods = [sysm._ends[e][0] for e in ends]
+    rods = [model.structure.end_rod(e) for e in con["ends"][i]]
     return [model.member_ids[r] for r in rods]

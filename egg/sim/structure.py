@@ -149,6 +149,10 @@ class Structure:
         self.rods.append(_Rod(pts, section, np.asarray(nrm, float), rest, name or f"rod {len(self.rods)}"))
         return len(self.rods) - 1
 
+    def end_rod(self, end: int) -> int:
+        """The rod a connection or support end lies on."""
+        return self._ends[end][0]
+
     def rod_length(self, rod: int) -> float:
         return float(np.sum(self.rods[rod].rest_lengths))
 
