@@ -61,11 +61,12 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-_NUMBER_LIST = re.compile(r"^-[\d.]+(e[-+]?\d+)?(,[-+]?[\d.]+(e[-+]?\d+)?)+$", re.IGNORECASE)
+_NUMBER_LIST = re.compile(r"^-\.?\d[\d.]*(e[-+]?\d+)?([a-z°]*|(,[-+]?[\d.]+(e[-+]?\d+)?)+)$", re.IGNORECASE)
 
 
 def _protect_negative_lists(argv: list[str]) -> list[str]:
-    """argparse takes ``-0.4,-0.4,0`` for an option; a leading space keeps it a value."""
+    """argparse takes ``-0.4,-0.4,0`` or ``-0.2mm`` for an option; a leading space keeps it a
+    value (the parsers strip it), so the value's own check can say what is wrong with it."""
     return [" " + a if _NUMBER_LIST.match(a) else a for a in argv]
 
 

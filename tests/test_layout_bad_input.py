@@ -138,3 +138,8 @@ def test_units_scale_the_surface(capsys, tmp_path):
     assert run(capsys, "check", path, "--units", "mm", "--corners", *mm, "--json", out)[0] == 0
     sides = json.loads(out.read_text())["side_lengths"]
     assert 0.8 < min(sides) and max(sides) < 0.9  # metres, not millimetres
+
+
+def test_negative_values_with_units_reach_their_own_check(capsys, tmp_path):
+    path = write_obj(tmp_path / "s.obj", *grid())
+    expect_error(capsys, ["outside the feasible domain"], "layout", path, "--corners", *CORNERS, "--alpha", "-5deg")
