@@ -1,7 +1,8 @@
 """The design.json document (``egg.design/1``, ../shared/CONTRACTS.md): writing and reading.
 
-All geometry in metres and radians. Fields beyond the contract: member ``connections`` (ids in
-order along the member) and ``u`` (boundary coordinates of its ends), connection ``normal``,
+All geometry in metres and radians. Fields beyond the contract: the surface's loading options
+(``units``, ``component``, ``refine``: :func:`egg.surface.load_recorded` reloads it exactly), member
+``connections`` (ids in order along the member) and ``u`` (boundary coordinates of its ends), connection ``normal``,
 ``notch_tolerance``, ``alpha_domain_deg``, ``checks`` and ``warnings``.
 """
 
@@ -36,7 +37,7 @@ def document(result) -> dict:
         "toolkit": f"egg {__version__}",
         "units": "m",
         "surface": {"path": surf.path, "sha256": surf.sha256, "vertices": int(len(surf.vertices)),
-                    "faces": int(len(surf.faces))},
+                    "faces": int(len(surf.faces)), **surf.info},
         "corners": _r(check.patch.corners),
         "alpha": float(result.alpha),
         "alpha_range": [float(lo), float(hi)],

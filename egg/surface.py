@@ -133,7 +133,9 @@ def load(path: str, units: str = "m", component: str | None = None, refine: floa
 
         vertices, faces = examples.mesh(str(path)[len(EXAMPLE_PREFIX):])
         digest = hashlib.sha256(vertices.tobytes() + faces.tobytes()).hexdigest()
-        return from_arrays(vertices, faces, path=str(path), sha256=digest, component=component, refine=refine)
+        surf = from_arrays(vertices, faces, path=str(path), sha256=digest, component=component, refine=refine)
+        surf.info.update(units="m", component=component, refine=refine)
+        return surf
     file = Path(path)
     if not file.is_file():
         raise EggFileError(f"{file}: no such surface file; check the path, or use example:pavilion (see `egg examples`)")
@@ -144,8 +146,22 @@ def load(path: str, units: str = "m", component: str | None = None, refine: floa
         raise EggFileError(f"{file}: the file is empty; export the surface again")
     vertices, faces = _read_mesh(file)
     vertices = vertices * length_scale(units)
-    return from_arrays(vertices, faces, path=str(file), sha256=hashlib.sha256(raw).hexdigest(),
+    surf = from_arrays(vertices, faces, path=str(file.resolve()), sha256=hashlib.sha256(raw).hexdigest(),
                        component=component, refine=refine)
+    surf.info.update(units=units, component=component, refine=refine)
+    return surf
+
+
+def load_recorded(record: dict) -> Surface:
+    """The surface a design was laid out on, from design.json's ``surface`` record: the same
+    file with the same ``units``, ``component`` and ``refine`` options (metres, as at layout)."""
+    path = record.get("path", "")
+    surf = load(path, units=record.get("units", "m"), component=record.get("component"),
+                refine=record.get("refine"))
+    if record.get("sha256") and surf.sha256 != record["sha256"]:
+        raise EggFileError(f"{path}: the surface file changed since the layout (sha256 differs); "
+                           "re-run `egg layout` on it")
+    return surf
 
 
 def _read_mesh(file: Path):

@@ -77,3 +77,25 @@ def test_egg_layout_writes_design_and_pictures(tmp_path, capsys):
 def test_egg_check_reports_domain(tmp_path, capsys):
     assert main(["check", "example:dome", "--json", str(tmp_path / "c.json")]) == 0
     assert "feasible: alpha in" in capsys.readouterr().out
+
+
+def test_design_records_how_to_reload_its_surface(tmp_path, monkeypatch, capsys):
+    import json
+
+    surf, _ = example_surface("saddle", (61, 61))
+    path = tmp_path / "saddle_mm.obj"
+    trimesh.Trimesh(surf.vertices * 1000, surf.faces).export(path)
+    monkeypatch.chdir(tmp_path)
+    corners = ["-400,-400,80", "400,-400,0", "400,400,0", "-400,400,0"]
+    assert main(["layout", "saddle_mm.obj", "--units", "mm", "--corners", *corners, "--members", "5", "5",
+                 "--out", "d.json"]) == 0
+    record = json.loads((tmp_path / "d.json").read_text())["surface"]
+    assert record["units"] == "mm" and record["path"] == str(path.resolve())
+    monkeypatch.chdir("/")
+    again = surface.load_recorded(record)
+    assert np.allclose(np.sort(again.vertices, axis=0), np.sort(surf.vertices, axis=0), atol=1e-9)
+    path.write_text(path.read_text() + "\n# edited\n")
+    from egg.errors import EggFileError
+
+    with pytest.raises(EggFileError, match="changed since the layout"):
+        surface.load_recorded(record)

@@ -51,7 +51,7 @@ def design_surface(design: dict):
     except ImportError:
         raise EggValueError("design.json has no embedded surface and the layout engine is not installed; "
                             "re-run `egg layout`") from None
-    s = surface_mod.load(surf.get("path", ""))
+    s = surface_mod.load_recorded(surf)
     return s.vertices, s.faces
 
 
