@@ -58,7 +58,7 @@ class Coverage:
         for r in self.regions:
             x, y, z = r.worst
             out.append(f"no shortest geodesic between opposite sides covers {r.area * 1e4:.0f} cm^2 around "
-                       f"({x:.3f}, {y:.3f}, {z:.3f}) m (gap {1000 * r.gap:.0f} mm): split the patch over it")
+                       f"({x:.3f}, {y:.3f}, {z:.3f}) m (gap {1000 * r.gap:.0f} mm): use smaller patches whose boundary runs over it")
         if self.double_paths:
             d = self.double_paths[0]
             out.append(f"{len(self.double_paths)} pairs of boundary points have two near-equal shortest geodesics "

@@ -212,7 +212,8 @@ def surface_map(surface: Surface, patch: GeodesicPatch, family: int, rows: int =
         values = np.array([[h.length, h.theta, total_turning(h.shot.points)] for h in fan])
         branches = _monotone_branches(v)
         if len(branches) > 1:
-            folds.append((float(u1[i]), float(max(np.ptp(v[b]) for b in branches[1:]))))
+            # length of the end side reached by more than one sheet of the fan
+            folds.append((float(u1[i]), float(sum(np.ptp(v[b]) for b in branches) - np.ptp(v))))
         # D is the shortest of the branches: where the fan folds over, several geodesics from
         # the same start reach the same end point and only the shortest counts
         per_branch = np.stack([_branch_interp(u2, v[b], values[b], k in (0, len(branches) - 1))

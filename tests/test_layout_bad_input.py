@@ -3,7 +3,6 @@
 import json
 
 import numpy as np
-import pytest
 import trimesh
 
 from egg import examples
@@ -12,8 +11,8 @@ from egg.cli import main
 
 def run(capsys, *argv):
     code = main([str(a) for a in argv])
-    err = capsys.readouterr().err.strip().splitlines()
-    return code, [line for line in err if not line.startswith("[")]
+    err = capsys.readouterr().err.replace("\r", "\n").strip().splitlines()
+    return code, [line for line in err if line.strip() and not line.startswith("[")]
 
 
 def write_obj(path, vertices, faces):
@@ -139,3 +138,8 @@ def test_units_scale_the_surface(capsys, tmp_path):
     assert run(capsys, "check", path, "--units", "mm", "--corners", *mm, "--json", out)[0] == 0
     sides = json.loads(out.read_text())["side_lengths"]
     assert 0.8 < min(sides) and max(sides) < 0.9  # metres, not millimetres
+
+
+def test_negative_values_with_units_reach_their_own_check(capsys, tmp_path):
+    path = write_obj(tmp_path / "s.obj", *grid())
+    expect_error(capsys, ["outside the feasible domain"], "layout", path, "--corners", *CORNERS, "--alpha", "-5deg")

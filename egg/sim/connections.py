@@ -1,0 +1,111 @@
+"""Connections (screws) between two lamellas: the common normal, offset by the thickness.
+
+TOG 2020, Section 5, energy E_q. A connection joins the point q_a of rod a and q_b of rod b
+(each at a coordinate u on its rod, fixed or sliding). The screw is the common normal:
+
+    E_q = l1 |q_b - q_a - t m_a|^2 + l1 |q_a - q_b + t m_b|^2 + l2 |m_a - m_b|^2
+
+where m is the material normal m1 at the point (a C1 blend of neighbouring edges, see
+:func:`end_kinematics`) and t the distance of the two centrelines (the thickness). Rotation about the screw is free. (The paper writes the same
+with the angle between the normals; |m_a - m_b|^2 = 2 - 2 cos(angle) ~ angle^2 is smooth.)
+Hessian: Gauss-Newton, exact at a satisfied connection.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .assembly import gauss_newton
+from .sliding import edge_and_beta
+
+
+def end_kinematics(system, z: np.ndarray, frame: dict, end_ids: np.ndarray) -> dict:
+    """Position q, normal m and their Jacobians for the given connection ends.
+
+    q lies on the Catmull-Rom curve through the rod's vertices (between x_j and x_{j+1} for
+    u = j + beta; C1 in u, exact at vertices, within the sagitta of the polyline elsewhere).
+    The normal blends the material normals m1 of
+    edges j-1, j, j+1 with the uniform quadratic B-spline weights (1-beta)^2/2,
+    (1 + 2 beta - 2 beta^2)/2, beta^2/2: a C1 function of u, so the energy stays smooth when
+    an end passes a vertex (the re-projection onto the neighbouring edge) or mid-edge. At the
+    rod's ends the missing edge is replaced by the last one. Returns q (k, 3), m (k, 3),
+    idx (k, 22) global DOF ids [x of the 3 edges' end vertices (18), theta of the 3 edges, u],
+    Jq and Jm (k, 3, 22). Ends that do not slide get a zero u column.
+    """
+    ends = system.ends
+    u_dof = ends["u_dof"][end_ids]
+    u = np.where(u_dof >= 0, z[np.maximum(u_dof, 0)], ends["u0"][end_ids])
+    n_edges = ends["n_edges"][end_ids]
+    j, beta = edge_and_beta(u, n_edges)
+    first = ends["first_edge"][end_ids]
+    edge3 = first[:, None] + np.clip(j[:, None] + np.array([-1, 0, 1]), 0, (n_edges - 1)[:, None])
+    W = np.stack([(1 - beta) ** 2 / 2, (1 + 2 * beta - 2 * beta**2) / 2, beta**2 / 2], 1)
+    dW = np.stack([-(1 - beta), 1 - 2 * beta, beta], 1)
+    x = z[: 3 * system.n_vertices].reshape(-1, 3)
+    # q on the Catmull-Rom curve through x_{j-1}, x_j, x_{j+1}, x_{j+2}: it passes through the
+    # vertices and is C1 in u, so sliding past a vertex has no kink (the rod's polyline would)
+    vq = np.stack([system.edges[edge3[:, 0], 0], system.edges[edge3[:, 1], 0],
+                   system.edges[edge3[:, 1], 1], system.edges[edge3[:, 2], 1]], 1)
+    b2, b3 = beta**2, beta**3
+    Wq = 0.5 * np.stack([-b3 + 2 * b2 - beta, 3 * b3 - 5 * b2 + 2, -3 * b3 + 4 * b2 + beta, b3 - b2], 1)
+    dWq = 0.5 * np.stack([-3 * b2 + 4 * beta - 1, 9 * b2 - 10 * beta, -9 * b2 + 8 * beta + 1, 3 * b2 - 2 * beta], 1)
+    q = np.einsum("ks,ksi->ki", Wq, x[vq])
+    e = np.einsum("ks,ksi->ki", dWq, x[vq])  # dq/du
+    m1, m2, t, length = frame["m1"], frame["m2"], frame["t"], frame["length"]
+    m = np.einsum("ks,ksi->ki", W, m1[edge3])
+    k = len(end_ids)
+    eye = np.eye(3)
+    slide = (u_dof >= 0)[:, None]
+    Jq = np.zeros((k, 3, 22))
+    for sl, col in enumerate((0, 6, 9, 15)):  # slots of x_{j-1}, x_j, x_{j+1}, x_{j+2}
+        Jq[:, :, col:col + 3] = Wq[:, sl, None, None] * eye
+    Jq[:, :, 21] = np.where(slide, e, 0.0)
+    # d m1 / d e = -t m1^T / |e| under time-parallel transport; d m1 / d theta = m2
+    Jm = np.zeros((k, 3, 22))
+    for sl in range(3):
+        ed = edge3[:, sl]
+        dm_de = W[:, sl, None, None] * (-np.einsum("ki,kj->kij", t[ed], m1[ed]) / length[ed][:, None, None])
+        Jm[:, :, 6 * sl: 6 * sl + 3] = -dm_de
+        Jm[:, :, 6 * sl + 3: 6 * sl + 6] = dm_de
+        Jm[:, :, 18 + sl] = W[:, sl, None] * m2[ed]
+    Jm[:, :, 21] = np.where(slide, np.einsum("ks,ksi->ki", dW, m1[edge3]), 0.0)
+    vx = system.edges[edge3]  # (k, 3, 2) vertex ids
+    idx = np.concatenate([(3 * vx.reshape(k, 6)[:, :, None] + np.arange(3)).reshape(k, 18),
+                          system.theta_offset + edge3, np.maximum(u_dof, 0)[:, None]], 1)
+    return {"q": q, "m": m, "idx": idx, "Jq": Jq, "Jm": Jm, "edge": first + j, "beta": beta, "u": u}
+
+
+def connection_terms(terms, system, z: np.ndarray, frame: dict) -> None:
+    """Add E_q of every connection."""
+    con = system.connections
+    if len(con["ends"]) == 0:
+        return
+    a = end_kinematics(system, z, frame, con["ends"][:, 0])
+    b = end_kinematics(system, z, frame, con["ends"][:, 1])
+    t = con["offset"][:, None]
+    r1 = b["q"] - a["q"] - t * a["m"]
+    r2 = a["q"] - b["q"] + t * b["m"]
+    r3 = a["m"] - b["m"]
+    tt = t[:, :, None]
+    J1 = np.concatenate([-a["Jq"] - tt * a["Jm"], b["Jq"]], 2)
+    J2 = np.concatenate([a["Jq"], -b["Jq"] + tt * b["Jm"]], 2)
+    J3 = np.concatenate([a["Jm"], -b["Jm"]], 2)
+    jac = np.concatenate([J1, J2, J3], 1)  # (k, 9, 16)
+    res = np.concatenate([r1, r2, r3], 1)
+    l1, l2 = con["lambda1"][:, None], con["lambda2"][:, None]
+    w = np.concatenate([np.repeat(2 * l1, 6, 1), np.repeat(2 * l2, 3, 1)], 1)
+    energy = 0.5 * np.sum(w * res**2)
+    g = np.einsum("kr,kr,kri->ki", w, res, jac)
+    h = gauss_newton(jac, w)
+    idx = np.concatenate([a["idx"], b["idx"]], 1)
+    terms.add("connections", energy, idx, g, h)
+
+
+def connection_gaps(system, z: np.ndarray, frame: dict) -> np.ndarray:
+    """Residual gap |q_b - q_a - t m_a| of every connection (m): how well screws hold."""
+    con = system.connections
+    if len(con["ends"]) == 0:
+        return np.zeros(0)
+    a = end_kinematics(system, z, frame, con["ends"][:, 0])
+    b = end_kinematics(system, z, frame, con["ends"][:, 1])
+    return np.linalg.norm(b["q"] - a["q"] - con["offset"][:, None] * a["m"], axis=1)
