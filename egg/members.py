@@ -75,15 +75,17 @@ def _solve_at(surface: Surface, frame: FamilyFrame, origin: Origin, theta0: floa
     """Brent's method on theta for ell(theta) - D_bar(u1, u2(theta)) = 0; (hit, residual) or None."""
     cache = {}
 
+    def remember(hit):
+        if hit.where != "end":
+            cache[hit.theta] = (np.nan, hit)
+        else:
+            start, end = distance_maps.planar_ends(plane_quad, frame.family, np.array([u1]),
+                                                   np.array([hit.u2]), lengths)
+            cache[hit.theta] = (hit.length - float(np.linalg.norm(end[0] - start[0])), hit)
+
     def f(theta):
         if theta not in cache:
-            hit = distance_maps.fire(surface, frame, origin, theta, reach)[0]
-            if hit.where != "end":
-                cache[theta] = (np.nan, hit)
-            else:
-                start, end = distance_maps.planar_ends(plane_quad, frame.family, np.array([u1]),
-                                                       np.array([hit.u2]), lengths)
-                cache[theta] = (hit.length - float(np.linalg.norm(end[0] - start[0])), hit)
+            remember(distance_maps.fire(surface, frame, origin, theta, reach)[0])
         return cache[theta][0]
 
     step = 0.01
@@ -95,12 +97,33 @@ def _solve_at(surface: Surface, frame: FamilyFrame, origin: Origin, theta0: floa
         step *= 1.8
     else:
         return None
-    try:
-        theta = brentq(f, a, b, xtol=tol.shooting_angle, rtol=1e-15, maxiter=100)
-    except ValueError:  # a shot inside the bracket missed the end side
+    found = _root(f, a, b)
+    if found is None or abs(f(found)) > tol.length_rel * cache[found][1].length:
+        # ell(theta) jumps where shots pass vertices with an angle defect: look for a root on
+        # one of the continuous pieces between the jumps, the nearest to theta0 first
+        hits = distance_maps.fire(surface, frame, origin, np.linspace(a, b, 33), reach)  # one batch
+        for h in hits:
+            remember(h)
+        grid = np.array([h.theta for h in hits])
+        values = np.array([f(t) for t in grid])
+        pairs = np.nonzero(np.isfinite(values[:-1]) & np.isfinite(values[1:]) & (values[:-1] * values[1:] <= 0))[0]
+        for k in sorted(pairs, key=lambda k: abs(grid[k] - theta0)):
+            root = _root(f, grid[k], grid[k + 1])
+            if root is not None and (found is None or abs(f(root)) < abs(f(found))):
+                found = root
+            if found is not None and abs(f(found)) <= tol.length_rel * cache[found][1].length:
+                break
+    if found is None:
         return None
-    f(theta)
-    return cache[theta][1], abs(cache[theta][0])
+    return cache[found][1], abs(cache[found][0])
+
+
+def _root(f, a: float, b: float) -> float | None:
+    """Brent's method on [a, b]; None when a shot inside missed the end side."""
+    try:
+        return brentq(f, a, b, xtol=tol.shooting_angle, rtol=1e-15, maxiter=100)
+    except ValueError:
+        return None
 
 
 def solve_member(surface: Surface, frame: FamilyFrame, u1: float, theta0: float, plane_quad: np.ndarray,
