@@ -71,8 +71,11 @@ def positions(clad: CladdingCurve, count: int, spacing: str = "uniform") -> np.n
 
 
 def _solve_at(surface: Surface, frame: FamilyFrame, origin: Origin, theta0: float, plane_quad: np.ndarray,
-              lengths: np.ndarray, reach: float, u1: float):
-    """Brent's method on theta for ell(theta) - D_bar(u1, u2(theta)) = 0; (hit, residual) or None."""
+              lengths: np.ndarray, reach: float, u1: float, u2_expected: float):
+    """Brent's method on theta for ell(theta) - D_bar(u1, u2(theta)) = 0; (hit, residual) or None.
+
+    Only a member landing within 5% of the end side of ``u2_expected`` (the cladding function's
+    prediction) counts: where the fan folds, other sheets have roots too."""
     cache = {}
 
     def remember(hit):
@@ -88,8 +91,9 @@ def _solve_at(surface: Surface, frame: FamilyFrame, origin: Origin, theta0: floa
             remember(distance_maps.fire(surface, frame, origin, theta, reach)[0])
         return cache[theta][0]
 
+    window = 0.05 * frame.end_length
     step = 0.01
-    for _ in range(12):
+    for _ in range(6):
         a, b = theta0 - step, theta0 + step
         fa, fb = f(a), f(b)
         if np.isfinite(fa) and np.isfinite(fb) and fa * fb <= 0:
@@ -114,7 +118,7 @@ def _solve_at(surface: Surface, frame: FamilyFrame, origin: Origin, theta0: floa
                 found = root
             if found is not None and abs(f(found)) <= tol.length_rel * cache[found][1].length:
                 break
-    if found is None:
+    if found is None or abs(cache[found][1].u2 - u2_expected) > window:
         return None
     return cache[found][1], abs(cache[found][0])
 
@@ -128,8 +132,9 @@ def _root(f, a: float, b: float) -> float | None:
 
 
 def solve_member(surface: Surface, frame: FamilyFrame, u1: float, theta0: float, plane_quad: np.ndarray,
-                 lengths: np.ndarray, reach: float):
-    """The exact member from start ``u1`` (m): shoot until length and planar distance agree.
+                 lengths: np.ndarray, reach: float, u2_expected: float):
+    """The exact member from start ``u1`` (m), landing near ``u2_expected`` (m, from the cladding
+    function): shoot until length and planar distance agree.
 
     On a mesh, geodesics passing either side of a vertex with an angle defect part ways, so
     ell(theta) can jump across the root. The start is then nudged by up to 1.2 edge lengths
@@ -143,7 +148,7 @@ def solve_member(surface: Surface, frame: FamilyFrame, u1: float, theta0: float,
         du = (k + 1) // 2 * step * (1 if k % 2 else -1)
         u = float(np.clip(u1 + du, step, frame.start_length - step))
         origin = distance_maps.origins(surface, frame, np.array([u]))[0]
-        found = _solve_at(surface, frame, origin, theta0, plane_quad, lengths, reach, u)
+        found = _solve_at(surface, frame, origin, theta0, plane_quad, lengths, reach, u, u2_expected)
         if found is None:
             continue
         hit, residual = found
@@ -173,9 +178,10 @@ def layout_family(surface: Surface, patch: GeodesicPatch, clad: CladdingCurve, q
     reach = 0.55 * float(patch.lengths.sum())
     u1s = positions(clad, count, spacing)
     theta0 = np.interp(u1s, clad.u1[1:-1], clad.theta)
+    u2s = np.interp(u1s, clad.u1, clad.u2)
     members = [Member(first_id, clad.family, True, 0.0, 0.0, frame.first, quad[[a, c]])]
-    for k, (u1, th) in enumerate(zip(u1s, theta0)):
-        u1, hit = solve_member(surface, frame, float(u1), float(th), quad, patch.lengths, reach)
+    for k, (u1, th, u2) in enumerate(zip(u1s, theta0, u2s)):
+        u1, hit = solve_member(surface, frame, float(u1), float(th), quad, patch.lengths, reach, float(u2))
         start, end = distance_maps.planar_ends(quad, clad.family, np.array([u1]), np.array([hit.u2]), patch.lengths)
         members.append(Member(first_id + k + 1, clad.family, False, u1, float(hit.u2), hit.shot.points,
                               np.array([start[0], end[0]])))
