@@ -81,6 +81,10 @@ def register(subparsers) -> None:
     p.add_argument("--remove-support", nargs="+", type=int, default=[], metavar="ID", help="remove supports")
     p.add_argument("--notch-tolerance", type=lambda t: parse_length(t, "mm"), default=None,
                    help="sliding below this needs no notch (default 0.1mm; bare numbers are mm)")
+    p.add_argument("--split", nargs="+", metavar="auto|X,Y,Z",
+                   help="split the patch into modules (SCF 2020, Section 3.1): auto (over the regions no shortest "
+                        "geodesic covers) or pairs of points X,Y,Z X,Y,Z on opposite sides, one pair per split; "
+                        "writes an egg.modules/1 document and one design file per module")
     p.add_argument("--pictures", type=Path, metavar="DIR", help="also write the pictures into DIR")
     p.add_argument("--out", type=Path, default=Path("design.json"), help="output file (default design.json)")
     p.set_defaults(func=cmd_layout)
@@ -142,11 +146,56 @@ def write_pictures(result, folder: Path) -> list[Path]:
             pictures.criterion_plot(result.check, result.alpha, folder / "criterion.png")]
 
 
+def _splits(tokens, scale: float):
+    if tokens == ["auto"]:
+        return "auto"
+    if len(tokens) % 2 or any(len(t.strip().split(",")) != 3 for t in tokens):
+        raise EggValueError("--split takes auto or pairs of X,Y,Z points (two per split, on opposite sides)")
+    points = [[float(c) * scale for c in t.strip().split(",")] for t in tokens]
+    return [(points[i], points[i + 1]) for i in range(0, len(points), 2)]
+
+
+def cmd_split(args) -> int:
+    from . import modules, pictures
+    from .files import write_json
+    from .progress import stderr_progress
+    from .tolerances import tol
+    from .units import length_scale
+
+    if str(args.alpha) != "auto" or args.supports or args.add_support or args.remove_support:
+        raise EggValueError("with --split every module chooses its own alpha and supports; drop --alpha and the "
+                            "support flags, or lay out each module on its own")
+    surf, corners = _load(args)
+    result = modules.layout_modules(
+        surf, corners, _splits(args.split, length_scale(args.units)),
+        members=tuple(args.members) if args.members else (12, 12), progress=stderr_progress(),
+        spacing=args.spacing, width=args.width, thickness=args.thickness, material=args.material,
+        notch_tolerance=tol.notch if args.notch_tolerance is None else args.notch_tolerance)
+    from . import design
+
+    names = [f"{args.out.stem}.module-{k}.json" for k in range(len(result.modules))]
+    for name, mod in zip(names, result.modules):
+        write_json(args.out.parent / name, design.document(mod))
+    write_json(args.out, modules.document(result, names))
+    for w in result.warnings:
+        print(f"warning: {w}", file=sys.stderr)
+    if args.pictures:
+        args.pictures.mkdir(parents=True, exist_ok=True)
+        pictures.modules_view(result, args.pictures / "modules.png")
+        for k, mod in enumerate(result.modules):
+            write_pictures(mod, args.pictures / f"module-{k}")
+    print(f"{args.out}: {len(result.modules)} modules ({', '.join(names)}), "
+          f"{len(result.shared)} shared lamella(s), {len(result.shared_supports)} shared support(s)")
+    return 0
+
+
 def cmd_layout(args) -> int:
     from . import design
     from .files import write_json
     from .progress import stderr_progress
 
+    if args.split:
+        return cmd_split(args)
     result = run_layout(args, stderr_progress())
     doc = design.document(result)
     write_json(args.out, doc)

@@ -177,6 +177,13 @@ def layout_modules(surface: Surface, corners, splits="auto", members: tuple[int,
         raise InfeasiblePatchError("--split auto found no uncovered region to split over; lay out the patch as "
                                    "it is, or give the split points yourself")
     corner_sets, start = module_corners(parent.patch, chosen)
+    # one lamella section for all modules (they share lamellas): sized on the whole patch
+    from . import lamella as lam
+
+    size = float(np.ptp(np.vstack(parent.patch.sides), axis=0).max())
+    section = lam.size(size, options.pop("width", None), options.pop("thickness", None),
+                       options.pop("material", "limewood"))
+    options.update(width=section.width, thickness=section.thickness, material=section.material)
     # splits from side 0 to 2 are crossed by family 1; from 3 to 1 by family 0
     crossing = 1 if start == 0 else 0
     along = 1 - crossing
@@ -237,3 +244,39 @@ def _shared_supports(results: list[Layout], tolerance: float = 1e-3) -> list[dic
                     out.append({"modules": [i, i + 1], "connections": [s.connection, t.connection],
                                 "point": np.round(s.point, 9).tolist()})
     return out
+
+
+MODULES_SCHEMA = "egg.modules/1"
+
+
+def document(result: ModularLayout, module_files: list[str]) -> dict:
+    """The ``egg.modules/1`` document: every module as an ``egg.design/1`` document (also
+    written to ``module_files`` for the later stages), the splits, what the modules share, and
+    the coverage before and after splitting."""
+    from . import __version__
+    from .design import document as design_document
+
+    def coverage_summary(c: cov_mod.Coverage) -> dict:
+        return {"uncovered_share": c.uncovered_share, "regions": [vars(r) for r in c.regions],
+                "double_paths": len(c.double_paths)}
+
+    surf = result.surface
+    return {
+        "schema": MODULES_SCHEMA,
+        "toolkit": f"egg {__version__}",
+        "units": "m",
+        "surface": {"path": surf.path, "sha256": surf.sha256, "vertices": int(len(surf.vertices)),
+                    "faces": int(len(surf.faces)), **surf.info},
+        "corners": np.round(result.parent.corners, 9).tolist(),
+        "splits": [{"from": np.round(s.p, 9).tolist(), "to": np.round(s.q, 9).tolist(), "sides": list(s.sides)}
+                   for s in result.splits],
+        "module_files": module_files,
+        "modules": [design_document(m) for m in result.modules],
+        "shared_lamellas": [{"modules": list(s.modules), "members": list(s.members),
+                             "connections": [list(p) for p in s.connections], "max_offset": s.max_offset}
+                            for s in result.shared],
+        "shared_supports": result.shared_supports,
+        "coverage": {"single_patch": coverage_summary(result.coverage_single),
+                     "modules": [coverage_summary(c) for c in result.coverage_modules]},
+        "warnings": result.warnings,
+    }

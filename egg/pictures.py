@@ -131,3 +131,25 @@ def coverage_view(surface, patch, coverage, path: Path) -> Path:
     ax.set_box_aspect(np.ptp(v, axis=0) + 1e-9)
     ax.set_title(f"Coverage by shortest geodesics: {100 * coverage.uncovered_share:.1f}% of the patch uncovered")
     return _save(fig, path)
+
+
+def modules_view(result, path: Path) -> Path:
+    """All modules on the surface (one colour each) and each module's planar layout."""
+    plt = _plt()
+    n = len(result.modules)
+    fig = plt.figure(figsize=(5 * (n + 1), 5))
+    ax = fig.add_subplot(1, n + 1, 1, projection="3d")
+    colours = plt.get_cmap("tab10")
+    for k, mod in enumerate(result.modules):
+        for m in mod.members:
+            p = m.surface
+            ax.plot(p[:, 0], p[:, 1], p[:, 2], color=colours(k), lw=2.0 if m.boundary else 0.9)
+    ax.set_box_aspect(np.ptp(result.surface.vertices, axis=0) + 1e-9)
+    ax.set_title(f"{n} modules on the surface")
+    for k, mod in enumerate(result.modules):
+        a = fig.add_subplot(1, n + 1, k + 2)
+        for m in mod.members:
+            a.plot(m.plane[:, 0], m.plane[:, 1], color=colours(k), lw=2.0 if m.boundary else 0.9)
+        a.set_aspect("equal")
+        a.set_title(f"module {k}: alpha = {np.degrees(mod.alpha):.1f} deg, {len(mod.notches)} notches")
+    return _save(fig, path)

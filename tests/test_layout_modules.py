@@ -1,0 +1,103 @@
+"""Modules (SCF 2020, Section 3.1): a split over a central peak covers what the single patch
+leaves uncovered; neighbours share their common lamella exactly; mirror splits give mirror
+layouts; every module satisfies conditions (i) and (ii) and the grid topology."""
+
+import json
+
+import numpy as np
+import pytest
+
+from egg import modules
+from egg.cli import main
+from egg.errors import InfeasiblePatchError
+
+from conftest import example_surface
+
+PEAK_SPLIT = [((0.02, -0.45, 0.0), (-0.03, 0.45, 0.0))]
+
+
+@pytest.fixture(scope="module")
+def peak_modules():
+    surf, corners = example_surface("peak", (141, 141))
+    return modules.layout_modules(surf, corners, PEAK_SPLIT, members=(8, 6))
+
+
+def check_module(res):
+    n0 = sum(m.family == 0 for m in res.members)
+    assert len(res.connections) == n0 * (len(res.members) - n0)
+    by_id = {m.id: m for m in res.members}
+    for m in res.members:
+        assert m.length == pytest.approx(m.plane_length, rel=2e-5)
+    for c in res.connections:
+        for k, mid in enumerate((c.g, c.h)):
+            if by_id[mid].boundary:
+                assert c.s[k] == pytest.approx(c.s_plane[k], abs=1e-9)
+    for k in (0, 1):
+        for m in (m for m in res.members if m.family == k):
+            mine = [c for c in res.connections if (c.g, c.h)[k] == m.id]
+            assert [c.id for c in sorted(mine, key=lambda c: c.s[k])] == [c.id for c in sorted(mine, key=lambda c: c.s_plane[k])]
+
+
+def test_split_covers_what_the_single_patch_leaves_uncovered(peak_modules):
+    single = peak_modules.coverage_single
+    assert single.regions and np.linalg.norm(single.regions[0].worst[:2]) < 0.03
+    assert len(peak_modules.modules) == 2
+    for cov in peak_modules.coverage_modules:
+        assert not cov.regions
+        assert cov.uncovered_share < 0.005
+    for res in peak_modules.modules:
+        check_module(res)
+
+
+def test_neighbours_share_their_lamella_and_supports(peak_modules):
+    (shared,) = peak_modules.shared
+    a, b = peak_modules.modules
+    ma = next(m for m in a.members if m.id == shared.members[0])
+    mb = next(m for m in b.members if m.id == shared.members[1])
+    assert ma.boundary and mb.boundary
+    assert np.allclose(ma.surface, mb.surface)  # one lamella, point for point
+    ca = {c.id: c for c in a.connections}
+    cb = {c.id: c for c in b.connections}
+    for ia, ib in shared.connections:
+        assert np.linalg.norm(ca[ia].point - cb[ib].point) < 1e-6
+    assert shared.max_offset < 1e-6
+    # the split's two ends are corners of both modules, hence supports of both
+    assert len(peak_modules.shared_supports) >= 2
+    assert not any(n.member == ma.id for n in a.notches) and not any(n.member == mb.id for n in b.notches)
+
+
+def test_mirror_split_gives_mirror_modules():
+    surf, corners = example_surface("saddle", (101, 101))
+    res = modules.layout_modules(surf, corners, [((0.0, -0.4, 0.0), (0.0, 0.4, 0.0))], members=(7, 6))
+    left, right = res.modules
+    assert np.allclose(sorted(left.check.patch.lengths), sorted(right.check.patch.lengths), rtol=2e-3)
+    la, lb = sorted(m.length for m in left.members), sorted(m.length for m in right.members)
+    assert np.allclose(la, lb, rtol=5e-3)
+    assert abs(len(left.notches) - len(right.notches)) <= 2
+    for r in res.modules:
+        check_module(r)
+
+
+def test_split_points_must_lie_on_opposite_sides():
+    surf, corners = example_surface("saddle", (61, 61))
+    with pytest.raises(InfeasiblePatchError, match="opposite sides"):
+        modules.layout_modules(surf, corners, [((0.0, -0.4, 0.0), (0.4, 0.0, 0.0))], members=(5, 5))
+
+
+def test_auto_split_needs_an_uncovered_region():
+    surf, corners = example_surface("saddle", (61, 61))
+    with pytest.raises(InfeasiblePatchError, match="no uncovered region"):
+        modules.layout_modules(surf, corners, "auto", members=(5, 5))
+
+
+def test_egg_layout_split_auto_writes_modules_and_module_designs(tmp_path, capsys):
+    out = tmp_path / "design.json"
+    assert main(["layout", "example:peak", "--split", "auto", "--members", "8", "6", "--out", str(out)]) == 0
+    doc = json.loads(out.read_text())
+    assert doc["schema"] == "egg.modules/1" and len(doc["modules"]) == 2
+    assert doc["coverage"]["single_patch"]["regions"]
+    assert all(not m["regions"] for m in doc["coverage"]["modules"])
+    for name, module in zip(doc["module_files"], doc["modules"]):
+        design = json.loads((tmp_path / name).read_text())
+        assert design["schema"] == "egg.design/1"
+        assert len(design["connections"]) == len(module["connections"])
