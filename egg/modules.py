@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import coverage as cov_mod, distance_maps, geodesic_patch, polylines
+from . import coverage as cov_mod, geodesic_patch, polylines
 from .errors import InfeasiblePatchError
 from .layout import Layout, check_patch, inside_patch, layout
 from .progress import Progress, report
