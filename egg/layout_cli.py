@@ -85,6 +85,9 @@ def register(subparsers) -> None:
                    help="split the patch into modules (SCF 2020, Section 3.1): auto (over the regions no shortest "
                         "geodesic covers) or pairs of points X,Y,Z X,Y,Z on opposite sides, one pair per split; "
                         "writes an egg.modules/1 document and one design file per module")
+    p.add_argument("--module-grid", nargs="+", metavar="A B X,Y,Z",
+                   help="modules from a grid of corners: A x B modules along side 0 and side 3, then the "
+                        "(A+1)(B+1) corner points row by row (the first row along side 0 from corner 0)")
     p.add_argument("--pictures", type=Path, metavar="DIR", help="also write the pictures into DIR")
     p.add_argument("--out", type=Path, default=Path("design.json"), help="output file (default design.json)")
     p.set_defaults(func=cmd_layout)
@@ -155,6 +158,18 @@ def _splits(tokens, scale: float):
     return [(points[i], points[i + 1]) for i in range(0, len(points), 2)]
 
 
+def _grid(tokens, scale: float):
+    try:
+        shape = (int(tokens[0]), int(tokens[1]))
+        points = [[float(c) * scale for c in t.strip().split(",")] for t in tokens[2:]]
+    except (ValueError, IndexError):
+        raise EggValueError("--module-grid takes A B and then (A+1)(B+1) points X,Y,Z, e.g. "
+                            "--module-grid 2 1 X,Y,Z X,Y,Z X,Y,Z X,Y,Z X,Y,Z X,Y,Z") from None
+    if any(len(p) != 3 for p in points):
+        raise EggValueError("--module-grid points are X,Y,Z triples")
+    return shape, points
+
+
 def cmd_split(args) -> int:
     from . import modules, pictures
     from .files import write_json
@@ -165,12 +180,19 @@ def cmd_split(args) -> int:
     if str(args.alpha) != "auto" or args.supports or args.add_support or args.remove_support:
         raise EggValueError("with --split every module chooses its own alpha and supports; drop --alpha and the "
                             "support flags, or lay out each module on its own")
-    surf, corners = _load(args)
-    result = modules.layout_modules(
-        surf, corners, _splits(args.split, length_scale(args.units)),
-        members=tuple(args.members) if args.members else (12, 12), progress=stderr_progress(),
-        spacing=args.spacing, width=args.width, thickness=args.thickness, material=args.material,
-        notch_tolerance=tol.notch if args.notch_tolerance is None else args.notch_tolerance)
+    options = dict(members=tuple(args.members) if args.members else (12, 12), progress=stderr_progress(),
+                   spacing=args.spacing, width=args.width, thickness=args.thickness, material=args.material,
+                   notch_tolerance=tol.notch if args.notch_tolerance is None else args.notch_tolerance)
+    scale = length_scale(args.units)
+    if args.module_grid:
+        from . import surface
+
+        shape, points = _grid(args.module_grid, scale)
+        surf = surface.load(args.surface, units=args.units, component=args.component, refine=args.refine)
+        result = modules.layout_corner_grid(surf, points, shape, **options)
+    else:
+        surf, corners = _load(args)
+        result = modules.layout_modules(surf, corners, _splits(args.split, scale), **options)
     from . import design
 
     names = [f"{args.out.stem}.module-{k}.json" for k in range(len(result.modules))]
@@ -194,7 +216,7 @@ def cmd_layout(args) -> int:
     from .files import write_json
     from .progress import stderr_progress
 
-    if args.split:
+    if args.split or args.module_grid:
         return cmd_split(args)
     result = run_layout(args, stderr_progress())
     doc = design.document(result)

@@ -92,7 +92,7 @@ def auto_splits(surface: Surface, patch: geodesic_patch.GeodesicPatch, coverage:
         pb = polylines.point_at(side_b, np.clip(t0 + db, 0.1, 0.9) * patch.lengths[b])[0]
         try:
             split = parse_splits(surface, patch, [(pa, pb)])
-            corner_sets, _ = module_corners(patch, split)
+            corner_sets = module_corners(node_grid(patch, split)).values()
             score = [0, 0.0, 0]
             for cs in corner_sets:
                 ch = check_patch(surface, cs)
@@ -116,26 +116,22 @@ def _side_position_distance(patch, k, x) -> float:
     return float(np.min(np.linalg.norm(side - x, axis=1)))
 
 
-def module_corners(patch: geodesic_patch.GeodesicPatch, splits: list[Split]) -> tuple[list[list[int]], int]:
-    """Corner vertex ids of every module, in a row, and the side index the splits start on.
-
-    With splits from side 0 to side 2 (or 3 to 1) the modules are (c0, P1, Q1, c3),
-    (P1, P2, Q2, Q1), ..., (Pk, c1, c2, Qk), relabelled for 3-to-1 splits so that every module
-    keeps the parent's orientation.
-    """
+def node_grid(patch: geodesic_patch.GeodesicPatch, splits: list[Split]) -> list[list[int]]:
+    """Module corners as a grid of vertex ids ``nodes[i][j]``: i runs along side 0 (from corner 0
+    to 1), j along side 3 (from corner 0 to 3). Module (i, j) has the corners nodes[i][j],
+    nodes[i+1][j], nodes[i+1][j+1], nodes[i][j+1], so every module keeps the parent's
+    orientation and corner 0 where the parent has it."""
     c = list(patch.corner_vertices)
-    start = splits[0].sides[0] if splits else 0
-    if start == 3:  # rotate the labels so the splits run from "side 0" to "side 2"
-        c = c[3:] + c[:3]
-    side0 = polylines.sided_curve(np.asarray(patch.sides[start] if start == 0 else patch.sides[3][::-1]),
-                                  np.zeros_like(patch.sides[start]))
-    order = sorted(splits, key=lambda s: side0.project(s.p[None])[0][0])
-    ps = [c[0]] + [s.vertices[0] for s in order] + [c[1]]
-    qs = [c[3]] + [s.vertices[1] for s in order] + [c[2]]
-    modules = [[ps[i], ps[i + 1], qs[i + 1], qs[i]] for i in range(len(ps) - 1)]
-    if start == 3:  # back to the parent's corner 0 as each module's corner 0
-        modules = [[m[1], m[2], m[3], m[0]] for m in modules]
-    return modules, start
+    if not splits:
+        return [[c[0], c[3]], [c[1], c[2]]]
+    start = splits[0].sides[0]
+    along = patch.sides[0] if start == 0 else patch.sides[3][::-1]
+    side = polylines.sided_curve(np.asarray(along), np.zeros_like(along))
+    order = sorted(splits, key=lambda sp: side.project(sp.p[None])[0][0])
+    ps, qs = [s.vertices[0] for s in order], [s.vertices[1] for s in order]
+    if start == 0:  # splits from side 0 to side 2: a row of modules
+        return [[p, q] for p, q in zip([c[0]] + ps + [c[1]], [c[3]] + qs + [c[2]])]
+    return [[c[0]] + ps + [c[3]], [c[1]] + qs + [c[2]]]  # from side 3 to side 1: a column
 
 
 @dataclass
@@ -162,12 +158,17 @@ class ModularLayout:
     warnings: list[str] = field(default_factory=list)
 
 
+def module_corners(nodes: list[list[int]]) -> dict:
+    """Corner vertex ids of every module (i, j) of a node grid, in module order (row by row)."""
+    a, b = len(nodes) - 1, len(nodes[0]) - 1
+    return {(i, j): [nodes[i][j], nodes[i + 1][j], nodes[i + 1][j + 1], nodes[i][j + 1]]
+            for j in range(b) for i in range(a)}
+
+
 def layout_modules(surface: Surface, corners, splits="auto", members: tuple[int, int] = (12, 12),
                    progress: Progress | None = None, **options) -> ModularLayout:
-    """Split the patch (``splits`` = "auto" or pairs of points) and lay out every module.
-
-    Member counts are for the whole patch: the family crossing the splits keeps its count in
-    every module, the other is shared out in proportion to the modules' widths (at least 3)."""
+    """Split the patch (``splits`` = "auto" or pairs of points, all across the same two sides)
+    into a row or column of modules and lay out every module (:func:`layout_grid`)."""
     parent = check_patch(surface, corners, progress=progress)
     single = cov_mod.diagnose(surface, parent.patch, inside_patch(surface, parent.patch), parent.maps,
                               progress=progress)
@@ -176,47 +177,81 @@ def layout_modules(surface: Surface, corners, splits="auto", members: tuple[int,
     if not chosen:
         raise InfeasiblePatchError("--split auto found no uncovered region to split over; lay out the patch as "
                                    "it is, or give the split points yourself")
-    corner_sets, start = module_corners(parent.patch, chosen)
-    # one lamella section for all modules (they share lamellas): sized on the whole patch
+    return layout_grid(surface, parent.patch, node_grid(parent.patch, chosen), members, single, chosen,
+                       progress=progress, **options)
+
+
+def layout_corner_grid(surface: Surface, points, shape: tuple[int, int], members: tuple[int, int] = (12, 12),
+                       progress: Progress | None = None, **options) -> ModularLayout:
+    """Modules from a grid of corner points given by the user: ``shape`` = (A, B) modules along
+    side 0 and side 3, ``points`` the (A + 1) x (B + 1) corners (m) row by row: the first row
+    runs along side 0 from corner 0, the last along side 2; each is snapped to a vertex."""
+    a, b = shape
+    points = np.asarray(points, dtype=float).reshape(-1, 3)
+    if a < 1 or b < 1 or len(points) != (a + 1) * (b + 1):
+        raise InfeasiblePatchError(f"a grid of {a} x {b} modules needs {(a + 1) * (b + 1)} corner points, "
+                                   f"got {len(points)}; list them row by row")
+    ids = [surface.snap_to_vertex(p) for p in points]
+    nodes = [[ids[j * (a + 1) + i] for j in range(b + 1)] for i in range(a + 1)]
+    outer = [nodes[0][0], nodes[a][0], nodes[a][b], nodes[0][b]]
+    parent = check_patch(surface, outer, progress=progress)
+    single = cov_mod.diagnose(surface, parent.patch, inside_patch(surface, parent.patch), parent.maps)
+    return layout_grid(surface, parent.patch, nodes, members, single, [], progress=progress, **options)
+
+
+def layout_grid(surface: Surface, parent: geodesic_patch.GeodesicPatch, nodes: list[list[int]],
+                members: tuple[int, int], single: cov_mod.Coverage, splits: list[Split],
+                progress: Progress | None = None, **options) -> ModularLayout:
+    """Lay out the modules of a corner grid, from corner 0 outwards, row by row.
+
+    Each module continues the members of its left neighbour (family 1, across their common
+    side) and of its lower neighbour (family 0) from where they end, so the shared lamellas
+    carry the same connections in both. Member counts are for the whole patch, shared out in
+    proportion to the modules' widths and heights (at least 3 per module)."""
     from . import lamella as lam
 
-    size = float(np.ptp(np.vstack(parent.patch.sides), axis=0).max())
+    size = float(np.ptp(np.vstack(parent.sides), axis=0).max())
     section = lam.size(size, options.pop("width", None), options.pop("thickness", None),
                        options.pop("material", "limewood"))
     options.update(width=section.width, thickness=section.thickness, material=section.material)
-    # splits from side 0 to 2 are crossed by family 1; from 3 to 1 by family 0
-    crossing = 1 if start == 0 else 0
-    along = 1 - crossing
-    checks = [check_patch(surface, cs) for cs in corner_sets]
-    widths = np.array([ch.patch.lengths[0 if start == 0 else 3] for ch in checks])
-    counts = np.maximum(3, np.round(members[along] * widths / widths.sum()).astype(int))
-    results, coverages, shared = [], [], []
-    for i, (cs, ch) in enumerate(zip(corner_sets, checks)):
-        report(progress, "modules", i, len(corner_sets))
-        problem = ch.problem()
+    a, b = len(nodes) - 1, len(nodes[0]) - 1
+    corner = module_corners(nodes)
+    cells = list(corner)
+    checks = {}
+    for i, j in cells:
+        checks[i, j] = check_patch(surface, corner[i, j])
+        problem = checks[i, j].problem()
         if problem:
-            raise InfeasiblePatchError(f"module {i} is not feasible: {problem}")
-        count = [0, 0]
-        count[along], count[crossing] = int(counts[i]), members[crossing]
-        starts = None
-        if results:
-            prev = results[-1]
-            ends = [m.u2 for m in prev.members if m.family == crossing and not m.boundary]
-            starts = {crossing: np.array(ends)}
-        res = layout(surface, cs, members=tuple(count), starts=starts, check=ch, **options)
-        results.append(res)
-        coverages.append(cov_mod.diagnose(surface, ch.patch, inside_patch(surface, ch.patch), ch.maps))
+            raise InfeasiblePatchError(f"module {j * a + i} is not feasible: {problem}")
+    widths = np.array([checks[i, 0].patch.lengths[0] for i in range(a)])
+    heights = np.array([checks[0, j].patch.lengths[3] for j in range(b)])
+    n0 = np.maximum(3, np.round(members[0] * widths / widths.sum()).astype(int))  # family 0, per column
+    n1 = np.maximum(3, np.round(members[1] * heights / heights.sum()).astype(int))  # family 1, per row
+    results, shared = {}, []
+    for k, (i, j) in enumerate(cells):
+        report(progress, "modules", k, len(cells))
+        starts = {}
         if i:
-            shared.append(_shared(results[i - 1], res, i - 1, i, along))
-    report(progress, "modules", len(corner_sets), len(corner_sets))
-    warnings = []
-    for i, c in enumerate(coverages):
-        warnings += [f"module {i}: {m}" for m in c.messages()]
+            starts[1] = np.array([m.u2 for m in results[i - 1, j].members if m.family == 1 and not m.boundary])
+        if j:
+            starts[0] = np.array([m.u2 for m in results[i, j - 1].members if m.family == 0 and not m.boundary])
+        res = layout(surface, corner[i, j], members=(int(n0[i]), int(n1[j])), starts=starts or None,
+                     check=checks[i, j], **options)
+        results[i, j] = res
+        if i:
+            shared.append(_shared(results[i - 1, j], res, k - 1, k, 0))
+        if j:
+            shared.append(_shared(results[i, j - 1], res, k - a, k, 1))
+    report(progress, "modules", len(cells), len(cells))
+    ordered = [results[c] for c in cells]
+    coverages = [cov_mod.diagnose(surface, checks[c].patch, inside_patch(surface, checks[c].patch), checks[c].maps)
+                 for c in cells]
+    warnings = [f"module {k}: {m}" for k, c in enumerate(coverages) for m in c.messages()]
     for s in shared:
         if s.max_offset > 1e-4:
             warnings.append(f"modules {s.modules[0]} and {s.modules[1]}: connections on their shared lamella are up to "
                             f"{1000 * s.max_offset:.2f} mm apart (members were nudged off mesh vertices)")
-    return ModularLayout(surface, parent.patch, chosen, results, shared, _shared_supports(results), single,
+    return ModularLayout(surface, parent, splits, ordered, shared, _shared_supports(ordered), single,
                          coverages, warnings)
 
 
@@ -237,12 +272,13 @@ def _shared(a: Layout, b: Layout, ia: int, ib: int, along: int) -> SharedLamella
 def _shared_supports(results: list[Layout], tolerance: float = 1e-3) -> list[dict]:
     """Supports of different modules at the same place (within ``tolerance``, m)."""
     out = []
-    for i in range(len(results) - 1):
-        for s in results[i].supports:
-            for t in results[i + 1].supports:
-                if np.linalg.norm(s.point - t.point) < tolerance:
-                    out.append({"modules": [i, i + 1], "connections": [s.connection, t.connection],
-                                "point": np.round(s.point, 9).tolist()})
+    for i, a in enumerate(results):
+        for j in range(i + 1, len(results)):
+            for s in a.supports:
+                for t in results[j].supports:
+                    if np.linalg.norm(s.point - t.point) < tolerance:
+                        out.append({"modules": [i, j], "connections": [s.connection, t.connection],
+                                    "point": np.round(s.point, 9).tolist()})
     return out
 
 

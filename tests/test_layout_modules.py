@@ -101,3 +101,36 @@ def test_egg_layout_split_auto_writes_modules_and_module_designs(tmp_path, capsy
         design = json.loads((tmp_path / name).read_text())
         assert design["schema"] == "egg.design/1"
         assert len(design["connections"]) == len(module["connections"])
+
+
+def test_corner_grid_of_two_by_two_modules():
+    surf, _ = example_surface("saddle", (101, 101))
+    xs = ys = (-0.4, 0.0, 0.4)
+    points = [(x, y, (x * x - y * y) / 2) for y in ys for x in xs]  # row by row, along side 0 first
+    res = modules.layout_corner_grid(surf, points, (2, 2), members=(7, 7))
+    assert len(res.modules) == 4
+    assert sorted(s.modules for s in res.shared) == [(0, 1), (0, 2), (1, 3), (2, 3)]
+    for s in res.shared:
+        assert s.max_offset < 1e-6 and len(s.connections) >= 3
+    for r in res.modules:
+        check_module(r)
+    centre = surf.vertices[surf.snap_to_vertex((0, 0, 0))]
+    at_centre = {tuple(m) for s in res.shared_supports if np.linalg.norm(np.array(s["point"]) - centre) < 1e-6
+                 for m in [s["modules"]]}
+    assert {k for pair in at_centre for k in pair} == {0, 1, 2, 3}  # the middle node is shared by all four
+
+
+def test_corner_grid_needs_the_right_number_of_points():
+    surf, _ = example_surface("saddle", (61, 61))
+    with pytest.raises(InfeasiblePatchError, match="needs 9 corner points"):
+        modules.layout_corner_grid(surf, [(0, 0, 0)] * 8, (2, 2))
+
+
+def test_egg_layout_module_grid(tmp_path, capsys):
+    out = tmp_path / "grid.json"
+    pts = ["-0.4,-0.4,0", "0,-0.4,-0.08", "0.4,-0.4,0", "-0.4,0.4,0", "0,0.4,-0.08", "0.4,0.4,0"]
+    assert main(["layout", "example:saddle", "--module-grid", "2", "1", *pts, "--members", "9", "7",
+                 "--out", str(out)]) == 0
+    doc = json.loads(out.read_text())
+    assert len(doc["modules"]) == 2 and len(doc["shared_lamellas"]) == 1
+    assert doc["shared_lamellas"][0]["max_offset"] < 1e-6
