@@ -54,7 +54,7 @@ def parse_splits(surface: Surface, patch: geodesic_patch.GeodesicPatch, pairs) -
         if (kp - kq) % 4 != 2:
             raise InfeasiblePatchError(f"split points {list(p)} and {list(q)} lie on sides {kp} and {kq}; the two "
                                        "points of a split must lie on opposite sides (0 and 2, or 1 and 3)")
-        if kp in (2, 3):
+        if kp in (1, 2):  # P on side 0 (splits 0 -> 2) or on side 3 (splits 3 -> 1)
             p, q, kp, kq = q, p, kq, kp
         vp, vq = surface.snap_to_vertex(p), surface.snap_to_vertex(q)
         splits.append(Split(surface.vertices[vp], surface.vertices[vq], (kp, kq), (vp, vq)))
@@ -65,7 +65,7 @@ def parse_splits(surface: Surface, patch: geodesic_patch.GeodesicPatch, pairs) -
 
 
 def auto_splits(surface: Surface, patch: geodesic_patch.GeodesicPatch, coverage: cov_mod.Coverage,
-                progress: Progress | None = None) -> list[Split]:
+                progress: Progress | None = None) -> list[list[Split]]:
     """Splits over the uncovered regions, found by search.
 
     For each region, candidate split lines run from side 0 to side 2 (or 3 to 1) through its
@@ -73,7 +73,8 @@ def auto_splits(surface: Surface, patch: geodesic_patch.GeodesicPatch, coverage:
     around that by up to 8% of the side length. The module boundary is the *shortest* geodesic
     between the two split points (SCF 2020 asks for shortest-geodesic sides), which need not
     pass exactly over the peak, so every candidate is judged by its modules: all feasible
-    first, then the least uncovered area, then the fewest folding fans."""
+    first, then the least uncovered area, then the fewest folding fans. Returns the candidate
+    splits, best first."""
     if not coverage.regions:
         return []
     x = np.asarray(coverage.regions[0].worst)
@@ -85,7 +86,7 @@ def auto_splits(surface: Surface, patch: geodesic_patch.GeodesicPatch, coverage:
     side_a = patch.sides[a] if a == 0 else patch.sides[a][::-1]
     side_b = patch.sides[b][::-1] if b == 2 else patch.sides[b]
     candidates = [(0.0, 0.0), (-0.03, -0.03), (0.03, 0.03), (-0.03, 0.03), (0.03, -0.03), (-0.08, 0.08), (0.08, -0.08)]
-    best = None
+    ranked = []
     for k, (da, db) in enumerate(candidates):
         report(progress, "searching split lines", k, len(candidates))
         pa = polylines.point_at(side_a, np.clip(t0 + da, 0.1, 0.9) * patch.lengths[a])[0]
@@ -102,13 +103,12 @@ def auto_splits(surface: Surface, patch: geodesic_patch.GeodesicPatch, coverage:
                 score[2] += len(ch.maps[0].folds) + len(ch.maps[1].folds)
         except InfeasiblePatchError:
             continue
-        if best is None or tuple(score) < best[0]:
-            best = (tuple(score), split)
+        ranked.append((tuple(score), k, split))
     report(progress, "searching split lines", len(candidates), len(candidates))
-    if best is None:
+    if not ranked:
         raise InfeasiblePatchError("no split line over the uncovered region gives convex geodesic modules; "
                                    "give the split points yourself with --split")
-    return best[1]
+    return [split for _, _, split in sorted(ranked)]
 
 
 def _side_position_distance(patch, k, x) -> float:
@@ -172,13 +172,23 @@ def layout_modules(surface: Surface, corners, splits="auto", members: tuple[int,
     parent = check_patch(surface, corners, progress=progress)
     single = cov_mod.diagnose(surface, parent.patch, inside_patch(surface, parent.patch), parent.maps,
                               progress=progress)
-    chosen = (auto_splits(surface, parent.patch, single, progress) if splits == "auto"
-              else parse_splits(surface, parent.patch, splits))
-    if not chosen:
+    if splits != "auto":
+        chosen = parse_splits(surface, parent.patch, splits)
+        return layout_grid(surface, parent.patch, node_grid(parent.patch, chosen), members, single, chosen,
+                           progress=progress, **options)
+    ranked = auto_splits(surface, parent.patch, single, progress)
+    if not ranked:
         raise InfeasiblePatchError("--split auto found no uncovered region to split over; lay out the patch as "
                                    "it is, or give the split points yourself")
-    return layout_grid(surface, parent.patch, node_grid(parent.patch, chosen), members, single, chosen,
-                       progress=progress, **options)
+    problems = []
+    for chosen in ranked:  # the best-scored split whose modules can all be laid out
+        try:
+            return layout_grid(surface, parent.patch, node_grid(parent.patch, chosen), members, single, chosen,
+                               progress=progress, **dict(options))
+        except InfeasiblePatchError as exc:
+            problems.append(str(exc))
+    raise InfeasiblePatchError(f"none of the {len(ranked)} split lines tried gives modules that can be laid out "
+                               f"(best: {problems[0]}); give the split points yourself with --split, or refine the mesh")
 
 
 def layout_corner_grid(surface: Surface, points, shape: tuple[int, int], members: tuple[int, int] = (12, 12),

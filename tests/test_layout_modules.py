@@ -134,3 +134,15 @@ def test_egg_layout_module_grid(tmp_path, capsys):
     doc = json.loads(out.read_text())
     assert len(doc["modules"]) == 2 and len(doc["shared_lamellas"]) == 1
     assert doc["shared_lamellas"][0]["max_offset"] < 1e-6
+
+
+def test_split_across_sides_3_and_1_gives_a_column_of_modules():
+    surf, corners = example_surface("saddle", (101, 101))
+    res = modules.layout_modules(surf, corners, [((0.4, 0.0, 0.08), (-0.4, 0.0, 0.08))], members=(6, 7))
+    lower, upper = res.modules
+    assert lower.check.patch.corners[0] == pytest.approx(res.parent.corners[0])
+    assert upper.check.patch.corners[3] == pytest.approx(res.parent.corners[3])
+    (shared,) = res.shared
+    assert shared.modules == (0, 1) and shared.max_offset < 1e-6
+    for r in res.modules:
+        check_module(r)
