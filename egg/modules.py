@@ -156,6 +156,8 @@ class ModularLayout:
     coverage_single: cov_mod.Coverage
     coverage_modules: list[cov_mod.Coverage]
     warnings: list[str] = field(default_factory=list)
+    #: the module corners as vertex ids, nodes[i][j] (i along side 0, j along side 3)
+    nodes: list = field(default_factory=list)
 
 
 def module_corners(nodes: list[list[int]]) -> dict:
@@ -168,7 +170,8 @@ def module_corners(nodes: list[list[int]]) -> dict:
 def layout_modules(surface: Surface, corners, splits="auto", members: tuple[int, int] = (12, 12),
                    progress: Progress | None = None, **options) -> ModularLayout:
     """Split the patch (``splits`` = "auto" or pairs of points, all across the same two sides)
-    into a row or column of modules and lay out every module (:func:`layout_grid`)."""
+    into a row or column of modules and lay out every module (:func:`layout_grid`). With
+    "auto", when no split line works (a steep peak), four modules meet at the top of the peak."""
     parent = check_patch(surface, corners, progress=progress)
     single = cov_mod.diagnose(surface, parent.patch, inside_patch(surface, parent.patch), parent.maps,
                               progress=progress)
@@ -187,8 +190,32 @@ def layout_modules(surface: Surface, corners, splits="auto", members: tuple[int,
                                progress=progress, **dict(options))
         except InfeasiblePatchError as exc:
             problems.append(str(exc))
-    raise InfeasiblePatchError(f"none of the {len(ranked)} split lines tried gives modules that can be laid out "
-                               f"(best: {problems[0]}); give the split points yourself with --split, or refine the mesh")
+    # a steep peak: four modules meeting at its top, whose sides run from the top outwards
+    try:
+        return layout_grid(surface, parent.patch, _star_nodes(surface, parent.patch, single), members, single, [],
+                           progress=progress, **dict(options))
+    except InfeasiblePatchError as exc:
+        problems.append(str(exc))
+    raise InfeasiblePatchError(f"none of the {len(ranked)} split lines tried, nor four modules meeting at the peak, "
+                               f"gives modules that can be laid out (best: {problems[0]}); give the split points "
+                               "yourself with --split or --module-grid, or refine the mesh")
+
+
+def _star_nodes(surface: Surface, patch: geodesic_patch.GeodesicPatch, coverage: cov_mod.Coverage) -> list[list[int]]:
+    """A 2 x 2 node grid whose middle node is the worst uncovered point (the top of the peak)
+    and whose side nodes sit on the four sides in the same proportions."""
+    x = np.asarray(coverage.regions[0].worst)
+    d = [_side_position_distance(patch, k, x) for k in range(4)]
+    ta, tb = d[3] / (d[3] + d[1]), d[0] / (d[0] + d[2])  # along side 0 and along side 3
+    s = patch.sides
+
+    def at(side, t, length):
+        return surface.snap_to_vertex(polylines.point_at(side, t * length)[0])
+
+    m0, m2 = at(s[0], ta, patch.lengths[0]), at(s[2][::-1], ta, patch.lengths[2])
+    m3, m1 = at(s[3][::-1], tb, patch.lengths[3]), at(s[1], tb, patch.lengths[1])
+    c = list(patch.corner_vertices)
+    return [[c[0], m3, c[3]], [m0, surface.snap_to_vertex(x), m2], [c[1], m1, c[2]]]
 
 
 def layout_corner_grid(surface: Surface, points, shape: tuple[int, int], members: tuple[int, int] = (12, 12),
@@ -262,7 +289,7 @@ def layout_grid(surface: Surface, parent: geodesic_patch.GeodesicPatch, nodes: l
             warnings.append(f"modules {s.modules[0]} and {s.modules[1]}: connections on their shared lamella are up to "
                             f"{1000 * s.max_offset:.2f} mm apart (members were nudged off mesh vertices)")
     return ModularLayout(surface, parent, splits, ordered, shared, _shared_supports(ordered), single,
-                         coverages, warnings)
+                         coverages, warnings, nodes)
 
 
 def _shared(a: Layout, b: Layout, ia: int, ib: int, along: int) -> SharedLamella:
@@ -297,8 +324,9 @@ MODULES_SCHEMA = "egg.modules/1"
 
 def document(result: ModularLayout, module_files: list[str]) -> dict:
     """The ``egg.modules/1`` document: every module as an ``egg.design/1`` document (also
-    written to ``module_files`` for the later stages), the splits, what the modules share, and
-    the coverage before and after splitting."""
+    written to ``module_files`` for the later stages), the splits and the grid of module corners
+    (``nodes[i][j]``, i along side 0, j along side 3; module k = j * A + i), what the modules
+    share, and the coverage before and after splitting."""
     from . import __version__
     from .design import document as design_document
 
@@ -316,6 +344,8 @@ def document(result: ModularLayout, module_files: list[str]) -> dict:
         "corners": np.round(result.parent.corners, 9).tolist(),
         "splits": [{"from": np.round(s.p, 9).tolist(), "to": np.round(s.q, 9).tolist(), "sides": list(s.sides)}
                    for s in result.splits],
+        "module_grid": {"shape": [len(result.nodes) - 1, len(result.nodes[0]) - 1],
+                        "nodes": [[np.round(surf.vertices[v], 9).tolist() for v in column] for column in result.nodes]},
         "module_files": module_files,
         "modules": [design_document(m) for m in result.modules],
         "shared_lamellas": [{"modules": list(s.modules), "members": list(s.members),

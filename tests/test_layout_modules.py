@@ -146,3 +146,23 @@ def test_split_across_sides_3_and_1_gives_a_column_of_modules():
     assert shared.modules == (0, 1) and shared.max_offset < 1e-6
     for r in res.modules:
         check_module(r)
+
+
+def test_auto_split_of_a_steep_peak_meets_at_its_top():
+    from egg import examples, surface
+
+    vertices, faces = examples.grid_mesh(
+        lambda u, v: np.stack([u, v, 0.3 * np.exp(-(u**2 + v**2) / (2 * 0.15**2))], -1), (-0.5, 0.5, -0.5, 0.5), (141, 141))
+    surf = surface.from_arrays(vertices, faces)
+    corners = [(-0.45, -0.45, 0), (0.45, -0.45, 0), (0.45, 0.45, 0), (-0.45, 0.45, 0)]
+    res = modules.layout_modules(surf, corners, "auto", members=(9, 9))
+    assert res.coverage_single.regions  # the single patch leaves the top uncovered
+    assert len(res.modules) == 4
+    top = surf.vertices[res.nodes[1][1]]
+    assert np.linalg.norm(top[:2]) < 0.02 and top[2] > 0.29  # the modules meet at the top
+    for cov in res.coverage_modules:
+        assert not cov.regions
+    for s in res.shared:
+        assert s.max_offset < 2e-3
+    for r in res.modules:
+        check_module(r)
