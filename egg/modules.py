@@ -2,10 +2,11 @@
 (SCF 2020, Section 3.1, Figure 4).
 
 A split is a shortest geodesic from a point P on one side to a point Q on the opposite side.
-Splits of one direction cut the patch into a row of modules; each is a convex geodesic quad
-with shortest-geodesic sides, laid out on its own. Neighbours share their common boundary
-lamella (a boundary member, so it has no notches) and the supports on it: the members that
-cross it continue from one module into the next at the same positions.
+Splits of one direction cut the patch into a row (or column) of modules; a grid of corner
+points cuts it into a grid. Each module is a convex geodesic quad with shortest-geodesic sides,
+laid out on its own. Neighbours share their common boundary lamella (a boundary member, so it
+has no notches) and the supports on it: the members that cross it continue from one module
+into the next at the same positions.
 """
 
 from __future__ import annotations
@@ -60,7 +61,7 @@ def parse_splits(surface: Surface, patch: geodesic_patch.GeodesicPatch, pairs) -
         splits.append(Split(surface.vertices[vp], surface.vertices[vq], (kp, kq), (vp, vq)))
     if len({s.sides for s in splits}) > 1:
         raise InfeasiblePatchError("all splits must cross the same pair of sides (a row of modules); "
-                                   "split the modules again in a second run for a grid of modules")
+                                   "use --module-grid for a grid of modules")
     return splits
 
 
@@ -74,7 +75,7 @@ def auto_splits(surface: Surface, patch: geodesic_patch.GeodesicPatch, coverage:
     between the two split points (SCF 2020 asks for shortest-geodesic sides), which need not
     pass exactly over the peak, so every candidate is judged by its modules: all feasible
     first, then the least uncovered area, then the fewest folding fans. Returns the candidate
-    splits, best first."""
+    splits whose modules are convex geodesic quads, best first."""
     if not coverage.regions:
         return []
     x = np.asarray(coverage.regions[0].worst)
@@ -105,9 +106,6 @@ def auto_splits(surface: Surface, patch: geodesic_patch.GeodesicPatch, coverage:
             continue
         ranked.append((tuple(score), k, split))
     report(progress, "searching split lines", len(candidates), len(candidates))
-    if not ranked:
-        raise InfeasiblePatchError("no split line over the uncovered region gives convex geodesic modules; "
-                                   "give the split points yourself with --split")
     return [split for _, _, split in sorted(ranked)]
 
 
@@ -179,10 +177,10 @@ def layout_modules(surface: Surface, corners, splits="auto", members: tuple[int,
         chosen = parse_splits(surface, parent.patch, splits)
         return layout_grid(surface, parent.patch, node_grid(parent.patch, chosen), members, single, chosen,
                            progress=progress, **options)
-    ranked = auto_splits(surface, parent.patch, single, progress)
-    if not ranked:
+    if not single.regions:
         raise InfeasiblePatchError("--split auto found no uncovered region to split over; lay out the patch as "
                                    "it is, or give the split points yourself")
+    ranked = auto_splits(surface, parent.patch, single, progress)
     problems = []
     for chosen in ranked:  # the best-scored split whose modules can all be laid out
         try:
@@ -196,8 +194,8 @@ def layout_modules(surface: Surface, corners, splits="auto", members: tuple[int,
                            progress=progress, **dict(options))
     except InfeasiblePatchError as exc:
         problems.append(str(exc))
-    raise InfeasiblePatchError(f"none of the {len(ranked)} split lines tried, nor four modules meeting at the peak, "
-                               f"gives modules that can be laid out (best: {problems[0]}); give the split points "
+    raise InfeasiblePatchError(f"none of the {len(ranked)} usable split lines, nor four modules meeting at the peak, "
+                               f"gives modules that can be laid out ({problems[0]}); give the split points "
                                "yourself with --split or --module-grid, or refine the mesh")
 
 
