@@ -23,6 +23,12 @@ def _r(x, digits: int = 9):
     return np.round(np.asarray(x, dtype=float), digits).tolist()
 
 
+def surface_record(surf) -> dict:
+    """The ``surface`` field: what identifies the input mesh and how to reload it exactly."""
+    return {"path": surf.path, "sha256": surf.sha256, "vertices": int(len(surf.vertices)),
+            "faces": int(len(surf.faces)), **surf.info}
+
+
 def document(result) -> dict:
     """The design.json dict of a :class:`egg.layout.Layout`."""
     surf, check = result.surface, result.check
@@ -36,8 +42,7 @@ def document(result) -> dict:
         "schema": SCHEMA,
         "toolkit": f"egg {__version__}",
         "units": "m",
-        "surface": {"path": surf.path, "sha256": surf.sha256, "vertices": int(len(surf.vertices)),
-                    "faces": int(len(surf.faces)), **surf.info},
+        "surface": surface_record(surf),
         "corners": _r(check.patch.corners),
         "alpha": float(result.alpha),
         "alpha_range": [float(lo), float(hi)],

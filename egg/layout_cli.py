@@ -42,11 +42,17 @@ def _add_surface_args(p: argparse.ArgumentParser) -> None:
                    help="subdivide the mesh until no edge is longer than LENGTH (e.g. 5mm; bare numbers are metres)")
 
 
+def _surface(args):
+    from . import surface
+
+    return surface.load(args.surface, units=args.units, component=args.component, refine=args.refine)
+
+
 def _load(args):
     from . import examples, surface
     from .units import length_scale
 
-    surf = surface.load(args.surface, units=args.units, component=args.component, refine=args.refine)
+    surf = _surface(args)
     corners = _corners(args.corners, length_scale(args.units))
     if corners is None:
         if not args.surface.startswith(surface.EXAMPLE_PREFIX):
@@ -185,10 +191,8 @@ def cmd_split(args) -> int:
                    notch_tolerance=tol.notch if args.notch_tolerance is None else args.notch_tolerance)
     scale = length_scale(args.units)
     if args.module_grid:
-        from . import surface
-
         shape, points = _grid(args.module_grid, scale)
-        surf = surface.load(args.surface, units=args.units, component=args.component, refine=args.refine)
+        surf = _surface(args)
         result = modules.layout_corner_grid(surf, points, shape, **options)
     else:
         surf, corners = _load(args)

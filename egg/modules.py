@@ -65,8 +65,17 @@ def parse_splits(surface: Surface, patch: geodesic_patch.GeodesicPatch, pairs) -
     return splits
 
 
+def _module_check(surface: Surface, corners, cache: dict):
+    """(PatchCheck, Coverage) of the module with these corner vertex ids, computed once per run."""
+    key = tuple(int(c) for c in corners)
+    if key not in cache:
+        ch = check_patch(surface, list(key))
+        cache[key] = (ch, cov_mod.diagnose(surface, ch.patch, inside_patch(surface, ch.patch), ch.maps))
+    return cache[key]
+
+
 def auto_splits(surface: Surface, patch: geodesic_patch.GeodesicPatch, coverage: cov_mod.Coverage,
-                progress: Progress | None = None) -> list[list[Split]]:
+                progress: Progress | None = None, cache: dict | None = None) -> list[list[Split]]:
     """Splits over the uncovered regions, found by search.
 
     For each region, candidate split lines run from side 0 to side 2 (or 3 to 1) through its
@@ -97,8 +106,7 @@ def auto_splits(surface: Surface, patch: geodesic_patch.GeodesicPatch, coverage:
             corner_sets = module_corners(node_grid(patch, split)).values()
             score = [0, 0.0, 0]
             for cs in corner_sets:
-                ch = check_patch(surface, cs)
-                c = cov_mod.diagnose(surface, ch.patch, inside_patch(surface, ch.patch), ch.maps)
+                ch, c = _module_check(surface, cs, {} if cache is None else cache)
                 score[0] += ch.problem() is not None
                 score[1] += c.uncovered_share
                 score[2] += len(ch.maps[0].folds) + len(ch.maps[1].folds)
@@ -180,18 +188,19 @@ def layout_modules(surface: Surface, corners, splits="auto", members: tuple[int,
     if not single.regions:
         raise InfeasiblePatchError("--split auto found no uncovered region to split over; lay out the patch as "
                                    "it is, or give the split points yourself")
-    ranked = auto_splits(surface, parent.patch, single, progress)
+    cache: dict = {}  # module checks, shared by the search and the layouts
+    ranked = auto_splits(surface, parent.patch, single, progress, cache)
     problems = []
     for chosen in ranked:  # the best-scored split whose modules can all be laid out
         try:
             return layout_grid(surface, parent.patch, node_grid(parent.patch, chosen), members, single, chosen,
-                               progress=progress, **dict(options))
+                               progress=progress, cache=cache, **dict(options))
         except InfeasiblePatchError as exc:
             problems.append(str(exc))
     # a steep peak: four modules meeting at its top, whose sides run from the top outwards
     try:
         return layout_grid(surface, parent.patch, _star_nodes(surface, parent.patch, single), members, single, [],
-                           progress=progress, **dict(options))
+                           progress=progress, cache=cache, **dict(options))
     except InfeasiblePatchError as exc:
         problems.append(str(exc))
     raise InfeasiblePatchError(f"none of the {len(ranked)} usable split lines, nor four modules meeting at the peak, "
@@ -236,7 +245,7 @@ def layout_corner_grid(surface: Surface, points, shape: tuple[int, int], members
 
 def layout_grid(surface: Surface, parent: geodesic_patch.GeodesicPatch, nodes: list[list[int]],
                 members: tuple[int, int], single: cov_mod.Coverage, splits: list[Split],
-                progress: Progress | None = None, **options) -> ModularLayout:
+                progress: Progress | None = None, cache: dict | None = None, **options) -> ModularLayout:
     """Lay out the modules of a corner grid, from corner 0 outwards, row by row.
 
     Each module continues the members of its left neighbour (family 1, across their common
@@ -252,9 +261,10 @@ def layout_grid(surface: Surface, parent: geodesic_patch.GeodesicPatch, nodes: l
     a, b = len(nodes) - 1, len(nodes[0]) - 1
     corner = module_corners(nodes)
     cells = list(corner)
-    checks = {}
+    cache = {} if cache is None else cache
+    checks, coverage = {}, {}
     for i, j in cells:
-        checks[i, j] = check_patch(surface, corner[i, j])
+        checks[i, j], coverage[i, j] = _module_check(surface, corner[i, j], cache)
         problem = checks[i, j].problem()
         if problem:
             raise InfeasiblePatchError(f"module {j * a + i} is not feasible: {problem}")
@@ -279,8 +289,7 @@ def layout_grid(surface: Surface, parent: geodesic_patch.GeodesicPatch, nodes: l
             shared.append(_shared(results[i, j - 1], res, k - a, k, 1))
     report(progress, "modules", len(cells), len(cells))
     ordered = [results[c] for c in cells]
-    coverages = [cov_mod.diagnose(surface, checks[c].patch, inside_patch(surface, checks[c].patch), checks[c].maps)
-                 for c in cells]
+    coverages = [coverage[c] for c in cells]
     warnings = [f"module {k}: {m}" for k, c in enumerate(coverages) for m in c.messages()]
     for s in shared:
         if s.max_offset > 1e-4:
@@ -326,7 +335,7 @@ def document(result: ModularLayout, module_files: list[str]) -> dict:
     (``nodes[i][j]``, i along side 0, j along side 3; module k = j * A + i), what the modules
     share, and the coverage before and after splitting."""
     from . import __version__
-    from .design import document as design_document
+    from .design import document as design_document, surface_record
 
     def coverage_summary(c: cov_mod.Coverage) -> dict:
         return {"uncovered_share": c.uncovered_share, "regions": [vars(r) for r in c.regions],
@@ -337,8 +346,7 @@ def document(result: ModularLayout, module_files: list[str]) -> dict:
         "schema": MODULES_SCHEMA,
         "toolkit": f"egg {__version__}",
         "units": "m",
-        "surface": {"path": surf.path, "sha256": surf.sha256, "vertices": int(len(surf.vertices)),
-                    "faces": int(len(surf.faces)), **surf.info},
+        "surface": surface_record(surf),
         "corners": np.round(result.parent.corners, 9).tolist(),
         "splits": [{"from": np.round(s.p, 9).tolist(), "to": np.round(s.q, 9).tolist(), "sides": list(s.sides)}
                    for s in result.splits],
