@@ -21,7 +21,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from machines import gcode, ordering, presets, program, session, vectorjob  # noqa: E402
 from machines.grbl_sim import GrblSim, ideal_time  # noqa: E402
-from machines.sim_link import SimServer, SimSerial  # noqa: E402
+from machines.sim_link import SimSerial, SimServer  # noqa: E402
 from machines.stream import SYNC_LINE, StreamOptions  # noqa: E402
 
 

@@ -6,7 +6,6 @@ Units are parsed here (``--size 40mm``); everything below works in metres. Heavy
 
 from __future__ import annotations
 
-
 import sys
 from pathlib import Path
 

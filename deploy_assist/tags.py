@@ -15,7 +15,6 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-
 from egg import __version__
 from egg.errors import EggValueError
 from egg.files import write_json

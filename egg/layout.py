@@ -15,8 +15,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import cladding, connections as conn, curvature, distance_maps, feasibility, geodesic_patch
-from . import lamella as lam, members as mem, notches as notch_mod, planar_patch, polylines, supports as sup
+from . import cladding, curvature, distance_maps, feasibility, geodesic_patch, planar_patch, polylines
+from . import connections as conn
+from . import lamella as lam
+from . import members as mem
+from . import notches as notch_mod
+from . import supports as sup
 from .errors import InfeasiblePatchError
 from .progress import Progress, report
 from .surface import Surface

@@ -237,11 +237,9 @@ def cmd_layout(args) -> int:
 def cmd_check(args) -> int:
     import numpy as np
 
-    from . import layout
+    from . import coverage, layout
     from .files import write_json
     from .progress import stderr_progress
-
-    from . import coverage
 
     surf, corners = _load(args)
     progress = stderr_progress()

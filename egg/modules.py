@@ -15,7 +15,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import coverage as cov_mod, geodesic_patch, polylines
+from . import coverage as cov_mod
+from . import geodesic_patch, polylines
 from .errors import InfeasiblePatchError
 from .layout import Layout, check_patch, inside_patch, layout
 from .progress import Progress, report
@@ -335,7 +336,8 @@ def document(result: ModularLayout, module_files: list[str]) -> dict:
     (``nodes[i][j]``, i along side 0, j along side 3; module k = j * A + i), what the modules
     share, and the coverage before and after splitting."""
     from . import __version__
-    from .design import document as design_document, surface_record
+    from .design import document as design_document
+    from .design import surface_record
 
     def coverage_summary(c: cov_mod.Coverage) -> dict:
         return {"uncovered_share": c.uncovered_share, "regions": [vars(r) for r in c.regions],

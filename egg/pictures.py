@@ -23,8 +23,9 @@ def _plt():
 
 
 def _save(fig, path: Path) -> Path:
-    from .files import write_atomic
     import io
+
+    from .files import write_atomic
 
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=130, bbox_inches="tight")

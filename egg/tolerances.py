@@ -19,6 +19,17 @@ class Tolerances:
     developable_total_curvature: float = 1e-2
     #: direction tolerance of geodesic shooting (rad)
     shooting_angle: float = 1e-11
+    #: how far (m) a position along a member may lie beyond its ends and still count as on it:
+    #: a micrometre, far below the fabrication tolerance and far above rounding in design.json
+    fab_position: float = 1e-6
+
+    # -- simulation (egg/sim) ------------------------------------------------------------------
+
+    # -- fabrication (fab/) --------------------------------------------------------------------
+
+    # -- machines (machines/) ------------------------------------------------------------------
+
+    # -- deployment checks (deploy_assist/) ----------------------------------------------------
 
 
 tol = Tolerances()

@@ -15,8 +15,8 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
+from shapely.geometry import LineString, Point
 from shapely.geometry import box as sbox
-from shapely.geometry import Point, LineString
 
 from egg.errors import EggValueError
 

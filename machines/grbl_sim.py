@@ -23,9 +23,9 @@ import math
 import re
 from dataclasses import dataclass
 
+from .grbl_system import WAIT, system_command
 from .planner import Planner, profile, profile_time, walk
 from .program import clean
-from .grbl_system import WAIT, system_command
 
 VERSION = "1.1h"
 BANNER = f"Grbl {VERSION} ['$' for help]"

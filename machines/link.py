@@ -18,7 +18,6 @@ from egg.errors import EggError, EggValueError
 
 from . import protocol
 
-
 #: the shortest time between two status queries: GRBL documents 5 Hz as the useful maximum; the margin
 #: keeps the controller-side spacing >= 0.2 s when line bytes queued ahead of a ``?`` delay it on the wire
 STATUS_INTERVAL_S = 0.22

@@ -16,7 +16,7 @@ from . import program as program_mod
 from .grbl_sim import ideal_time
 from .link import Link, open_port
 from .link import check_settings as settings_problems
-from .stream import StreamOptions, StreamResult, Streamer
+from .stream import Streamer, StreamOptions, StreamResult
 
 
 def connect(port, baud: int = 115200, wake_s: float = 2.0) -> Link:

@@ -2,10 +2,9 @@
 
 import numpy as np
 import pytest
+from conftest import example_surface
 
 from egg import coverage, curvature, layout
-
-from conftest import example_surface
 
 
 def test_gaussian_curvature_of_the_peak_and_the_saddle():

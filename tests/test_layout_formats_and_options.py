@@ -4,11 +4,10 @@ conditions (i)/(ii) over randomly moved corners (a seeded property test)."""
 import numpy as np
 import pytest
 import trimesh
+from conftest import example_surface
 
 from egg import layout, surface
 from egg.cli import main
-
-from conftest import example_surface
 
 
 @pytest.mark.parametrize("ext", ["obj", "stl", "ply", "off", "glb"])

@@ -6,12 +6,11 @@ import json
 
 import numpy as np
 import pytest
+from conftest import example_surface
 
 from egg import modules
 from egg.cli import main
 from egg.errors import InfeasiblePatchError
-
-from conftest import example_surface
 
 PEAK_SPLIT = [((0.02, -0.45, 0.0), (-0.03, 0.45, 0.0))]
 

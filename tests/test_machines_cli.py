@@ -4,13 +4,13 @@ import json
 import threading
 
 import pytest
+from machines_testjobs import fab_job, vector_job
 
 from egg.cli import main
 from machines import program
 from machines.grbl_sim import GrblSim
 from machines.sim_link import SimServer
 from machines.stream import SYNC_LINE
-from machines_testjobs import fab_job, vector_job
 
 
 def test_gcode_per_segment(tmp_path):

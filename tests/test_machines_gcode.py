@@ -2,11 +2,11 @@
 
 import numpy as np
 import pytest
+from machines_testjobs import circle, vector_job
 
 from egg.errors import EggValueError
 from machines import gcode, ordering, presets, program, vectorjob
 from machines.grbl_sim import GrblSim
-from machines_testjobs import circle, vector_job
 
 
 def _gen(doc=None, **opts):

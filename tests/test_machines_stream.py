@@ -2,13 +2,13 @@
 
 
 import pytest
+from machines_testjobs import vector_job
 
 from egg.errors import EggError
 from machines import gcode, journal, presets, program, session, vectorjob
 from machines.grbl_sim import Fault, GrblSim, ideal_time
 from machines.sim_link import SimSerial
 from machines.stream import SYNC_LINE, StreamOptions
-from machines_testjobs import vector_job
 
 
 @pytest.fixture(scope="module")

@@ -6,11 +6,11 @@ import xml.etree.ElementTree as ET
 
 import numpy as np
 import pytest
+from machines_testjobs import vector_job
 
 from egg.errors import EggFileError, EggValueError
 from machines import presets, trotec, vectorjob
 from machines.spool import placed, spool
-from machines_testjobs import vector_job
 
 
 def _write(tmp_path, name="seg", index=0, prev=None):

@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
+from egg.errors import EggValueError
 from egg.sim import Section, SolverOptions, Structure, solve
 from egg.sim.sliding import FRICTION_PRESETS, friction_mu, notch_barrier, pseudo_friction
-from egg.errors import EggValueError
 
 LIME = Section.from_material(0.01, 0.001, "limewood")
 

@@ -81,13 +81,12 @@ def register(subparsers) -> None:
 
 
 def simulate_command(args) -> int:
+    from .. import materials
     from ..files import write_json
     from ..progress import stderr_progress
     from .simulate import sim_document, simulate
-    from .solver import SolverOptions
-
-    from .. import materials
     from .sliding import friction_mu
+    from .solver import SolverOptions
 
     if args.points < 6:
         raise EggValueError(f"--points {args.points} is too few; use at least 6")
@@ -122,7 +121,6 @@ def scale_command(args) -> int:
     from ..progress import stderr_progress
     from .pictures import scaling_pictures
     from .scaling import parse_factors, run_study, summarise
-
     from .sliding import friction_mu
 
     factors = parse_factors(args.factors)
