@@ -5,11 +5,13 @@ Inside the toolkit lengths are metres and angles radians; a name that carries an
 so (``feed_mm_min``, ``angle_deg``). On the command line one rule holds for every flag: a length
 takes a unit (``10mm``, ``0.01m``, ``2.5cm``, ``1in``) and a bare number is millimetres; an angle
 takes ``deg`` or ``rad`` and a bare number is degrees. The ``*_arg`` factories make argparse
-types that apply it and check the range, so a wrong value is a one-line usage error.
+types that apply it and check the range, so a wrong value is a one-line usage error (they raise
+``argparse.ArgumentTypeError``, the one exception whose message argparse shows).
 """
 
 from __future__ import annotations
 
+import argparse
 import math
 import re
 from typing import Callable
@@ -103,12 +105,15 @@ def length_scale(unit: str) -> float:
 def _ranged(parse: Callable[[str], float], kind: str, show: Callable[[float], str], lo: float | None,
             hi: float | None, lo_open: bool) -> Callable[[str], float]:
     def convert(text: str) -> float:
-        value = parse(text)
+        try:
+            value = parse(text)
+        except EggValueError as exc:  # argparse keeps the message of ArgumentTypeError only
+            raise argparse.ArgumentTypeError(str(exc)) from None
         if lo is not None and (value < lo or (lo_open and value == lo)):
-            raise EggValueError(f"{kind} {str(text).strip()!r} must be {'more than' if lo_open else 'at least'} "
+            raise argparse.ArgumentTypeError(f"{kind} {str(text).strip()!r} must be {'more than' if lo_open else 'at least'} "
                                 f"{show(lo)}")
         if hi is not None and value > hi:
-            raise EggValueError(f"{kind} {str(text).strip()!r} must be at most {show(hi)}")
+            raise argparse.ArgumentTypeError(f"{kind} {str(text).strip()!r} must be at most {show(hi)}")
         return value
 
     convert.__name__ = kind  # argparse names the type in its messages
@@ -146,9 +151,9 @@ def count_arg(lo: int = 1, hi: int | None = None, kind: str = "count"):
         try:
             value = int(str(text).strip())
         except ValueError:
-            raise EggValueError(f"{kind} {str(text).strip()!r} is not a whole number") from None
+            raise argparse.ArgumentTypeError(f"{kind} {str(text).strip()!r} is not a whole number") from None
         if value < lo or (hi is not None and value > hi):
-            raise EggValueError(f"{kind} {value} is out of range; give {lo}..{hi}" if hi is not None
+            raise argparse.ArgumentTypeError(f"{kind} {value} is out of range; give {lo}..{hi}" if hi is not None
                                 else f"{kind} {value} must be at least {lo}")
         return value
 
