@@ -403,6 +403,8 @@ def _cross_check(members, connections, notches, supports, a: Audit) -> tuple[Mem
     for dup in sorted({x for x in cids if cids.count(x) > 1}):
         a.add(f"connection id {dup} is used twice")
     by_id, conns = {m.id: m for m in members}, {c.id: c for c in connections}
+    if -1 in by_id or -1 in conns:  # an id was unreadable: references to it would only add noise
+        return members
     for m in members:
         a.require(m.family in (0, 1), f"member {m.id} has family {m.family}, not 0 or 1")
     slack = tol.fab_position
