@@ -16,8 +16,11 @@ The layout engine lives in this package, one module per step of the method:
     notches        -> slots where partial lengths differ
     supports       -> anchor points with their tangent planes
     lamella        -> cross-section sizing and the materials table
-    design         -> the design.json document (egg.design/1)
-    layout         -> the whole pipeline, surface + corners -> Design
+    layout         -> the whole method, surface + corners -> Layout
+    modules        -> splitting a patch into modules along shortest geodesics
+    design         -> a Layout as an egg.design/1 document (egg.contracts.design.Design)
+    pipeline       -> the commands as library calls: run_layout (egg layout), run_check (egg check)
+    demo           -> run_demo (egg demo): the pavilion through every installed stage
 """
 
 __version__ = "0.1.0"

@@ -20,6 +20,7 @@ from . import distance_maps, polylines
 from .geodesic_patch import GeodesicPatch
 from .progress import Progress, report
 from .surface import Surface
+from .tolerances import tol
 
 
 @dataclass
@@ -82,7 +83,7 @@ def _components(mask: np.ndarray, edges: np.ndarray):
 
 
 def diagnose(surface: Surface, patch: GeodesicPatch, inside: np.ndarray, maps: dict, samples: int = 16,
-             threshold: float = 0.02, progress: Progress | None = None) -> Coverage:
+             threshold: float = tol.coverage_gap_rel, progress: Progress | None = None) -> Coverage:
     """Coverage of the patch by shortest geodesics of both families.
 
     A vertex is uncovered when its gap exceeds ``threshold`` of the mean side length; regions

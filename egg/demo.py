@@ -1,84 +1,131 @@
 """``egg demo``: the pavilion example through every stage that is installed, into one folder
-with the pictures and an HTML summary (index.html)."""
+with the pictures and an HTML summary (index.html).
+
+The layout is :func:`egg.pipeline.run_layout`; every later stage is an entry of :data:`STAGES`,
+whose hook ``demo_step(out_dir, design_path, progress) -> dict`` (``figures``: a table,
+``pictures``: PNG paths relative to ``out_dir``, any other key: a link) is looked up in the
+stage's library module first and then in its command module.
+"""
 
 from __future__ import annotations
 
 import html
 import importlib
-import sys
+import math
 import time
+from dataclasses import dataclass, field
 from pathlib import Path
 
-from .files import write_atomic, write_json
-from .progress import stderr_progress
+from .contracts.design import Design
+from .files import write_atomic
+from .pipeline import LAYOUT_PICTURES, run_layout
+from .progress import Progress, report
 
-#: later stages that add a ``demo_step(out_dir, design_path, progress) -> dict`` to the demo
-STAGES = ("egg.sim.cli", "fab.cli")
+EXAMPLE = "example:pavilion"
 
 
-def run_demo(out: Path) -> int:
-    import argparse
+@dataclass(frozen=True)
+class Stage:
+    """A later stage of the demo: its ``title`` and the modules that may hold its hook, in order."""
 
-    from . import design
-    from .layout_cli import run_layout, write_pictures
+    title: str
+    modules: tuple[str, ...]
+    hook: str = "demo_step"
 
+    def find(self):
+        """The stage's hook, or None when the stage is not installed (or has no hook)."""
+        for name in self.modules:
+            try:
+                module = importlib.import_module(name)
+            except ModuleNotFoundError as exc:
+                if exc.name is not None and name.startswith(exc.name):
+                    return None  # the package is not part of this build
+                raise
+            step = getattr(module, self.hook, None)
+            if step is not None:
+                return step
+        return None
+
+
+#: the later stages, in pipeline order
+STAGES = (Stage("Simulation", ("egg.sim", "egg.sim.cli")), Stage("Fabrication", ("fab", "fab.cli")))
+
+
+@dataclass
+class Demo:
+    """What ``egg demo`` made: the ``design``, the ``sections`` of the summary (title, info), the
+    ``index`` page, and the layout time (s)."""
+
+    design: Design
+    sections: list = field(default_factory=list)
+    index: Path | None = None
+    layout_seconds: float = 0.0
+
+
+def run_demo(out: str | Path = "demo-out", *, progress: Progress | None = None) -> Demo:
+    """Lay out the pavilion example (default options) into ``out/design.json`` with its pictures
+    in ``out/layout/``, run every installed later stage (:data:`STAGES`) on it, and write
+    ``out/index.html``, a summary page with their figures and pictures."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    progress = stderr_progress()
     start = time.perf_counter()
-    args = argparse.Namespace(surface="example:pavilion", corners=None, units="m", component=None, refine=None,
-                              alpha="auto", members=None, spacing="uniform", width=None, thickness=None,
-                              material="limewood", supports=None, add_support=[], remove_support=[],
-                              notch_tolerance=None)
-    result = run_layout(args, progress)
-    design_path = write_json(out / "design.json", design.document(result))
-    pictures = write_pictures(result, out / "layout")
-    sections = [("Layout", {"design": design_path.name, "pictures": [str(p.relative_to(out)) for p in pictures],
-                            "figures": _layout_figures(result, time.perf_counter() - start)})]
-    for name in STAGES:
-        try:
-            module = importlib.import_module(name)
-        except ModuleNotFoundError:
+    design_path = out / "design.json"
+    design = run_layout(EXAMPLE, out=design_path, pictures=out / "layout", progress=progress)
+    seconds = time.perf_counter() - start
+    demo = Demo(design, layout_seconds=seconds)
+    demo.sections.append(("Layout", {"design": design_path.name,
+                                     "pictures": [f"layout/{name}" for name in LAYOUT_PICTURES],
+                                     "figures": layout_figures(design, seconds)}))
+    for stage in STAGES:
+        step = stage.find()
+        if step is None:
             continue
-        step = getattr(module, "demo_step", None)
-        if step is not None:
-            print(f"demo: {name.split('.')[-2]} stage", file=sys.stderr)
-            sections.append((name.split(".")[-2].capitalize(), step(out, design_path, progress)))
-    write_atomic(out / "index.html", _html(sections, out))
-    print(f"{out / 'index.html'}: summary of {len(sections)} stage(s)")
-    return 0
+        report(progress, f"demo: {stage.title.lower()}", 0, 1)
+        demo.sections.append((stage.title, step(out, design_path, progress)))
+        report(progress, f"demo: {stage.title.lower()}", 1, 1)
+    demo.index = write_atomic(out / "index.html", summary_page(demo.sections))
+    return demo
 
 
-def _layout_figures(result, seconds: float) -> dict:
-    import numpy as np
-
-    lo, hi = result.check.domain
-    slides = [n.travel for n in result.notches]
+def layout_figures(design: Design, seconds: float) -> dict:
+    """The layout's table in the summary (angles in degrees, lengths in mm)."""
+    lo, hi = design.alpha_range
+    slides = [abs(n.end - n.start) for n in design.notches]
+    lam = design.lamella
     return {
-        "alpha (deg)": round(float(np.degrees(result.alpha)), 2),
-        "feasible alpha domain (deg)": f"[{np.degrees(lo):.2f}, {np.degrees(hi):.2f}]",
-        "members": len(result.members), "connections": len(result.connections), "notches": len(result.notches),
+        "alpha (deg)": round(math.degrees(design.alpha), 2),
+        "feasible alpha domain (deg)": f"[{math.degrees(lo):.2f}, {math.degrees(hi):.2f}]",
+        "members": len(design.members), "connections": len(design.connections), "notches": len(design.notches),
         "largest sliding (mm)": round(1000 * max(slides, default=0.0), 2),
-        "supports": len(result.supports),
-        "lamella (mm)": f"{1000 * result.lamella.width:.1f} x {1000 * result.lamella.thickness:.1f} {result.lamella.material}",
-        "K_max (1/m^2)": round(result.check.injectivity.k_max, 3),
-        "pi/sqrt(K_max) (m)": round(result.check.injectivity.bound, 3),
+        "supports": len(design.supports),
+        "lamella (mm)": f"{1000 * lam.width:.1f} x {1000 * lam.thickness:.1f} {lam.material}",
+        "K_max (1/m^2)": round(design.checks["k_max"], 3),
+        "pi/sqrt(K_max) (m)": round(design.checks["injectivity_bound"], 3),
         "layout time (s)": round(seconds, 2),
-        "warnings": "; ".join(result.warnings) or "none",
+        "warnings": "; ".join(design.warnings) or "none",
     }
 
 
-def _html(sections, out: Path) -> str:
-    parts = ["<!doctype html><html><head><meta charset='utf-8'><title>EGG demo: pavilion</title>",
-             "<style>body{font-family:sans-serif;max-width:1100px;margin:2em auto}img{max-width:100%;"
-             "border:1px solid #ccc;margin:.5em 0}td{padding:2px 10px}</style></head><body>",
+STYLE = ("body{font-family:sans-serif;max-width:1100px;margin:0 auto;padding:1em;box-sizing:border-box}"
+         "img{max-width:100%;height:auto;border:1px solid #ccc;margin:.5em 0}"
+         ".table{overflow-x:auto;max-width:100%}td{padding:2px 10px;vertical-align:top}"
+         "p,td{overflow-wrap:anywhere}")
+
+
+def summary_page(sections) -> str:
+    """The HTML summary: one section per stage with its table, links and pictures. It has a
+    viewport tag and fits a 768 px tablet (images shrink, tables scroll in their own box)."""
+    parts = ["<!doctype html><html lang='en'><head><meta charset='utf-8'>",
+             '<meta name="viewport" content="width=device-width, initial-scale=1">',
+             f"<title>EGG demo: pavilion</title><style>{STYLE}</style></head><body>",
              "<h1>Elastic geodesic grid: the pavilion example</h1>"]
     for title, info in sections:
         parts.append(f"<h2>{html.escape(title)}</h2>")
         figures = info.get("figures", {})
         if figures:
-            parts.append("<table>" + "".join(f"<tr><td>{html.escape(str(k))}</td><td>{html.escape(str(v))}</td></tr>"
-                                             for k, v in figures.items()) + "</table>")
+            parts.append("<div class='table'><table>" + "".join(
+                f"<tr><td>{html.escape(str(k))}</td><td>{html.escape(str(v))}</td></tr>"
+                for k, v in figures.items()) + "</table></div>")
         for key, value in info.items():
             if key in ("figures", "pictures"):
                 continue

@@ -21,6 +21,7 @@ from . import geodesics, polylines
 from .geodesic_patch import GeodesicPatch
 from .progress import Progress, report
 from .surface import Surface
+from .tolerances import tol
 
 #: per family: (start side, reversed?), (end side, reversed?), first and last boundary member
 #: sides with their reversal, and the planar corner pairs of start and end side.
@@ -225,7 +226,7 @@ def surface_map(surface: Surface, patch: GeodesicPatch, family: int, rows: int =
             lengths = np.sort(np.where(np.isnan(per_branch[..., 0]), np.inf, per_branch[..., 0]), axis=0)
             lengths[~np.isfinite(lengths)] = np.nan
             with np.errstate(invalid="ignore"):
-                near = np.nonzero(lengths[1] - lengths[0] < 5e-3 * lengths[0])[0]
+                near = np.nonzero(lengths[1] - lengths[0] < tol.double_path_rel * lengths[0])[0]
             doubles += [(float(u1[i]), float(u2[j])) for j in near]
     report(progress, f"distance map, family {family}", rows, rows)
     return DistanceMap(family, u1, u2, D, theta, turning, folds, doubles)

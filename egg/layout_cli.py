@@ -7,28 +7,47 @@ import sys
 from pathlib import Path
 
 from .errors import EggValueError
-from .units import parse_angle, parse_length
+from .units import parse_angle, parse_length, parse_point
 
 
-def _corners(tokens, scale: float):
-    """Four corners: ``X,Y,Z`` triples in the surface's units, or plain vertex ids."""
+def _corners(tokens) -> list | None:
+    """Four corners: ``X,Y,Z`` triples (in the surface's units) or plain vertex ids."""
     if tokens is None:
         return None
     if len(tokens) != 4:
         raise EggValueError(f"--corners takes 4 corners, got {len(tokens)}; write --corners X,Y,Z X,Y,Z X,Y,Z X,Y,Z")
-    out = []
-    for t in tokens:
-        parts = t.strip().split(",")
-        try:
-            if len(parts) == 1:
-                out.append(int(parts[0]))
-            elif len(parts) == 3:
-                out.append([float(p) * scale for p in parts])
-            else:
-                raise ValueError
-        except ValueError:
-            raise EggValueError(f"cannot read corner {t!r}; write X,Y,Z (three numbers) or a vertex id") from None
-    return out
+    return [int(t) if t.strip().isdigit() else list(parse_point(t, what="corner")) for t in tokens]
+
+
+def _splits(tokens):
+    """``auto`` or pairs of ``X,Y,Z`` points (two per split)."""
+    if tokens is None:
+        return None
+    if [t.strip() for t in tokens] == ["auto"]:
+        return "auto"
+    if len(tokens) % 2:
+        raise EggValueError(f"--split takes auto or pairs of X,Y,Z points (two per split, on opposite sides), "
+                            f"got {len(tokens)} point(s)")
+    points = [parse_point(t, what="--split point") for t in tokens]
+    return [(points[i], points[i + 1]) for i in range(0, len(points), 2)]
+
+
+def _module_grid(tokens):
+    """``A B`` and then the (A+1)(B+1) corner points ``X,Y,Z``."""
+    if tokens is None:
+        return None
+    usage = ("--module-grid takes A B and then (A+1)(B+1) points X,Y,Z, e.g. "
+             "--module-grid 2 1 X,Y,Z X,Y,Z X,Y,Z X,Y,Z X,Y,Z X,Y,Z")
+    if len(tokens) < 2 or not all(t.strip().isdigit() for t in tokens[:2]):
+        raise EggValueError(usage)
+    shape = (int(tokens[0]), int(tokens[1]))
+    if min(shape) < 1:
+        raise EggValueError(f"--module-grid {shape[0]} {shape[1]}: give at least 1 x 1 modules; {usage}")
+    need = (shape[0] + 1) * (shape[1] + 1)
+    if len(tokens) - 2 != need:
+        raise EggValueError(f"--module-grid {shape[0]} {shape[1]} needs {need} corner points X,Y,Z, "
+                            f"got {len(tokens) - 2}; list them row by row")
+    return shape, [parse_point(t, what="--module-grid point") for t in tokens[2:]]
 
 
 def _add_surface_args(p: argparse.ArgumentParser) -> None:
@@ -40,25 +59,6 @@ def _add_surface_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--component", choices=["largest"], help="keep the largest piece of a mesh with several")
     p.add_argument("--refine", type=parse_length, metavar="LENGTH",
                    help="subdivide the mesh until no edge is longer than LENGTH (e.g. 5mm; bare numbers are metres)")
-
-
-def _surface(args):
-    from . import surface
-
-    return surface.load(args.surface, units=args.units, component=args.component, refine=args.refine)
-
-
-def _load(args):
-    from . import examples, surface
-    from .units import length_scale
-
-    surf = _surface(args)
-    corners = _corners(args.corners, length_scale(args.units))
-    if corners is None:
-        if not args.surface.startswith(surface.EXAMPLE_PREFIX):
-            raise EggValueError("--corners is required for a surface file; give four X,Y,Z points around the patch")
-        corners = list(examples.get(args.surface[len(surface.EXAMPLE_PREFIX):]).corners)
-    return surf, corners
 
 
 def register(subparsers) -> None:
@@ -123,167 +123,68 @@ def cmd_examples(args) -> int:
     return 0
 
 
-def run_layout(args, progress):
-    import numpy as np
-
-    from . import layout
-    from .tolerances import tol
-
-    surf, corners = _load(args)
-    alpha = "auto" if str(args.alpha) == "auto" else parse_angle(args.alpha)
-    members = tuple(args.members) if args.members else (12, 12)
-    if min(members) < 2:
-        raise EggValueError("--members counts include the 2 boundary members, so each must be at least 2")
-    result = layout.layout(
-        surf, corners, alpha=alpha, members=members, spacing=args.spacing, width=args.width,
-        thickness=args.thickness, material=args.material, supports=args.supports,
-        add_supports=args.add_support, remove_supports=args.remove_support,
-        notch_tolerance=tol.notch if args.notch_tolerance is None else args.notch_tolerance, progress=progress)
-    lo, hi = result.check.domain
-    print(f"alpha = {np.degrees(result.alpha):.2f} deg, feasible domain [{np.degrees(lo):.2f}, {np.degrees(hi):.2f}] deg",
-          file=sys.stderr)
-    return result
-
-
-def write_pictures(result, folder: Path) -> list[Path]:
-    from . import pictures
-
-    folder.mkdir(parents=True, exist_ok=True)
-    return [pictures.surface_view(result, folder / "surface.png"),
-            pictures.planar_layout(result, folder / "planar.png"),
-            pictures.cladding_maps(result, folder / "distance_maps.png"),
-            pictures.criterion_plot(result.check, result.alpha, folder / "criterion.png")]
-
-
-def _splits(tokens, scale: float):
-    if tokens == ["auto"]:
-        return "auto"
-    if len(tokens) % 2 or any(len(t.strip().split(",")) != 3 for t in tokens):
-        raise EggValueError("--split takes auto or pairs of X,Y,Z points (two per split, on opposite sides)")
-    points = [[float(c) * scale for c in t.strip().split(",")] for t in tokens]
-    return [(points[i], points[i + 1]) for i in range(0, len(points), 2)]
-
-
-def _grid(tokens, scale: float):
-    try:
-        shape = (int(tokens[0]), int(tokens[1]))
-        points = [[float(c) * scale for c in t.strip().split(",")] for t in tokens[2:]]
-    except (ValueError, IndexError):
-        raise EggValueError("--module-grid takes A B and then (A+1)(B+1) points X,Y,Z, e.g. "
-                            "--module-grid 2 1 X,Y,Z X,Y,Z X,Y,Z X,Y,Z X,Y,Z X,Y,Z") from None
-    if any(len(p) != 3 for p in points):
-        raise EggValueError("--module-grid points are X,Y,Z triples")
-    return shape, points
-
-
-def cmd_split(args) -> int:
-    from . import modules, pictures
-    from .files import write_json
-    from .progress import stderr_progress
-    from .tolerances import tol
-    from .units import length_scale
-
-    if str(args.alpha) != "auto" or args.supports or args.add_support or args.remove_support:
-        raise EggValueError("with --split every module chooses its own alpha and supports; drop --alpha and the "
-                            "support flags, or lay out each module on its own")
-    options = dict(members=tuple(args.members) if args.members else (12, 12), progress=stderr_progress(),
-                   spacing=args.spacing, width=args.width, thickness=args.thickness, material=args.material,
-                   notch_tolerance=tol.notch if args.notch_tolerance is None else args.notch_tolerance)
-    scale = length_scale(args.units)
-    if args.module_grid:
-        shape, points = _grid(args.module_grid, scale)
-        surf = _surface(args)
-        result = modules.layout_corner_grid(surf, points, shape, **options)
-    else:
-        surf, corners = _load(args)
-        result = modules.layout_modules(surf, corners, _splits(args.split, scale), **options)
-    from . import design
-
-    names = [f"{args.out.stem}.module-{k}.json" for k in range(len(result.modules))]
-    for name, mod in zip(names, result.modules):
-        write_json(args.out.parent / name, design.document(mod))
-    write_json(args.out, modules.document(result, names))
-    for w in result.warnings:
-        print(f"warning: {w}", file=sys.stderr)
-    if args.pictures:
-        args.pictures.mkdir(parents=True, exist_ok=True)
-        pictures.modules_view(result, args.pictures / "modules.png")
-        for k, mod in enumerate(result.modules):
-            write_pictures(mod, args.pictures / f"module-{k}")
-    print(f"{args.out}: {len(result.modules)} modules ({', '.join(names)}), "
-          f"{len(result.shared)} shared lamella(s), {len(result.shared_supports)} shared support(s)")
-    return 0
+def _surface_options(args) -> dict:
+    return dict(units=args.units, component=args.component, refine=args.refine)
 
 
 def cmd_layout(args) -> int:
-    from . import design
-    from .files import write_json
+    import math
+
+    from .pipeline import run_layout
     from .progress import stderr_progress
 
-    if args.split or args.module_grid:
-        return cmd_split(args)
-    result = run_layout(args, stderr_progress())
-    doc = design.document(result)
-    write_json(args.out, doc)
-    for w in result.warnings:
+    doc = run_layout(
+        args.surface, _corners(args.corners), **_surface_options(args),
+        alpha="auto" if str(args.alpha).strip() == "auto" else parse_angle(args.alpha),
+        members=tuple(args.members) if args.members else (12, 12), spacing=args.spacing, width=args.width,
+        thickness=args.thickness, material=args.material, supports=args.supports, add_supports=args.add_support,
+        remove_supports=args.remove_support, notch_tolerance=args.notch_tolerance, split=_splits(args.split),
+        module_grid=_module_grid(args.module_grid), out=args.out, pictures=args.pictures,
+        progress=stderr_progress())
+    if hasattr(doc, "modules"):
+        for w in doc.warnings:
+            print(f"warning: {w}", file=sys.stderr)
+        print(f"{args.out}: {len(doc.modules)} modules ({', '.join(doc.module_files)}), "
+              f"{len(doc.shared_lamellas)} shared lamella(s), {len(doc.shared_supports)} shared support(s)")
+        return 0
+    lo, hi = doc.alpha_range
+    print(f"alpha = {math.degrees(doc.alpha):.2f} deg, feasible domain [{math.degrees(lo):.2f}, "
+          f"{math.degrees(hi):.2f}] deg", file=sys.stderr)
+    for w in doc.warnings:
         print(f"warning: {w}", file=sys.stderr)
-    if args.pictures:
-        write_pictures(result, args.pictures)
-    print(f"{args.out}: {len(doc['members'])} members, {len(doc['connections'])} connections, "
-          f"{len(doc['notches'])} notches, {len(doc['supports'])} supports")
+    print(f"{args.out}: {len(doc.members)} members, {len(doc.connections)} connections, "
+          f"{len(doc.notches)} notches, {len(doc.supports)} supports")
     return 0
 
 
 def cmd_check(args) -> int:
-    import numpy as np
+    import math
 
-    from . import coverage, layout
-    from .files import write_json
+    from .pipeline import run_check
     from .progress import stderr_progress
 
-    surf, corners = _load(args)
-    progress = stderr_progress()
-    check = layout.check_patch(surf, corners, progress=progress)
-    p = check.patch
-    cover = coverage.diagnose(surf, p, layout.inside_patch(surf, p), check.maps, progress=progress)
-    print("side lengths (m): " + ", ".join(f"{x:.4f}" for x in p.lengths))
-    print("surface corner angles (deg): " + ", ".join(f"{np.degrees(a):.1f}" for a in p.angles))
-    print(f"geodesic diagonals e = {check.criterion.e:.4f} m, f = {check.criterion.f:.4f} m")
-    print(f"K_max = {check.injectivity.k_max:.4g} 1/m^2, pi/sqrt(K_max) = {check.injectivity.bound:.4f} m")
-    print(f"coverage: {100 * cover.uncovered_share:.1f}% of the patch is not crossed by any shortest geodesic "
-          "between opposite sides")
-    for w in check.warnings + cover.messages():
+    report = run_check(args.surface, _corners(args.corners), **_surface_options(args), out=args.json,
+                       pictures=args.pictures, progress=stderr_progress())
+    print("side lengths (m): " + ", ".join(f"{x:.4f}" for x in report.side_lengths))
+    print("surface corner angles (deg): " + ", ".join(f"{math.degrees(a):.1f}" for a in report.corner_angles))
+    print(f"geodesic diagonals e = {report.diagonals[0]:.4f} m, f = {report.diagonals[1]:.4f} m")
+    print(f"K_max = {report.k_max:.4g} 1/m^2, pi/sqrt(K_max) = {report.injectivity_bound:.4f} m")
+    print(f"coverage: {100 * report.coverage.uncovered_share:.1f}% of the patch is not crossed by any shortest "
+          "geodesic between opposite sides")
+    for w in report.warnings:
         print(f"warning: {w}")
-    problem = check.problem()
-    lo_hi = check.domain
-    if args.json:
-        write_json(args.json, {
-            "schema": "egg.check/1", "feasible": problem is None, "problem": problem,
-            "side_lengths": p.lengths.tolist(), "corner_angles": p.angles.tolist(),
-            "diagonals": [check.criterion.e, check.criterion.f],
-            "alpha_domain": list(lo_hi) if lo_hi else None,
-            "criterion": {"alpha": check.criterion.alphas.tolist(),
-                          "value": np.nan_to_num(check.criterion.value, nan=0.0).tolist(),
-                          "feasible": check.scan.feasible.tolist()},
-            "k_max": check.injectivity.k_max, "k_max_at": check.injectivity.where,
-            "injectivity_bound": check.injectivity.bound,
-            "coverage": {"uncovered_share": cover.uncovered_share, "threshold": cover.threshold,
-                         "regions": [vars(r) for r in cover.regions],
-                         "double_paths": [vars(d) for d in cover.double_paths]},
-            "warnings": check.warnings + cover.messages()})
-    if args.pictures:
-        from . import pictures
-
-        pictures.criterion_plot(check, None, Path(args.pictures) / "criterion.png")
-        pictures.coverage_view(surf, p, cover, Path(args.pictures) / "coverage.png")
-    if problem:
-        print(f"infeasible: {problem}")
+    if report.problem:
+        print(f"infeasible: {report.problem}")
         return 2
-    print(f"feasible: alpha in [{np.degrees(lo_hi[0]):.2f}, {np.degrees(lo_hi[1]):.2f}] deg")
+    lo, hi = report.alpha_domain
+    print(f"feasible: alpha in [{math.degrees(lo):.2f}, {math.degrees(hi):.2f}] deg")
     return 0
 
 
 def cmd_demo(args) -> int:
     from .demo import run_demo
+    from .progress import stderr_progress
 
-    return run_demo(args.out)
+    demo = run_demo(args.out, progress=stderr_progress())
+    print(f"{demo.index}: summary of {len(demo.sections)} stage(s)")
+    return 0

@@ -105,7 +105,7 @@ def _solve_at(surface: Surface, frame: FamilyFrame, origin: Origin, theta0: floa
     if found is None or abs(f(found)) > tol.length_rel * cache[found][1].length:
         # ell(theta) jumps where shots pass vertices with an angle defect: look for a root on
         # one of the continuous pieces between the jumps, the nearest to theta0 first
-        near = min(step, 0.02)  # stay with the member the map predicts, not another sheet
+        near = min(step, tol.member_search_angle)  # stay with the member the map predicts, not another sheet
         hits = distance_maps.fire(surface, frame, origin, np.linspace(theta0 - near, theta0 + near, 33), reach)
         for h in hits:
             remember(h)

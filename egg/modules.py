@@ -17,10 +17,13 @@ import numpy as np
 
 from . import coverage as cov_mod
 from . import geodesic_patch, polylines
+from .contracts import modules as contract
+from .contracts.check import Region
 from .errors import InfeasiblePatchError
 from .layout import Layout, check_patch, inside_patch, layout
 from .progress import Progress, report
 from .surface import Surface
+from .tolerances import tol
 
 
 @dataclass
@@ -293,7 +296,7 @@ def layout_grid(surface: Surface, parent: geodesic_patch.GeodesicPatch, nodes: l
     coverages = [coverage[c] for c in cells]
     warnings = [f"module {k}: {m}" for k, c in enumerate(coverages) for m in c.messages()]
     for s in shared:
-        if s.max_offset > 1e-4:
+        if s.max_offset > tol.shared_offset:
             warnings.append(f"modules {s.modules[0]} and {s.modules[1]}: connections on their shared lamella are up to "
                             f"{1000 * s.max_offset:.2f} mm apart (members were nudged off mesh vertices)")
     return ModularLayout(surface, parent, splits, ordered, shared, _shared_supports(ordered), single,
@@ -314,7 +317,7 @@ def _shared(a: Layout, b: Layout, ia: int, ib: int, along: int) -> SharedLamella
     return SharedLamella((ia, ib), (ma.id, mb.id), [(x.id, y.id) for x, y in zip(ca, cb)], offset)
 
 
-def _shared_supports(results: list[Layout], tolerance: float = 1e-3) -> list[dict]:
+def _shared_supports(results: list[Layout], tolerance: float = tol.shared_support) -> list[dict]:
     """Supports of different modules at the same place (within ``tolerance``, m)."""
     out = []
     for i, a in enumerate(results):
@@ -327,40 +330,30 @@ def _shared_supports(results: list[Layout], tolerance: float = 1e-3) -> list[dic
     return out
 
 
-MODULES_SCHEMA = "egg.modules/1"
-
-
-def document(result: ModularLayout, module_files: list[str]) -> dict:
-    """The ``egg.modules/1`` document: every module as an ``egg.design/1`` document (also
-    written to ``module_files`` for the later stages), the splits and the grid of module corners
+def document(result: ModularLayout, module_files: list[str]) -> contract.Modules:
+    """The ``egg.modules/1`` document of a modular layout: every module as a design (written to
+    ``module_files`` too, for the later stages), the splits and the grid of module corners
     (``nodes[i][j]``, i along side 0, j along side 3; module k = j * A + i), what the modules
     share, and the coverage before and after splitting."""
-    from . import __version__
-    from .design import document as design_document
-    from .design import surface_record
+    from .design import from_layout, surface_record
 
-    def coverage_summary(c: cov_mod.Coverage) -> dict:
-        return {"uncovered_share": c.uncovered_share, "regions": [vars(r) for r in c.regions],
-                "double_paths": len(c.double_paths)}
+    def summary(c: cov_mod.Coverage) -> contract.CoverageSummary:
+        return contract.CoverageSummary(c.uncovered_share, tuple(
+            Region(r.vertices, r.area, tuple(r.worst), r.gap) for r in c.regions), len(c.double_paths))
 
     surf = result.surface
-    return {
-        "schema": MODULES_SCHEMA,
-        "toolkit": f"egg {__version__}",
-        "units": "m",
-        "surface": surface_record(surf),
-        "corners": np.round(result.parent.corners, 9).tolist(),
-        "splits": [{"from": np.round(s.p, 9).tolist(), "to": np.round(s.q, 9).tolist(), "sides": list(s.sides)}
-                   for s in result.splits],
-        "module_grid": {"shape": [len(result.nodes) - 1, len(result.nodes[0]) - 1],
-                        "nodes": [[np.round(surf.vertices[v], 9).tolist() for v in column] for column in result.nodes]},
-        "module_files": module_files,
-        "modules": [design_document(m) for m in result.modules],
-        "shared_lamellas": [{"modules": list(s.modules), "members": list(s.members),
-                             "connections": [list(p) for p in s.connections], "max_offset": s.max_offset}
-                            for s in result.shared],
-        "shared_supports": result.shared_supports,
-        "coverage": {"single_patch": coverage_summary(result.coverage_single),
-                     "modules": [coverage_summary(c) for c in result.coverage_modules]},
-        "warnings": result.warnings,
-    }
+    return contract.Modules(
+        surface=surface_record(surf),
+        corners=np.asarray(result.parent.corners),
+        splits=tuple(contract.Split(s.p, s.q, tuple(s.sides)) for s in result.splits),
+        grid_shape=(len(result.nodes) - 1, len(result.nodes[0]) - 1),
+        nodes=np.array([[surf.vertices[v] for v in column] for column in result.nodes]),
+        module_files=tuple(module_files),
+        modules=tuple(from_layout(m) for m in result.modules),
+        shared_lamellas=tuple(contract.SharedLamella(s.modules, s.members, tuple(s.connections), s.max_offset)
+                              for s in result.shared),
+        shared_supports=tuple(contract.SharedSupport(tuple(s["modules"]), tuple(s["connections"]),
+                                                     np.asarray(s["point"])) for s in result.shared_supports),
+        coverage_single=summary(result.coverage_single),
+        coverage_modules=tuple(summary(c) for c in result.coverage_modules),
+        warnings=tuple(result.warnings))

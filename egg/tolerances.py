@@ -5,6 +5,8 @@ from dataclasses import dataclass
 
 @dataclass(frozen=True)
 class Tolerances:
+    # -- layout (egg/) -------------------------------------------------------------------------
+
     #: relative length agreement required for condition (i) after exact refinement
     length_rel: float = 1e-6
     #: accepted when no nudge of the start reaches ``length_rel`` (highly curved coarse meshes)
@@ -22,6 +24,18 @@ class Tolerances:
     #: how far (m) a position along a member may lie beyond its ends and still count as on it:
     #: a micrometre, far below the fabrication tolerance and far above rounding in design.json
     fab_position: float = 1e-6
+    #: a vertex is uncovered by shortest geodesics when its gap exceeds this share of the mean side length
+    coverage_gap_rel: float = 0.02
+    #: two sheets of a folding fan within this relative length are two near-equal shortest geodesics
+    double_path_rel: float = 5e-3
+    #: connections of two modules on their shared lamella further apart than this (m) are warned about
+    shared_offset: float = 1e-4
+    #: supports of two modules closer than this (m) are one shared support
+    shared_support: float = 1e-3
+    #: half-width (rad) of the angle window searched around a member's predicted direction
+    member_search_angle: float = 0.02
+    #: a corner or split point farther than this many mean edge lengths from the surface is refused
+    snap_edges: float = 3.0
 
     # -- simulation (egg/sim) ------------------------------------------------------------------
 

@@ -93,18 +93,26 @@ def test_supports_are_unit_normals_at_boundary_connections(result):
 
 
 def test_design_document_follows_the_contract(result, tmp_path):
-    from egg.files import write_json
+    import json
 
-    doc = design.document(result)
-    path = write_json(tmp_path / "design.json", doc)
-    back = design.read(path)
-    assert back["schema"] == "egg.design/1" and back["units"] == "m"
-    lo, hi = back["alpha_range"]
-    assert lo <= back["alpha"] <= hi
-    fams = [m["family"] for m in back["members"]]
-    assert fams.count(0) * fams.count(1) == len(back["connections"])
-    assert len(back["notches"]) == len(result.notches)
-    assert back["members"][0]["boundary"] and len(back["members"][0]["plane"]) == 2
+    from egg.contracts import design as contract
+
+    path = contract.write(tmp_path / "design.json", design.from_layout(result))
+    raw = json.loads(path.read_text())
+    assert raw["schema"] == "egg.design/1" and raw["units"] == "m"
+    back = contract.read(path)
+    lo, hi = back.alpha_range
+    assert lo <= back.alpha <= hi
+    fams = [m.family for m in back.members]
+    assert fams.count(0) * fams.count(1) == len(back.connections)
+    assert len(back.notches) == len(result.notches)
+    assert back.members[0].boundary and back.members[0].plane.shape == (2, 2)
+    # what was written is what the contract writes back: nothing lost on the way
+    assert contract.write(tmp_path / "again.json", back).read_text() == path.read_text()
+    # the members list their connections in order along them, by arc length on the surface
+    for m in back.members:
+        s = [back.connection_by_id[c].s[back.connection_by_id[c].index_of(m.id)] for c in m.connections]
+        assert s == sorted(s)
 
 
 def test_great_circle_members_on_the_dome(dome_layout):

@@ -9,7 +9,8 @@ from egg.units import parse_angle, parse_length
 def test_lengths_convert_to_metres():
     assert parse_length("3mm") == pytest.approx(0.003)
     assert parse_length("0.2in") == pytest.approx(0.00508)
-    assert parse_length("2") == 2.0
+    assert parse_length("2") == pytest.approx(0.002)  # a bare number is mm on every flag
+    assert parse_length("2", "m") == 2.0
     assert parse_length("15", "mm") == pytest.approx(0.015)
 
 

@@ -1,0 +1,219 @@
+"""The layout commands as library calls: :func:`run_layout` is ``egg layout``, :func:`run_check`
+is ``egg check``. A planning script calls them with the same arguments the commands take, as
+plain values (paths, numbers in metres and radians), and gets the document the command writes.
+
+    from egg.pipeline import run_layout, run_check
+    design = run_layout("example:pavilion", members=(12, 12), out="design.json")
+    report = run_check("surface.obj", corners, units="mm")
+
+The command line (:mod:`egg.layout_cli`) only parses flags, calls these and prints.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from . import coverage as cov_mod
+from . import design as design_mod
+from . import examples, layout, modules
+from . import pictures as drawings
+from . import surface as surface_mod
+from .contracts import check as check_contract
+from .contracts import design as design_contract
+from .contracts import modules as modules_contract
+from .contracts.design import Design
+from .errors import EggValueError
+from .progress import Progress
+from .tolerances import tol
+from .units import length_scale
+
+#: the pictures of a layout, written into ``pictures`` by :func:`run_layout`
+LAYOUT_PICTURES = ("surface.png", "planar.png", "distance_maps.png", "criterion.png")
+#: most members per family: more cannot be meant (and would run for minutes)
+MAX_MEMBERS = 200
+
+
+def load_patch(surface, corners=None, units: str = "m", component: str | None = None,
+               refine: float | None = None):
+    """The surface (in metres) and its four corners (metres, or vertex ids).
+
+    ``surface`` is a mesh file, ``example:NAME`` or an :class:`egg.surface.Surface` (metres);
+    ``corners`` are four ``[x, y, z]`` in the surface file's ``units`` or four vertex ids, or
+    None for an example's own corners. ``refine`` (m) subdivides the mesh until no edge is longer.
+    """
+    scale = length_scale(units)
+    if isinstance(surface, surface_mod.Surface):
+        surf, name = surface, surface.path
+    else:
+        name = str(surface)
+        surf = surface_mod.load(name, units=units, component=component, refine=refine)
+    if corners is None:
+        if not name.startswith(surface_mod.EXAMPLE_PREFIX):
+            raise EggValueError("--corners is required for a surface file; give four X,Y,Z points around the patch")
+        return surf, list(examples.get(name[len(surface_mod.EXAMPLE_PREFIX):]).corners)
+    return surf, scale_corners(corners, scale)
+
+
+def scale_corners(corners, scale: float) -> list:
+    """Four corners: ``[x, y, z]`` times ``scale`` (metres per unit), or vertex ids kept as they are."""
+    corners = list(corners)
+    if len(corners) != 4:
+        raise EggValueError(f"--corners takes 4 corners, got {len(corners)}; write --corners X,Y,Z X,Y,Z X,Y,Z X,Y,Z")
+    out = []
+    for k, c in enumerate(corners):
+        if isinstance(c, (int, np.integer)) and not isinstance(c, bool):
+            out.append(int(c))
+            continue
+        point = np.asarray(c, dtype=float)
+        if point.shape != (3,):
+            raise EggValueError(f"corner {k} is {c!r}; give three numbers X,Y,Z or a vertex id")
+        if not np.all(np.isfinite(point)):
+            raise EggValueError(f"corner {k} {list(point)} is not finite; give real numbers X,Y,Z")
+        out.append((point * scale).tolist())
+    return out
+
+
+def _members(members) -> tuple[int, int]:
+    counts = tuple(int(n) for n in members)
+    if len(counts) != 2:
+        raise EggValueError(f"--members takes two counts (family 0 and 1), got {len(counts)}")
+    if min(counts) < 2:
+        raise EggValueError("--members counts include the 2 boundary members, so each must be at least 2")
+    if max(counts) > MAX_MEMBERS:
+        raise EggValueError(f"--members {counts[0]} {counts[1]} is more than the limit of {MAX_MEMBERS} per family; "
+                            "give fewer members")
+    return counts
+
+
+def run_layout(surface, corners=None, *, units: str = "m", alpha: float | str = "auto",
+               members: tuple[int, int] = (12, 12), spacing: str = "uniform", width: float | None = None,
+               thickness: float | None = None, material: str = "limewood", supports: list[int] | None = None,
+               add_supports=(), remove_supports=(), notch_tolerance: float | None = None,
+               refine: float | None = None, component: str | None = None, split=None, module_grid=None,
+               out: str | Path | None = None, pictures: str | Path | None = None,
+               progress: Progress | None = None) -> Design | modules_contract.Modules:
+    """``egg layout``: the elastic geodesic grid of a surface patch (TOG 2020, SCF 2020).
+
+    ``surface``: a mesh file (OBJ, STL, PLY, OFF, GLB), ``example:NAME`` or an
+    :class:`egg.surface.Surface`; ``units`` of the file and of ``corners`` (m, cm, mm, in, ft);
+    ``corners``: four ``[x, y, z]`` around the patch or four vertex ids (None: an example's own).
+    ``alpha``: the planar angle at corner 0 in radians, or "auto". ``members``: counts of family
+    0 and 1, boundary members included (2..200). ``spacing``: "uniform" or "adaptive".
+    ``width``, ``thickness``, ``notch_tolerance`` and ``refine`` in metres (None: the defaults:
+    width 2% of the patch, thickness width/10, notch tolerance 0.1 mm, no refinement).
+    ``material``: an id of egg/data/materials.toml. ``supports``, ``add_supports``,
+    ``remove_supports``: connection ids. ``split``: "auto" or pairs ``([x, y, z], [x, y, z])``
+    in ``units`` on opposite sides; ``module_grid``: ``((A, B), points)`` with (A+1)(B+1) corner
+    points in ``units`` row by row. ``out``: where to write the document (None: not written);
+    ``pictures``: a folder for the PNGs. ``progress(step, done, total)`` is called on the way.
+
+    Returns the :class:`~egg.contracts.design.Design` (``egg.design/1``), or with ``split`` or
+    ``module_grid`` the :class:`~egg.contracts.modules.Modules` (``egg.modules/1``, whose module
+    designs are also written beside ``out`` as ``NAME.module-K.json``). Bad input raises an
+    :class:`~egg.errors.EggError` with one line naming the problem and the fix.
+    """
+    counts = _members(members)
+    notch = tol.notch if notch_tolerance is None else float(notch_tolerance)
+    options = dict(members=counts, spacing=spacing, width=width, thickness=thickness, material=material,
+                   notch_tolerance=notch, progress=progress)
+    if split is not None or module_grid is not None:
+        if alpha != "auto" or supports or add_supports or remove_supports:
+            raise EggValueError("with --split every module chooses its own alpha and supports; drop --alpha and the "
+                                "support flags, or lay out each module on its own")
+        return _run_modules(surface, corners, units, component, refine, split, module_grid, out, pictures, options)
+    surf, corners_m = load_patch(surface, corners, units, component, refine)
+    result = layout.layout(surf, corners_m, alpha=alpha, supports=supports, add_supports=add_supports,
+                           remove_supports=remove_supports, **options)
+    doc = design_mod.from_layout(result)
+    if out is not None:
+        design_contract.write(out, doc)
+    if pictures is not None:
+        write_pictures(result, Path(pictures))
+    return doc
+
+
+def _run_modules(surface, corners, units, component, refine, split, module_grid, out, pictures, options):
+    scale = length_scale(units)
+    if module_grid is not None:
+        shape, points = module_grid
+        shape = (int(shape[0]), int(shape[1]))
+        if min(shape) < 1:
+            raise EggValueError(f"--module-grid {shape[0]} {shape[1]}: give at least 1 x 1 modules")
+        surf, _ = load_patch(surface, [0, 1, 2, 3], units, component, refine)
+        pts = np.asarray(points, dtype=float).reshape(-1, 3) * scale
+        result = modules.layout_corner_grid(surf, pts, shape, **options)
+    else:
+        surf, corners_m = load_patch(surface, corners, units, component, refine)
+        splits = "auto" if split == "auto" else [(np.asarray(p, float) * scale, np.asarray(q, float) * scale)
+                                                 for p, q in split]
+        result = modules.layout_modules(surf, corners_m, splits, **options)
+    stem = Path(out).stem if out is not None else "design"
+    doc = modules.document(result, [f"{stem}.module-{k}.json" for k in range(len(result.modules))])
+    if out is not None:
+        modules_contract.write(out, doc)
+    if pictures is not None:
+        folder = Path(pictures)
+        folder.mkdir(parents=True, exist_ok=True)
+        drawings.modules_view(result, folder / "modules.png")
+        for k, mod in enumerate(result.modules):
+            write_pictures(mod, folder / f"module-{k}")
+    return doc
+
+
+def write_pictures(result: layout.Layout, folder: Path) -> list[Path]:
+    """The pictures of a layout (:data:`LAYOUT_PICTURES`) written into ``folder``."""
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    surface_png, planar_png, maps_png, criterion_png = (folder / name for name in LAYOUT_PICTURES)
+    return [drawings.surface_view(result, surface_png), drawings.planar_layout(result, planar_png),
+            drawings.cladding_maps(result, maps_png), drawings.criterion_plot(result.check, result.alpha, criterion_png)]
+
+
+def run_check(surface, corners=None, *, units: str = "m", refine: float | None = None,
+              component: str | None = None, out: str | Path | None = None, pictures: str | Path | None = None,
+              progress: Progress | None = None) -> check_contract.Check:
+    """``egg check``: the feasibility report of a patch, without a layout.
+
+    The convex geodesic quad, the diagonal criterion over alpha and the feasible alpha domain, the
+    Gaussian curvature and the injectivity bound pi/sqrt(K_max), and the coverage by shortest
+    geodesics. Arguments as for :func:`run_layout` (``refine`` in metres). ``out``: where to write
+    the ``egg.check/1`` report (None: not written); ``pictures``: a folder for criterion.png and
+    coverage.png. Returns the :class:`~egg.contracts.check.Check`; an infeasible patch is a
+    report with ``feasible`` false and the ``problem``, not an error.
+    """
+    surf, corners_m = load_patch(surface, corners, units, component, refine)
+    check = layout.check_patch(surf, corners_m, progress=progress)
+    patch = check.patch
+    cover = cov_mod.diagnose(surf, patch, layout.inside_patch(surf, patch), check.maps, progress=progress)
+    report = check_report(surf, check, cover)
+    if out is not None:
+        check_contract.write(out, report)
+    if pictures is not None:
+        folder = Path(pictures)
+        drawings.criterion_plot(check, None, folder / "criterion.png")
+        drawings.coverage_view(surf, patch, cover, folder / "coverage.png")
+    return report
+
+
+def check_report(surf: surface_mod.Surface, check: layout.PatchCheck, cover: cov_mod.Coverage) -> check_contract.Check:
+    """The ``egg.check/1`` report of a patch check and its coverage."""
+    p, problem = check.patch, check.problem()
+    domain = check.domain
+    return check_contract.Check(
+        feasible=problem is None, problem=problem,
+        side_lengths=np.asarray(p.lengths, float), corner_angles=np.asarray(p.angles, float),
+        diagonals=(float(check.criterion.e), float(check.criterion.f)),
+        alpha_domain=None if domain is None else (float(domain[0]), float(domain[1])),
+        criterion=check_contract.Criterion(np.asarray(check.criterion.alphas, float),
+                                           np.nan_to_num(check.criterion.value, nan=0.0),
+                                           np.asarray(check.scan.feasible, bool)),
+        k_max=float(check.injectivity.k_max), k_max_at=tuple(float(x) for x in check.injectivity.where),
+        injectivity_bound=float(check.injectivity.bound),
+        coverage=check_contract.Coverage(
+            float(cover.uncovered_share), float(cover.threshold),
+            tuple(check_contract.Region(r.vertices, r.area, tuple(r.worst), r.gap) for r in cover.regions),
+            tuple(check_contract.DoublePath(d.family, d.u1, d.u2) for d in cover.double_paths)),
+        warnings=tuple(check.warnings + cover.messages()),
+        surface=design_mod.surface_record(surf), corners=np.asarray(p.corners, float))
