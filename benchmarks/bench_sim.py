@@ -33,7 +33,7 @@ def layout(k: int) -> Path:
     return path
 
 
-def timed_simulation(design: dict, gravity: bool, points: int = 50):
+def timed_simulation(design, gravity: bool, points: int = 50):
     from egg.sim.model import from_design
     from egg.sim.simulate import equilibrium
 
@@ -50,7 +50,7 @@ def timed_simulation(design: dict, gravity: bool, points: int = 50):
 
 def main() -> None:
     OUT.mkdir(parents=True, exist_ok=True)
-    from egg.sim.cli import read_design
+    from egg.contracts.design import read as read_design
 
     print(f"machine: {os.cpu_count()} cores")
     print("\n1. pavilion 12 + 12 members, 50 points per member")
@@ -84,14 +84,15 @@ def main() -> None:
     par = run_study(design, **study)
     t2 = time.perf_counter()
     print(f"   {len(serial)} simulations: serial {t1 - t0:.1f} s, process pool ({os.cpu_count()} cores) {t2 - t1:.1f} s")
-    same = all(abs(a["nrmse"] - b["nrmse"]) <= 1e-12 * abs(a["nrmse"]) for a, b in zip(serial, par))
+    same = all(abs(a.nrmse - b.nrmse) <= 1e-12 * abs(a.nrmse) for a, b in zip(serial, par))
     print(f"   identical results: {same}")
     for r in par:
-        print(f"   {r['material']:>15} f={r['scale']:.0f} gravity={r['gravity']!s:5} NRMSE {1e3 * r['nrmse']:.3f} mm "
-              f"converged={r['converged']}")
+        print(f"   {r.material:>15} f={r.scale:.0f} gravity={r.gravity!s:5} NRMSE {1e3 * r.nrmse:.3f} mm "
+              f"converged={r.converged}")
     s = summarise(par, compare_at=5.0)
-    print(f"   ranking at f = 5: {', '.join(s['ranking_at_compare'])}")
-    (OUT / "results.json").write_text(json.dumps({"growth": [(m, r) for m, r in rows], "study": par}, indent=1))
+    print(f"   ranking at f = 5: {', '.join(s.ranking)}")
+    (OUT / "results.json").write_text(json.dumps({"growth": [(m, r) for m, r in rows],
+                                                  "study": [c.to_dict() for c in par]}, indent=1))
 
 
 if __name__ == "__main__":

@@ -24,6 +24,22 @@ class Tolerances:
     fab_position: float = 1e-6
 
     # -- simulation (egg/sim) ------------------------------------------------------------------
+    #: residual force at equilibrium, relative to the structure's force scale max(weight, B1/L^2)
+    sim_force_rel: float = 1e-8
+    #: points of a member's polyline closer than this (m) are one point
+    sim_duplicate_point: float = 1e-12
+    #: an arc-length position within this (m) of a rod's end still lies on the rod
+    sim_on_rod: float = 1e-9
+    #: below this |t1 x t2| two edge tangents count as parallel (transport = identity)
+    sim_parallel: float = 1e-14
+    #: a lamella normal this close (|n - (n.t) t|) to its tangent is replaced by a perpendicular
+    sim_normal_along_tangent: float = 1e-9
+    #: a sliding end starts at least this far (edge units) inside its notch on the flat start
+    sim_slide_start_pad: float = 1e-3
+    #: a continuation parameter (load, deployment) within this of 1 has arrived
+    sim_continuation_done: float = 1e-12
+    #: relative slack when a ratio of lengths becomes a count (edges per member)
+    sim_count_rounding: float = 1e-9
 
     # -- fabrication (fab/) --------------------------------------------------------------------
 

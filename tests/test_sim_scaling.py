@@ -5,14 +5,21 @@ import json
 import pytest
 
 from egg.cli import main
+from egg.contracts import design as design_contract
+from egg.contracts import scaling as scaling_contract
+from egg.contracts.design import cylinder_grid
 from egg.errors import EggValueError
 from egg.sim.scaling import parse_factors, run_case, run_study, summarise
-from egg.sim.synthetic import cylinder_design
 
 
 @pytest.fixture(scope="module")
-def design():
-    return cylinder_design(n_members=4, points=21)
+def design(tmp_path_factory):
+    return cylinder_grid(tmp_path_factory.mktemp("cylinder"), n_members=4, points=21)
+
+
+@pytest.fixture(scope="module")
+def path(design, tmp_path_factory):
+    return design_contract.write(tmp_path_factory.mktemp("design") / "design.json", design)
 
 
 def test_parse_factors():
@@ -26,13 +33,13 @@ def test_parse_factors():
 
 def test_process_pool_matches_serial_and_summary_ranks_materials(design):
     rows = run_study(design, [1.0, 5.0], ["poplar-plywood", "birch-plywood"], points=16, workers=2)
-    assert len(rows) == 8 and all(r["converged"] for r in rows)
+    assert len(rows) == 8 and all(r.converged for r in rows)
     serial = run_case(design, "birch-plywood", 5.0, True, points=16)
-    par = next(r for r in rows if r["material"] == "birch-plywood" and r["scale"] == 5.0 and r["gravity"])
-    assert par["nrmse"] == pytest.approx(serial["nrmse"], rel=1e-12)
+    par = next(r for r in rows if r.material == "birch-plywood" and r.scale == 5.0 and r.gravity)
+    assert par.nrmse == pytest.approx(serial.nrmse, rel=1e-12)
     s = summarise(rows, compare_at=5.0)
-    assert s["ranking_at_compare"] == ["poplar-plywood", "birch-plywood"]
-    assert s["materials"]["poplar-plywood"]["specific_modulus"] == pytest.approx(7.6e9 / 430)
+    assert s.ranking == ("poplar-plywood", "birch-plywood")
+    assert s.material("poplar-plywood").specific_modulus == pytest.approx(7.6e9 / 430)
 
 
 def test_dask_local_cluster_matches_serial(design):
@@ -41,9 +48,9 @@ def test_dask_local_cluster_matches_serial(design):
                                   dashboard_address=None) as cluster, distributed.Client(cluster) as client:
         rows = run_study(design, [2.0], ["limewood"], points=16, client=client)
     serial = [run_case(design, "limewood", 2.0, g, points=16) for g in (False, True)]
-    assert [r["gravity"] for r in rows] == [False, True]
+    assert [r.gravity for r in rows] == [False, True]
     for r, s in zip(rows, serial):
-        assert r["converged"] and r["nrmse"] == pytest.approx(s["nrmse"], rel=1e-12)
+        assert r.converged and r.nrmse == pytest.approx(s.nrmse, rel=1e-12)
 
 
 def test_unknown_material_fails_before_any_work(design):
@@ -51,24 +58,27 @@ def test_unknown_material_fails_before_any_work(design):
         run_study(design, [1.0], ["unobtainium"], workers=1)
 
 
-def test_cli_scale_writes_table_and_plots(design, tmp_path, capsys):
-    path = tmp_path / "design.json"
-    path.write_text(json.dumps(design))
+def test_cli_scale_writes_table_and_plots(path, tmp_path, capsys):
     rc = main(["scale", str(path), "--factors", "1,3", "--materials", "poplar-plywood", "--points", "16",
                "--workers", "1", "--out", str(tmp_path / "study")])
     assert rc == 0
     doc = json.loads((tmp_path / "study" / "scaling.json").read_text())
-    assert len(doc["rows"]) == 4
+    assert len(doc["rows"]) == 4 and doc["schema"] == "egg.scaling/1"
+    assert doc["design"]["path"] == str(path)
+    study = scaling_contract.read(tmp_path / "study" / "scaling.json")
+    assert study.to_dict() == doc
+    assert study.pictures == {"nrmse_vs_scale": "nrmse_vs_scale.png", "materials": "materials.png"}
+    # without gravity the shape is exactly similar: NRMSE independent of f (SCF 2020, Section 5)
+    ng = study.material("poplar-plywood").nrmse_no_gravity
+    assert ng[3.0] == pytest.approx(ng[1.0], rel=1e-5)
     assert (tmp_path / "study" / "nrmse_vs_scale.png").is_file()
     assert (tmp_path / "study" / "materials.png").is_file()
     assert (tmp_path / "study" / "scaling.csv").read_text().startswith("material,")
     assert "ranking" in capsys.readouterr().out
 
 
-def test_cli_scale_on_a_dask_scheduler_address(design, tmp_path):
+def test_cli_scale_on_a_dask_scheduler_address(path, tmp_path):
     distributed = pytest.importorskip("distributed")
-    path = tmp_path / "design.json"
-    path.write_text(json.dumps(design))
     with distributed.LocalCluster(n_workers=1, threads_per_worker=2, processes=False,
                                   dashboard_address=None) as cluster:
         rc = main(["scale", str(path), "--factors", "2", "--materials", "limewood", "--points", "16",
@@ -78,10 +88,8 @@ def test_cli_scale_on_a_dask_scheduler_address(design, tmp_path):
     assert len(rows) == 2 and all(r["converged"] for r in rows)
 
 
-def test_cli_scale_unreachable_scheduler_is_a_clear_error(design, tmp_path, capsys):
+def test_cli_scale_unreachable_scheduler_is_a_clear_error(path, tmp_path, capsys):
     pytest.importorskip("distributed")
-    path = tmp_path / "design.json"
-    path.write_text(json.dumps(design))
     rc = main(["scale", str(path), "--factors", "1", "--materials", "limewood",
                "--scheduler", "tcp://127.0.0.1:1", "--scheduler-timeout", "1", "--out", str(tmp_path / "study")])
     assert rc == 2
@@ -90,6 +98,9 @@ def test_cli_scale_unreachable_scheduler_is_a_clear_error(design, tmp_path, caps
 
 
 def test_broken_design_fails_before_any_work(design):
-    broken = {**design, "supports": [], "members": design["members"][:1], "connections": []}
-    with pytest.raises(EggValueError):
+    doc = design.to_dict()
+    doc.update(supports=[], connections=[], notches=[], members=doc["members"][:1])
+    doc["members"][0]["connections"] = []
+    broken = design_contract.from_dict(doc)
+    with pytest.raises(EggValueError, match="no supports"):
         run_study(broken, [1.0], ["limewood"], workers=1)

@@ -1,11 +1,13 @@
 """Physical simulation of elastic geodesic grids: discrete elastic rods with sliding notches.
 
-TOG 2020 Section 5 and SCF 2020 Section 5. Build a structure by hand (:class:`Structure`) or
-from a design.json (:func:`egg.sim.model.from_design`, :func:`egg.sim.simulate.simulate`) and
-find its static equilibrium with :func:`solve`. Modules: frames, rods, connections, sliding,
-anchors, gravity (energy terms), energy (their sum), solver (Newton), model (design.json),
-simulate (continuation, sim.json), flat (deployment from the flat grid), deviation, stress,
-scaling, pictures, synthetic (a hand-made cylinder design), cli.
+TOG 2020 Section 5 and SCF 2020 Section 5. Build a structure by hand (:class:`Structure`) and
+find its static equilibrium with :func:`solve`, or simulate a design: :func:`run_simulate`
+(``egg simulate``, returns an :class:`egg.contracts.sim.Sim`) and :func:`run_scale` (``egg scale``,
+returns an :class:`egg.contracts.scaling.Scaling`). Modules: frames, rods, connections, sliding,
+anchors, gravity (energy terms), energy (their sum), solver (Newton), model (a design as a
+structure), simulate (continuation, :func:`run_simulate`), document (the sim.json of an outcome),
+flat (deployment from the flat grid), deviation, stress, scaling (:func:`run_scale`), cluster
+(Dask, optional), pictures, cli.
 
 The names below are imported lazily so that ``egg --help`` does not load scipy.
 """
@@ -13,6 +15,7 @@ The names below are imported lazily so that ``egg --help`` does not load scipy.
 _API = {
     "Section": "section", "Structure": "structure", "System": "structure",
     "solve": "solver", "Result": "solver", "SolverOptions": "solver",
+    "run_simulate": "simulate", "run_scale": "scaling",
 }
 
 __all__ = list(_API)

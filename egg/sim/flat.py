@@ -3,7 +3,7 @@ Section 3: "pre-bend the grid, fix it to the supports, then deploy").
 
 1. Every lamella is laid out straight as in the planar state (``member.plane``), the two
    families one thickness apart, and the flat grid is placed over the supports by the rigid
-   motion that best fits its support points to the design's (Kabsch). Sliding ends start at the
+   motion that best fits its support points to the design's (Kabsch, :func:`egg.fit.fit`). Sliding ends start at the
    hole (``from``, the planar position of the connection).
 2. The grid is pre-bent: every vertex is moved a fraction ``prebend`` of the way to its
    position on the design surface, which decides the buckling direction.
@@ -16,38 +16,31 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import EggValueError
+from ..fit import fit
 from ..progress import report
+from ..tolerances import tol
 from .connections import end_kinematics
+from .document import stage_of
 from .energy import frame_at, initial_frames
 from .frames import edge_vectors, initial_director
-from .simulate import _stage
 from .solver import solve
-
-
-def kabsch(src: np.ndarray, dst: np.ndarray):
-    """Rotation R and translation t minimising |R src + t - dst| (Kabsch 1976), proper (det +1)."""
-    cs, cd = src.mean(0), dst.mean(0)
-    U, _, Vt = np.linalg.svd((src - cs).T @ (dst - cd))
-    D = np.diag([1.0, 1.0, np.sign(np.linalg.det(Vt.T @ U.T))])
-    R = Vt.T @ D @ U.T
-    return R, cd - R @ cs
 
 
 def flat_positions(model, system) -> np.ndarray:
     """(n, 3) vertex positions of the flat grid in the plane z = 0 (+- h/2 per family)."""
-    design, f, h = model.design, model.scale, model.section.thickness
-    members = {m["id"]: m for m in design["members"]}
+    f, h = model.scale, model.section.thickness
+    members = model.design.member_by_id
     x = np.empty_like(system.x0)
     for r, mid in enumerate(model.member_ids):
         m = members[mid]
-        plane = np.asarray(m["plane"], float) * f
+        plane = m.plane * f
         p0, p1 = plane[0], plane[-1]
         d = (p1 - p0) / np.linalg.norm(p1 - p0)
         v0, k = system.rod_vertices[r]
         e0, ne = system.rod_edges[r]
         a = np.concatenate([[0.0], np.cumsum(system.rest[e0:e0 + ne])])
         xy = p0 + a[:, None] * d
-        x[v0:v0 + k] = np.column_stack([xy, np.full(k, (-0.5 if m["family"] == 0 else 0.5) * h)])
+        x[v0:v0 + k] = np.column_stack([xy, np.full(k, (-0.5 if m.family == 0 else 0.5) * h)])
     return x
 
 
@@ -56,17 +49,17 @@ def flat_continuation(model, system, options, steps: int = 8, stages=None, progr
     """Run the flat-to-anchored continuation; returns (z, frames) of the anchored grid."""
     stages = [] if stages is None else stages
     design, f = model.design, model.scale
-    conns = {c["id"]: c for c in design["connections"]}
-    sup = list(design.get("supports", []))
+    conns = design.connection_by_id
+    sup = design.supports
     if len(sup) < 3:
         raise EggValueError("the flat start needs at least 3 supports to place the grid; use --init surface")
-    src = np.array([[*conns[s["connection"]]["point_plane"], 0.0] for s in sup], float) * f
-    dst = np.array([s["point"] for s in sup], float) * f
-    R, t = kabsch(src, dst)
-    x_flat = flat_positions(model, system) @ R.T + t
+    src = np.array([[*conns[s.connection].point_plane, 0.0] for s in sup], float) * f
+    dst = np.array([s.point for s in sup], float) * f
+    placed = fit(src, dst)
+    x_flat = placed.apply(flat_positions(model, system))
     x_surf = system.x0
     x_init = x_flat + prebend * (x_surf - x_flat)
-    n_flat = R @ np.array([0.0, 0.0, 1.0])
+    n_flat = placed.rotation @ np.array([0.0, 0.0, 1.0])
     # sliding ends start at the hole: their planar position
     z = system.z0()
     z[: 3 * system.n_vertices] = x_init.ravel()
@@ -79,7 +72,7 @@ def flat_continuation(model, system, options, steps: int = 8, stages=None, progr
                 r = ends["rod"][e]
                 l = float(np.mean(system.rest[system.rod_edges[r][0]: system.rod_edges[r][0] + system.rod_edges[r][1]]))
                 u = model.plane_s[(cid, mid)] / l
-                pad = 1e-3
+                pad = tol.sim_slide_start_pad
                 z[ends["u_dof"][e]] = min(max(u, ends["lo"][e] + pad), ends["hi"][e] - pad)
     # reference frames of the pre-bent flat grid: its normal blended towards the design's
     _, _, tan = edge_vectors(x_init, system.edges)
@@ -104,20 +97,20 @@ def flat_continuation(model, system, options, steps: int = 8, stages=None, progr
 
     done, step = 0.0, 1.0 / max(steps, 1)
     res = solve(system, z0=z, frames=frames, options=options, load=0.0, targets=targets(0.0))
-    _stage(stages, "flat grid, supports at their start", res, 0.0)
+    stages.append(stage_of("flat grid, supports at their start", res, 0.0))
     if not res.converged:
         return res.z, res.frames
-    while done < 1.0 - 1e-12:
+    while done < 1.0 - tol.sim_continuation_done:
         s = min(1.0, done + step)
         trial = solve(system, z0=res.z, frames=res.frames, options=options, load=0.0, targets=targets(s))
         if trial.converged:
             res, done = trial, s
-            _stage(stages, f"deploying: supports {100 * s:.0f}% of the way", trial, 0.0)
+            stages.append(stage_of(f"deploying: supports {100 * s:.0f}% of the way", trial, 0.0))
             report(progress, "simulate: deploying from flat", int(round(100 * s)), 100)
         else:
             step /= 2
             if step < 1.0 / 64:
-                _stage(stages, f"deploying: supports {100 * s:.0f}% of the way", trial, 0.0)
+                stages.append(stage_of(f"deploying: supports {100 * s:.0f}% of the way", trial, 0.0))
                 return trial.z, trial.frames
     return res.z, res.frames
 

@@ -14,8 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
-#: below this |t1 x t2| two tangents count as parallel (transport = identity)
-PARALLEL_TOL = 1e-14
+from ..tolerances import tol
 
 
 def _dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -41,7 +40,7 @@ def parallel_transport(u: np.ndarray, t1: np.ndarray, t2: np.ndarray) -> np.ndar
     b = np.cross(t1, t2)
     nb = np.linalg.norm(b, axis=1)
     out = u.copy()
-    ok = nb > PARALLEL_TOL
+    ok = nb > tol.sim_parallel
     if np.any(ok):
         n = b[ok] / nb[ok, None]
         a1, a2 = t1[ok], t2[ok]
@@ -79,14 +78,6 @@ def material_frame(d1: np.ndarray, t: np.ndarray, theta: np.ndarray):
     return c * d1 + s * d2, -s * d1 + c * d2
 
 
-def curvature_binormal(te: np.ndarray, tf: np.ndarray) -> np.ndarray:
-    """Discrete curvature binormal ``(kb)_i = 2 t^e x t^f / (1 + t^e . t^f)`` (Bergou 2008, eq. 1).
-
-    |kb| = 2 tan(phi/2) with phi the turning angle: an integrated (dimensionless) curvature.
-    """
-    return 2.0 * np.cross(te, tf) / (1.0 + _dot(te, tf))[:, None]
-
-
 def reference_twist(d1e: np.ndarray, d1f: np.ndarray, te: np.ndarray, tf: np.ndarray,
                     previous: np.ndarray | None = None) -> np.ndarray:
     """Signed angle (radians) from ``d1e`` transported onto edge f to ``d1f``, about ``tf``.
@@ -108,7 +99,7 @@ def initial_director(t: np.ndarray, normal: np.ndarray) -> np.ndarray:
     """
     normal = np.broadcast_to(np.asarray(normal, float), t.shape).copy()
     d = normal - _dot(normal, t)[:, None] * t
-    bad = np.linalg.norm(d, axis=1) < 1e-9
+    bad = np.linalg.norm(d, axis=1) < tol.sim_normal_along_tangent
     if np.any(bad):
         alt = np.where(np.abs(t[bad, 0:1]) < 0.9, [[1.0, 0.0, 0.0]], [[0.0, 1.0, 0.0]])
         d[bad] = alt - _dot(alt, t[bad])[:, None] * t[bad]

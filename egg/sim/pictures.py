@@ -1,11 +1,17 @@
 """Pictures of a simulation: the deployed grid coloured by deviation and by stress, and the
-scaling study's plots (matplotlib, Agg backend, PNG)."""
+scaling study's plots (matplotlib, Agg backend, PNG, each file written atomically)."""
 
 from __future__ import annotations
 
+import io
 from pathlib import Path
 
 import numpy as np
+
+from ..files import write_atomic
+
+#: resolution of every picture, dots per inch
+DPI = 110
 
 
 def _plt():
@@ -15,6 +21,14 @@ def _plt():
     import matplotlib.pyplot as plt
 
     return plt
+
+
+def save(fig, path) -> Path:
+    """Write ``fig`` as PNG to ``path`` atomically and close it."""
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=DPI)
+    _plt().close(fig)
+    return write_atomic(path, buf.getvalue())
 
 
 def grid_picture(lines: list, values: list, path, label: str, title: str = "",
@@ -38,27 +52,26 @@ def grid_picture(lines: list, values: list, path, label: str, title: str = "",
     ax.add_collection3d(coll)
     allp = segs.reshape(-1, 3)
     lo, hi = allp.min(0), allp.max(0)
-    ax.set_xlim(lo[0], hi[0]); ax.set_ylim(lo[1], hi[1]); ax.set_zlim(lo[2], hi[2])
+    ax.set_xlim(lo[0], hi[0])
+    ax.set_ylim(lo[1], hi[1])
+    ax.set_zlim(lo[2], hi[2])
     ax.set_box_aspect(np.maximum(hi - lo, 1e-3 * np.max(hi - lo)))
     if supports is not None and len(supports):
         s = np.asarray(supports)
         ax.scatter(s[:, 0], s[:, 1], s[:, 2], c="k", marker="^", s=30, label="supports")
         ax.legend(loc="upper left")
-    ax.set_xlabel("x (m)"); ax.set_ylabel("y (m)"); ax.set_zlabel("z (m)")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_zlabel("z (m)")
     fig.colorbar(coll, ax=ax, shrink=0.6, label=label)
     ax.set_title(title)
     fig.tight_layout()
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp.png")
-    fig.savefig(tmp, dpi=110)
-    plt.close(fig)
-    tmp.replace(path)
-    return path
+    return save(fig, path)
 
 
-def simulation_pictures(outcome, doc: dict, out_dir) -> dict:
-    """deviation.png (distance / lamella width) and stress.png (sigma / strength)."""
+def simulation_pictures(outcome, sim, out_dir) -> dict[str, str]:
+    """deviation.png (distance / lamella width) and stress.png (sigma / strength) of an
+    :class:`~egg.sim.simulate.Outcome` and its :class:`~egg.contracts.sim.Sim`; name -> path."""
     from .deviation import surface_distances
     from .stress import vertex_stress
 
@@ -73,58 +86,58 @@ def simulation_pictures(outcome, doc: dict, out_dir) -> dict:
         dev.append(dist[v0:v0 + k] / model.section.width)
         sig.append(stress[v0:v0 + k] / system.sections[r].bending_strength)
     sup = system.anchors["point"]
-    d = doc["deviation"]
+    d = sim.deviation
     files = {
         "deviation": grid_picture(
             lines, dev, out_dir / "deviation.png", "distance to design surface / lamella width",
-            f"deviation: mean {d['mean'] * 1e3:.2f} mm, max {d['max'] * 1e3:.2f} mm, NRMSE {d['nrmse'] * 1e3:.3f} mm"
-            f" (f = {model.scale:g}, {'converged' if doc['converged'] else 'NOT converged'})", supports=sup),
+            f"deviation: mean {d.mean * 1e3:.2f} mm, max {d.max * 1e3:.2f} mm, NRMSE {d.nrmse * 1e3:.3f} mm"
+            f" (f = {model.scale:g}, {'converged' if sim.converged else 'NOT converged'})", supports=sup),
         "stress": grid_picture(
             lines, sig, out_dir / "stress.png", "bending stress / strength",
-            f"peak bending stress {max(s['sigma_max'] for s in doc['stress']) / 1e6:.1f} MPa; "
-            f"breaking lamellas: {', '.join(map(str, doc['breaking'])) or 'none'}",
+            f"peak bending stress {sim.peak_stress / 1e6:.1f} MPa; "
+            f"breaking lamellas: {', '.join(map(str, sim.breaking)) or 'none'}",
             vmax=max(1.0, max(float(np.max(v)) for v in sig)), supports=sup, cmap="magma"),
     }
     return {k: str(v) for k, v in files.items()}
 
 
-def scaling_pictures(rows: list[dict], summary: dict, out_dir) -> dict:
-    """nrmse_vs_scale.png (with and without gravity, per material) and materials.png."""
+def scaling_pictures(study, out_dir) -> dict[str, str]:
+    """nrmse_vs_scale.png (with and without gravity, per material) and materials.png of an
+    :class:`~egg.contracts.scaling.Scaling`; name -> path."""
     plt = _plt()
     out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
     fig, ax = plt.subplots(figsize=(7.5, 5))
-    for k, (m, info) in enumerate(summary["materials"].items()):
+    for k, m in enumerate(study.materials):
         c = f"C{k}"
-        for key, style, lab in (("nrmse_no_gravity", "o--", "no gravity"), ("nrmse_gravity", "s-", "gravity")):
-            pts = sorted((float(f), v) for f, v in info[key].items())
+        for curve, style, lab in ((m.nrmse_no_gravity, "o--", "no gravity"), (m.nrmse_gravity, "s-", "gravity")):
+            pts = sorted(curve.items())
             if pts:
-                ax.plot([p[0] for p in pts], [p[1] * 1e3 for p in pts], style, color=c, label=f"{m}, {lab}")
-        if info["collapse_factor"] is not None:
-            ax.axvline(info["collapse_factor"], color=c, lw=0.8, ls=":")
-    failed = [r for r in rows if not r["converged"]]
-    for r in failed:
-        ax.plot([r["scale"]], [0], "rx")
-    ax.set_xlabel("scale factor f"); ax.set_ylabel("NRMSE (mm)")
+                ax.plot([p[0] for p in pts], [p[1] * 1e3 for p in pts], style, color=c,
+                        label=f"{m.material}, {lab}")
+        if m.collapse_factor is not None:
+            ax.axvline(m.collapse_factor, color=c, lw=0.8, ls=":")
+    for r in study.failed:
+        ax.plot([r.scale], [0], "rx")
+    ax.set_xlabel("scale factor f")
+    ax.set_ylabel("NRMSE (mm)")
     ax.set_title("Scaling: NRMSE = RMS distance to design surface / f")
-    ax.legend(fontsize=8); ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
     fig.tight_layout()
-    p1 = out_dir / "nrmse_vs_scale.png"
-    fig.savefig(p1, dpi=110); plt.close(fig)
+    p1 = save(fig, out_dir / "nrmse_vs_scale.png")
     fig, ax1 = plt.subplots(figsize=(7.5, 4.5))
-    mats = list(summary["materials"])
-    key = f"nrmse_at_{summary['compare_at']:g}"
-    vals = [summary["materials"][m][key] or np.nan for m in mats]
-    lam = [summary["materials"][m]["specific_modulus"] / 1e6 for m in mats]
-    x = np.arange(len(mats))
-    ax1.bar(x - 0.2, np.array(vals) * 1e3, 0.4, label=f"NRMSE at f = {summary['compare_at']:g} (mm)")
+    names = [m.material for m in study.materials]
+    vals = [m.nrmse_at_compare if m.nrmse_at_compare is not None else np.nan for m in study.materials]
+    lam = [m.specific_modulus / 1e6 for m in study.materials]
+    x = np.arange(len(names))
+    ax1.bar(x - 0.2, np.array(vals) * 1e3, 0.4, label=f"NRMSE at f = {study.compare_at:g} (mm)")
     ax2 = ax1.twinx()
     ax2.bar(x + 0.2, lam, 0.4, color="C1", label="specific modulus E/rho (1e6 m^2/s^2)")
-    ax1.set_xticks(x, mats, rotation=20)
-    ax1.set_ylabel("NRMSE (mm)"); ax2.set_ylabel("E / rho (1e6 m^2/s^2)")
+    ax1.set_xticks(x, names, rotation=20)
+    ax1.set_ylabel("NRMSE (mm)")
+    ax2.set_ylabel("E / rho (1e6 m^2/s^2)")
     fig.legend(loc="upper right", fontsize=8)
-    ax1.set_title(f"Materials at f = {summary['compare_at']:g}")
+    ax1.set_title(f"Materials at f = {study.compare_at:g}")
     fig.tight_layout()
-    p2 = out_dir / "materials.png"
-    fig.savefig(p2, dpi=110); plt.close(fig)
+    p2 = save(fig, out_dir / "materials.png")
     return {"nrmse_vs_scale": str(p1), "materials": str(p2)}

@@ -32,14 +32,6 @@ def _dot(a, b):
     return np.einsum("ij,ij->i", a, b)
 
 
-def _skew(v: np.ndarray) -> np.ndarray:
-    """(k, 3) -> (k, 3, 3) cross-product matrices [v]x."""
-    z = np.zeros(len(v))
-    return np.stack(
-        [np.stack([z, -v[:, 2], v[:, 1]], 1), np.stack([v[:, 2], z, -v[:, 0]], 1),
-         np.stack([-v[:, 1], v[:, 0], z], 1)], 1)
-
-
 def stretch_terms(terms: Terms, x: np.ndarray, edges: np.ndarray, rest: np.ndarray,
                   EA: np.ndarray, project: bool = False) -> None:
     """Add the stretching energy of every edge.

@@ -3,23 +3,35 @@ with and without gravity, per material; the collapse point; the specific modulus
 
 Every (material, f, gravity) case is an independent simulation. They run in parallel on all
 cores (concurrent.futures.ProcessPoolExecutor) or, given a scheduler address, on a Dask
-distributed cluster (``distributed.Client``), where the design is scattered once to all
-workers.
+distributed cluster (``distributed.Client``), where the design and its surface are scattered
+once to all workers.
 
 Collapse: the first factor at which the gravity run fails to converge or its NRMSE exceeds
 ``collapse_ratio`` times the NRMSE without gravity (the jump of the paper's Figure 7).
+:func:`run_scale` is ``egg scale`` as a library call; it returns an ``egg.scaling/1``
+document (:mod:`egg.contracts.scaling`).
 """
 
 from __future__ import annotations
 
+import math
 import os
 import time
 from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
 
 import numpy as np
 
+from ..contracts.design import Design
+from ..contracts.scaling import Case, MaterialSummary, Scaling
 from ..errors import EggValueError
 from ..progress import report
+from .model import MAX_SCALE
+
+#: the paper's three materials (SCF 2020, Table 2)
+PAPER_MATERIALS = ("limewood", "birch-plywood", "poplar-plywood")
+#: at most this many simulations in one study
+MAX_CASES = 1000
 
 
 def parse_factors(text: str) -> list[float]:
@@ -30,95 +42,110 @@ def parse_factors(text: str) -> list[float]:
             rng, _, step = text.partition(":")
             lo, hi = (float(v) for v in rng.split(".."))
             st = float(step) if step else 1.0
-            if st <= 0 or hi < lo:
+            if not (math.isfinite(lo) and math.isfinite(hi) and math.isfinite(st)) or st <= 0 or hi < lo:
                 raise ValueError
+            if (hi - lo) / st > MAX_CASES:
+                raise EggValueError(f"factors {text!r} give more than {MAX_CASES} factors; use a larger step")
             vals = list(np.arange(lo, hi + 1e-9 * max(1, hi), st))
         else:
             vals = [float(v) for v in text.split(",") if v.strip()]
     except ValueError:
         raise EggValueError(f"cannot read factors {text!r}; write e.g. 1..6, 1..3:0.5 or 1,2,5") from None
-    if not vals or min(vals) <= 0:
-        raise EggValueError(f"scale factors must be positive, got {text!r}")
+    check_factors(vals, text)
     return [float(v) for v in vals]
 
 
-def run_case(design: dict, material: str, scale: float, gravity: bool, friction="paper",
-             points: int = 50, max_iter: int = 300) -> dict:
-    """One simulation of the study; returns its row (plain data, picklable)."""
-    from .simulate import sim_document, simulate
+def check_factors(factors, text=None) -> None:
+    """Refuse factors that are not positive, finite and at most :data:`MAX_SCALE`."""
+    shown = text if text is not None else ",".join(f"{f:g}" for f in factors)
+    if not len(factors):
+        raise EggValueError("no scale factors given; write e.g. --factors 1..6")
+    for f in factors:
+        if isinstance(f, bool) or not isinstance(f, (int, float)) or not math.isfinite(f) or f <= 0:
+            raise EggValueError(f"scale factors must be positive finite numbers, got {shown!r}; write e.g. 1..6")
+        if f > MAX_SCALE:
+            raise EggValueError(f"scale factor {f:g} in {shown!r} is above the limit of {MAX_SCALE:g}; "
+                                "scale the design surface before `egg layout` instead")
+
+
+def run_case(design: Design, material: str, scale: float, gravity: bool, friction="paper",
+             points: int = 50, max_iter: int = 300, surface=None) -> Case:
+    """One simulation of the study; returns its row (plain data, picklable). A case that fails
+    with an error is a row too (not converged, NaN figures, the error as status)."""
+    from .document import sim_document
+    from .simulate import simulate
     from .solver import SolverOptions
 
     t0 = time.perf_counter()
     try:
         out = simulate(design, scale=scale, gravity=gravity, material=material, friction=friction,
-                       points=points, options=SolverOptions(max_iter=max_iter))
-        doc = sim_document(out)
-        return {"material": material, "scale": scale, "gravity": gravity,
-                "converged": doc["converged"], "iterations": doc["iterations"],
-                "nrmse": doc["deviation"]["nrmse"], "mean": doc["deviation"]["mean"],
-                "max": doc["deviation"]["max"],
-                "sigma_max": max((s["sigma_max"] for s in doc["stress"]), default=0.0),
-                "breaking": len(doc["breaking"]), "status": doc["status"],
-                "seconds": time.perf_counter() - t0}
-    except Exception as exc:  # a failed case is a row of the table, not the end of the study
-        return {"material": material, "scale": scale, "gravity": gravity, "converged": False,
-                "iterations": 0, "nrmse": float("nan"), "mean": float("nan"), "max": float("nan"),
-                "sigma_max": float("nan"), "breaking": 0,
-                "status": f"failed: {type(exc).__name__}: {exc}", "seconds": time.perf_counter() - t0}
+                       points=points, options=SolverOptions(max_iter=max_iter), surface=surface)
+        sim = sim_document(out)
+        return Case(material, float(scale), bool(gravity), sim.converged, sim.iterations, sim.deviation.nrmse,
+                    sim.deviation.mean, sim.deviation.max, sim.peak_stress, len(sim.breaking), sim.status,
+                    time.perf_counter() - t0)
+    except Exception as exc:  # noqa: BLE001 - a failed case is a row of the table, not the end of the study
+        return Case(material, float(scale), bool(gravity), False, 0, math.nan, math.nan, math.nan, math.nan, 0,
+                    f"failed: {type(exc).__name__}: {exc}", time.perf_counter() - t0)
 
 
-_DESIGN = None
+_JOB = None
 
 
-def _init_worker(design):
-    global _DESIGN
-    _DESIGN = design
+def _init_worker(design, surface):
+    global _JOB
+    _JOB = (design, surface)
 
 
 def _run_in_worker(args):
-    return run_case(_DESIGN, *args)
+    material, scale, gravity, friction, points, max_iter = args
+    return run_case(_JOB[0], material, scale, gravity, friction, points, max_iter, surface=_JOB[1])
+
+
+def _run_scattered(job, material, scale, gravity, friction, points, max_iter):
+    return run_case(job[0], material, scale, gravity, friction, points, max_iter, surface=job[1])
 
 
 def cases(materials, factors, gravity_modes=(False, True)):
     return [(m, float(f), bool(g)) for m in materials for f in factors for g in gravity_modes]
 
 
-def run_study(design: dict, factors, materials, gravity_modes=(False, True), friction="paper",
+def run_study(design: Design, factors, materials, gravity_modes=(False, True), friction="paper",
               points: int = 50, workers: int | None = None, scheduler: str | None = None,
-              client=None, progress=None, max_iter: int = 300,
-              connect_timeout: float = 10.0) -> list[dict]:
+              client=None, progress=None, max_iter: int = 300, connect_timeout: float = 10.0,
+              allow_insecure_scheduler: bool = False) -> list[Case]:
     """Run every case; returns the rows in case order.
 
-    ``scheduler``: address of a Dask scheduler (``tcp://host:8786``); ``client``: an existing
-    ``distributed.Client`` (tests pass one on a LocalCluster). Otherwise a process pool with
-    ``workers`` processes (default: all cores).
+    ``scheduler``: address of a Dask scheduler (``tls://host:8786``, or ``tcp://`` on this
+    machine; elsewhere only with ``allow_insecure_scheduler``, see :func:`egg.sim.cluster.connect`);
+    ``client``: an existing ``distributed.Client`` (tests pass one on a LocalCluster). Otherwise
+    a process pool with ``workers`` processes (default: all cores).
     """
     from .. import materials as mat_table
+    from .model import design_surface, from_design
 
+    check_factors(list(factors))
     for m in materials:
         mat_table.get(m)  # a clear error for an unknown id before any work starts
-    from .model import from_design
-
-    from_design(design, points=points)  # a clear error for a broken design, before any work
     todo = cases(materials, factors, gravity_modes)
+    if len(todo) > MAX_CASES:
+        raise EggValueError(f"{len(todo)} simulations is above the limit of {MAX_CASES}; study fewer factors "
+                            "or materials")
+    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
+        raise EggValueError(f"workers {workers!r} must be a positive whole number; use e.g. --workers 4")
+    surface = design_surface(design)  # read once, shipped to every worker
+    from_design(design, points=points, friction=friction, surface=surface)  # a broken design fails here
     extra = (friction, points, max_iter)
     rows: list = [None] * len(todo)
     if client is not None or scheduler:
+        from .cluster import as_completed, connect
+
         own = client is None
         if own:
-            try:
-                from distributed import Client
-            except ImportError:
-                raise EggValueError("--scheduler needs dask's distributed package; pip install distributed") from None
-            try:
-                client = Client(scheduler, timeout=f"{connect_timeout}s")
-            except OSError as exc:
-                raise EggValueError(f"cannot reach the Dask scheduler at {scheduler} ({exc}); check the address") from None
+            client = connect(scheduler, connect_timeout, allow_insecure_scheduler)
         try:
-            from distributed import as_completed
-
-            dfut = client.scatter(design, broadcast=True)
-            futs = [client.submit(run_case, dfut, *c, *extra, pure=False) for c in todo]
+            job = client.scatter((design, surface), broadcast=True)
+            futs = [client.submit(_run_scattered, job, *c, *extra, pure=False) for c in todo]
             index = {f.key: i for i, f in enumerate(futs)}
             for k, fut in enumerate(as_completed(futs), 1):
                 rows[index[fut.key]] = fut.result()
@@ -130,52 +157,96 @@ def run_study(design: dict, factors, materials, gravity_modes=(False, True), fri
     n = workers or os.cpu_count() or 1
     if n == 1:
         for k, c in enumerate(todo):
-            rows[k] = run_case(design, *c, *extra)
+            rows[k] = run_case(design, *c, *extra, surface=surface)
             report(progress, "scale: simulations", k + 1, len(todo))
         return rows
-    with ProcessPoolExecutor(max_workers=n, initializer=_init_worker, initargs=(design,)) as pool:
+    with ProcessPoolExecutor(max_workers=min(n, len(todo)), initializer=_init_worker,
+                             initargs=(design, surface)) as pool:
         futs = {pool.submit(_run_in_worker, (*c, *extra)): i for i, c in enumerate(todo)}
-        from concurrent.futures import as_completed
+        from concurrent.futures import as_completed as pool_completed
 
-        for k, fut in enumerate(as_completed(futs), 1):
+        for k, fut in enumerate(pool_completed(futs), 1):
             rows[futs[fut]] = fut.result()
             report(progress, "scale: simulations", k, len(todo))
     return rows
 
 
-def summarise(rows: list[dict], collapse_ratio: float = 3.0, compare_at: float | None = None) -> dict:
-    """Per material: NRMSE curves, collapse factor; materials compared at one factor."""
+def summarise(rows: list[Case], collapse_ratio: float = 3.0, compare_at: float | None = None,
+              design=None) -> Scaling:
+    """The study's document: per material NRMSE curves and collapse factor; materials ranked by
+    their NRMSE with gravity at ``compare_at`` (default 5 if studied, else the largest factor)."""
     from .. import materials as mat_table
 
-    out = {"materials": {}, "collapse_ratio": collapse_ratio}
-    mats = sorted({r["material"] for r in rows}, key=[r["material"] for r in rows].index)
-    factors = sorted({r["scale"] for r in rows})
+    mats = list(dict.fromkeys(r.material for r in rows))
+    factors = sorted({r.scale for r in rows})
     compare_at = compare_at if compare_at is not None else (5.0 if 5.0 in factors else factors[-1])
+    summaries = []
     for m in mats:
         mt = mat_table.get(m)
-        curve = {}
+        curve: dict[float, dict[str, Case]] = {}
         for r in rows:
-            if r["material"] == m:
-                curve.setdefault(r["scale"], {})["gravity" if r["gravity"] else "no_gravity"] = r
+            if r.material == m:
+                curve.setdefault(r.scale, {})["gravity" if r.gravity else "no_gravity"] = r
         collapse = None
         for f in factors:
             g, ng = curve.get(f, {}).get("gravity"), curve.get(f, {}).get("no_gravity")
             if g is None:
                 continue
-            ref = ng["nrmse"] if ng and ng["converged"] else None
-            if not g["converged"] or (ref and g["nrmse"] > collapse_ratio * ref):
+            ref = ng.nrmse if ng and ng.converged else None
+            if not g.converged or (ref and g.nrmse > collapse_ratio * ref):
                 collapse = f
                 break
         at = curve.get(compare_at, {}).get("gravity")
-        out["materials"][m] = {
-            "E": mt.E, "density": mt.density, "specific_modulus": mt.specific_modulus,
-            "bending_strength": mt.bending_strength, "collapse_factor": collapse,
-            "nrmse_gravity": {str(f): curve[f]["gravity"]["nrmse"] for f in factors if "gravity" in curve.get(f, {})},
-            "nrmse_no_gravity": {str(f): curve[f]["no_gravity"]["nrmse"] for f in factors if "no_gravity" in curve.get(f, {})},
-            f"nrmse_at_{compare_at:g}": at["nrmse"] if at else None,
-        }
-    ranked = sorted((v[f"nrmse_at_{compare_at:g}"], m) for m, v in out["materials"].items()
-                    if v[f"nrmse_at_{compare_at:g}"] is not None and np.isfinite(v[f"nrmse_at_{compare_at:g}"]))
-    out["compare_at"] = compare_at
-    out["ranking_at_compare"] = [m for _, m in ranked]
-    return out
+        summaries.append(MaterialSummary(
+            m, mt.E, mt.density, mt.specific_modulus, mt.bending_strength, collapse,
+            {f: c["gravity"].nrmse for f, c in sorted(curve.items()) if "gravity" in c},
+            {f: c["no_gravity"].nrmse for f, c in sorted(curve.items()) if "no_gravity" in c},
+            at.nrmse if at is not None and math.isfinite(at.nrmse) else None))
+    ranking = tuple(m.material for m in sorted((s for s in summaries if s.nrmse_at_compare is not None),
+                                               key=lambda s: s.nrmse_at_compare))
+    return Scaling(design, tuple(factors), tuple(rows), tuple(summaries), collapse_ratio, compare_at, ranking)
+
+
+def run_scale(design: str | Path | Design, *, factors=(1.0, 2.0, 3.0, 4.0, 5.0, 6.0), materials=PAPER_MATERIALS,
+              friction: str | float = "paper", points: int = 50, max_iter: int = 300,
+              compare_at: float | None = None, workers: int | None = None, scheduler: str | None = None,
+              scheduler_timeout: float = 10.0, allow_insecure_scheduler: bool = False, client=None,
+              out: str | Path | None = None, progress=None) -> Scaling:
+    """``egg scale``: simulate ``design`` at every scale factor in ``factors`` (0 < f <= 100),
+    with and without gravity, for every material id in ``materials``, in parallel.
+
+    ``design``: design.json or a :class:`~egg.contracts.design.Design`; ``friction``, ``points``,
+    ``max_iter`` as in :func:`egg.sim.run_simulate`; ``compare_at``: the factor at which the
+    materials are ranked (default 5); ``workers``: processes (default all cores);
+    ``scheduler``: a Dask scheduler address instead (``scheduler_timeout`` seconds to connect;
+    see :func:`egg.sim.cluster.connect` for ``allow_insecure_scheduler``). ``out``: a folder for
+    scaling.json, scaling.csv, nrmse_vs_scale.png and materials.png (None: nothing written).
+    Returns the :class:`~egg.contracts.scaling.Scaling` document.
+    """
+    from .simulate import as_design
+    from .sliding import friction_mu
+
+    factors = [float(f) for f in factors]
+    check_factors(factors)
+    materials = [str(m).strip() for m in materials if str(m).strip()]
+    if not materials:
+        raise EggValueError("no materials given; name at least one material id, e.g. --materials limewood")
+    if compare_at is not None and (not math.isfinite(compare_at) or compare_at <= 0):
+        raise EggValueError(f"compare_at {compare_at} must be a positive factor; use e.g. --compare-at 5")
+    friction_mu(friction)
+    d = as_design(design)
+    rows = run_study(d, factors, materials, friction=friction, points=points, workers=workers,
+                     scheduler=scheduler, client=client, progress=progress, max_iter=max_iter,
+                     connect_timeout=scheduler_timeout, allow_insecure_scheduler=allow_insecure_scheduler)
+    study = summarise(rows, compare_at=compare_at, design=d.source)
+    if out is not None:
+        from ..contracts.scaling import write
+        from ..files import write_atomic
+        from .pictures import scaling_pictures
+
+        out = Path(out)
+        pics = scaling_pictures(study, out)
+        study = study.with_pictures({k: Path(v).name for k, v in pics.items()})
+        write_atomic(out / "scaling.csv", study.csv())
+        write(out / "scaling.json", study)
+    return study

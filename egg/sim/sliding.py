@@ -41,21 +41,34 @@ FRICTION_PRESETS = {
 }
 
 
+#: pseudo-friction mu above this cannot be meant ("stuck" is 1)
+MAX_FRICTION_MU = 10.0
+
+
 def friction_mu(preset_or_value) -> float:
-    """mu from a preset name or a number."""
+    """mu (dimensionless, 0..10) from a preset name or a number; anything else is a one-line error."""
+    import math
+
     from ..errors import EggValueError
 
-    if isinstance(preset_or_value, (int, float)):
-        return float(preset_or_value)
-    key = str(preset_or_value).lower()
-    if key in FRICTION_PRESETS:
-        return FRICTION_PRESETS[key]
-    try:
-        return float(key)
-    except ValueError:
-        raise EggValueError(
-            f"unknown friction {preset_or_value!r}; use a number or one of {', '.join(FRICTION_PRESETS)}"
-        ) from None
+    if isinstance(preset_or_value, bool):
+        mu = math.nan
+    elif isinstance(preset_or_value, (int, float)):
+        mu = float(preset_or_value)
+    else:
+        key = str(preset_or_value).strip().lower()
+        if key in FRICTION_PRESETS:
+            return FRICTION_PRESETS[key]
+        try:
+            mu = float(key)
+        except ValueError:
+            raise EggValueError(
+                f"unknown friction {preset_or_value!r}; use a number or one of {', '.join(FRICTION_PRESETS)}"
+            ) from None
+    if not (math.isfinite(mu) and 0.0 <= mu <= MAX_FRICTION_MU):
+        raise EggValueError(f"friction {preset_or_value!r} must be a number from 0 to {MAX_FRICTION_MU:g} or one "
+                            f"of {', '.join(FRICTION_PRESETS)}; e.g. --friction paper")
+    return mu
 
 
 def edge_and_beta(u: np.ndarray, n_edges: np.ndarray):

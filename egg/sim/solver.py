@@ -25,12 +25,13 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
+from ..tolerances import tol
 from .energy import FrameState, evaluate, initial_frames
 
 
 @dataclass(frozen=True)
 class SolverOptions:
-    gtol: float = 1e-8          # residual force tolerance relative to the force scale
+    gtol: float = tol.sim_force_rel  # residual force tolerance relative to the force scale
     max_iter: int = 300
     max_turn: float = 0.5       # radians an edge may turn in one step
     max_twist_step: float = 1.0  # radians of theta per step

@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import EggValueError
+from ..tolerances import tol
 from .frames import edge_vectors, initial_director
 from .section import Section
 from .sliding import FRICTION_EPS, FRICTION_MU
@@ -160,7 +161,7 @@ class Structure:
         """Arc length s (m, along the rest rod) -> coordinate in edge units (edge id + beta)."""
         rest = self.rods[rod].rest_lengths
         cum = np.concatenate([[0.0], np.cumsum(rest)])
-        if not (-1e-9 <= s <= cum[-1] + 1e-9):
+        if not (-tol.sim_on_rod <= s <= cum[-1] + tol.sim_on_rod):
             raise EggValueError(f"position {s:.4f} m is outside rod {rod} (length {cum[-1]:.4f} m)")
         j = int(np.clip(np.searchsorted(cum, s, side="right") - 1, 0, len(rest) - 1))
         return j + (s - cum[j]) / rest[j]
