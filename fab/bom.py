@@ -47,15 +47,13 @@ def rows(summary: dict) -> list[list]:
         ["concrete support", s["supports"], "pcs", f"{s['concrete_volume_l']:.2f} l, {s['concrete_mass_kg']:.1f} kg in total"],
         ["concrete", round(s["concrete_volume_l"], 3), "l", "C20/25 fine concrete"],
         ["grid mass", round(lam_mass + hw_mass, 3), "kg", f"lamellas {lam_mass:.3f} kg + hardware {hw_mass:.3f} kg"],
-        ["laser time", round(s["laser_time_min"], 1), "min", f"estimated over {s['segments']} segments from path lengths and speeds"],
+        ["laser time", round(s["laser_time_min"], 1), "min", f"{s['segments']} panel segments on {s['laser_machine']}: the "
+         "planner model of `egg machine simulate` with the speeds and passes of machines/data/processes.toml"],
+        ["laser time, stickers", round(s["sticker_laser_time_min"], 1), "min", f"{s['foil_sheets']} foil sheet(s), same model"],
     ]
     for name, minutes, cut_mm, engrave_mm in s.get("segment_times", []):
         out.append([f"laser segment {name}", round(minutes, 2), "min", f"cut {cut_mm / 1000:.2f} m, engrave/mark {engrave_mm / 1000:.2f} m"])
     return out
-
-
-def grid_mass_kg(summary: dict) -> float:
-    return float([r for r in rows(summary) if r[0] == "grid mass"][0][1])
 
 
 def to_csv(table: list[list]) -> str:

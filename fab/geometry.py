@@ -146,17 +146,3 @@ class Feature:
 def path_length(pts: np.ndarray) -> float:
     pts = np.asarray(pts, float)
     return float(np.sum(np.hypot(*np.diff(pts, axis=0).T))) if len(pts) > 1 else 0.0
-
-
-def shape_length(shape) -> float:
-    """Exact path length (mm) of a primitive."""
-    if isinstance(shape, Circle):
-        return 2 * math.pi * shape.r
-    if isinstance(shape, Slot):
-        return 2 * math.hypot(shape.x1 - shape.x0, shape.y1 - shape.y0) + 2 * math.pi * shape.r
-    return path_length(shape.polyline())
-
-
-def union_bounds(bounds_list) -> tuple[float, float, float, float]:
-    b = np.asarray(list(bounds_list), float)
-    return (float(b[:, 0].min()), float(b[:, 1].min()), float(b[:, 2].max()), float(b[:, 3].max()))

@@ -18,9 +18,9 @@ import numpy as np
 from shapely.geometry import LineString, Point
 from shapely.geometry import box as sbox
 
+from egg.contracts.design import DesignMM
 from egg.errors import EggValueError
 
-from .design_input import FabDesign
 from .geometry import Circle, Feature, Poly, Slot
 from .labels import arrow_outline, text_outlines, text_size
 
@@ -60,7 +60,7 @@ class LamellaOptions:
     clearance: float = 2.0
 
 
-def hole_features(design: FabDesign, member: int, hole_d: float) -> list[Feature]:
+def hole_features(design: DesignMM, member: int, hole_d: float) -> list[Feature]:
     """Holes and slots of ``member`` in strip coordinates (u = arc length from its start)."""
     notched = {n.connection: n for n in design.notches if n.member == member}
     out = []
@@ -78,7 +78,7 @@ def hole_features(design: FabDesign, member: int, hole_d: float) -> list[Feature
     return out
 
 
-def contact_intervals(design: FabDesign, member: int, hole_d: float, clearance: float) -> list[tuple[float, float]]:
+def contact_intervals(design: DesignMM, member: int, hole_d: float, clearance: float) -> list[tuple[float, float]]:
     """Intervals of u (mm) covered by a hole, a slot or the crossing lamella (no splice there)."""
     width = design.width_mm
     out = []
@@ -199,7 +199,7 @@ def add_labels(part: Part, conn_labels: bool = True, label_height: float | None 
     return omitted
 
 
-def build_lamellas(design: FabDesign, hole_d: float, opts: LamellaOptions) -> tuple[list[Part], list[Part], dict]:
+def build_lamellas(design: DesignMM, hole_d: float, opts: LamellaOptions) -> tuple[list[Part], list[Part], dict]:
     """Pieces of every member and the splice plates; returns (pieces, plates, stats)."""
     width = design.width_mm
     pieces, plates = [], []

@@ -1,7 +1,7 @@
-"""The whole fabrication plan in one call: design -> files in a folder + the egg.fab/1 document.
+"""The whole fabrication plan as data: design (mm view) -> pieces, boards, segments, vector jobs
+with their laser times, stickers, support blocks. No files (fab.outputs writes them).
 
-:func:`plan` is pure (returns data); :func:`write` writes every file. ``egg fab`` calls both.
-Lengths in mm.
+Lengths in mm here (:class:`FabOptions`); :func:`fab.run.run_fab` takes metres and converts once.
 """
 
 from __future__ import annotations
@@ -11,20 +11,31 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from egg import materials as egg_materials
+from egg.contracts.design import DesignMM
+from egg.contracts.vectorjob import VectorJob
 from egg.errors import EggValueError
 from egg.progress import report
 
-from . import nesting, presets, segments, stickers, supports
-from .design_input import FabDesign
+from . import job, nesting, presets, segments, stickers, supports
 from .geometry import Feature, Poly
 from .lamellas import LamellaOptions, Part, build_lamellas
+
+#: limits on values that cannot be meant (mm): a typo or a wrong unit, not a plan
+MAX_SPACING_MM = 100.0
+MAX_END_ALLOWANCE_MM = 1000.0
+MAX_TAB_MM = 50.0
+MAX_BED_MM = 5000.0
+MAX_PANEL_MM = 10000.0
 
 
 @dataclass(frozen=True)
 class FabOptions:
-    """Everything ``egg fab`` can set (mm). ``panel`` = (length along grain, width across)."""
+    """Everything ``egg fab`` can set, in mm. ``panel`` = (length along grain, width across);
+    ``bed`` = (width, depth = feed). ``material``: a panel preset that must match the design's
+    lamella thickness; ``stock``: a panel preset used as given, even at another thickness."""
 
     material: str | None = None
+    stock: str | None = None
     panel: tuple[float, float] | None = None
     bed: tuple[float, float] = (1000.0, 500.0)
     kerf: float = 0.2
@@ -41,15 +52,20 @@ class FabOptions:
 
 @dataclass
 class BoardPlan:
+    """A board (or sticker sheet) with its features, segments, placements, and per segment the
+    vector job and its planner-model time (s)."""
+
     board: nesting.Board
     features: list[Feature]
     segments: list[segments.Segment]
     placements: list[nesting.Placement]
+    jobs: list[VectorJob] = field(default_factory=list)
+    seconds: list[float] = field(default_factory=list)
 
 
 @dataclass
 class FabPlan:
-    design: FabDesign
+    design: DesignMM
     options: FabOptions
     panel: presets.PanelPreset
     hardware: presets.Hardware
@@ -66,35 +82,60 @@ class FabPlan:
     lamella_stats: dict = field(default_factory=dict)
 
 
-def choose_panel(design: FabDesign, opts: FabOptions) -> tuple[presets.PanelPreset, str | None]:
-    """The panel preset and, if its thickness had to follow the design, a note saying so.
+def stock_list() -> str:
+    """The panel presets that exist, as "id (material, thickness)"."""
+    return ", ".join(f"{p.id} ({p.material}, {p.thickness_mm:g} mm)" for p in presets.panels().values())
 
-    An explicit ``--material`` must match the design's lamella thickness. Without it the preset of
-    the design's material is used (poplar-plywood-3mm if there is none), at the design's thickness.
+
+def matching_stocks(design: DesignMM) -> list[presets.PanelPreset]:
+    """Panel presets of the design's lamella material and thickness (within 0.05 mm)."""
+    return [p for p in presets.panels().values()
+            if p.material == design.material and abs(p.thickness_mm - design.thickness_mm) < 0.05]
+
+
+def nearest_stock(design: DesignMM) -> str:
+    """The preset of the design's material nearest in thickness, else poplar-plywood-3mm (for ``egg demo``)."""
+    same = [p for p in presets.panels().values() if p.material == design.material]
+    return min(same, key=lambda p: abs(p.thickness_mm - design.thickness_mm)).id if same else "poplar-plywood-3mm"
+
+
+def choose_panel(design: DesignMM, opts: FabOptions) -> tuple[presets.PanelPreset, str | None]:
+    """The panel preset and, when an explicit ``stock`` differs from the design, a note saying so.
+
+    ``stock`` is used as given. ``material`` must match the design's lamella thickness. Without
+    either, the preset of the design's material and thickness is used; when there is none this
+    is an error listing the stocks that exist.
     """
     from dataclasses import replace
 
     note = None
-    if opts.material:
+    if opts.stock:
+        p = presets.panel(opts.stock)
+        if abs(p.thickness_mm - design.thickness_mm) > 0.05 or p.material != design.material:
+            note = (f"planned on stock {p.id} ({p.material}, {p.thickness_mm:g} mm) as asked, but the design's lamellas are "
+                    f"{design.material or 'of no material'}, {design.thickness_mm:.2f} mm: the grid will be "
+                    f"{p.thickness_mm:g} mm thick; re-run egg layout with --thickness {p.thickness_mm:g}mm to match")
+    elif opts.material:
         p = presets.panel(opts.material)
         if abs(p.thickness_mm - design.thickness_mm) > 0.05:
             raise EggValueError(
                 f"panel {p.id} is {p.thickness_mm:.1f} mm thick but the design's lamellas are {design.thickness_mm:.2f} mm; "
-                f"pick a matching --material ({', '.join(presets.panels())}) or re-run egg layout with that thickness")
+                f"pick a matching --material ({', '.join(presets.panels())}), pass --stock {p.id} to use it anyway, "
+                "or re-run egg layout with that thickness")
     else:
-        same = [p for p in presets.panels().values() if p.material == design.material]
-        exact = [p for p in same if abs(p.thickness_mm - design.thickness_mm) < 0.05]
-        p = (exact or same or [presets.panel("poplar-plywood-3mm")])[0]
-        if abs(p.thickness_mm - design.thickness_mm) > 0.05:
-            note = (f"no {p.thickness_mm:g} mm stock matches the design: panels of {p.id} are planned at the design's "
-                    f"{design.thickness_mm:.2f} mm thickness; order that stock or re-run egg layout with --thickness {p.thickness_mm:g}mm")
-            p = replace(p, thickness_mm=design.thickness_mm)
+        exact = matching_stocks(design)
+        if not exact:
+            raise EggValueError(
+                f"no stock matches the design's lamellas ({design.material or 'no material'}, {design.thickness_mm:.2f} mm); "
+                f"the stocks are {stock_list()}: pass --stock ID to plan on one of them, add a preset to "
+                "fab/data/panels.toml, or re-run egg layout with a matching --material/--thickness")
+        p = exact[0]
     if opts.panel:
         p = replace(p, length_mm=float(opts.panel[0]), width_mm=float(opts.panel[1]))
     return p, note
 
 
-def validate(design: FabDesign, opts: FabOptions) -> presets.PanelPreset:
+def validate(design: DesignMM, opts: FabOptions) -> presets.PanelPreset:
     """Check every option against the design before anything is computed or written."""
     if opts.kerf < 0:
         raise EggValueError(f"kerf {opts.kerf} mm is negative; give the laser's cut width, e.g. --kerf 0.2mm")
@@ -102,12 +143,29 @@ def validate(design: FabDesign, opts: FabOptions) -> presets.PanelPreset:
         raise EggValueError(f"kerf {opts.kerf:.2f} mm is implausible for a laser; give e.g. --kerf 0.2mm")
     if opts.overlap < 0:
         raise EggValueError("--overlap must not be negative; e.g. --overlap 20mm")
+    if not opts.spacing > 0:
+        raise EggValueError(f"--spacing {opts.spacing:g} mm must be more than 0 (less makes neighbouring lamellas overlap); "
+                            "e.g. --spacing 2mm")
+    if opts.spacing > MAX_SPACING_MM:
+        raise EggValueError(f"--spacing {opts.spacing:g} mm is more than {MAX_SPACING_MM:g} mm; give the gap between parts, e.g. 2mm")
+    if opts.end_allowance < 0:
+        raise EggValueError(f"--end-allowance {opts.end_allowance:g} mm is negative: the end holes would be cut off; "
+                            "give 0 or more, e.g. --end-allowance 15mm")
+    if opts.end_allowance > MAX_END_ALLOWANCE_MM:
+        raise EggValueError(f"--end-allowance {opts.end_allowance:g} mm is more than {MAX_END_ALLOWANCE_MM:g} mm; e.g. 15mm")
+    if opts.tab < 0:
+        raise EggValueError(f"--tab {opts.tab:g} mm is negative; give the bridge width, 0 for none, e.g. --tab 1mm")
+    if opts.tab > MAX_TAB_MM:
+        raise EggValueError(f"--tab {opts.tab:g} mm is more than {MAX_TAB_MM:g} mm; a bridge is about 1mm wide")
     bw, bd = opts.bed
     if bw <= 0 or bd <= 0:
         raise EggValueError(f"bed {bw:g} x {bd:g} mm must be positive; e.g. --bed 1000x500mm")
+    if max(bw, bd) > MAX_BED_MM:
+        raise EggValueError(f"bed {bw:g} x {bd:g} mm is larger than {MAX_BED_MM:g} mm; give it WIDTHxDEPTH with a unit, e.g. 1000x500mm")
+    if opts.panel and (min(opts.panel) <= 0 or max(opts.panel) > MAX_PANEL_MM):
+        raise EggValueError(f"panel {opts.panel[0]:g} x {opts.panel[1]:g} mm must be positive and at most {MAX_PANEL_MM:g} mm; "
+                            "give --panel LENGTHxWIDTH with a unit, e.g. 2500x1250mm")
     panel, _ = choose_panel(design, opts)
-    if panel.length_mm <= 0 or panel.width_mm <= 0:
-        raise EggValueError("panel size must be positive; e.g. --panel 2500x1250mm")
     pl, pw = panel.length_mm, panel.width_mm
     if (bw > pw and bd > pl) or (bw > pl and bd > pw):
         raise EggValueError(
@@ -190,7 +248,7 @@ def _plan_boards(parts: list[Part], stock_len: float, stock_w: float, bed: tuple
     return out, stats
 
 
-def plan(design: FabDesign, opts: FabOptions = FabOptions(), progress=None) -> FabPlan:
+def plan(design: DesignMM, opts: FabOptions = FabOptions(), progress=None) -> FabPlan:
     """Compute the complete fabrication plan (no files)."""
     panel = validate(design, opts)
     hw = presets.hardware_for_width(design.width_mm)
@@ -218,16 +276,25 @@ def plan(design: FabDesign, opts: FabOptions = FabOptions(), progress=None) -> F
     foil = presets.foil(opts.foil)
     stk = stickers.build_stickers(design, hw.hole_mm)
     sheets = []
+    sheet_l, sheet_w = foil_sheet_size(foil, opts.bed)
     if stk:
         fopts = nesting.NestOptions(kerf=opts.kerf, spacing=foil.spacing_mm, margin_x=foil.margin_mm, margin_y=foil.margin_mm)
-        too_long = [s for s in stk if s.length > foil.sheet_length_mm - 2 * foil.margin_mm]
+        too_long = [s for s in stk if s.length > sheet_l - 2 * foil.margin_mm]
         if too_long:
-            raise EggValueError(f"sticker {too_long[0].key} is {too_long[0].length:.0f} mm long, longer than a foil sheet; use a larger foil preset")
-        fsopts = segments.SegmentOptions(bed_width=opts.bed[0], bed_depth=max(opts.bed[1], foil.sheet_length_mm + 5), overlap=opts.overlap)
-        sheets, _ = _plan_boards(stk, foil.sheet_length_mm, foil.sheet_width_mm, (max(opts.bed[0], foil.sheet_width_mm), 0), 0.0,
+            raise EggValueError(f"sticker {too_long[0].key} is {too_long[0].length:.0f} mm long, longer than a "
+                                f"{sheet_l:.0f} mm foil sheet on this bed; use a deeper --bed or a larger foil preset")
+        fsopts = segments.SegmentOptions(bed_width=opts.bed[0], bed_depth=opts.bed[1], overlap=min(opts.overlap, opts.bed[1] / 2 - 1))
+        sheets, _ = _plan_boards(stk, sheet_l, sheet_w, (sheet_w, 0), 0.0,
                                  fopts, fsopts, 0.0, 1e9, progress, "fab: PTFE stickers")
-        if foil.sheet_width_mm > opts.bed[0] or foil.sheet_length_mm > opts.bed[1]:
-            notes.append(f"foil sheets ({foil.sheet_length_mm:.0f} x {foil.sheet_width_mm:.0f} mm) exceed the bed; cut them with a plotter or trim them")
+        if (sheet_l, sheet_w) != (foil.sheet_length_mm, foil.sheet_width_mm):
+            notes.append(f"foil sheets ({foil.sheet_length_mm:.0f} x {foil.sheet_width_mm:.0f} mm) are larger than the "
+                         f"{opts.bed[0]:g} x {opts.bed[1]:g} mm bed: trim them to {sheet_w:.0f} x {sheet_l:.0f} mm "
+                         "(width x depth) before cutting")
+    machine, machine_note = job.machine_for(opts.bed)
+    if machine_note:
+        notes.append(machine_note)
+    _add_jobs(boards, "panel", opts.bed, panel.process, machine, progress, "fab: laser time (panels)")
+    _add_jobs(sheets, "sheet", opts.bed, foil.process, machine, progress, "fab: laser time (stickers)")
     conc = presets.concrete()
     blocks = supports.plan_blocks(design, conc)
     if blocks and not supports.has_boolean_engine():
@@ -241,10 +308,28 @@ def plan(design: FabDesign, opts: FabOptions = FabOptions(), progress=None) -> F
     return FabPlan(design, opts, panel, hw, pieces, plates, boards, nstats, stk, sheets, foil, blocks, conc, notes, lstats)
 
 
-def laser_minutes(seg: segments.Segment, panel: presets.PanelPreset) -> float:
-    cut = seg.length("CUT") + seg.length("HOLES")
-    eng = seg.length("ENGRAVE") + seg.length("MARKS")
-    return (cut / panel.cut_speed_mm_s + eng / panel.engrave_speed_mm_s) / 60.0
+def foil_sheet_size(foil: presets.Foil, bed: tuple[float, float]) -> tuple[float, float]:
+    """(length, width) mm of the foil sheets: the preset's sheet, trimmed to fit the bed (width x depth)."""
+    return min(foil.sheet_length_mm, bed[1]), min(foil.sheet_width_mm, bed[0])
+
+
+def _add_jobs(plans: list[BoardPlan], kind: str, bed, process: str, machine, progress, label: str) -> None:
+    """Build every segment's vector job and its planner-model time (the slow step: G-code + GRBL model)."""
+    total = sum(len(bp.segments) for bp in plans)
+    done = 0
+    for k, bp in enumerate(plans):
+        for s in bp.segments:
+            report(progress, label, done, total)
+            vj = job.vector_job(f"{kind}-{k:02d}-seg-{s.index:02d}", s, bed, process)
+            bp.jobs.append(vj)
+            bp.seconds.append(job.seconds(vj, machine))
+            done += 1
+    report(progress, label, total, total)
+
+
+def laser_minutes(plans: list[BoardPlan]) -> float:
+    """Total planner-model laser time (min) of ``plans``."""
+    return sum(sum(bp.seconds) for bp in plans) / 60.0
 
 
 def summary(fp: FabPlan) -> dict:
@@ -263,11 +348,14 @@ def summary(fp: FabPlan) -> dict:
         "panel_name": fp.panel.name, "panel_length_mm": fp.panel.length_mm, "panel_width_mm": fp.panel.width_mm,
         "board_width_mm": fp.boards[0].board.width if fp.boards else 0.0, "saw_kerf_mm": fp.panel.saw_kerf_mm,
         "stickers": len(fp.stickers), "foil_sheets": len(fp.sheets),
-        "foil_area_m2": len(fp.sheets) * fp.foil.sheet_length_mm * fp.foil.sheet_width_mm * 1e-6, "sticker_area_m2": area_st,
+        "foil_area_m2": len(fp.sheets) * float(np.prod(foil_sheet_size(fp.foil, fp.options.bed))) * 1e-6,
+        "sticker_area_m2": area_st,
         "supports": len(fp.blocks), "concrete_volume_l": vol, "concrete_mass_kg": vol * 1e-3 * fp.concrete.density_kg_m3,
-        "segments": n_segs, "laser_time_min": sum(laser_minutes(s, fp.panel) for b in fp.boards for s in b.segments),
-        "segment_times": [(f"panel-{k:02d} seg-{s.index:02d}", laser_minutes(s, fp.panel), s.length("CUT") + s.length("HOLES"),
-                           s.length("ENGRAVE") + s.length("MARKS")) for k, b in enumerate(fp.boards) for s in b.segments],
+        "segments": n_segs, "laser_time_min": laser_minutes(fp.boards), "sticker_laser_time_min": laser_minutes(fp.sheets),
+        "laser_machine": job.machine_for(fp.options.bed)[0].id,
+        "segment_times": [(f"panel-{k:02d} seg-{s.index:02d}", t / 60.0, s.length("CUT") + s.length("HOLES"),
+                           s.length("ENGRAVE") + s.length("MARKS"))
+                          for k, b in enumerate(fp.boards) for s, t in zip(b.segments, b.seconds)],
     }
 
 

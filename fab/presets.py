@@ -1,6 +1,7 @@
 """Presets from ``fab/data/*.toml`` as frozen dataclasses (the vpype PlotterConfig pattern).
 
-All lengths in millimetres, masses in grams, speeds in mm/s.
+All lengths in millimetres, masses in grams. Laser speeds, powers and passes are not here: they
+live in the one process table, machines/data/processes.toml (ids in ``process``).
 """
 
 from __future__ import annotations
@@ -37,8 +38,6 @@ class PanelPreset:
     width_mm: float
     grain: str
     process: str
-    cut_speed_mm_s: float
-    engrave_speed_mm_s: float
     saw_kerf_mm: float
 
 
@@ -69,7 +68,6 @@ class Foil:
     sheet_length_mm: float
     sheet_width_mm: float
     process: str
-    cut_speed_mm_s: float
     margin_mm: float
     spacing_mm: float
 
@@ -87,6 +85,7 @@ class Concrete:
     formwork_t_mm: float
     max_tilt_deg: float
     steep_tilt_deg: float = 45.0
+    printer_max_mm: float = 250.0
 
 
 def panel(preset_id: str) -> PanelPreset:

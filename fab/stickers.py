@@ -14,7 +14,8 @@ import math
 
 import numpy as np
 
-from .design_input import FabDesign
+from egg.contracts.design import DesignMM
+
 from .geometry import Feature, Slot
 from .labels import text_outlines, text_size
 from .lamellas import Part
@@ -22,8 +23,8 @@ from .lamellas import Part
 MIN_ANGLE = math.radians(25.0)
 
 
-def _surface_tangent(raw_member: dict, s_m: float) -> np.ndarray | None:
-    pts = np.asarray(raw_member.get("surface") or [], float)
+def _surface_tangent(pts: np.ndarray, s_m: float) -> np.ndarray | None:
+    """Unit tangent of the polyline ``pts`` (n, 3) m at arc length ``s_m`` (m)."""
     if pts.ndim != 2 or len(pts) < 2:
         return None
     seg = np.diff(pts, axis=0)
@@ -33,18 +34,18 @@ def _surface_tangent(raw_member: dict, s_m: float) -> np.ndarray | None:
     return seg[i] / n if n > 0 else None
 
 
-def crossing_angle(design: FabDesign, connection: int) -> float:
+def crossing_angle(design: DesignMM, connection: int) -> float:
     """The smaller of the planar and the surface crossing angle (rad), at least 25 deg."""
     angles = [design.planar_angle(connection)]
     c = design.connections[connection]
-    raw = {int(m.get("id", i)): m for i, m in enumerate(design.raw.get("members", []))}
-    tang = [(_surface_tangent(raw.get(mid, {}), c.s_mm[k] / 1000.0)) for k, mid in enumerate(c.members)]
+    tang = [_surface_tangent(np.asarray(design.design.member(mid).surface, float), c.s_mm[k] / 1000.0)
+            for k, mid in enumerate(c.members)]
     if all(t is not None for t in tang):
         angles.append(math.acos(min(1.0, abs(float(np.dot(tang[0], tang[1]))))))
     return max(MIN_ANGLE, min(angles))
 
 
-def build_stickers(design: FabDesign, hole_d: float, inset: float = 0.5, margin: float = 1.0,
+def build_stickers(design: DesignMM, hole_d: float, inset: float = 0.5, margin: float = 1.0,
                    slot_clearance: float = 0.5) -> list[Part]:
     """One :class:`Part` (kind ``sticker``) per notch, in the notched member's u frame (mm)."""
     w = design.width_mm

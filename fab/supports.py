@@ -85,6 +85,43 @@ def plan_blocks(design, conc: Concrete) -> list[Block]:
     return [Block(i, s.connection, p, n, side, corners, z - ground, ground, top) for i, s, n, p, corners, z, top in raw]
 
 
+def placement(b: Block) -> dict:
+    """Where and how block ``b`` stands on site, in the design's frame (mm, z up).
+
+    The footprint is a square with edges along the design's x and y axes, centred under the
+    anchor's exit point; corner k of ``corners_xy_mm`` carries ``corner_heights_mm[k]``. The top
+    face falls towards ``downhill_azimuth_deg`` (from +x towards +y).
+    """
+    cx, cy = (float(v) for v in b.corners_xy.mean(0))
+    return {
+        "centre_xy_mm": [round(cx, 3), round(cy, 3)], "ground_z_mm": round(float(b.ground_z), 3),
+        "top_point_mm": [round(float(v), 3) for v in b.top_point],
+        "corner_0_xy_mm": [round(float(v), 3) for v in b.corners_xy[0]],
+        "edges": "footprint edges along the design's x and y axes; corner 0 is the one at the smallest x and y",
+        "downhill_azimuth_deg": round(math.degrees(math.atan2(b.normal[1], b.normal[0])), 3) if b.tilt_deg > 1e-9 else None,
+        "height_at_anchor_mm": round(float(b.top_point[2] - b.ground_z), 3),
+    }
+
+
+def mould_height(b: Block, conc: Concrete) -> float:
+    """Height (mm) of the printed mould: the tallest corner plus the floor."""
+    return float(b.heights.max()) + conc.mould_floor_mm
+
+
+def mould_warnings(b: Block, conc: Concrete) -> list[str]:
+    """A block taller than it is wide (it may tip while cast or placed) or a mould taller than a
+    printer makes (``conc.printer_max_mm``)."""
+    out = []
+    h, w = float(b.heights.max()), b.side
+    if h > w:
+        out.append(f"block {b.index} is {h:.0f} mm tall on a {w:.0f} mm footprint (taller than wide): brace it while "
+                   "it cures and when placed, or raise the ground under it")
+    if mould_height(b, conc) > conc.printer_max_mm:
+        out.append(f"the mould of block {b.index} is {mould_height(b, conc):.0f} mm tall, more than a printer makes "
+                   f"({conc.printer_max_mm:.0f} mm): cast it in the plywood formwork instead")
+    return out
+
+
 def block_mesh(b: Block):
     """The block as a closed trimesh (convex hull of its 8 corners), mm."""
     import trimesh

@@ -12,35 +12,32 @@ import math
 import ezdxf
 import numpy as np
 import pytest
+from fab_designs import cylinder, layout
 from shapely.geometry import LineString, Polygon
 from shapely.strtree import STRtree
 
-from fab import cli, synthetic
-from fab.pipeline import FabOptions
+import fab
 
 TOL = 0.1  # mm, the issue's tolerance for hole and slot positions
 
 
-@pytest.fixture(scope="module", params=["synthetic", "pavilion", "archway"])
+@pytest.fixture(scope="module", params=["cylinder", "pavilion", "archway"])
 def run(request, tmp_path_factory):
-    """(design dict, output folder, job.json, options) for a hand-built grid and two real layouts.
+    """(design dict, output folder, job.json, kerf mm) for an exact cylinder grid and two real layouts.
 
+    The cylinder's 2.6 m members are spliced and cut in many segments on a 700 mm wide panel.
     The archway has spliced lamellas and steep supports; it caught feed offsets whose rounding in
     the job files made neighbouring segments overlap by 1e-4 mm (fixed: offsets on a 1 um grid).
     """
     tmp = tmp_path_factory.mktemp(request.param)
-    dpath = tmp / "design.json"
-    if request.param == "synthetic":
-        dpath.write_text(json.dumps(synthetic.grid_design(n_g=4, n_h=7, spacing=0.45, width=0.03)))
-        opts = FabOptions(panel=(2500.0, 700.0), bed=(1000.0, 500.0), kerf=0.2, overlap=20.0)
+    if request.param == "cylinder":
+        dpath = cylinder(tmp, n_members=4, width=2.6, radius=3.0, notch_slack=0.01)
+        kw = {"panel": (2.5, 0.7), "bed": (1.0, 0.5), "kerf": 0.0002, "overlap": 0.02}
     else:
-        pytest.importorskip("egg.layout_cli")
-        from egg.cli import main
-
-        assert main(["layout", f"example:{request.param}", "--out", str(dpath)]) == 0
-        opts = FabOptions()
-    doc = cli.run(dpath, tmp / "fab", opts)
-    return json.loads(dpath.read_text()), tmp / "fab", doc, opts
+        dpath = layout(tmp, request.param, members=(8, 8))
+        kw = {}
+    doc = fab.run_fab(dpath, tmp / "fab", **kw).to_dict()
+    return json.loads(dpath.read_text()), tmp / "fab", doc, doc["settings"]["kerf_mm"]
 
 
 def _dxf(path):
@@ -67,7 +64,7 @@ def test_fab_dxf_files_are_r2000_mm_audited_without_text(run):
 
 
 def test_fab_every_lamella_once_inside_panel_along_grain_no_overlap(run):
-    design, out, doc, opts = run
+    design, out, doc, kerf = run
     lam = [p for p in doc["placements"] if p["kind"] == "lamella"]
     # every member covered exactly once by its pieces: [-allowance, length + allowance], contiguous
     allowance = doc["settings"]["end_allowance_mm"]
@@ -89,7 +86,7 @@ def test_fab_every_lamella_once_inside_panel_along_grain_no_overlap(run):
             assert -1e-6 <= x0 and x1 <= W + 1e-6 and -1e-6 <= y0 and y1 <= L + 1e-6
             assert (y1 - y0) > (x1 - x0)  # long axis along the grain (panel y)
         # kerf respected: outlines grown by kerf/2 do not overlap
-        grown = [p.buffer(opts.kerf / 2, join_style="mitre") for p in outlines]
+        grown = [p.buffer(kerf / 2, join_style="mitre") for p in outlines]
         tree = STRtree(grown)
         for i, g in enumerate(grown):
             for j in tree.query(g):
@@ -149,7 +146,7 @@ def test_fab_holes_and_slots_match_design(run):
 
 
 def test_fab_every_path_in_exactly_one_segment_and_inside_the_bed(run):
-    _, out, doc, opts = run
+    _, out, doc, _ = run
     bw, bd = doc["settings"]["bed_mm"]
     for panel in doc["panels"]:
         _, msp = _dxf(out / panel["dxf"])

@@ -1,19 +1,26 @@
-"""egg fab on bad input: one line on stderr, exit 2, nothing written (issue 4)."""
+"""egg fab on bad input: one line on stderr, exit 2, nothing written (issue 4); the stock rule
+and the library call (issue 10)."""
 
 from __future__ import annotations
 
 import json
+import shutil
 
 import pytest
+from fab_designs import cylinder
 
 from egg.cli import main
-from fab import synthetic
+
+
+@pytest.fixture(scope="module")
+def design_source(tmp_path_factory):
+    return cylinder(tmp_path_factory.mktemp("cyl"), n_members=3, width=0.4)
 
 
 @pytest.fixture
-def design(tmp_path):
+def design(tmp_path, design_source):
     path = tmp_path / "design.json"
-    path.write_text(json.dumps(synthetic.grid_design(n_g=3, n_h=3, spacing=0.2)))
+    shutil.copy(design_source, path)
     return path
 
 
@@ -22,7 +29,17 @@ def design(tmp_path):
     (["--bed", "3000x2000mm"], "larger than the panel"),
     (["--panel", "2500x20mm"], "wider than"),
     (["--bed", "1000by500"], "WIDTHxDEPTH"),
+    (["--panel", "2500by500"], "LENGTHxWIDTH"),
     (["--material", "cardboard"], "unknown panels preset"),
+    (["--stock", "cardboard"], "unknown panels preset"),
+    (["--material", "limewood-1mm"], "--stock limewood-1mm"),
+    (["--spacing", "0"], "overlap"),
+    (["--spacing=-3mm"], "overlap"),
+    (["--end-allowance=-20mm"], "negative"),
+    (["--tab=-1mm"], "negative"),
+    (["--kerf", "5mm"], "implausible"),
+    (["--bed", "100000x500mm"], "larger than"),
+    (["--kerf", "0.2furlong"], "unknown length unit"),
 ])
 def test_fab_bad_input_exits_2_and_writes_nothing(tmp_path, design, capsys, argv_tail, words):
     out = tmp_path / "out"
@@ -31,18 +48,17 @@ def test_fab_bad_input_exits_2_and_writes_nothing(tmp_path, design, capsys, argv
     assert rc == 2
     assert len(err) == 1 and words in err[0]
     assert not out.exists()
-    assert [p.name for p in tmp_path.iterdir()] == ["design.json"]  # no temp folder left behind
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["design.json"]  # no temp folder left behind
 
 
 def test_fab_missing_design_file(tmp_path, capsys):
     rc = main(["fab", str(tmp_path / "nope.json"), "--out", str(tmp_path / "out")])
-    assert rc == 2 and "no such design file" in capsys.readouterr().err
+    assert rc == 2 and "no such file" in capsys.readouterr().err
     assert not (tmp_path / "out").exists()
 
 
 def test_fab_lamella_wider_than_panel(tmp_path, capsys):
-    path = tmp_path / "wide.json"
-    path.write_text(json.dumps(synthetic.grid_design(n_g=3, n_h=3, spacing=0.6, width=0.5, thickness=0.003)))
+    path = cylinder(tmp_path / "wide", n_members=3, width=2.0, radius=3.0, lamella_width=0.5)
     rc = main(["fab", str(path), "--out", str(tmp_path / "out"), "--panel", "2500x400mm"])
     assert rc == 2 and "wider" in capsys.readouterr().err
     assert not (tmp_path / "out").exists()
@@ -66,8 +82,7 @@ def test_fab_cross_grain_refused_unless_allowed(tmp_path, design, capsys):
 
 
 def test_fab_across_grain_material_is_cut_along_the_grain_with_a_note(tmp_path, capsys):
-    path = tmp_path / "birch.json"
-    path.write_text(json.dumps(synthetic.grid_design(n_g=3, n_h=3, spacing=0.2, material="birch-plywood")))
+    path = cylinder(tmp_path / "birch", n_members=3, width=0.4, material="birch-plywood")
     assert main(["fab", str(path), "--out", str(tmp_path / "out"), "--material", "birch-plywood-3mm"]) == 0
     doc = json.loads((tmp_path / "out" / "job.json").read_text())
     assert all(p["along_grain"] for p in doc["placements"] if p["kind"] == "lamella")
@@ -89,6 +104,38 @@ def test_fab_replaces_existing_output_folder_whole(tmp_path, design):
             assert (out / rel).is_file()
         for seg in panel["segments"]:
             assert (out / seg["vector"]).is_file() and (out / seg["dxf"]).is_file()
+
+
+def test_fab_no_matching_stock_is_an_error_listing_the_stocks_issue_10(tmp_path, capsys):
+    path = cylinder(tmp_path / "lime", n_members=3, width=0.4, thickness=0.0017, material="limewood")
+    out = tmp_path / "out"
+    assert main(["fab", str(path), "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "1.70 mm" in err[0] and "--stock" in err[0]
+    for stock in ("poplar-plywood-3mm (poplar-plywood, 3 mm)", "limewood-1mm (limewood, 1 mm)"):
+        assert stock in err[0]
+    assert not out.exists()
+    # an explicit --stock plans on it, and says so
+    assert main(["fab", str(path), "--out", str(out), "--stock", "limewood-1mm"]) == 0
+    doc = json.loads((out / "job.json").read_text())
+    assert doc["settings"]["material"] == "limewood-1mm" and doc["settings"]["stock_explicit"]
+    assert any("as asked" in n and "1.70 mm" in n for n in doc["notes"])
+    assert all(p["thickness_mm"] == 1.0 for p in doc["panels"])
+
+
+def test_fab_run_fab_takes_metres_and_returns_the_document_it_wrote_issue_10(tmp_path, design):
+    import fab
+    from egg.contracts import fabjob
+
+    doc = fab.run_fab(design, tmp_path / "out", kerf=0.0003, bed=(0.8, 0.4), spacing=0.003)
+    assert isinstance(doc, fabjob.FabDocument)
+    assert doc.settings.kerf_mm == pytest.approx(0.3) and doc.settings.bed_mm == pytest.approx((800.0, 400.0))
+    assert doc.settings.spacing_mm == pytest.approx(3.0)
+    on_disk = json.loads((tmp_path / "out" / "job.json").read_text())
+    assert on_disk == json.loads(json.dumps(doc.to_dict()))
+    back = fabjob.read(tmp_path / "out" / "job.json")  # the reading side machines uses
+    assert len(back.segments) == sum(len(p.segments) for p in doc.panels + doc.sticker_sheets)
+    assert all(s.vector.is_file() for s in back.segments)
 
 
 def test_fab_demo_step_writes_beside_the_design_and_links_exist(tmp_path, design):

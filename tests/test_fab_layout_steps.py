@@ -93,12 +93,13 @@ def test_fab_segments_refuse_a_board_wider_than_the_bed():
         segments.plan_segments(W, L, feats, strips, segments.SegmentOptions(bed_width=100.0))
 
 
-def test_fab_common_line_cuts_shared_edges_once():
+def test_fab_common_line_cuts_shared_edges_once(tmp_path):
+    from fab_designs import cylinder_mm
     from shapely.geometry import LinearRing
 
-    from fab import design_input, pipeline, synthetic
+    from fab import pipeline
 
-    design = design_input.from_document(synthetic.grid_design(n_g=3, n_h=5, spacing=0.3))
+    design = cylinder_mm(tmp_path, n_members=4, width=1.2, radius=2.0)
     kerf, tab = 0.2, 1.0
     fp = pipeline.plan(design, pipeline.FabOptions(common_line=True, kerf=kerf, tab=tab))
     for bp in fp.boards:

@@ -6,17 +6,18 @@ import math
 
 import numpy as np
 import pytest
+from fab_designs import cylinder_mm
 from shapely.affinity import rotate, translate
 from shapely.geometry import LineString, Point, Polygon, box
 
-from fab import design_input, stickers, synthetic
+from fab import stickers
 from fab.geometry import Circle, Poly, Slot
 from fab.lamellas import LamellaOptions, build_lamellas
 
 
 @pytest.fixture(scope="module")
-def design():
-    return design_input.from_document(synthetic.grid_design(n_g=4, n_h=8, spacing=0.4, width=0.03))
+def design(tmp_path_factory):
+    return cylinder_mm(tmp_path_factory.mktemp("cyl"), n_members=5, width=2.0, radius=2.0, notch_slack=0.012)
 
 
 def test_fab_pieces_fit_the_panel_and_splices_avoid_connections(design):
@@ -107,11 +108,12 @@ def _inside(mesh, pts):
     return np.abs(2 * np.arctan2(num, den).sum(axis=1) / (4 * np.pi)) > 0.5
 
 
-def test_fab_mould_is_watertight_and_holds_the_anchor_along_the_normal():
+def test_fab_mould_is_watertight_and_holds_the_anchor_along_the_normal(tmp_path):
     pytest.importorskip("trimesh")
     from fab import presets, supports
 
-    design = design_input.from_document(synthetic.grid_design(n_g=3, n_h=3, spacing=0.3, tilt_deg=30.0))
+    design = cylinder_mm(tmp_path, n_members=3, width=0.6, radius=0.6)
+    assert max(supports.plan_blocks(design, presets.concrete()), key=lambda b: b.tilt_deg).tilt_deg > 20
     conc = presets.concrete()
     for b in supports.plan_blocks(design, conc):
         explicit = supports._mould_explicit(b, conc)
