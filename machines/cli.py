@@ -1,13 +1,43 @@
 """``egg machine``: G-code, streaming, status, framing, Trotec spooling and the simulator.
 
-A thin layer (the vpype pattern): each action parses flags and calls the library in machines/.
-Heavy imports happen inside the handlers so ``egg --help`` stays fast.
+A thin layer (the vpype pattern): each action parses its flags (lengths and speeds through
+:mod:`egg.units`), calls one function of :mod:`machines.commands` and prints. Heavy imports happen
+inside the handlers so ``egg --help`` stays fast.
 """
 
 from __future__ import annotations
 
+import argparse
 import sys
-from pathlib import Path
+
+from egg.units import count_arg, number_arg, parse_length
+
+#: mm/min per (metre per second)
+_MM_MIN_PER_M_S = 60000.0
+
+
+def feed_arg(lo: float = 0.0, hi: float = 1e6):
+    """An argparse type: a feed in mm/min; ``3000``, ``3000mm/min``, ``50mm/s`` or ``0.05m/s`` (a bare
+    number is mm/min; the length part goes through :func:`egg.units.parse_length`)."""
+    def convert(text: str) -> float:
+        raw = str(text).strip()
+        length, _, per = raw.partition("/")
+        if per not in ("", "min", "s"):
+            raise argparse.ArgumentTypeError(f"feed {raw!r}: write mm/min or mm/s, e.g. 3000mm/min")
+        try:
+            metres = parse_length(length)
+        except ValueError as exc:
+            raise argparse.ArgumentTypeError(str(exc)) from None
+        value = metres * 1000.0 * (60.0 if per == "s" else 1.0)
+        if not (lo < value <= hi):
+            raise argparse.ArgumentTypeError(f"feed {raw!r} must be more than {lo:g} and at most {hi:g} mm/min")
+        return value
+
+    convert.__name__ = "feed"
+    return convert
+
+
+FEED_HELP = "a speed with a unit (mm/min, mm/s); a bare number is mm/min"
 
 
 def register(subparsers) -> None:
@@ -15,23 +45,27 @@ def register(subparsers) -> None:
     sub = p.add_subparsers(dest="machine_command", metavar="ACTION")
     p.set_defaults(func=lambda args: (p.print_help(), 2)[1])
 
-    def common_job(q):
+    def common_job(q, out_help="where G-code made from a fab job or vector job goes (default: machine/ beside the fab folder)"):
         q.add_argument("input", help="fab/job.json, a segment vector job (.json) or a G-code file")
         q.add_argument("--segment", help="which segment of fab/job.json: N (0-based overall) or PANEL:INDEX; default all")
         q.add_argument("--machine", default="auto",
                        help="machine profile id (machines/data/machines.toml); default auto: the smallest GRBL bed that fits")
-        q.add_argument("--material", help="material preset id; default: the one the vector job names")
+        q.add_argument("--material", help="material id of the process table; default: the one the vector job names")
         q.add_argument("--m3", action="store_true", help="constant power M3 instead of dynamic M4")
-        q.add_argument("--s-max", type=float, help="S of full power (the controller's $30); default from the profile")
+        q.add_argument("--s-max", type=number_arg(0.0, 1e6, lo_open=True, kind="s-max"),
+                       help="S of full power (the controller's $30); default from the profile")
+        q.add_argument("--gcode-dir", help=out_help)
+        q.add_argument("--force", action="store_true", help="write into an output folder that holds other files (beside them)")
 
     def port_args(q):
         q.add_argument("--port", required=True, help="serial URL: /dev/ttyUSB0, socket://HOST:PORT, rfc2217://..., loop://")
-        q.add_argument("--baud", type=int, default=115200, help="baud rate (default 115200)")
-        q.add_argument("--wake", type=float, default=2.0, help="seconds to wait for the banner after wake-up (default 2)")
+        q.add_argument("--baud", type=count_arg(50, 4_000_000, kind="baud"), default=115200, help="baud rate (default 115200)")
+        q.add_argument("--wake", type=number_arg(0.0, 60.0, kind="wake (s)"), default=2.0,
+                       help="seconds to wait for the banner after wake-up (default 2)")
 
     g = sub.add_parser("gcode", help="write GRBL laser G-code, one .gcode per segment")
     common_job(g)
-    g.add_argument("--out", required=True, help="output .gcode file (one segment) or folder")
+    g.add_argument("--out", required=True, help="output .gcode file (one segment; - for standard output) or folder")
     g.set_defaults(func=_gcode)
 
     s = sub.add_parser("stream", help="stream G-code to a GRBL controller (character counting, faults, journal)")
@@ -42,7 +76,6 @@ def register(subparsers) -> None:
     s.add_argument("--on-error", choices=("stop", "skip"), default="stop", help="on error:N stop safely (default) or skip the line")
     s.add_argument("--check", action="store_true", help="dry run in GRBL check mode ($C): nothing moves")
     s.add_argument("--yes", action="store_true", help="do not wait for the operator between segments")
-    s.add_argument("--gcode-dir", help="where G-code made from a fab job goes (default: gcode/ beside job.json)")
     s.add_argument("--no-settings-check", action="store_true",
                    help="for controllers that do not answer $$: skip the laser-mode and $30 check (warns)")
     s.add_argument("--set", action="append", default=[], metavar="N=V",
@@ -59,17 +92,18 @@ def register(subparsers) -> None:
     f = sub.add_parser("frame", help="trace the job's bounding box with the beam off")
     common_job(f)
     port_args(f)
-    f.add_argument("--feed", type=float, default=3000.0, help="framing feed in mm/min (default 3000)")
+    f.add_argument("--feed", type=feed_arg(), default=3000.0, help=f"framing feed, {FEED_HELP} (default 3000)")
     f.add_argument("--marks", action="store_true", help="then stop 2 s over each registration mark of the segment")
     f.set_defaults(func=_frame)
 
     sp = sub.add_parser("spool", help="write Trotec-style job folders and place them in a queue folder, in order")
     sp.add_argument("input", help="fab/job.json or a segment vector job")
     sp.add_argument("--queue", required=True, help="the job software's queue folder")
-    sp.add_argument("--jobs", help="where the job folders are written (default: trotec/ beside the input)")
+    sp.add_argument("--jobs", help="where the job folders are written (default: machine/trotec/ beside the fab folder)")
     sp.add_argument("--machine", default="auto", help="Trotec machine profile id (default auto: the smallest bed that fits)")
-    sp.add_argument("--material", help="material preset id; default: the one the vector job names")
+    sp.add_argument("--material", help="material id of the process table; default: the one the vector job names")
     sp.add_argument("--yes", action="store_true", help="do not wait for the operator between segments")
+    sp.add_argument("--force", action="store_true", help="write into a jobs folder that holds other files (beside them)")
     sp.set_defaults(func=_spool)
 
     sm = sub.add_parser("simulate", help="run a job on the GRBL simulator (report, PNG) or serve it on a TCP port")
@@ -77,61 +111,45 @@ def register(subparsers) -> None:
     sm.add_argument("--segment", help="segment of fab/job.json (default: the first)")
     sm.add_argument("--machine", default="auto", help="machine profile id (default auto: the smallest GRBL bed that fits);"
                     " the simulator takes its bed, speeds and acceleration")
-    sm.add_argument("--material", help="material preset id")
-    sm.add_argument("--m3", action="store_true")
-    sm.add_argument("--s-max", type=float)
+    sm.add_argument("--material", help="material id of the process table")
+    sm.add_argument("--m3", action="store_true", help="constant power M3 instead of dynamic M4")
+    sm.add_argument("--s-max", type=number_arg(0.0, 1e6, lo_open=True, kind="s-max"), help="S of full power ($30)")
+    sm.add_argument("--gcode-dir", help="where the G-code made from a job goes (default: machine/ beside the fab folder)")
+    sm.add_argument("--force", action="store_true", help="write into an output folder that holds other files")
     sm.add_argument("--png", help="draw the executed toolpath to this PNG")
-    sm.add_argument("--report", help="write the simulation report (JSON) here")
+    sm.add_argument("--report", help="write the simulation report (JSON) here (a special file such as /dev/null is written into)")
     sm.add_argument("--fault", action="append", default=[], metavar="KIND@LINE[:CODE]",
                     help="inject error@N:CODE, alarm@N:CODE, reset@N or disconnect@N (N = G-code line count)")
     sm.add_argument("--buffer-report", action="store_true", help="the simulator reports Bf: in status ($10=3)")
-    sm.add_argument("--serve", type=int, metavar="PORT", help="serve the simulator on socket://127.0.0.1:PORT (0 = any)")
-    sm.add_argument("--time-scale", type=float, default=1.0, help="with --serve: run the machine this many times faster")
-    sm.add_argument("--duration", type=float, help="with --serve: stop after this many seconds")
+    sm.add_argument("--serve", type=count_arg(0, 65535, kind="port"), metavar="PORT",
+                    help="serve the simulator on socket://127.0.0.1:PORT (0 = any)")
+    sm.add_argument("--time-scale", type=number_arg(0.0, 1e4, lo_open=True, kind="time scale"), default=1.0,
+                    help="with --serve: run the machine this many times faster")
+    sm.add_argument("--duration", type=number_arg(0.0, None, lo_open=True, kind="duration (s)"),
+                    help="with --serve: stop after this many seconds")
     sm.set_defaults(func=_simulate)
 
 
 # ---------------------------------------------------------------------- helpers
-def _programs(args, out_dir: Path | None = None, single_out: Path | None = None):
-    """[(key, Program, path)] for the input: G-code directly, vector jobs and fab jobs via generate."""
+def _warn(text: str) -> None:
+    print(f"egg machine: warning: {text}", file=sys.stderr)
+
+
+def _machine(args):
+    return None if args.machine == "auto" else args.machine
+
+
+def _settings(items) -> tuple:
     from egg.errors import EggValueError
-    from egg.files import write_atomic
 
-    from . import gcode, presets, program, vectorjob
-
-    path = Path(args.input)
-    if path.suffix.lower() in (".gcode", ".nc", ".ngc", ".gc", ".txt"):
-        if getattr(args, "segment", None):
-            raise EggValueError("--segment applies to fab/job.json, not to a G-code file")
-        return [(path.stem, program.read(path), path, None)]
-    if not path.is_file():
-        from egg.errors import EggFileError
-        raise EggFileError(f"{path}: no such file; give fab/job.json, a vector job or a .gcode file")
-    opts = gcode.GcodeOptions(laser="M3" if args.m3 else "M4")
-    if vectorjob.is_fab_job(path):
-        segs = vectorjob.select_segments(vectorjob.fab_segments(path), args.segment)
-        jobs = [(s.key, vectorjob.read(s.vector)) for s in segs]
-        out_dir = out_dir or path.parent / "gcode"
-    else:
-        jobs = [(path.stem, vectorjob.read(path))]
-        out_dir = out_dir or path.parent
-    if single_out is not None and len(jobs) != 1:
-        raise EggValueError(f"the input has {len(jobs)} segments; give --out a folder or pick one with --segment")
     out = []
-    for key, job in jobs:
-        machine = presets.machine_for_bed(job.bed_mm) if args.machine == "auto" else presets.machine(args.machine)
-        if args.s_max:
-            import dataclasses
-            machine = dataclasses.replace(machine, s_max=args.s_max)
-        material = presets.material(args.material or job.material)
-        if material.warning:
-            print(f"egg machine: warning: {material.id}: {material.warning}", file=sys.stderr)
-        text = gcode.generate(job, material, machine, opts)
-        target = single_out if single_out is not None else out_dir / f"{key}.gcode"
-        if not target.is_file() or target.read_text() != text:
-            write_atomic(target, text)
-        out.append((key, program.parse(text, path=str(target)), target, job))
-    return out
+    for item in items:
+        try:
+            key, value = item.lstrip("$").split("=", 1)
+            out.append((int(key), float(value)))
+        except ValueError:
+            raise EggValueError(f"--set {item!r}: write it as N=V, e.g. --set 32=1") from None
+    return tuple(out)
 
 
 def _progress_printer(streamer_ref):
@@ -146,68 +164,56 @@ def _progress_printer(streamer_ref):
     return show
 
 
-def _print_result(res) -> int:
-    print(res.message)
-    if res.status not in ("done", "checked"):
-        print(f"  last acknowledged line {res.last_acked_line}, last executed line {res.last_executed_line}, "
-              f"resume from program line index {res.resume_index}", file=sys.stderr)
-    return 0 if res.ok else 1
+def _print_segments(doc) -> int:
+    for seg in doc["segments"]:
+        print(seg["message"])
+        if seg.get("status") not in ("done", "checked", "not started") and "resume_index" in seg:
+            print(f"  last acknowledged line {seg['last_acked_line']}, last executed line {seg['last_executed_line']}, "
+                  f"resume from program line index {seg['resume_index']}", file=sys.stderr)
+    return 0 if doc["ok"] else 1
+
+
+def _operator_wait(prompt: str) -> bool:
+    """Wait for the operator at the terminal; a closed standard input is an error, not a traceback."""
+    from egg.errors import EggError
+
+    sys.stderr.write("\n")
+    try:
+        input(prompt)
+    except EOFError:
+        raise EggError("standard input is closed, so nobody can confirm the next segment; run from a terminal, "
+                       "or pass --yes to go on without waiting (the segments done are in their journals)") from None
+    return True
 
 
 # ---------------------------------------------------------------------- handlers
 def _gcode(args) -> int:
-    out = Path(args.out)
-    single = out.suffix.lower() in (".gcode", ".nc", ".ngc")
-    if Path(args.input).suffix.lower() in (".gcode", ".nc", ".ngc", ".gc"):
-        from egg.errors import EggValueError
-        raise EggValueError(f"{args.input} is G-code already; give fab/job.json or a segment vector job")
-    for _, _, p, _ in _programs(args, out_dir=None if single else out, single_out=out if single else None):
-        print(p)
+    from .commands import run_gcode
+
+    doc = run_gcode(args.input, args.out, machine=_machine(args), segment=args.segment, laser="M3" if args.m3 else "M4",
+                    material=args.material, s_max=args.s_max, force=args.force, warn=_warn)
+    if args.out != "-":
+        for f in doc["files"]:
+            print(f["path"])
     return 0
 
 
 def _stream(args) -> int:
-    from . import journal, session
-    from .stream import StreamOptions
+    from .commands import run_stream
 
-    progs = _programs(args, out_dir=Path(args.gcode_dir) if args.gcode_dir else None)
-    link = session.connect(args.port, baud=args.baud, wake_s=args.wake)
     ref = {}
-    rc = 0
-    try:
-        _apply_settings(link, args.set)
-        for k, (key, prog, path, _) in enumerate(progs):
-            if k > 0 and not args.yes:
-                input(f"Segment {key} next: push the panel through and re-align it, then press Enter (Ctrl-C stops) ")
-            opts = StreamOptions(on_error=args.on_error, journal=args.journal if (args.journal and len(progs) == 1)
-                                 else str(journal.default_path(path)), port_name=args.port)
-            show = _progress_printer(ref)
-            with _ctrl_c_aborts() as control:
-                if args.check:
-                    res = session.dry_run(link, prog, progress=show, check_settings=not args.no_settings_check)
-                else:
-                    res, _ = session.stream(link, prog, opts, resume=args.resume, observer=lambda s: ref.__setitem__("s", s),
-                                            progress=show, control=control, check_settings=not args.no_settings_check)
-            sys.stderr.write("\n")
-            rc = _print_result(res)
-            if rc:
-                break
-    finally:
-        link.close()
-    return rc
-
-
-def _apply_settings(link, items) -> None:
-    from egg.errors import EggValueError
-
-    for item in items:
-        try:
-            key, value = item.lstrip("$").split("=", 1)
-            key, value = int(key), float(value)
-        except ValueError:
-            raise EggValueError(f"--set {item!r}: write it as N=V, e.g. --set 32=1") from None
-        link.write_setting(key, value)
+    with _ctrl_c_aborts() as control:
+        doc = run_stream(args.input, args.port, segment=args.segment, machine=_machine(args), material=args.material,
+                         laser="M3" if args.m3 else "M4", s_max=args.s_max, baud=args.baud, wake_s=args.wake,
+                         resume=args.resume, journal_path=args.journal, on_error=args.on_error, check=args.check,
+                         settings=_settings(args.set), check_settings=not args.no_settings_check,
+                         gcode_dir=args.gcode_dir, force=args.force, wait=None if args.yes else _operator_wait,
+                         progress=_progress_printer(ref), control=control, observer=lambda s: ref.__setitem__("s", s),
+                         warn=_warn)
+    sys.stderr.write("\n")
+    for key, value in _settings(args.set):
         print(f"set ${key}={value:g}")
+    return _print_segments(doc)
 
 
 class _ctrl_c_aborts:
@@ -221,7 +227,7 @@ class _ctrl_c_aborts:
 
         self.flag = False
         try:
-            self.old = signal.signal(signal.SIGINT, self._on_int)
+            self.old = signal.signal(signal.SIGINT, self.on_interrupt)
         except ValueError:  # not in the main thread (tests): no keyboard control
             self.old = None
         try:
@@ -232,7 +238,7 @@ class _ctrl_c_aborts:
             sys.stderr.write("keys: h Enter = feed hold, r Enter = resume, a Enter or Ctrl-C = abort\n")
         return self.control if self.old is not None else None
 
-    def _on_int(self, signum, frame):
+    def on_interrupt(self, signum, frame):
         self.flag = True
 
     def control(self):
@@ -259,85 +265,57 @@ class _ctrl_c_aborts:
 
 
 def _status(args) -> int:
-    from . import session
+    from .commands import run_status
 
-    link = session.connect(args.port, baud=args.baud, wake_s=args.wake)
-    try:
-        info = link.info
-        print(f"controller: {info.banner or 'no banner seen'} (version {info.version}), RX buffer {info.rx_buffer} bytes, "
-              f"planner {info.planner_blocks} blocks")
-        if args.unlock:
-            print("unlock ($X):", link.command("$X")[0])
-        if args.home:
-            print("home ($H):", link.command("$H", timeout=120.0)[0])
-        _apply_settings(link, args.set)
-        st = link.status()
-        print(f"state: {st.state}, position {st.position}")
-        settings = link.settings()
-        print(f"laser mode $32={settings.get(32, 0):g}, full power $30={settings.get(30, 0):g}, "
-              f"max rate $110={settings.get(110, 0):g} mm/min, accel $120={settings.get(120, 0):g} mm/s^2")
-        if int(settings.get(32, 0)) != 1:
-            print("WARNING: laser mode is off; enable it with --set 32=1 before any laser job")
-            return 1
-    finally:
-        link.close()
+    doc = run_status(args.port, baud=args.baud, wake_s=args.wake, settings=_settings(args.set), unlock=args.unlock,
+                     home=args.home)
+    print(f"controller: {doc['banner'] or 'no banner seen'} (version {doc['version']}), RX buffer {doc['rx_buffer']} "
+          f"bytes, planner {doc['planner_blocks']} blocks")
+    for key in ("unlock", "home"):
+        if key in doc:
+            print(f"{key} ({'$X' if key == 'unlock' else '$H'}):", doc[key])
+    for key, value in _settings(args.set):
+        print(f"set ${key}={value:g}")
+    values = doc["settings"]
+    print(f"state: {doc['state']}, position {doc['position_mm']}")
+    print(f"laser mode $32={values.get(32, 0):g}, full power $30={values.get(30, 0):g}, "
+          f"max rate $110={values.get(110, 0):g} mm/min, accel $120={values.get(120, 0):g} mm/s^2")
+    if not doc["ok"]:
+        print("WARNING: laser mode is off; enable it with --set 32=1 before any laser job")
+        return 1
     return 0
 
 
 def _frame(args) -> int:
-    from . import session
+    from .commands import run_frame
 
-    progs = _programs(args)
-    link = session.connect(args.port, baud=args.baud, wake_s=args.wake)
-    try:
-        for key, prog, _, job in progs:
-            b = prog.bounds()
-            marks = job.align_marks_mm if (args.marks and job is not None) else ()
-            print(f"framing {key}: x {b[0]:.1f}..{b[2]:.1f} mm, y {b[1]:.1f}..{b[3]:.1f} mm, beam off"
-                  + (f", then {len(marks)} registration marks" if marks else ""))
-            res = session.frame(link, b, feed_mm_min=args.feed, marks_mm=marks)
-            if _print_result(res):
-                return 1
-    finally:
-        link.close()
-    return 0
+    doc = run_frame(args.input, args.port, segment=args.segment, machine=_machine(args), material=args.material,
+                    feed_mm_min=args.feed, marks=args.marks, baud=args.baud, wake_s=args.wake,
+                    gcode_dir=args.gcode_dir, force=args.force, announce=print)
+    for seg in doc["segments"]:
+        print(seg["message"])
+    return 0 if doc["ok"] else 1
 
 
 def _spool(args) -> int:
     from egg.progress import stderr_progress
 
-    from . import presets, trotec, vectorjob
-    from .spool import spool
-
-    path = Path(args.input)
-    if vectorjob.is_fab_job(path):
-        segs = vectorjob.fab_segments(path)
-    else:
-        job = vectorjob.read(path)
-        segs = [vectorjob.Segment(panel="0", index=0, feed_offset_mm=0.0, vector=path, window_mm=(0, 0, 0, 0))]
-    jobs_dir = Path(args.jobs) if args.jobs else path.parent / "trotec"
-    folders, prev = [], {}
-    for seg in segs:
-        job = vectorjob.read(seg.vector)
-        machine = presets.machine_for_bed(job.bed_mm, "trotec") if args.machine == "auto" else presets.machine(args.machine)
-        material = presets.material(args.material or job.material)
-        count = sum(1 for s in segs if (s.sheet, s.panel) == (seg.sheet, seg.panel))
-        info = trotec.SegmentInfo(panel=seg.panel, index=seg.index, count=count, feed_offset_mm=seg.feed_offset_mm,
-                                  previous_offset_mm=prev.get((seg.sheet, seg.panel)), push_mm=seg.push_mm,
-                                  kind=seg.sheet)
-        prev[(seg.sheet, seg.panel)] = seg.feed_offset_mm
-        folders.append(trotec.write_job(job, material, machine, jobs_dir / seg.key, info))
+    from .commands import run_spool
 
     def wait(prompt: str) -> bool:
         print(prompt)
         try:
             return input("Press Enter when ready for the next job (q stops): ").strip().lower() != "q"
         except EOFError:
-            return False
+            from egg.errors import EggError
 
-    done = spool(folders, args.queue, wait=None if args.yes else wait, progress=stderr_progress())
-    print(f"{len(done)} of {len(folders)} jobs placed in {args.queue}")
-    return 0 if len(done) == len(folders) else 1
+            raise EggError("standard input is closed, so nobody can confirm the next job; run from a terminal, or "
+                           "pass --yes to place every job without waiting") from None
+
+    doc = run_spool(args.input, args.queue, jobs_dir=args.jobs, machine=_machine(args), material=args.material,
+                    wait=None if args.yes else wait, progress=stderr_progress(), force=args.force)
+    print(f"{len(doc['placed'])} of {len(doc['jobs'])} jobs placed in {args.queue}")
+    return 0 if doc["ok"] else 1
 
 
 def _parse_fault(text: str):
@@ -348,55 +326,32 @@ def _parse_fault(text: str):
     try:
         kind, rest = text.split("@", 1)
         line, _, code = rest.partition(":")
-        if kind not in ("error", "alarm", "reset", "disconnect"):
+        if kind not in ("error", "alarm", "reset", "disconnect") or int(line) < 1 or (code and int(code) < 0):
             raise ValueError
         return Fault(kind, line=int(line), code=int(code) if code else 0)
     except ValueError:
         raise EggValueError(f"--fault {text!r}: write KIND@LINE[:CODE] with KIND error, alarm, reset or disconnect, "
-                            "e.g. error@120:22") from None
+                            "LINE from 1, e.g. error@120:22") from None
 
 
 def _simulate(args) -> int:
     from egg.errors import EggValueError
 
-    from .grbl_sim import GrblSim
-
     faults = [_parse_fault(f) for f in args.fault]
     if args.serve is not None:
-        import time
+        from .sim_link import serve
 
-        from .sim_link import SimServer
-
-        server = SimServer(GrblSim(faults=faults, report_buffer=args.buffer_report or None), port=args.serve,
-                           time_scale=args.time_scale).start()
-        print(server.url, flush=True)
-        try:
-            end = time.monotonic() + (args.duration if args.duration else 1e12)
-            while time.monotonic() < end:
-                time.sleep(0.1)
-        except KeyboardInterrupt:
-            pass
-        finally:
-            server.stop()
+        serve(args.serve, faults=faults, buffer_report=args.buffer_report, time_scale=args.time_scale,
+              duration_s=args.duration, ready=lambda url: print(url, flush=True))
         return 0
     if not args.input:
         raise EggValueError("give a job to simulate, or --serve PORT to serve the simulator")
-    if args.segment is None and Path(args.input).suffix == ".json":
-        from .vectorjob import is_fab_job
-        if is_fab_job(args.input):
-            args.segment = "0"
-    key, prog, _, job = _programs(args)[0]
-    from . import presets
-    from .simulate import machine_settings, simulate
+    from .commands import run_simulate
 
-    if args.machine != "auto":
-        machine = presets.machine(args.machine)
-    elif job is not None:
-        machine = presets.machine_for_bed(job.bed_mm)
-    else:
-        machine = presets.machine("grbl-laser")
-    rep = simulate(prog, faults=faults, png=args.png, report=args.report, report_buffer=args.buffer_report,
-                   title=key, settings=machine_settings(machine))
+    rep = run_simulate(args.input, segment=args.segment, machine=_machine(args), material=args.material,
+                       laser="M3" if args.m3 else "M4", s_max=args.s_max, png=args.png, report=args.report,
+                       faults=faults, buffer_report=args.buffer_report, gcode_dir=args.gcode_dir, force=args.force,
+                       warn=_warn)
     for k, v in rep.items():
         if k != "moves":
             print(f"{k}: {v}")

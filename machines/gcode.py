@@ -4,11 +4,16 @@ Rules (GRBL 1.1 laser mode, gnea/grbl wiki "Grbl v1.1 Laser Mode"):
 - ``G21 G90`` (mm, absolute); ``M4`` dynamic power by default (power scales with speed, off when
   stopped), ``M3`` constant power on request;
 - S only on motion lines: a line with only ``S`` forces a planner sync and stalls the job;
-- ``G0`` travels: the beam is always off on G0 in laser mode;
+- ``G0`` travels carry ``S0``: the beam is off on every travel whatever the sender and the
+  controller's laser mode (GRBL's ``$32=1`` turns it off on G0 by itself; a file that relied on
+  that would fire along the travels on a controller without it); the first cut of every path
+  sets F and S again; the header names the settings the file expects ($30, $32);
+- air assist (the process table's ``air``) with ``M8`` on / ``M9`` off, switched only where it
+  changes (a coolant change waits for the planner to empty, as a spindle change does);
 - layers in the job's order, with engraving/marks first, then holes/inner features, then outlines,
   so parts stay in the panel while it is cut; within a layer a travel-minimising order
   (:mod:`machines.ordering`); ``passes`` whole-layer passes;
-- a safe header (``M5`` before anything, beam off) and footer (``M5``, park with ``G0``).
+- a safe header (``M5`` before anything, beam off) and footer (``M5``, ``M9``, park with ``G0``).
 """
 
 from __future__ import annotations
@@ -17,11 +22,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from egg.contracts.vectorjob import VectorJob
 from egg.errors import EggValueError
 
 from . import ordering
 from .presets import MachineProfile, MaterialPreset
-from .vectorjob import VectorJob
 
 _RANK = {"engrave": 0, "mark": 0}
 
@@ -45,6 +50,12 @@ class GcodeOptions:
     optimise: bool = True
 
 
+def _comment(text) -> str:
+    """``text`` for a ``;`` comment: one line of printable characters (a name from a document must
+    not end the comment and start a G-code line)."""
+    return "".join(c if c.isprintable() else " " for c in " ".join(str(text).split()))
+
+
 def _fmt(v: float, d: int) -> str:
     s = f"{v:.{d}f}".rstrip("0").rstrip(".")
     return "0" if s in ("-0", "") else s
@@ -61,9 +72,13 @@ def generate(job: VectorJob, material: MaterialPreset, machine: MachineProfile,
         raise EggValueError(f"job {job.name!r} spans x {x0:.1f}..{x1:.1f}, y {y0:.1f}..{y1:.1f} mm, outside the "
                             f"{w:g} x {d:g} mm bed of {machine.id}; choose a larger machine profile or re-segment in `egg fab`")
     dec = options.decimals
+    step = 10.0 ** -dec
     out = [
-        f"; egg machine gcode: job {job.name}, material {material.id}, machine {machine.id}",
+        f"; egg machine gcode: job {_comment(job.name)}, material {_comment(material.id)}, machine {_comment(machine.id)}",
         f"; egg s_max={machine.s_max:g} laser={options.laser}",
+        f"; expects GRBL 1.1 with $30={machine.s_max:g} (the S of full power; every S here assumes it) and $32=1 "
+        f"(laser mode: {options.laser} power follows the speed); every G0 travel carries S0, so the beam is off on "
+        "travels in any sender, with or without laser mode",
         "G21 G90 G94",
         "M5",
         f"{options.laser} S0",
@@ -71,6 +86,7 @@ def generate(job: VectorJob, material: MaterialPreset, machine: MachineProfile,
     pos = np.array([0.0, 0.0])
     layers = sorted(job.layers, key=lambda l: layer_rank(l.name, l.process))  # stable: keeps job order
     n_path = 0
+    air = False
     for layer in layers:
         if not layer.paths:
             continue
@@ -78,24 +94,29 @@ def generate(job: VectorJob, material: MaterialPreset, machine: MachineProfile,
         feed = min(proc.speed_mm_min, machine.max_feed_mm_min)
         s = _fmt(proc.s_value(machine.s_max), 1)
         paths = ordering.order_paths(list(layer.paths), start=pos) if options.optimise else list(layer.paths)
-        out.append(f"; layer {layer.name}: {layer.process}, {proc.power_pct:g} % power, F{feed:g} mm/min, "
-                   f"{proc.passes} pass(es), {len(paths)} paths")
+        out.append(f"; layer {_comment(layer.name)}: {layer.process}, {proc.power_pct:g} % power, F{feed:g} mm/min, "
+                   f"{proc.passes} pass(es), {len(paths)} paths, air {'on' if proc.air else 'off'}, "
+                   f"focus {proc.focus_mm:g} mm below the surface")
+        if proc.air != air:
+            out.append("M8" if proc.air else "M9")
+            air = proc.air
         for k in range(proc.passes):
             for path in paths:
                 n_path += 1
-                out.append(f"; path {n_path} layer {layer.name} pass {k + 1}")
-                out.append(f"G0 X{_fmt(path[0][0], dec)} Y{_fmt(path[0][1], dec)}")
+                out.append(f"; path {n_path} layer {_comment(layer.name)} pass {k + 1}")
+                out.append(f"G0 X{_fmt(path[0][0], dec)} Y{_fmt(path[0][1], dec)} S0")
                 first = True
-                last = path[0]
-                for pt in path[1:]:
-                    if float(np.abs(pt - last).max()) < 10.0 ** -dec:
+                pts = path.tolist()
+                lx, ly = pts[0]
+                for x, y in pts[1:]:
+                    if max(abs(x - lx), abs(y - ly)) < step:
                         continue
                     tail = f" F{feed:g} S{s}" if first else ""
-                    out.append(f"G1 X{_fmt(pt[0], dec)} Y{_fmt(pt[1], dec)}{tail}")
-                    first, last = False, pt
+                    out.append(f"G1 X{_fmt(x, dec)} Y{_fmt(y, dec)}{tail}")
+                    first, lx, ly = False, x, y
                 pos = path[-1]
     px, py = machine.park_mm
-    out += ["M5", f"G0 X{_fmt(px, dec)} Y{_fmt(py, dec)}", "; end"]
+    out += ["M5"] + (["M9"] if air else []) + [f"G0 X{_fmt(px, dec)} Y{_fmt(py, dec)} S0", "; end"]
     return "\n".join(out) + "\n"
 
 

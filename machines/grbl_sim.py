@@ -73,6 +73,7 @@ class _Modal:
     distance: int = 90
     motion: int = 0
     spindle: int = 5
+    coolant: int = 9
     feed: float = 0.0
     s: float = 0.0
 
@@ -96,7 +97,7 @@ class GrblSim:
         self.line_buf = bytearray()
         self.pending = None
         self.planner = Planner(size=planner_blocks)
-        self._apply_kinematics()
+        self.apply_kinematics()
         self.v = 0.0
         self.s_done = 0.0
         self.hold = None  # None, "decel", "done"
@@ -117,25 +118,25 @@ class GrblSim:
         self.received: list[str] = []  # every non-empty line taken, in order
         self.resets = 0
         self.block_done: dict[int, float] = {}
-        self._reset_after = False
-        self._check_pos = (0.0, 0.0, 0.0)
+        self.reset_after_ok = False
+        self.check_position = (0.0, 0.0, 0.0)
         self._boot()
 
     # ---------------------------------------------------------------- helpers
-    def _apply_kinematics(self) -> None:
+    def apply_kinematics(self) -> None:
         s = self.settings
         self.planner.accel = float(min(s[120], s[121]))
         self.planner.max_rate = float(min(s[110], s[111])) / 60.0
         self.planner.deviation = float(s[11])
 
-    def _say(self, text: str) -> None:
+    def say(self, text: str) -> None:
         self.out += (text + "\r\n").encode()
 
     def _boot(self) -> None:
         self.out += b"\r\n"
-        self._say(BANNER)
+        self.say(BANNER)
         if self.locked:
-            self._say("[MSG:'$H'|'$X' to unlock]")
+            self.say("[MSG:'$H'|'$X' to unlock]")
 
     def take_output(self) -> bytes:
         data = bytes(self.out)
@@ -207,7 +208,7 @@ class GrblSim:
     def _realtime(self, c: int) -> None:
         if c == 0x3F:
             self.status_times.append(self.t)
-            self._say(self.status_report())
+            self.say(self.status_report())
         elif c == 0x21:
             if self.state in ("Alarm", "Check"):
                 return
@@ -270,16 +271,16 @@ class GrblSim:
             self.pending = None
             if res is NO_REPLY:
                 continue
-            self._say("ok" if res == 0 else f"error:{res}")
-            if res == 0 and self._reset_after:
-                self._reset_after = False
+            self.say("ok" if res == 0 else f"error:{res}")
+            if res == 0 and self.reset_after_ok:
+                self.reset_after_ok = False
                 self.soft_reset()
 
     # ---------------------------------------------------------------- execution
-    def _busy(self) -> bool:
+    def busy(self) -> bool:
         return bool(self.planner.blocks) or self.hold is not None or self.busy_until is not None
 
-    def _wait_busy(self):
+    def wait_busy(self):
         """Common wait for dwell/homing: WAIT until the timer ends, then clear it."""
         if self.busy_until is not None:
             if self.t + 1e-12 < self.busy_until:
@@ -305,7 +306,7 @@ class GrblSim:
     def _gcode(self, line: str):
         if self.locked:
             return 9
-        r = self._wait_busy()
+        r = self.wait_busy()
         if r is not None:
             return r
         ws = _WORD.findall(line)
@@ -331,7 +332,8 @@ class GrblSim:
                 return 20
         motions = [x for x in g if x in (0, 1)]
         spindles = [x for x in mcodes if x in (3, 4, 5)]
-        if len(motions) > 1 or len(spindles) > 1 or len(set(x for x in g if x in (20, 21))) > 1:
+        coolants = [x for x in mcodes if x in (7, 8, 9)]
+        if len(motions) > 1 or len(spindles) > 1 or len(coolants) > 1 or len(set(x for x in g if x in (20, 21))) > 1:
             return 21
         m = _Modal(**vars(self.modal))
         for x in g:
@@ -351,9 +353,11 @@ class GrblSim:
             m.s = vals["S"]
         if spindles:
             m.spindle = spindles[0]
+        if coolants:
+            m.coolant = coolants[0]
         end = any(x in (2, 30) for x in mcodes)
         if end:
-            m.spindle, m.s = 5, m.s
+            m.spindle, m.coolant = 5, 9
         axes = {k: vals[k] for k in "XYZ" if k in vals}
         if 4 in g:
             if "P" not in vals:
@@ -363,9 +367,13 @@ class GrblSim:
         if axes and m.motion == 1 and m.feed <= 0:
             return 22
         laser = bool(self.settings[32])
+        # gcode.c: a spindle or coolant change waits for the planner to empty (spindle_sync,
+        # coolant_sync); so does a new S while the spindle is on, unless laser mode passes it on
+        # with a motion that has axis words (GC_PARSER_LASER_ISMOTION)
         spindle_change = m.spindle != self.modal.spindle
-        s_change = m.s != self.modal.s and not axes and m.spindle in (3, 4)
-        sync = spindle_change or (4 in g) or end or (s_change and laser)
+        coolant_change = m.coolant != self.modal.coolant
+        s_change = m.s != self.modal.s and self.modal.spindle in (3, 4) and not (laser and axes and m.motion in (0, 1))
+        sync = spindle_change or coolant_change or (4 in g) or end or s_change
         if sync and self.planner.blocks and not self.check:
             return WAIT
         if axes and self.planner.full and not self.check:
@@ -373,7 +381,7 @@ class GrblSim:
         target = None
         if axes:
             scale = 25.4 if m.units == 20 else 1.0
-            base = self._check_pos if self.check else self.planner.position
+            base = self.check_position if self.check else self.planner.position
             target = tuple((base[i] if m.distance == 91 else 0.0) + axes[k] * scale if k in axes else base[i]
                            for i, k in enumerate("XYZ"))
             if self.settings[20] and not all(0.0 <= target[i] <= self.settings[130 + i] for i in range(2)):
@@ -383,13 +391,14 @@ class GrblSim:
         self.modal = m
         if self.check:
             if target is not None:
-                self._check_pos = target
+                self.check_position = target
             return 0
         if 4 in g and vals["P"] > 0:
             self.busy_until = self.t + vals["P"]
             return WAIT
         if target is not None:
-            beam = laser and m.motion == 1 and m.spindle in (3, 4) and m.s > 0
+            # laser mode: G0 is beam off; without it the spindle output stays on whatever the motion
+            beam = m.spindle in (3, 4) and m.s > 0 and (m.motion == 1 or not laser)
             self.planner.add(target, None if m.motion == 0 else m.feed, line=self.lines_taken, beam=beam, s=m.s)
             self._replan()
         return 0
@@ -411,7 +420,7 @@ class GrblSim:
         self.hold = None
         self.pending = None
         self.busy_until = None
-        self.modal.spindle, self.modal.s = 5, 0.0
+        self.modal.spindle, self.modal.s, self.modal.coolant = 5, 0.0, 9
 
     def trigger_alarm(self, code: int) -> None:
         """Stop at once, beam off, lock; limits (1, 2) also wait for a reset, as the firmware does."""
@@ -419,10 +428,10 @@ class GrblSim:
         self._record_partial()
         self._flush(pos)
         self.alarm, self.locked = code, True
-        self._say(f"ALARM:{code}")
+        self.say(f"ALARM:{code}")
         if code in (1, 2):
             self.wait_reset = True
-            self._say("[MSG:Reset to continue]")
+            self.say("[MSG:Reset to continue]")
 
     def soft_reset(self) -> None:
         """0x18: flush planner, RX and line buffers, beam off; ALARM:3 if reset while moving."""
@@ -439,7 +448,7 @@ class GrblSim:
         self.resets += 1
         if moving or homing:
             self.alarm, self.locked = 3, True
-            self._say("ALARM:3")
+            self.say("ALARM:3")
         self._boot()
 
     def hard_reset(self) -> None:
@@ -455,7 +464,7 @@ class GrblSim:
         self._boot()
 
     # ---------------------------------------------------------------- clock
-    def _event_in(self) -> float:
+    def next_event_in(self) -> float:
         """Seconds until the next thing happens by itself (a block ends, a hold stops, a timer ends)."""
         ev = math.inf
         if self.busy_until is not None:
@@ -527,7 +536,7 @@ class GrblSim:
                 break
             if self.t >= end - 1e-12:
                 break
-            step = min(end - self.t, self._event_in())
+            step = min(end - self.t, self.next_event_in())
             if math.isinf(step):
                 self.t = end
                 break
@@ -537,10 +546,10 @@ class GrblSim:
     def run_until_idle(self, max_s: float = 1e6) -> float:
         """Advance until nothing is queued or moving; returns the simulated time."""
         limit = self.t + max_s
-        while (self._busy() or self.pending is not None or self.rx) and self.t < limit and not self.wait_reset:
+        while (self.busy() or self.pending is not None or self.rx) and self.t < limit and not self.wait_reset:
             if self.hold == "done":
                 break
-            ev = self._event_in()
+            ev = self.next_event_in()
             self.advance(min(ev if not math.isinf(ev) else 0.01, limit - self.t) + 1e-9)
         return self.t
 
@@ -555,7 +564,7 @@ def ideal_time(lines: list[str], settings: dict | None = None, planner_blocks: i
     for line in lines:
         sim.feed((line + "\n").encode())
         while sim.pending is not None or sim.rx:
-            ev = sim._event_in()
+            ev = sim.next_event_in()
             sim.advance(0.01 if math.isinf(ev) else ev + 1e-12)
         sim.out.clear()
     total = sim.run_until_idle()

@@ -19,53 +19,53 @@ def system_command(sim, line: str):
     from .grbl_sim import VERSION
 
     if sim.busy_until is not None:  # this very line ($H or $n=) is still running
-        r = sim._wait_busy()
+        r = sim.wait_busy()
         if r == 0 and line == "$H":
             sim.planner.clear((0.0, 0.0, 0.0))
             sim.locked, sim.alarm = False, 0
         return r
-    idle = not sim._busy() or (sim.check and not sim.planner.blocks)
+    idle = not sim.busy() or (sim.check and not sim.planner.blocks)
     if line == "$":
-        sim._say("[HLP:$$ $# $G $I $N $x=val $Nx=line $J=line $SLP $C $X $H ~ ! ? ctrl-x]")
+        sim.say("[HLP:$$ $# $G $I $N $x=val $Nx=line $J=line $SLP $C $X $H ~ ! ? ctrl-x]")
         return 0
     if line == "$G":
         m = sim.modal
-        sim._say(f"[GC:G{m.motion} G54 G17 G{m.units} G{m.distance} G94 M{m.spindle} M9 T0 F{m.feed:g} S{m.s:g}]")
+        sim.say(f"[GC:G{m.motion} G54 G17 G{m.units} G{m.distance} G94 M{m.spindle} M{m.coolant} T0 F{m.feed:g} S{m.s:g}]")
         return 0
     if line == "$X":
         if sim.locked:
             sim.locked, sim.alarm = False, 0
-            sim._say("[MSG:Caution: Unlocked]")
+            sim.say("[MSG:Caution: Unlocked]")
         return 0
     if not idle:
         return 8
     if line == "$$":
         for k, v in sim.settings.items():
             v = float(v)
-            sim._say(f"${k}={int(v)}" if v.is_integer() else f"${k}={v:.3f}")
+            sim.say(f"${k}={int(v)}" if v.is_integer() else f"${k}={v:.3f}")
         return 0
     if line == "$I":
-        sim._say(f"[VER:{VERSION}.20190830:]")
-        sim._say(f"[OPT:V,{sim.planner_blocks},{sim.rx_size}]")
+        sim.say(f"[VER:{VERSION}.20190830:]")
+        sim.say(f"[OPT:V,{sim.planner_blocks},{sim.rx_size}]")
         return 0
     if line == "$#":
         for name in ("G54", "G55", "G56", "G57", "G58", "G59", "G28", "G30", "G92"):
-            sim._say(f"[{name}:0.000,0.000,0.000]")
+            sim.say(f"[{name}:0.000,0.000,0.000]")
         return 0
     if line == "$N":
-        sim._say("$N0=")
-        sim._say("$N1=")
+        sim.say("$N0=")
+        sim.say("$N1=")
         return 0
     if line == "$C":
         if sim.check:
-            sim._say("[MSG:Disabled]")
-            sim._reset_after = True
+            sim.say("[MSG:Disabled]")
+            sim.reset_after_ok = True
         else:
             if sim.locked:
                 return 9
             sim.check = True
-            sim._check_pos = sim.planner.position
-            sim._say("[MSG:Enabled]")
+            sim.check_position = sim.planner.position
+            sim.say("[MSG:Enabled]")
         return 0
     if line == "$H":
         if not sim.settings[22]:
@@ -80,7 +80,7 @@ def system_command(sim, line: str):
         if value < 0:
             return 4
         sim.settings[key] = value
-        sim._apply_kinematics()
+        sim.apply_kinematics()
         sim.eeprom_until = sim.busy_until = sim.t + EEPROM_WRITE_S  # ok comes after the write
         return WAIT
     return 3

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .vectorjob import is_closed
+from egg.contracts.vectorjob import is_closed
 
 
 def _rotate_closed(path: np.ndarray, k: int) -> np.ndarray:

@@ -10,6 +10,7 @@ every block's entry speed is reachable. Speeds in mm/s, lengths mm, acceleration
 
 from __future__ import annotations
 
+import collections
 import math
 from dataclasses import dataclass, field
 
@@ -17,7 +18,7 @@ from dataclasses import dataclass, field
 MIN_LENGTH_MM = 1e-6
 
 
-@dataclass
+@dataclass(slots=True)
 class Block:
     """One planned straight move from ``start`` to ``target`` (mm)."""
 
@@ -33,6 +34,7 @@ class Block:
     beam: bool = False
     s: float = 0.0
     feed_mm_min: float = 0.0
+    limit: float = 0.0  # mm/s, the backward pass's bound on the entry
 
 
 def limit_by_axes(limit: float, unit: tuple) -> float:
@@ -50,7 +52,7 @@ def junction_speed(prev_unit: tuple, unit: tuple, accel: float, deviation_mm: fl
         return math.inf
     ju = [b - a for a, b in zip(prev_unit, unit)]
     norm = math.sqrt(sum(x * x for x in ju))
-    a_j = limit_by_axes(accel, tuple(x / norm for x in ju)) if norm > 0 else accel
+    a_j = accel / (max(abs(x) for x in ju) / norm) if norm > 0 else accel  # limit_by_axes along ju
     sin_half = math.sqrt(0.5 * (1.0 - cos_theta))
     return math.sqrt(max(0.0, a_j * deviation_mm * sin_half / (1.0 - sin_half)))
 
@@ -113,41 +115,61 @@ class Planner:
 
     def add(self, target: tuple, feed_mm_min: float | None, line: int = 0, beam: bool = False, s: float = 0.0) -> Block | None:
         """Queue a move to ``target``; ``feed_mm_min`` None means rapid (G0). Zero-length moves are dropped."""
+        target = tuple(target)
         delta = [t - p for t, p in zip(target, self.position)]
         length = math.sqrt(sum(x * x for x in delta))
         if length < MIN_LENGTH_MM:
-            self.position = tuple(target)
+            self.position = target
             return None
         unit = tuple(x / length for x in delta)
-        rate = limit_by_axes(self.max_rate, unit)
+        axis = max(abs(u) for u in unit)  # limit_by_axes: the per-axis limits along ``unit``
+        rate = self.max_rate / axis
         nominal = rate if feed_mm_min is None else min(feed_mm_min / 60.0, rate)
-        accel = limit_by_axes(self.accel, unit)
+        accel = self.accel / axis
         if self.blocks:
             prev = self.blocks[-1]
             vj = junction_speed(prev.unit, unit, min(accel, prev.accel), self.deviation)
             max_entry = min(vj, nominal, prev.nominal)
         else:
             max_entry = 0.0
-        block = Block(self.position, tuple(target), length, unit, nominal, accel, max_entry, line=line, beam=beam,
-                      s=s, feed_mm_min=(feed_mm_min or nominal * 60.0))
+        block = Block(self.position, target, length, unit, nominal, accel, max_entry, 0.0, line, beam, s,
+                      feed_mm_min or nominal * 60.0)
         self.blocks.append(block)
-        self.position = tuple(target)
+        self.position = target
         return block
 
-    def replan(self, v_now: float, remaining: float) -> None:
-        """Entry speeds of blocks[1:], given the executing block's current speed and remaining mm."""
+    def replan(self, v_now: float, remaining: float, appended: bool = False) -> None:
+        """Entry speeds of blocks[1:], given the executing block's current speed and remaining mm:
+        backward from the last block (which must be able to stop), then forward from ``v_now``.
+
+        ``appended``: one block was appended to a queue whose plan was complete, so the backward
+        pass stops at the first block whose bound did not change and the forward pass starts there
+        (GRBL ``planner.c`` keeps a ``block_buffer_planned`` pointer for the same saving); every
+        earlier entry is what the full pass would give again."""
         bs = self.blocks
-        if len(bs) < 2:
+        n = len(bs)
+        if n < 2:
             return
+        sqrt = math.sqrt
         nxt = 0.0
-        for b in reversed(bs[1:]):
-            b.entry = min(b.max_entry, math.sqrt(nxt * nxt + 2.0 * b.accel * b.length))
-            nxt = b.entry
-        reach = math.sqrt(v_now * v_now + 2.0 * bs[0].accel * max(remaining, 0.0))
-        bs[1].entry = min(bs[1].entry, reach)
-        for i in range(1, len(bs) - 1):
-            reach = math.sqrt(bs[i].entry ** 2 + 2.0 * bs[i].accel * bs[i].length)
-            bs[i + 1].entry = min(bs[i + 1].entry, reach)
+        i = n - 1
+        while i >= 1:
+            b = bs[i]
+            reach = sqrt(nxt * nxt + 2.0 * b.accel * b.length)
+            bound = b.max_entry if b.max_entry < reach else reach
+            if appended and i < n - 1 and bound == b.limit:
+                break
+            b.limit = b.entry = nxt = bound
+            i -= 1
+        if i == 0:
+            i = 1
+            reach = sqrt(v_now * v_now + 2.0 * bs[0].accel * max(remaining, 0.0))
+            if reach < bs[1].entry:
+                bs[1].entry = reach
+        for k in range(i, n - 1):
+            b, c = bs[k], bs[k + 1]
+            reach = sqrt(b.entry * b.entry + 2.0 * b.accel * b.length)
+            c.entry = c.limit if c.limit < reach else reach
 
     def exit_speed(self) -> float:
         """Planned exit speed of the executing block (the next block's entry, or 0)."""
@@ -156,3 +178,55 @@ class Planner:
     def clear(self, position: tuple) -> None:
         self.blocks.clear()
         self.position = tuple(position)
+
+
+def timeline(steps, accel: float, max_rate: float, deviation: float, size: int = 15) -> tuple[float, list[float]]:
+    """Run time (s) of ``steps`` through the planner with its queue never starved, and the
+    completion time (s) of each step.
+
+    ``steps``: (target (x, y, z) mm or None, feed mm/min or None for a rapid, sync, dwell s) per
+    line: a line with ``sync`` waits until the queue has emptied (a spindle or coolant change,
+    ``G4``), then ``dwell`` seconds pass. This is the same model as the simulator
+    (:class:`machines.grbl_sim.GrblSim` fed with no transmission delay, ``ideal_time``): a new block
+    enters when a slot frees, that is when the executing block ends, and the planner re-plans then;
+    each block runs its trapezoid from its actual entry speed to the planned exit speed. Computed
+    block by block instead of event by event. ``accel`` mm/s^2, ``max_rate`` mm/s, ``deviation`` mm.
+    A step without a block of its own completes when the step before it does.
+    """
+    pl = Planner(accel=accel, max_rate=max_rate, deviation=deviation, size=size)
+    blocks, owner = pl.blocks, collections.deque()
+    done: list[float | None] = []
+    t = v = 0.0
+
+    def run_first() -> None:
+        nonlocal t, v
+        b = blocks[0]
+        exit_v = blocks[1].entry if len(blocks) > 1 else 0.0
+        t += profile_time(profile(b.length, v, b.nominal, exit_v, b.accel))
+        v = min(exit_v, math.sqrt(v * v + 2.0 * b.accel * b.length))
+        blocks.pop(0)
+        done[owner.popleft()] = t
+        if not blocks:
+            v = 0.0
+        # no re-plan here: the forward pass already made the next entry reachable from this exit,
+        # so the plan after the pop is the plan before it; the next block added re-plans
+
+    for k, (target, feed, sync, dwell) in enumerate(steps):
+        done.append(None)
+        if sync:
+            while blocks:
+                run_first()
+            t += dwell
+        if target is not None:
+            if len(blocks) >= size:
+                run_first()
+            if pl.add(target, feed) is not None:
+                owner.append(k)
+                pl.replan(v, blocks[0].length, appended=True)
+    while blocks:
+        run_first()
+    out, last = [], 0.0
+    for d in done:
+        last = last if d is None else d
+        out.append(last)
+    return t, out

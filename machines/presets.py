@@ -1,8 +1,11 @@
-"""Material process presets and machine profiles: frozen dataclasses loaded from TOML data files.
+"""The process table and the machine profiles: frozen dataclasses loaded from TOML data files.
 
-This is vpype's ``PlotterConfig`` pattern: the numbers live in ``machines/data/processes.toml`` and
-``machines/data/machines.toml``; a user may pass their own TOML file with the same layout. Units are
-in the names (``speed_mm_min``, ``bed_mm``); power is in percent of the machine's maximum.
+This is vpype's ``PlotterConfig`` pattern: the numbers live in ``machines/data/processes.toml`` (the
+ONE process table: material -> cut, engrave, mark -> speed, power, passes, air, focus) and
+``machines/data/machines.toml``; a user may pass their own TOML file with the same layout. The
+G-code writer, the Trotec job colours and the time estimate (:mod:`machines.timing`, which fab
+calls) all read it here. Units are in the names (``speed_mm_min``, ``bed_mm``); power is in percent
+of the machine's maximum.
 """
 
 from __future__ import annotations
@@ -20,12 +23,16 @@ PROCESSES = ("cut", "engrave", "mark")
 
 @dataclass(frozen=True)
 class Process:
-    """Laser parameters of one process on one material (power %, speed mm/min, passes, Hz)."""
+    """Laser parameters of one process on one material: power in % of full power, speed mm/min,
+    passes, pulse frequency Hz (CO2), ``air`` the air assist on or off, ``focus_mm`` how far below
+    the material's top surface the beam is focused (mm; 0 = on the surface)."""
 
     power_pct: float
     speed_mm_min: float
     passes: int = 1
     frequency_hz: float = 1000.0
+    air: bool = True
+    focus_mm: float = 0.0
 
     def s_value(self, s_max: float) -> float:
         """GRBL spindle word S for this power on a controller whose full power is ``s_max`` ($30)."""
@@ -68,6 +75,12 @@ class MachineProfile:
     baud: int = 115200
     park_mm: tuple = (0.0, 0.0)
 
+    def grbl_settings(self) -> dict:
+        """The GRBL settings a controller of this profile has: rates $110/$111 (mm/min), accelerations
+        $120/$121 (mm/s^2), junction deviation $11 (mm), full power $30, laser mode $32, travel $130/$131 (mm)."""
+        return {110: self.max_feed_mm_min, 111: self.max_feed_mm_min, 120: self.accel_mm_s2, 121: self.accel_mm_s2,
+                11: self.junction_deviation_mm, 30: self.s_max, 32: 1, 130: self.bed_mm[0], 131: self.bed_mm[1]}
+
 
 def _read_toml(path: Path | None, default: str) -> dict:
     if path is None:
@@ -91,10 +104,13 @@ def _load_materials(path: Path | None) -> dict[str, MaterialPreset]:
                 try:
                     procs[name] = Process(**value.pop(name))
                 except TypeError as exc:
-                    raise EggValueError(f"process table [{key}.{name}]: {exc}; use power_pct, speed_mm_min, passes, frequency_hz") from None
+                    raise EggValueError(f"process table [{key}.{name}]: {exc}; use power_pct, speed_mm_min, passes, "
+                                        "frequency_hz, air, focus_mm") from None
         for name, proc in procs.items():
-            if not (0.0 <= proc.power_pct <= 100.0) or proc.speed_mm_min <= 0 or proc.passes < 1:
-                raise EggValueError(f"process [{key}.{name}] out of range: power_pct must be 0..100, speed_mm_min > 0, passes >= 1")
+            if not (0.0 <= proc.power_pct <= 100.0) or proc.speed_mm_min <= 0 or proc.passes < 1 \
+                    or not isinstance(proc.air, bool) or not (0.0 <= proc.focus_mm <= 50.0):
+                raise EggValueError(f"process [{key}.{name}] out of range: power_pct must be 0..100, speed_mm_min > 0, "
+                                    "passes >= 1, air true or false, focus_mm 0..50")
         out[key] = MaterialPreset(id=key, name=value.get("name", key), thickness_mm=float(value.get("thickness_mm", 0.0)),
                                   processes=procs, warning=value.get("warning", ""))
     return out

@@ -34,7 +34,8 @@ def words(line: str) -> list[tuple[str, float]]:
 
 @dataclass
 class Modal:
-    """Modal state after a line: units, distance mode, spindle (laser) mode, feed mm/min, S, motion."""
+    """Modal state after a line: units, distance mode, spindle (laser) mode, feed mm/min, S, motion,
+    coolant (air assist: M7/M8 on, M9 off)."""
 
     units: str = "G21"
     distance: str = "G90"
@@ -42,9 +43,10 @@ class Modal:
     feed: float | None = None
     s: float = 0.0
     motion: int = 0
+    coolant: str = "M9"
 
     def copy(self) -> "Modal":
-        return Modal(self.units, self.distance, self.spindle, self.feed, self.s, self.motion)
+        return Modal(self.units, self.distance, self.spindle, self.feed, self.s, self.motion, self.coolant)
 
 
 @dataclass(frozen=True)
@@ -93,13 +95,16 @@ class Program:
     def resume_lines(self, start: int) -> list[tuple[str, int | None, int | None]]:
         """(text, source line, program index) to send to resume at ``start``: modal preamble, then lines.
 
-        The preamble restores units and distance mode and the laser mode with S0 (beam stays off);
+        The preamble restores units and distance mode, the laser mode with S0 (beam stays off) and the
+        air assist;
         feed and power are put on the first cutting move (never a bare S line).
         """
         if start <= 0:
             return [(l.text, l.source, i) for i, l in enumerate(self.lines)]
         m = self.lines[start - 1].modal
         pre = [f"{m.units}{m.distance}", f"{m.spindle}S0" if m.spindle in ("M3", "M4") else "M5"]
+        if m.coolant != "M9":
+            pre.append(m.coolant)  # the air assist back on before the first cut
         out = [(t, None, None) for t in pre]
         injected = False
         for i in range(start, len(self.lines)):
@@ -145,6 +150,10 @@ def parse(text: str, path: str | None = None) -> Program:
                     modal.distance = f"G{g}"
             elif k == "M" and int(v) in (3, 4, 5):
                 modal.spindle = f"M{int(v)}"
+            elif k == "M" and int(v) in (7, 8, 9):
+                modal.coolant = f"M{int(v)}"
+            elif k == "M" and int(v) in (2, 30):
+                modal.spindle, modal.coolant = "M5", "M9"
             elif k == "F":
                 modal.feed = v
             elif k == "S":

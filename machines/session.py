@@ -9,14 +9,14 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from egg.contracts import journal as journal_mod
 from egg.errors import EggError
 
-from . import journal as journal_mod
 from . import program as program_mod
-from .grbl_sim import ideal_time
 from .link import Link, open_port
 from .link import check_settings as settings_problems
 from .stream import Streamer, StreamOptions, StreamResult
+from .timing import program_time
 
 
 def connect(port, baud: int = 115200, wake_s: float = 2.0) -> Link:
@@ -55,16 +55,7 @@ def prepare(link: Link, program: program_mod.Program, allow_alarm: bool = False,
 
 def estimate(program: program_mod.Program, settings: dict | None, planner_blocks: int) -> list[float]:
     """Planner-ideal completion time (s) of every program line on a controller with ``settings``."""
-    sim_settings = {k: v for k, v in (settings or {}).items() if k in (11, 110, 111, 120, 121, 30, 32)}
-    texts = [l.text for l in program.lines if not l.text.startswith("$")]
-    _, done = ideal_time(texts, settings=sim_settings, planner_blocks=planner_blocks)
-    out, k, last = [], 0, 0.0
-    for l in program.lines:
-        if not l.text.startswith("$"):
-            last = done[k]
-            k += 1
-        out.append(last)
-    return out
+    return program_time(program, settings, planner_blocks)[1]
 
 
 def stream(link: Link, program: program_mod.Program, options: StreamOptions = StreamOptions(), resume: bool = False,

@@ -215,3 +215,21 @@ class SimServer:
                     return
             if gone:
                 return
+
+
+def serve(port: int = 0, faults=(), buffer_report: bool = False, time_scale: float = 1.0,
+          duration_s: float | None = None, ready=None) -> None:
+    """``egg machine simulate --serve``: serve a fresh simulator on ``socket://127.0.0.1:port`` for
+    ``duration_s`` seconds (None: until Ctrl-C); ``ready(url)`` is called once it listens."""
+    server = SimServer(GrblSim(faults=faults, report_buffer=buffer_report or None), port=port,
+                       time_scale=time_scale).start()
+    if ready is not None:
+        ready(server.url)
+    try:
+        end = time.monotonic() + (duration_s if duration_s else math.inf)
+        while time.monotonic() < end:
+            time.sleep(0.1)
+    except KeyboardInterrupt:
+        pass
+    finally:
+        server.stop()

@@ -12,17 +12,11 @@ import math
 from egg.files import write_json
 
 from . import session
-from .grbl_sim import GrblSim, ideal_time
+from .grbl_sim import GrblSim
 from .program import Program
 from .sim_link import SimSerial
 from .stream import StreamOptions
-
-
-def machine_settings(machine) -> dict:
-    """GRBL settings of the simulated controller for a machine profile: speeds, acceleration, $30, travel."""
-    return {110: machine.max_feed_mm_min, 111: machine.max_feed_mm_min, 120: machine.accel_mm_s2,
-            121: machine.accel_mm_s2, 11: machine.junction_deviation_mm, 30: machine.s_max, 32: 1,
-            130: machine.bed_mm[0], 131: machine.bed_mm[1]}
+from .timing import program_time
 
 
 def simulate(program: Program, faults=(), png: str | None = None, report: str | None = None,
@@ -32,8 +26,7 @@ def simulate(program: Program, faults=(), png: str | None = None, report: str | 
     link = session.connect(SimSerial(sim))
     t_start = sim.t
     res, _ = session.stream(link, program, StreamOptions(), with_estimate=False)
-    texts = [l.text for l in program.lines]
-    ideal, _ = ideal_time(texts + ["G4P0"], settings={k: sim.settings[k] for k in (11, 110, 111, 120, 121, 30, 32)})
+    ideal, _ = program_time(program, settings=sim.settings, planner_blocks=sim.planner_blocks)
     cut = sum(math.dist(m.start[:2], m.end[:2]) for m in sim.toolpath if m.beam)
     travel = sum(math.dist(m.start[:2], m.end[:2]) for m in sim.toolpath if not m.beam)
     pts = [p[:2] for m in sim.toolpath if m.beam for p in (m.start, m.end)]

@@ -26,9 +26,9 @@ import collections
 import math
 from dataclasses import dataclass, field
 
+from egg.contracts import journal as journal_mod
 from egg.errors import EggValueError
 
-from . import journal as journal_mod
 from . import protocol
 from .link import STATUS_INTERVAL_S, Link, LinkLost
 from .program import Program

@@ -11,15 +11,18 @@ machine's home corner is back-left): page y = bed depth - bed y.
 from __future__ import annotations
 
 import io
+import json
 from dataclasses import dataclass
 from pathlib import Path
+from xml.sax.saxutils import escape, quoteattr
 
+from egg.contracts.vectorjob import VectorJob
 from egg.errors import EggValueError
-from egg.files import write_atomic, write_json
+from egg.files import write_atomic
+from egg.outputs import safe_name
 
 from .gcode import layer_rank
 from .presets import MachineProfile, MaterialPreset
-from .vectorjob import VectorJob
 
 DRIVER_COLOURS = ("#000000", "#FF0000", "#0000FF", "#996633", "#00FFFF", "#336699", "#006633", "#FFFF00",
                   "#009933", "#00FF00", "#999933", "#FF6600", "#660066", "#FF00FF", "#9900CC", "#663300")
@@ -54,10 +57,10 @@ def svg_text(job: VectorJob) -> str:
     """SVG with hairline strokes in the driver colours, 1 user unit = 1 mm."""
     w, d = job.bed_mm
     out = [f'<svg xmlns="http://www.w3.org/2000/svg" width="{w:g}mm" height="{d:g}mm" viewBox="0 0 {w:g} {d:g}">',
-           f"<title>{job.name}</title>"]
+           f"<title>{escape(job.name)}</title>"]
     for layer in sorted(job.layers, key=lambda l: layer_rank(l.name, l.process)):
         col = layer_colour(layer.name, layer.process)
-        out.append(f'<g id="{layer.name}" fill="none" stroke="{col}" stroke-width="{HAIRLINE_MM:g}">')
+        out.append(f'<g id={quoteattr(layer.name)} fill="none" stroke="{col}" stroke-width="{HAIRLINE_MM:g}">')
         for p in layer.paths:
             pts = " ".join(f"{x:.3f},{d - y:.3f}" for x, y in p)
             out.append(f'<polyline points="{pts}"/>')
@@ -101,7 +104,10 @@ def operator_steps(job: VectorJob, material: MaterialPreset, seg: SegmentInfo, t
         else:
             steps.append(f"Lay the {material.name} panel {seg.panel} on the bed, grain along the bed's y axis, its "
                          "front edge at the front-left stop (bed origin); the rest of it sticks out through the back flap.")
-        steps.append(f"Focus on the {'sheet' if seg.kind == 'sheet' else 'panel'} surface ({material.thickness_mm:g} mm material).")
+        focus = "; ".join(f"{name} {proc.focus_mm:g} mm below the surface, air {'on' if proc.air else 'off'}"
+                          for name, proc in sorted(material.processes.items()))
+        steps.append(f"Focus on the {'sheet' if seg.kind == 'sheet' else 'panel'} surface ({material.thickness_mm:g} mm "
+                     f"material), then as the process table says: {focus}.")
     else:
         delta = seg.push_mm if seg.push_mm is not None else seg.feed_offset_mm - (seg.previous_offset_mm or 0.0)
         if job.align_marks_mm:
@@ -123,12 +129,14 @@ def operator_steps(job: VectorJob, material: MaterialPreset, seg: SegmentInfo, t
     return steps
 
 
-def write_job(job: VectorJob, material: MaterialPreset, machine: MachineProfile, out_dir: str | Path,
-              seg: SegmentInfo = SegmentInfo()) -> Path:
-    """Write one segment's job folder (SVG, PDF, ticket.json, steps.txt) into ``out_dir``; returns it."""
+def job_files(job: VectorJob, material: MaterialPreset, machine: MachineProfile,
+              seg: SegmentInfo = SegmentInfo()) -> dict[str, str | bytes]:
+    """The files of one segment's job folder, by name: the SVG and PDF (named after the job, made
+    safe with :func:`egg.outputs.safe_name`), ticket.json and steps.txt. The colour table takes
+    power, speed, passes, frequency, air and focus from the process table."""
     if machine.kind != "trotec":
         raise EggValueError(f"machine {machine.id!r} is a {machine.kind} machine; choose a trotec profile for job folders")
-    out = Path(out_dir)
+    name = safe_name(job.name, "job")
     template = f"egg {material.id}"
     colours = []
     for order, layer in enumerate(sorted(job.layers, key=lambda l: layer_rank(l.name, l.process))):
@@ -140,15 +148,24 @@ def write_job(job: VectorJob, material: MaterialPreset, machine: MachineProfile,
             "process": "engrave" if layer.process == "engrave" else "cut",
             "power_pct": proc.power_pct, "speed_mm_min": proc.speed_mm_min,
             "speed_pct": round(min(100.0, 100.0 * proc.speed_mm_min / machine.max_feed_mm_min), 3),
-            "frequency_hz": proc.frequency_hz, "passes": proc.passes, "paths": len(layer.paths)})
+            "frequency_hz": proc.frequency_hz, "passes": proc.passes, "air": proc.air, "focus_mm": proc.focus_mm,
+            "paths": len(layer.paths)})
     steps = operator_steps(job, material, seg, template)
-    write_atomic(out / f"{job.name}.svg", svg_text(job))
-    write_atomic(out / f"{job.name}.pdf", pdf_bytes(job))
-    write_atomic(out / "steps.txt", "\n".join(f"{i + 1}. {s}" for i, s in enumerate(steps)) + "\n")
-    write_json(out / "ticket.json", {
+    ticket = {
         "schema": "egg.trotecjob/1", "job": job.name, "machine": machine.id, "bed_mm": list(job.bed_mm),
         "material": material.id, "material_template": template, "thickness_mm": material.thickness_mm,
         "segment": {"panel": seg.panel, "index": seg.index, "count": seg.count, "feed_offset_mm": seg.feed_offset_mm},
-        "colours": colours, "files": {"svg": f"{job.name}.svg", "pdf": f"{job.name}.pdf", "steps": "steps.txt"},
-        "steps": steps, "warning": material.warning})
+        "colours": colours, "files": {"svg": f"{name}.svg", "pdf": f"{name}.pdf", "steps": "steps.txt"},
+        "steps": steps, "warning": material.warning}
+    return {f"{name}.svg": svg_text(job), f"{name}.pdf": pdf_bytes(job),
+            "steps.txt": "\n".join(f"{i + 1}. {s}" for i, s in enumerate(steps)) + "\n",
+            "ticket.json": json.dumps(ticket, indent=2) + "\n"}
+
+
+def write_job(job: VectorJob, material: MaterialPreset, machine: MachineProfile, out_dir: str | Path,
+              seg: SegmentInfo = SegmentInfo()) -> Path:
+    """Write one segment's job folder (:func:`job_files`) into ``out_dir``; returns it."""
+    out = Path(out_dir)
+    for name, data in job_files(job, material, machine, seg).items():
+        write_atomic(out / name, data)
     return out

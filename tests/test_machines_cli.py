@@ -27,7 +27,7 @@ def test_bad_input_is_one_line_exit_2(tmp_path, capsys):
     bad.write_text(json.dumps({"schema": "egg.vectorjob/1", "units": "in", "bed": [1, 1], "layers": []}))
     assert main(["machine", "gcode", str(bad), "--out", str(tmp_path / "o.gcode")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "units must be 'mm'" in err[0]
+    assert len(err) == 1 and "units is 'in', must be 'mm'" in err[0] and "no paths" in err[0]
     assert not (tmp_path / "o.gcode").exists()
     assert main(["machine", "simulate", str(tmp_path / "x.gcode"), "--fault", "boom@1"]) == 2
 
@@ -41,7 +41,8 @@ def test_simulate_report_and_png(tmp_path, capsys):
     assert rep["status"] == "done" and rep["dropped_bytes"] == 0 and not rep["beam_on_at_end"]
     assert rep["throughput"] >= 0.9 and rep["fastest_status_poll_hz"] <= 5.0
     assert (tmp_path / "p.png").read_bytes()[:4] == b"\x89PNG"
-    assert main(["machine", "simulate", str(tmp_path / "seg.gcode"), "--fault", "error@20:22"]) == 1
+    assert (tmp_path / "machine" / "seg.gcode").is_file()  # the G-code goes to machine/ beside the job
+    assert main(["machine", "simulate", str(tmp_path / "machine" / "seg.gcode"), "--fault", "error@20:22"]) == 1
 
 
 def test_spool_cli(tmp_path):
@@ -95,13 +96,15 @@ def test_port_urls(tmp_path):
 
 
 def test_machines_imports_no_geometry():
-    """machines/ knows polylines only: it may use egg.errors, egg.files and egg.progress, never fab/."""
+    """machines/ knows polylines only: it may use egg's errors, files, outputs, units, progress and the
+    contracts of the documents it reads (vector job, fab job, journal), never fab/ or the layout."""
     import ast
     from pathlib import Path
 
     import machines
 
-    allowed = {"egg.errors", "egg.files", "egg.progress"}
+    allowed = {"egg.errors", "egg.files", "egg.progress", "egg.outputs", "egg.units", "egg.contracts",
+               "egg.contracts.vectorjob", "egg.contracts.fabjob", "egg.contracts.journal", "egg.contracts.fabjob"}
     for path in Path(machines.__file__).parent.glob("*.py"):
         if path.name == "camera.py":
             continue
@@ -136,8 +139,9 @@ def test_stream_fab_job_waits_for_the_operator_between_segments(tmp_path, monkey
     with SimServer(sim, time_scale=300.0) as server:
         assert main(["machine", "stream", str(job), "--port", server.url, "--wake", "0.2"]) == 0
     assert len(prompts) == 1 and "panel-0-segment-01" in prompts[0]
-    gdir = tmp_path / "fab" / "gcode"
+    gdir = tmp_path / "machine"  # beside the fab folder, which `egg fab` owns and replaces
     for key in ("panel-0-segment-00", "panel-0-segment-01"):
         rec = json.loads((gdir / f"{key}.gcode.journal.json").read_text())
         assert rec["state"] == "done"
-    assert not [p for p in gdir.iterdir() if p.name.startswith(".")]  # atomic writes leave no temporaries
+    # atomic writes leave no temporaries; the folder's manifest lists what egg machine owns there
+    assert [p.name for p in gdir.iterdir() if p.name.startswith(".")] == [".egg-manifest.json"]

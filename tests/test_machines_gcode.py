@@ -4,8 +4,9 @@ import numpy as np
 import pytest
 from machines_testjobs import circle, vector_job
 
+from egg.contracts import fabjob, vectorjob
 from egg.errors import EggValueError
-from machines import gcode, ordering, presets, program, vectorjob
+from machines import gcode, jobs, ordering, presets, program
 from machines.grbl_sim import GrblSim
 
 
@@ -30,7 +31,10 @@ def test_header_footer_and_modal_words():
     assert texts[0] == "G21G90G94" and texts[1] == "M5" and texts[2] == "M4S0"
     first_motion = next(i for i, l in enumerate(prog.lines) if l.motion)
     assert first_motion > 2
-    assert texts[-2] == "M5" and texts[-1].startswith("G0")
+    assert texts[-3:-1] == ["M5", "M9"] and texts[-1].startswith("G0") and texts[-1].endswith("S0")
+    assert "M8" in texts and texts.index("M8") > first_motion  # air assist on for the cut layers only
+    header = "\n".join(t for t in text.splitlines() if t.startswith(";"))
+    assert "$30=1000" in header and "$32=1" in header
 
 
 def test_s_only_on_motion_lines_and_never_on_travels():
@@ -39,9 +43,9 @@ def test_s_only_on_motion_lines_and_never_on_travels():
         ws = program.words(l.text)
         letters = [k for k, _ in ws]
         if "S" in letters:
-            assert any(k == "G" and v == 1 for k, v in ws) or "M" in letters, l.text  # never a bare S line
+            assert l.motion or "M" in letters, l.text  # never a bare S line (it would stall the planner)
         if any(k == "G" and v == 0 for k, v in ws):
-            assert "S" not in letters and "F" not in letters
+            assert ("S", 0.0) in ws and "F" not in letters  # every travel switches the beam off itself
 
 
 def test_feed_power_and_passes_follow_the_preset():
@@ -129,10 +133,13 @@ def test_fab_segments_panels_then_sticker_sheets(tmp_path):
     from machines_testjobs import fab_job
 
     job = fab_job(tmp_path, n_segments=2, n_parts=1, sticker_sheet=True)
-    segs = vectorjob.fab_segments(job)
+    segs = fabjob.read(job).segments
     assert [(s.sheet, s.panel, s.index) for s in segs] == [("panel", "0", 0), ("panel", "0", 1), ("sheet", "0", 0)]
-    assert [s.key for s in vectorjob.select_segments(segs, "sheet-0:0")] == ["sheet-0-segment-00"]
-    assert vectorjob.select_segments(segs, "0:1")[0].push_mm == 350.0
+    assert [s.key for s in jobs.select_segments(segs, "sheet-0:0")] == ["sheet-0-segment-00"]
+    assert jobs.select_segments(segs, "0:1")[0].push_mm == 350.0
+    assert jobs.select_segments(segs, "2") == [segs[2]]
     assert vectorjob.read(segs[1].vector).align_marks_mm == ((5.0, 5.0), (300.0, 5.0))
     with pytest.raises(EggValueError, match="known: 0:0, 0:1, sheet-0:0"):
-        vectorjob.select_segments(segs, "7:7")
+        jobs.select_segments(segs, "7:7")
+    with pytest.raises(EggValueError, match="no segment '-1'"):
+        jobs.select_segments(segs, "-1")

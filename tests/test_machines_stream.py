@@ -4,8 +4,9 @@
 import pytest
 from machines_testjobs import vector_job
 
+from egg.contracts import journal, vectorjob
 from egg.errors import EggError
-from machines import gcode, journal, presets, program, session, vectorjob
+from machines import gcode, presets, program, session
 from machines.grbl_sim import Fault, GrblSim, ideal_time
 from machines.sim_link import SimSerial
 from machines.stream import SYNC_LINE, StreamOptions
@@ -161,9 +162,10 @@ def test_journal_and_resume_from_a_path_boundary(prog, tmp_path):
     assert res2.status == "done"
     got = _gcode_received(sim2)
     m = prog.lines[b - 1].modal
-    assert got[:2] == [f"{m.units}{m.distance}", f"{m.spindle}S0"]
-    assert got[2] == prog.lines[b].text  # the G0 of the boundary
-    first_cut = next(t for t in got[3:] if t.startswith("G1"))
+    pre = [f"{m.units}{m.distance}", f"{m.spindle}S0"] + ([m.coolant] if m.coolant != "M9" else [])
+    assert got[:len(pre)] == pre  # units, laser mode with the beam off, air assist as it was
+    assert got[len(pre)] == prog.lines[b].text  # the G0 of the boundary
+    first_cut = next(t for t in got[len(pre):] if t.startswith("G1"))
     assert "F" in first_cut and "S" in first_cut
     # every beam-on move of the program ran in one of the two runs
     want = {(l.start[:2], l.end[:2]) for l in prog.lines if l.beam}

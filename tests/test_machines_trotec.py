@@ -8,8 +8,9 @@ import numpy as np
 import pytest
 from machines_testjobs import vector_job
 
+from egg.contracts import vectorjob
 from egg.errors import EggFileError, EggValueError
-from machines import presets, trotec, vectorjob
+from machines import presets, trotec
 from machines.spool import placed, spool
 
 

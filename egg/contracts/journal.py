@@ -1,0 +1,94 @@
+"""The stream journal (``egg.streamjournal/1``): how far ``egg machine stream`` got with one G-code
+file, so an interrupted job resumes from a path boundary (docs/machines.md, "Journal").
+
+Written atomically by the sender at most once a second and at every event, so a crash leaves the
+last complete record; read back by ``--resume``. ``resume_index`` is the index (in the program's
+clean lines, comments and blank lines dropped) of the last path boundary before which every line is
+known to have run -- not the last ``ok``: an ``ok`` means queued in the planner, which runs ahead
+of the machine. Line numbers (``*_line``) are 1-based lines of the G-code file.
+"""
+
+from __future__ import annotations
+
+import datetime
+from dataclasses import asdict, dataclass, replace
+from pathlib import Path
+
+from ..errors import EggValueError
+from ..files import write_json
+from .audit import Audit
+from .document import TOOLKIT, load
+
+SCHEMA = "egg.streamjournal/1"
+FIX = "delete it and stream the job from the start"
+#: the states a journal records: running, then the stream's outcome
+STATES = ("running", "done", "checked", "error", "alarm", "reset", "lost", "aborted")
+
+
+@dataclass(frozen=True)
+class JournalRecord:
+    """One stream's progress. ``program`` the G-code file, ``sha256`` of its text, ``lines`` its
+    clean line count; ``*_index`` program line indices (-1: none yet), ``*_line`` file lines."""
+
+    program: str
+    sha256: str
+    lines: int
+    port: str = ""
+    state: str = "running"
+    last_acked_index: int = -1
+    last_executed_index: int = -1
+    last_acked_line: int | None = None
+    last_executed_line: int | None = None
+    resume_index: int = 0
+    message: str = ""
+    updated: str = ""
+
+    def to_dict(self) -> dict:
+        return {"schema": SCHEMA, "toolkit": TOOLKIT, **asdict(self)}
+
+
+def default_path(program_path: str | Path) -> Path:
+    """The journal next to the G-code file: ``job.gcode`` -> ``job.gcode.journal.json``."""
+    p = Path(program_path)
+    return p.with_name(p.name + ".journal.json")
+
+
+def write(path: str | Path, record: JournalRecord) -> Path:
+    """Write ``record`` atomically, stamped with the current UTC time in ``updated``."""
+    now = datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")
+    return write_json(path, replace(record, updated=now).to_dict())
+
+
+def from_dict(doc: dict, where: str = "journal") -> JournalRecord:
+    """Check an ``egg.streamjournal/1`` dict (every problem at once) and return its record."""
+    a = Audit(where, FIX)
+
+    def optional_line(key):
+        value = doc.get(key)
+        return None if value is None else a.integer(value, key)
+
+    rec = JournalRecord(
+        program=a.text(doc.get("program"), "program"), sha256=a.text(doc.get("sha256"), "sha256"),
+        lines=a.integer(doc.get("lines"), "lines"), port=a.text(doc.get("port", ""), "port"),
+        state=a.text(doc.get("state", "running"), "state"),
+        last_acked_index=a.integer(doc.get("last_acked_index", -1), "last_acked_index"),
+        last_executed_index=a.integer(doc.get("last_executed_index", -1), "last_executed_index"),
+        last_acked_line=optional_line("last_acked_line"), last_executed_line=optional_line("last_executed_line"),
+        resume_index=a.integer(doc.get("resume_index", 0), "resume_index"),
+        message=a.text(doc.get("message", ""), "message"), updated=a.text(doc.get("updated", ""), "updated"))
+    a.require(rec.state in STATES, f"state is {rec.state!r}, not one of {', '.join(STATES)}")
+    if isinstance(doc.get("lines"), int):
+        a.require(rec.lines >= 0, f"lines is {rec.lines}, must not be negative")
+        a.require(0 <= rec.resume_index <= rec.lines, f"resume_index {rec.resume_index} lies outside 0..{rec.lines}")
+    a.raise_if_any()
+    return rec
+
+
+def read(path: str | Path, sha256: str | None = None) -> JournalRecord:
+    """Read a journal; with ``sha256``, refuse one written for a different program text."""
+    doc, _ = load(path, SCHEMA, "pass the .journal.json written by `egg machine stream`")
+    rec = from_dict(doc, where=str(path))
+    if sha256 is not None and rec.sha256 != sha256:
+        raise EggValueError(f"{path}: the journal belongs to a different version of {rec.program} (checksum differs); "
+                            "stream the job from the start or restore the original file")
+    return rec
