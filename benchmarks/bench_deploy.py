@@ -5,9 +5,10 @@ Figures printed:
   OpenCV's contour corners, and what the edge refit leaves);
 - detection time per 12 MP photo (target < 1 s), per backend;
 - bundle adjustment time for 150 nodes and 8 photos (target < 5 s);
-- accuracy on a 3 x 2 m grid (15 x 10 = 150 nodes) photographed from 8 (and 6) viewpoints at
-  4000 x 3000 px with 40 mm tags: RMS node deviation error (target <= 2 mm) and verdicts of the
-  nodes whose true deviation is clear of the tolerance by more than 2 mm.
+- accuracy on a 2.2 x 2.2 m grid on a cylinder (12 x 12 = 144 nodes, 0.2 m apart, 0.33 m sag;
+  egg.contracts.design.cylinder_grid) photographed from 8 (and 6) viewpoints at 4000 x 3000 px
+  with 40 mm tags: RMS node deviation error (target <= 2 mm) and verdicts of the nodes whose true
+  deviation is clear of the tolerance by more than 2 mm.
 
 Run: python benchmarks/bench_deploy.py [--views 8 6] [--save DIR] [--pavilion DIR]
 """
@@ -15,6 +16,7 @@ Run: python benchmarks/bench_deploy.py [--views 8 6] [--save DIR] [--pavilion DI
 from __future__ import annotations
 
 import argparse
+import tempfile
 import time
 from pathlib import Path
 
@@ -24,23 +26,25 @@ from deploy_assist import synthetic as S
 from deploy_assist.check import Photo, check
 from deploy_assist.detection import TagDetector
 from deploy_assist.targets import target_from_design
+from egg.contracts import design as design_contract
+from egg.contracts.design import cylinder_grid
 
 TOL = 0.01
 
 
 def make_site(seed: int = 7):
     rng = np.random.default_rng(seed)
-    design = S.grid_design(10, 15, size=(3.0, 2.0), height=0.35)
+    design = cylinder_grid(tempfile.mkdtemp(prefix="bench-deploy-"), n_members=12, width=2.2, radius=3.5,
+                           thickness=0.003, lamella_width=0.05)
+    supports = {s.connection for s in design.supports}
     disp = {}
-    for c in design["connections"]:
-        if c["id"] in {s["connection"] for s in design["supports"]}:
+    for c in design.connections:
+        if c.id in supports:
             continue
-        n = np.array(c["normal"])
-        # smooth sag plus random errors; a few clearly off nodes and a wrong-way bump
-        d = rng.normal(0, 0.004, 3) + n * rng.normal(0, 0.006)
-        disp[c["id"]] = d
-    for cid in (47, 48, 62):
-        disp[cid] = disp.get(cid, 0) + 0.035 * np.array(design["connections"][cid]["normal"])
+        # random errors along and across the surface; a few clearly off nodes and a wrong-way bump
+        disp[c.id] = rng.normal(0, 0.004, 3) + c.normal * rng.normal(0, 0.006)
+    for cid in (52, 53, 65):  # neighbours along member 4 and across to member 5
+        disp[cid] = disp.get(cid, 0) + 0.035 * design.connection_by_id[cid].normal
     disp[100] = disp.get(100, 0) + np.array([0.0, 0.025, 0.0])
     scene = S.deployed_scene(design, disp, tag_size=0.04, tag_offset=0.004, tilt_sigma=0.03, rng=rng)
     return design, disp, scene
@@ -49,30 +53,28 @@ def make_site(seed: int = 7):
 def pavilion(out: Path) -> None:
     """The real layout of the built-in pavilion (SCF 2020 desktop model, 0.85 x 0.57 m) from
     `egg layout`, 16 mm tags, a 12 mm wrong-way dip of three neighbours, 6 photos from 0.95 m."""
-    import json
-
     from egg.cli import main as egg_main
 
     out.mkdir(parents=True, exist_ok=True)
     design_path = out / "design.json"
     if not design_path.is_file():
         egg_main(["layout", "example:pavilion", "--out", str(design_path)])
-    design = json.loads(design_path.read_text())
+    design = design_contract.read(design_path)
     rng = np.random.default_rng(0)
-    supports = {s["connection"] for s in design["supports"]}
-    disp = {c["id"]: rng.normal(0, 0.0015, 3) for c in design["connections"] if c["id"] not in supports}
-    inner = [c["id"] for c in design["connections"] if not c["boundary"]]
+    supports = {s.connection for s in design.supports}
+    disp = {c.id: rng.normal(0, 0.0015, 3) for c in design.connections if c.id not in supports}
+    inner = [c.id for c in design.connections if not c.boundary]
     mid = inner[len(inner) // 2]
-    member = next(m["connections"] for m in design["members"] if mid in m["connections"])
+    member = next(m.connections for m in design.members if mid in m.connections)
     k = member.index(mid)
     for g in member[k - 1:k + 2]:
-        disp[g] = disp.get(g, 0) - 0.012 * np.array(design["connections"][g]["normal"])
+        disp[g] = disp.get(g, 0) - 0.012 * design.connection_by_id[g].normal
     scene = S.deployed_scene(design, disp, tag_size=0.016)
     cam = S.phone_camera()
     poses = S.viewpoints(6, scene.nodes.mean(axis=0), 0.95, elevation_deg=60)
     t = time.perf_counter()
     images = S.photos(scene, cam, poses)
-    print(f"pavilion: {len(design['connections'])} nodes, rendered 6 photos in {time.perf_counter() - t:.0f} s")
+    print(f"pavilion: {len(design.connections)} nodes, rendered 6 photos in {time.perf_counter() - t:.0f} s")
     t = time.perf_counter()
     res = check([Photo(f"p{i}", im) for i, im in enumerate(images)], target_from_design(design), cam,
                 tag_size=0.016, tolerance=0.005)

@@ -8,49 +8,22 @@ printing, measure a square and pass its real side with ``--square`` if the print
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
 from pathlib import Path
 
-from egg import __version__
+from egg.contracts import tags as tags_contract
+from egg.contracts.tags import BoardSpec
 from egg.errors import EggValueError
-from egg.files import read_json, write_json
 
 from .sheets import new_page, save_pages, scale_bar
-
-
-@dataclass(frozen=True)
-class BoardSpec:
-    """Squares across x down, square and marker side in metres, OpenCV dictionary name."""
-
-    squares_x: int = 7
-    squares_y: int = 5
-    square: float = 0.035
-    marker: float = 0.026
-    dictionary: str = "DICT_5X5_100"
-
-    def to_json(self) -> dict:
-        return {"schema": "egg.board/1", "version": __version__, **asdict(self)}
-
-
-def board_from_json(doc: dict) -> BoardSpec:
-    keys = ("squares_x", "squares_y", "square", "marker", "dictionary")
-    return BoardSpec(**{k: doc[k] for k in keys if k in doc})
-
-
-def read_board(path) -> BoardSpec:
-    return board_from_json(read_json(path))
 
 
 def make_board(spec: BoardSpec):
     """The ``cv2.aruco.CharucoBoard`` of ``spec``."""
     import cv2
 
-    if spec.dictionary.startswith("DICT_APRILTAG"):
-        raise EggValueError("the calibration board must not use AprilTags (the node tags do); use DICT_5X5_100")
+    spec = tags_contract.board_from_dict(spec.to_dict(), "the board")  # the contract's checks
     if not hasattr(cv2.aruco, spec.dictionary):
         raise EggValueError(f"unknown OpenCV dictionary {spec.dictionary!r}; use e.g. DICT_5X5_100")
-    if not 0 < spec.marker < spec.square:
-        raise EggValueError("the marker must be smaller than the square; e.g. square 35mm, marker 26mm")
     d = cv2.aruco.getPredefinedDictionary(getattr(cv2.aruco, spec.dictionary))
     return cv2.aruco.CharucoBoard((spec.squares_x, spec.squares_y), spec.square, spec.marker, d)
 
@@ -61,8 +34,9 @@ def board_image(spec: BoardSpec, px_per_square: int = 120):
                                           marginSize=0, borderBits=1)
 
 
-def write_board(spec: BoardSpec, out_pdf: str | Path) -> list[Path]:
-    """A4 landscape PDF + PNG at true scale, and ``<stem>.json`` with the spec."""
+def write_board_pages(spec: BoardSpec, out_pdf: str | Path) -> list[Path]:
+    """A4 landscape PDF + PNG at true scale, and ``<stem>.json`` with the spec (``egg.board/1``).
+    Returns the paths, the spec last."""
     w_mm, h_mm = 297.0, 210.0
     bw, bh = spec.squares_x * spec.square * 1000, spec.squares_y * spec.square * 1000
     if bw > w_mm - 20 or bh > h_mm - 30:
@@ -77,5 +51,5 @@ def write_board(spec: BoardSpec, out_pdf: str | Path) -> list[Path]:
     scale_bar(ax, x0, y0 + bh + 16)
     out_pdf = Path(out_pdf)
     paths = save_pages([fig], out_pdf)
-    paths.append(write_json(out_pdf.with_suffix(".json"), spec.to_json()))
+    paths.append(tags_contract.write_board(out_pdf.with_suffix(".json"), spec))
     return paths

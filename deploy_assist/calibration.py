@@ -13,10 +13,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from egg.contracts.camera import CameraModel
+from egg.contracts.tags import BoardSpec
 from egg.errors import EggValueError
 
-from .board import BoardSpec, make_board
-from .camera_model import CameraModel
+from .board import make_board
 
 
 def board_points(images, spec: BoardSpec, min_corners: int = 8):
@@ -74,5 +75,5 @@ def calibrate(images, spec: BoardSpec = BoardSpec(), *, min_views: int = 5, max_
     if problems:
         raise EggValueError("refusing this calibration: " + "; ".join(problems) +
                             "; retake the photos (sharp, whole board, varied tilts, board flat)")
-    cam = CameraModel(K, dist, size, float(rms), extra={"views": len(views), "board": spec.to_json()})
+    cam = CameraModel(K, dist, size, float(rms), views=len(views), board=spec.to_dict())
     return cam, notes

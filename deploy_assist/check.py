@@ -14,15 +14,20 @@ from pathlib import Path
 
 import numpy as np
 
+from egg.contracts import camera as camera_contract
+from egg.contracts.camera import CameraModel
 from egg.errors import EggValueError
 from egg.progress import Progress, report
+from egg.tolerances import tol
 
-from .camera_model import CameraModel
 from .comparison import NodeResult, actions, bumps
 from .detection import Detection, TagDetector
 from .reconstruction import Reconstruction, reconstruct
 from .registration import Registration, register
 from .targets import Target
+
+#: the photo size assumed for a nominal camera when no photo could be read (px)
+NOMINAL_SIZE = (4000, 3000)
 
 
 @dataclass
@@ -67,8 +72,8 @@ def read_photo(path: str | Path) -> Photo:
 
 def check(photos: list[Photo], target: Target, camera: CameraModel | None, *, tag_size: float,
           tag_offset: float | None = None,
-          tolerance: float = 0.01, detector: TagDetector | None = None, min_views: int = 1,
-          scale: bool = True, single_view_max_sigma: float = 0.002,
+          tolerance: float = tol.deploy_node, detector: TagDetector | None = None, min_views: int = 1,
+          scale: bool = True, single_view_max_sigma: float = tol.deploy_single_view_sigma,
           progress: Progress | None = None) -> CheckResult:
     """Run the whole check. Lengths in metres. ``photos`` as from :func:`read_photo`.
     ``min_views``: photos needed per node; with the default 1 a node seen in one photo only (of
@@ -79,8 +84,10 @@ def check(photos: list[Photo], target: Target, camera: CameraModel | None, *, ta
     ``tag_offset`` (tag centre -> node along the tag normal) defaults to half the design's lamella
     thickness: the tag lies on the top lamella, the node is mid-way through it (paper ~0.1 mm
     neglected)."""
-    if tag_size <= 0:
+    if not tag_size > 0:
         raise EggValueError("the tag size must be positive; pass the printed black-square side, e.g. --tag-size 40mm")
+    if not tolerance > 0:
+        raise EggValueError("the tolerance must be positive; pass the allowed node deviation, e.g. --tolerance 10mm")
     detector = detector or TagDetector("opencv")
     if tag_offset is None:
         tag_offset = target.thickness / 2
@@ -128,9 +135,7 @@ def check(photos: list[Photo], target: Target, camera: CameraModel | None, *, ta
                                                                  "this copy is ambiguous; replace the wrong copy"})
     usable = [ph for ph in photos if ph.used]
     if camera is None:  # no calibration: a nominal phone camera, clearly flagged
-        from .camera_model import nominal_camera
-
-        camera = nominal_camera(size or (4000, 3000))
+        camera = camera_contract.nominal(size or NOMINAL_SIZE)
         notes.append("no camera calibration: assumed a 69 deg field of view and no lens distortion; "
                      "deviations are approximate - calibrate the camera with `egg deploy calibrate`")
     if size is None:
@@ -170,7 +175,7 @@ def check(photos: list[Photo], target: Target, camera: CameraModel | None, *, ta
     target_pts = {int(c): target.points[k] for k, c in enumerate(target.ids)}
     reg = None
     if measured:
-        reg = register(measured, target_pts, target.supports, inlier_tol=max(tolerance, 0.005), with_scale=scale)
+        reg = register(measured, target_pts, target.supports, inlier_tol=max(tolerance, tol.deploy_inlier_min), with_scale=scale)
         if reg.note:
             notes.append(reg.note)
     nodes: dict[int, NodeResult] = {}

@@ -1,23 +1,26 @@
 """`egg deploy ...`: tags, board, calibrate, check, watch (a thin layer over the library).
 
-Units are parsed here (``--size 40mm``); everything below works in metres. Heavy imports
-(OpenCV, matplotlib, scipy) happen inside the handlers so `egg --help` stays fast.
+Each handler parses its flags (units at the edge: lengths via :mod:`egg.units`, a bare number is
+millimetres; angles deg/rad), calls one function of :mod:`deploy_assist.commands` and prints.
+Heavy imports happen inside the library calls so `egg --help` stays fast.
 """
 
 from __future__ import annotations
 
 import sys
-from pathlib import Path
 
 from egg.errors import EggValueError
-from egg.units import parse_angle, parse_length
+from egg.units import LENGTH_HELP, angle_arg, count_arg, length_arg, number_arg, positive_length
 
 
-def _resolution(text: str) -> tuple[int, int]:
+def pixel_pair(text: str, what: str = "resolution") -> tuple[int, int]:
+    """``"WxH"`` of two positive whole numbers (pixels, or squares of a board), e.g. ``4000x3000``."""
     try:
-        w, h = (int(v) for v in text.lower().split("x"))
+        w, h = (int(v) for v in str(text).strip().lower().split("x"))
     except ValueError:
-        raise EggValueError(f"cannot read resolution {text!r}; write WIDTHxHEIGHT, e.g. 4000x3000") from None
+        raise EggValueError(f"cannot read {what} {str(text).strip()!r}; write WIDTHxHEIGHT, e.g. 4000x3000") from None
+    if w <= 0 or h <= 0:
+        raise EggValueError(f"{what} {str(text).strip()!r} must be two positive whole numbers, e.g. 4000x3000")
     return w, h
 
 
@@ -38,28 +41,36 @@ def register(subparsers) -> None:
     deploy = subparsers.add_parser("deploy", help="deployment assist: tags, camera calibration, photo check of the built grid")
     sub = deploy.add_subparsers(dest="deploy_command", metavar="STEP")
     deploy.set_defaults(func=lambda args: (deploy.print_help(), 2)[1])
+    size = positive_length(hi=1.0)
 
-    p = sub.add_parser("tags", help="printable AprilTag 36h11 sheets, one tag per node (PDF + PNG + id map)")
+    p = sub.add_parser("tags", help="printable AprilTag sheets, one tag per node (PDF + PNG + id map)")
     p.add_argument("design", help="design.json")
-    p.add_argument("--size", help="black-square side, e.g. 40mm (default: recommended from --distance)")
-    p.add_argument("--distance", default="3m", help="working distance for the size advice (default 3m)")
-    p.add_argument("--resolution", default="4000x3000", help="photo resolution for the size advice (default 4000x3000)")
-    p.add_argument("--hfov", default="69deg", help="camera horizontal field of view (default 69deg, a phone main camera)")
+    p.add_argument("--size", type=size, help=f"black-square side, e.g. 40mm; {LENGTH_HELP} (default: recommended "
+                   "from --distance)")
+    p.add_argument("--distance", type=positive_length(hi=1000.0), default="3m",
+                   help=f"working distance for the size advice (default 3m; {LENGTH_HELP})")
+    p.add_argument("--resolution", type=pixel_pair, default="4000x3000",
+                   help="photo resolution WxH in pixels for the size advice (default 4000x3000)")
+    p.add_argument("--hfov", type=angle_arg(0.0, 3.1, lo_open=True), default="69deg",
+                   help="camera horizontal field of view (default 69deg, a phone main camera; bare number = deg)")
     p.add_argument("--out", default="tags.pdf", help="output PDF (default tags.pdf); PNG pages and the .json id map go next to it")
     p.set_defaults(func=_tags)
 
     p = sub.add_parser("board", help="printable ChArUco calibration board (PDF + PNG + spec .json)")
     p.add_argument("--out", default="board.pdf")
-    p.add_argument("--squares", default="7x5", help="squares across x down (default 7x5)")
-    p.add_argument("--square", default="35mm", help="square side (default 35mm)")
-    p.add_argument("--marker", default="26mm", help="marker side (default 26mm)")
+    p.add_argument("--squares", type=lambda t: pixel_pair(t, "squares"), default="7x5",
+                   help="squares across x down (default 7x5)")
+    p.add_argument("--square", type=size, default="35mm", help=f"square side (default 35mm; {LENGTH_HELP})")
+    p.add_argument("--marker", type=size, default="26mm", help=f"marker side (default 26mm; {LENGTH_HELP})")
     p.set_defaults(func=_board)
 
     p = sub.add_parser("calibrate", help="camera.json from photos of the ChArUco board")
-    p.add_argument("photos", nargs="+")
+    p.add_argument("photos", nargs="+", help="photos of the board, or a folder of them")
     p.add_argument("--board", help="board .json written by `egg deploy board` (default: the default board)")
-    p.add_argument("--square", help="measured square side of the printed board, e.g. 34.8mm (overrides the spec)")
-    p.add_argument("--max-rms", type=float, default=1.0, help="refuse calibrations above this RMS in px (default 1.0)")
+    p.add_argument("--square", type=size, help=f"measured square side of the printed board, e.g. 34.8mm "
+                   f"(overrides the spec; {LENGTH_HELP})")
+    p.add_argument("--max-rms", type=number_arg(0.0, lo_open=True, kind="RMS in px"), default=1.0,
+                   help="refuse calibrations above this RMS in px (default 1.0)")
     p.add_argument("--out", default="camera.json")
     p.set_defaults(func=_calibrate)
 
@@ -67,30 +78,35 @@ def register(subparsers) -> None:
         p = sub.add_parser(name, help="measure the deployed grid from photos and write the report" if name == "check"
                            else "live check: camera frames keep updating the report")
         if name == "check":
-            p.add_argument("photos", nargs="+")
+            p.add_argument("photos", nargs="+", help="site photos, or a folder of them")
         else:
             p.add_argument("--camera", dest="source", default="0",
                            help="camera device index N or stream URL, or a folder of images to replay (default 0)")
-            p.add_argument("--every", type=int, help="search every N-th frame (default 5 for a camera, 1 for a folder)")
-            p.add_argument("--window", type=int, default=8, help="frames kept for the reconstruction (default 8)")
-            p.add_argument("--max-frames", type=int, help="stop after this many frames")
+            p.add_argument("--every", type=count_arg(1, 10_000, "--every"),
+                           help="search every N-th frame (default 5 for a camera, 1 for a folder)")
+            p.add_argument("--window", type=count_arg(1, 100, "--window"), default=8,
+                           help="frames kept for the reconstruction (default 8)")
+            p.add_argument("--max-frames", type=count_arg(1, None, "--max-frames"), help="stop after this many frames")
         p.add_argument("--design", required=True, help="design.json")
         p.add_argument("--target", help="sim.json (default: the design surface points)")
-        if name == "check":
-            p.add_argument("--camera", dest="calibration", required=True, help="camera.json from `egg deploy calibrate`")
-        else:
-            p.add_argument("--calibration", required=True, help="camera.json from `egg deploy calibrate`")
-        p.add_argument("--tag-size", required=True, help="printed black-square side, e.g. 40mm")
-        p.add_argument("--tag-offset", help="distance tag centre -> node along the tag normal "
-                       "(default: half the design's lamella thickness)")
-        p.add_argument("--tolerance", default="10mm", help="allowed node deviation (default 10mm)")
+        p.add_argument("--camera" if name == "check" else "--calibration", dest="calibration",
+                       help="camera.json from `egg deploy calibrate` (default: a nominal 69 deg phone camera "
+                            "without distortion; approximate results, said in the report)")
+        p.add_argument("--tag-size", type=size, required=True,
+                       help=f"printed black-square side, e.g. 40mm; {LENGTH_HELP}")
+        p.add_argument("--tag-offset", type=length_arg(-1.0, 1.0),
+                       help=f"distance tag centre -> node along the tag normal; {LENGTH_HELP} "
+                            "(default: half the design's lamella thickness)")
+        p.add_argument("--tolerance", type=positive_length(hi=10.0), default="10mm",
+                       help=f"allowed node deviation (default 10mm; {LENGTH_HELP})")
         p.add_argument("--tag-map", help="tag id map .json from `egg deploy tags` (default: tag id = connection id)")
         p.add_argument("--detector", default="opencv", choices=("opencv", "pupil", "auto"),
-                       help="corner backend (default opencv with edge-refit corners)")
-        p.add_argument("--min-views", type=int, default=1,
-                       help="photos needed per node (default 1: a node seen in only one of several photos is "
-                            "measured from that view, flagged, and kept only if it is known to +-2 mm from it; "
-                            "2 rejects it)")
+                       help="corner backend (default opencv with edge-refit corners; pupil needs pupil-apriltags)")
+        if name == "check":
+            p.add_argument("--min-views", type=count_arg(1, 100, "--min-views"), default=1,
+                           help="photos needed per node (default 1: a node seen in only one of several photos is "
+                                "measured from that view, flagged, and kept only if it is known to +-2 mm from it; "
+                                "2 rejects it)")
         p.add_argument("--rigid", action="store_true",
                        help="register on the supports without the global scale factor (default: rigid + scale "
                             "when >= 4 supports are measured)")
@@ -99,143 +115,90 @@ def register(subparsers) -> None:
 
 
 def _tags(args) -> int:
-    from egg.files import read_json
+    from .commands import run_tags
+    from .tags import MIN_TAG_PX, recommend_tag_size, tag_pixels
 
-    from .tags import recommend_tag_size, tag_pixels, write_tag_sheets
-    from .targets import file_ref
-
-    w, _ = _resolution(args.resolution)
-    hfov = parse_angle(args.hfov)
-    distance = parse_length(args.distance)
-    advice = recommend_tag_size(distance, w, hfov)
-    size = parse_length(args.size, "mm") if args.size else advice
-    px = tag_pixels(size, distance, w, hfov)
-    print(f"tag size {size * 1000:.0f} mm spans {px:.0f} px at {distance:.1f} m on a {w} px wide photo "
-          f"(need >= 40 px; recommended >= {advice * 1000:.0f} mm)")
-    if px < 40:
-        print(f"warning: {size * 1000:.0f} mm tags are too small at {distance:.1f} m; print >= {advice * 1000:.0f} mm "
-              "or photograph from closer", file=sys.stderr)
-    design = read_json(args.design)
-    paths = write_tag_sheets(design, size, args.out, design_ref=file_ref(args.design))
-    print(f"wrote {paths[0]} ({len(paths) - 2} pages), PNG pages and the id map {paths[-1]}")
+    w = args.resolution[0]
+    tags = run_tags(args.design, size=args.size, distance=args.distance, resolution=args.resolution,
+                    hfov=args.hfov, out=args.out)
+    advice = recommend_tag_size(args.distance, w, args.hfov)
+    px = tag_pixels(tags.tag_size, args.distance, w, args.hfov)
+    print(f"tag size {tags.tag_size * 1000:.0f} mm spans {px:.0f} px at {args.distance:.1f} m on a {w} px wide photo "
+          f"(need >= {MIN_TAG_PX} px; recommended >= {advice * 1000:.0f} mm)")
+    if px < MIN_TAG_PX:
+        print(f"warning: {tags.tag_size * 1000:.0f} mm tags are too small at {args.distance:.1f} m; print >= "
+              f"{advice * 1000:.0f} mm or photograph from closer", file=sys.stderr)
+    print(f"wrote {args.out}, its PNG pages and the id map for {len(tags.tags)} nodes")
     return 0
 
 
 def _board(args) -> int:
-    from .board import BoardSpec, write_board
+    from .commands import run_board
 
-    sx, sy = _resolution(args.squares)
-    spec = BoardSpec(sx, sy, parse_length(args.square, "mm"), parse_length(args.marker, "mm"))
-    paths = write_board(spec, args.out)
-    print(f"wrote {paths[0]}, {paths[1]} and the board spec {paths[-1]}")
+    run_board(squares=args.squares, square=args.square, marker=args.marker, out=args.out)
+    print(f"wrote {args.out}, its PNG and the board spec")
     return 0
 
 
 def _calibrate(args) -> int:
-    import dataclasses
+    from .commands import run_calibrate
 
-    import cv2
-
-    from .board import BoardSpec, read_board
-    from .calibration import calibrate
-    from .camera_model import write_camera
-
-    spec = read_board(args.board) if args.board else BoardSpec()
-    if args.square:
-        sq = parse_length(args.square, "mm")
-        spec = dataclasses.replace(spec, square=sq, marker=spec.marker * sq / spec.square)
-    images = [(p.name, cv2.imread(str(p), cv2.IMREAD_GRAYSCALE)) for p in _expand(args.photos)]
-    cam, notes = calibrate(images, spec, max_rms_px=args.max_rms)
-    for n in notes:
+    cam = run_calibrate(args.photos, board=args.board, square=args.square, max_rms_px=args.max_rms, out=args.out)
+    for n in cam.extra.get("notes", []):
         print(f"note: {n}", file=sys.stderr)
-    write_camera(args.out, cam)
     print(f"wrote {args.out}: fx={cam.K[0, 0]:.1f} fy={cam.K[1, 1]:.1f} px, RMS {cam.rms_px:.3f} px "
-          f"from {cam.extra['views']} photos")
+          f"from {cam.views} photos")
     return 0
 
 
-def _common(args):
-    from .camera_model import read_camera
-    from .detection import TagDetector
-    from .targets import load_target
-
-    target = load_target(args.design, args.target, args.tag_map)
-    if Path(args.calibration).is_file():
-        camera = read_camera(args.calibration)
-    else:
-        print(f"warning: {args.calibration}: no camera calibration found; assuming a 69 deg phone camera without "
-              "distortion, so the results are only approximate - run `egg deploy board` and "
-              "`egg deploy calibrate PHOTOS... --out camera.json` and check again", file=sys.stderr)
-        camera = None
-    opts = {"tag_size": parse_length(args.tag_size, "mm"), "tag_offset": parse_length(args.tag_offset, "mm") if args.tag_offset else None,
-            "tolerance": parse_length(args.tolerance, "mm")}
-    return target, camera, opts, TagDetector(args.detector)
-
-
-def _summary(result) -> str:
-    from .report import report_json
-
-    s = report_json(result)["summary"]
+def _summary(report) -> str:
+    s = report.summary
     return f"{s['ok']} ok, {s['off']} off, {s['unmeasured']} not measured"
 
 
-def _expand(paths: list[str]) -> list[Path]:
-    """Photo arguments, a folder standing for the images in it (sorted by name)."""
-    from machines.camera import IMAGE_SUFFIXES
-
-    out: list[Path] = []
-    for p in map(Path, paths):
-        if p.is_dir():
-            out += sorted(q for q in p.iterdir() if q.suffix.lower() in IMAGE_SUFFIXES)
-        else:
-            out.append(p)
-    return out
+def _no_camera(args) -> None:
+    if args.calibration is None:
+        print("warning: no camera calibration given; assuming a 69 deg phone camera without distortion, so the "
+              "results are only approximate - run `egg deploy board` and `egg deploy calibrate PHOTOS... "
+              "--out camera.json` and check again", file=sys.stderr)
 
 
 def _check(args) -> int:
     from egg.progress import stderr_progress
 
-    from .check import check, read_photo
-    from .report import write_report
+    from .commands import run_check
 
-    target, camera, opts, detector = _common(args)
-    photos = [read_photo(p) for p in _expand(args.photos)]
-    result = check(photos, target, camera, detector=detector, min_views=args.min_views, scale=not args.rigid,
-                   progress=stderr_progress(), **opts)
-    path = write_report(result, args.out)
-    for ph in photos:
-        if ph.note:
-            print(f"photo {ph.name}: {ph.note}", file=sys.stderr)
-    for note in result.notes:
+    _no_camera(args)
+    report = run_check(args.design, args.photos, camera=args.calibration, sim=args.target, tag_map=args.tag_map,
+                       tag_size=args.tag_size, tolerance=args.tolerance, tag_offset=args.tag_offset,
+                       detector=args.detector, min_views=args.min_views, rigid=args.rigid, out=args.out,
+                       progress=stderr_progress())
+    for ph in report.photos:
+        if ph["note"]:
+            print(f"photo {ph['name']}: {ph['note']}", file=sys.stderr)
+    for note in report.notes:
         print(f"note: {note}", file=sys.stderr)
-    print(f"wrote {path}: {_summary(result)}")
-    for a in result.actions[:10]:
+    print(f"wrote {args.out}/report.json: {_summary(report)}")
+    for a in report.actions[:10]:
         print(f"  {a['text']}")
     return 0
 
 
 def _watch(args) -> int:
-    from machines.camera import OpenCVCamera, ReplayCamera
+    from .commands import run_watch
 
-    from .watch import watch
+    _no_camera(args)
 
-    target, camera, opts, detector = _common(args)
-    src = args.source
-    folder = Path(src).is_dir()
-    cam = ReplayCamera(src) if folder else OpenCVCamera(int(src) if src.isdigit() else src)
-    every = args.every or (1 if folder else 5)
+    def show(report, k):
+        print(f"update {k}: {_summary(report)}", flush=True)
 
-    def show(result, k):
-        print(f"update {k}: {_summary(result)}", flush=True)
-
-    try:
-        result, updates = watch(cam, target, camera, args.out, window=args.window, every=every, scale=not args.rigid,
-                                max_frames=args.max_frames, detector=detector, on_update=show, **opts)
-    finally:
-        cam.close()
-    if result is None:
+    report = run_watch(args.design, source=args.source, camera=args.calibration, sim=args.target,
+                       tag_map=args.tag_map, tag_size=args.tag_size, tolerance=args.tolerance,
+                       tag_offset=args.tag_offset, detector=args.detector, rigid=args.rigid, every=args.every,
+                       window=args.window, max_frames=args.max_frames, out=args.out, on_update=show)
+    if report is None:
         raise EggValueError("no frame showed at least 4 known tags; point the camera at the grid")
-    print(f"wrote {Path(args.out) / 'report.json'} after {updates} updates")
+    print(f"wrote {args.out}/report.json: {_summary(report)}")
     return 0
 
 

@@ -17,6 +17,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from egg.contracts.report import NodeRecord
+
 
 @dataclass
 class NodeResult:
@@ -53,22 +55,14 @@ class NodeResult:
             return "unmeasured"
         return "off" if self.distance > tolerance else "ok"
 
-    def to_json(self, tolerance: float) -> dict:
-        d = self.deviation
+    def record(self, tolerance: float) -> NodeRecord:
+        """The report's entry for this node (:class:`egg.contracts.report.NodeRecord`)."""
         tan = self.tangential_deviation
-        return {
-            "connection": int(self.connection), "tag": int(self.tag),
-            "measured": None if d is None else self.measured.tolist(),
-            "target": self.target.tolist(),
-            "deviation": None if d is None else d.tolist(),
-            "distance": self.distance,
-            "normal_deviation": self.normal_deviation,
-            "tangential_deviation": None if tan is None else float(np.linalg.norm(tan)),
-            "uncertainty": self.uncertainty,
-            "views": int(self.views),
-            "verdict": self.verdict(tolerance),
-            **({"reason" if self.measured is None else "note": self.reason} if self.reason else {}),
-        }
+        measured = self.measured is not None
+        return NodeRecord(int(self.connection), int(self.tag), self.target, self.verdict(tolerance), self.measured,
+                          self.deviation, self.distance, self.normal_deviation,
+                          None if tan is None else float(np.linalg.norm(tan)), self.uncertainty, int(self.views),
+                          reason="" if measured else self.reason, note=self.reason if measured else "")
 
 
 def bumps(nodes: dict[int, NodeResult], neighbours: dict[int, set[int]], tolerance: float) -> list[dict]:

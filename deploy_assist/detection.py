@@ -1,9 +1,10 @@
-"""AprilTag 36h11 detection with accurate corners.
+"""AprilTag detection with accurate corners (the family from :data:`egg.contracts.tags.FAMILIES`,
+tag36h11 by default).
 
 Two backends, same output (corners in OpenCV's order TL, TR, BR, BL as printed, pixel centre
 convention of OpenCV: the top-left pixel's centre is (0, 0)):
 
-- ``opencv``: ``cv2.aruco.ArucoDetector`` with ``DICT_APRILTAG_36h11`` (the OpenCV 4.7+/5.x API;
+- ``opencv``: ``cv2.aruco.ArucoDetector`` with the family's dictionary (the OpenCV 4.7+/5.x API;
   the free function ``cv2.aruco.detectMarkers`` is gone in 5.x), tuned for small tags on
   12-megapixel photos (``minMarkerPerimeterRate`` 0.01 instead of 0.03, which drops tags under
   ~30 px on a 4000 px wide photo). OpenCV's contour-based corners sit 0.25-1 px *inside* the true
@@ -25,10 +26,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from egg.contracts.tags import DEFAULT_FAMILY, TagFamily
 from egg.errors import EggValueError
-
-#: bit cells across the black square of a 36h11 tag (6 data + 2 border)
-TAG_BITS = 8
 
 
 @dataclass
@@ -56,10 +55,12 @@ def _to_gray(image: np.ndarray) -> np.ndarray:
     return image
 
 
-def refine_corners_by_edges(gray: np.ndarray, corners: np.ndarray, passes: int = 3) -> np.ndarray:
+def refine_corners_by_edges(gray: np.ndarray, corners: np.ndarray, passes: int = 3,
+                            bits: int = DEFAULT_FAMILY.bits) -> np.ndarray:
     """Refit tag corners from the black square's outer edges (removes the contour bias).
 
-    ``corners`` (n, 4, 2) initial corners; returns refined (n, 4, 2). Per side, 12 profiles at
+    ``corners`` (n, 4, 2) initial corners; ``bits`` cells across the black square; returns
+    refined (n, 4, 2). Per side, 12 profiles at
     15..85 % of the side, each 0.5 bit cell into the black border and 0.5 cell out into the quiet
     zone, sampled every 0.1 cell (bilinear). A corner whose refit moves more than 0.75 cell, or
     whose edge fit is poor, keeps its initial position.
@@ -84,7 +85,7 @@ def refine_corners_by_edges(gray: np.ndarray, corners: np.ndarray, passes: int =
         mid = (a + b) / 2
         flip = np.sum((mid - centre) * normal, axis=2, keepdims=True) < 0
         normal = np.where(flip, -normal, normal)  # outward
-        cell = length / TAG_BITS  # (n, 4, 1) pixels per bit cell
+        cell = length / bits  # (n, 4, 1) pixels per bit cell
         base = a[:, :, None, :] + along[None, None, :, None] * side[:, :, None, :]  # (n,4,12,2)
         offs = steps[None, None, None, :, None] * cell[:, :, None, None, :] * normal[:, :, None, None, :]
         pts = base[:, :, :, None, :] + offs  # (n, 4, 12, 21, 2)
@@ -140,45 +141,50 @@ def refine_corners_by_edges(gray: np.ndarray, corners: np.ndarray, passes: int =
     return c
 
 
-_PUPIL: dict[int, object] = {}
+_PUPIL: dict[tuple[str, int], object] = {}
+#: the corner backends a TagDetector offers ("auto": pupil when installed, else opencv)
+BACKENDS = ("opencv", "pupil", "auto")
 
 
-def _pupil_detector(threads: int):
-    """One pupil-apriltags Detector per process and thread count: re-creating it has crashed."""
-    if threads not in _PUPIL:
+def _pupil_detector(family: TagFamily, threads: int):
+    """One pupil-apriltags Detector per process, family and thread count: re-creating it has crashed."""
+    key = (family.pupil, threads)
+    if key not in _PUPIL:
         import pupil_apriltags
 
-        _PUPIL[threads] = pupil_apriltags.Detector(families="tag36h11", nthreads=threads, quad_decimate=2.0,
-                                                   refine_edges=1, decode_sharpening=0.25)
-    return _PUPIL[threads]
+        _PUPIL[key] = pupil_apriltags.Detector(families=family.pupil, nthreads=threads, quad_decimate=2.0,
+                                               refine_edges=1, decode_sharpening=0.25)
+    return _PUPIL[key]
 
 
 class TagDetector:
-    """Finds AprilTag 36h11 tags. ``backend`` is "opencv" (default), "pupil" or "auto" (pupil
+    """Finds AprilTags of ``family``. ``backend`` is "opencv" (default), "pupil" or "auto" (pupil
     if installed). Create once and reuse: pupil-apriltags has crashed when re-created per image.
     """
 
-    def __init__(self, backend: str = "opencv", *, refine_edges: bool = True, threads: int = 2):
+    def __init__(self, backend: str = "opencv", *, refine_edges: bool = True, threads: int = 2,
+                 family: TagFamily = DEFAULT_FAMILY):
         import importlib.util
 
         has_pupil = importlib.util.find_spec("pupil_apriltags") is not None
         if backend == "auto":
             backend = "pupil" if has_pupil else "opencv"
-        if backend not in ("opencv", "pupil"):
+        if backend not in BACKENDS[:2]:
             raise EggValueError(f"unknown detector backend {backend!r}; use opencv, pupil or auto")
         self.backend = backend
+        self.family = family
         self.refine_edges = refine_edges
         if backend == "pupil":
             if not has_pupil:
                 raise EggValueError(
-                    "the pupil detector backend needs pupil-apriltags; `pip install pupil-apriltags` "
-                    "or use --detector opencv"
+                    "the pupil detector backend needs pupil-apriltags, which is not installed; "
+                    "`pip install pupil-apriltags` (or the toolkit's apriltags extra) or use --detector opencv"
                 )
-            self._pupil = _pupil_detector(threads)
+            self._pupil = _pupil_detector(family, threads)
         else:
             import cv2
 
-            dictionary = cv2.aruco.getPredefinedDictionary(cv2.aruco.DICT_APRILTAG_36h11)
+            dictionary = cv2.aruco.getPredefinedDictionary(getattr(cv2.aruco, family.opencv))
             params = cv2.aruco.DetectorParameters()
             params.minMarkerPerimeterRate = 0.01
             params.adaptiveThreshWinSizeMin = 5
@@ -203,5 +209,5 @@ class TagDetector:
             return []
         c = np.array([np.asarray(x, float).reshape(4, 2) for x in corners])
         if self.refine_edges:
-            c = refine_corners_by_edges(gray, c)
+            c = refine_corners_by_edges(gray, c, bits=self.family.bits)
         return [Detection(int(i), c[k]) for k, i in enumerate(np.asarray(ids).ravel())]

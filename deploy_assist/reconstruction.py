@@ -29,7 +29,9 @@ import scipy.linalg
 import scipy.sparse
 from scipy.optimize import least_squares
 
-from .camera_model import CameraModel, project
+from egg.contracts.camera import CameraModel
+
+from .camera_model import project
 
 
 def rodrigues(r: np.ndarray) -> np.ndarray:
@@ -147,7 +149,7 @@ def _score(cands, poses, observed, camera, tag_size) -> np.ndarray:
     return err.mean(axis=0)
 
 
-def _tag_covariances(J, nc: int, n_tags: int) -> np.ndarray:
+def tag_covariances(J, nc: int, n_tags: int) -> np.ndarray:
     """(n_tags, 6, 6) blocks of (J^T J)^-1 for the tag parameters, via the Schur complement of
     the ``nc`` camera parameters; NaN where a block is singular."""
     JtJ = (J.T @ J).toarray()
@@ -316,7 +318,7 @@ def reconstruct(photos_obs: list[dict[int, np.ndarray]], camera: CameraModel, de
     # through cameras, so their block of J^T J is block-diagonal (Triggs et al. 2000, Sec. 6)
     J = result.jac if scipy.sparse.issparse(result.jac) else scipy.sparse.csr_matrix(result.jac)
     nc = len(free) * 6
-    tag_cov = _tag_covariances(J, nc, len(tag_ids)) * corner_sigma_px**2
+    tag_cov = tag_covariances(J, nc, len(tag_ids)) * corner_sigma_px**2
     xc, xt = unpack(x)
     Rts = rodrigues(xt[:, :3])
     tags: dict[int, TagEstimate] = {}

@@ -3,15 +3,16 @@
 Registering on all nodes would absorb the very deformation we want to measure, so we register
 on the supports only (they are fixed to the ground and should be where the design puts them).
 One support may be bad (a wedge slipped, a tag misread): every subset of three supports
-proposes a pose (Kabsch / Umeyama, least squares with SVD; Umeyama, PAMI 1991), the pose with
+proposes a pose (:func:`egg.fit.fit`: Kabsch / Umeyama, PAMI 1991), the pose with
 the most supports within ``inlier_tol`` (ties: least RMS) wins, and it is refitted on its
 inliers. The fit is rigid plus, with four or more measured supports, one global scale factor
 (Umeyama's similarity): the supports are fixed to the ground where the design puts them, so a
 scale on them is no deformation of the grid but the residual metric-scale error of the photo
 reconstruction (corner bias, print scale); on our hard benchmark photos it brings the node RMS
 error from 0.96 mm to 0.18 mm. The factor is reported, and a factor more than 2 % from 1 is
-flagged (a wrong ``--tag-size`` or a scaled print). With fewer than three measured supports we fall back to a trimmed fit on all nodes
-(iteratively dropping the worst 30 %) and say so in the report.
+flagged (a wrong ``--tag-size`` or a scaled print). With fewer than three measured supports we
+fall back to a trimmed fit on all nodes (iteratively dropping the worst 30 %) and say so in the
+report.
 """
 
 from __future__ import annotations
@@ -20,6 +21,13 @@ from dataclasses import dataclass, field
 from itertools import combinations
 
 import numpy as np
+
+from egg.contracts.report import RegistrationRecord
+from egg.fit import fit
+from egg.tolerances import tol
+
+#: the trimmed fallback fit keeps this fraction of the nodes, the best-fitting ones
+KEEP_FRACTION = 0.7
 
 
 @dataclass
@@ -41,23 +49,17 @@ class Registration:
     def rotate(self, vectors: np.ndarray) -> np.ndarray:
         return np.asarray(vectors) @ self.R.T
 
-    def to_json(self) -> dict:
-        return {"method": self.method, "rotation": self.R.tolist(), "translation": self.t.tolist(),
-                "scale": float(self.scale), "rms": float(self.rms), "used": [int(u) for u in self.used],
-                "outliers": [int(u) for u in self.outliers], "note": self.note}
+    def record(self) -> RegistrationRecord:
+        """The report's registration entry (``rms`` None when there is none)."""
+        return RegistrationRecord(self.method, self.R, self.t, float(self.scale),
+                                  float(self.rms) if np.isfinite(self.rms) else None, tuple(self.used),
+                                  tuple(self.outliers), self.note)
 
 
-def kabsch(src: np.ndarray, dst: np.ndarray, with_scale: bool = False) -> tuple[np.ndarray, np.ndarray, float]:
-    """Least-squares (R, t, s) with dst ~ s R src + t (Umeyama 1991). Points (n, 3), n >= 3."""
-    mu_s, mu_d = src.mean(axis=0), dst.mean(axis=0)
-    a, b = src - mu_s, dst - mu_d
-    U, S, Vt = np.linalg.svd(b.T @ a)
-    D = np.eye(3)
-    if np.linalg.det(U @ Vt) < 0:
-        D[2, 2] = -1
-    R = U @ D @ Vt
-    s = float(np.trace(np.diag(S) @ D) / np.sum(a**2)) if with_scale else 1.0
-    return R, mu_d - s * R @ mu_s, s
+def _pose(src: np.ndarray, dst: np.ndarray, with_scale: bool) -> tuple[np.ndarray, np.ndarray, float]:
+    """(R, t, s) with dst ~ s R src + t: the toolkit's one similarity fit (Kabsch / Umeyama)."""
+    f = fit(src, dst, with_scale=with_scale)
+    return f.rotation, f.translation, f.scale
 
 
 def _rms(R, t, s, src, dst):
@@ -65,7 +67,7 @@ def _rms(R, t, s, src, dst):
 
 
 def register(measured: dict[int, np.ndarray], target: dict[int, np.ndarray], supports: list[int], *,
-             inlier_tol: float = 0.02, with_scale: bool = False) -> Registration:
+             inlier_tol: float = 2 * tol.deploy_node, with_scale: bool = False) -> Registration:
     """Register ``measured`` (id -> (3,) m) onto ``target`` (id -> (3,) m) using ``supports``."""
     common = [s for s in supports if s in measured and s in target]
     with_scale = with_scale and len(common) >= 4  # a scale needs a spare support to stay robust
@@ -75,9 +77,9 @@ def register(measured: dict[int, np.ndarray], target: dict[int, np.ndarray], sup
         best = None
         for trio in combinations(range(len(common)), 3):
             idx = list(trio)
-            if np.linalg.matrix_rank(src[idx] - src[idx].mean(axis=0), tol=1e-6) < 2:
+            if np.linalg.matrix_rank(src[idx] - src[idx].mean(axis=0), tol=tol.deploy_collinear) < 2:
                 continue  # collinear supports fix no rotation about their line
-            R, t, s = kabsch(src[idx], dst[idx], with_scale)
+            R, t, s = _pose(src[idx], dst[idx], with_scale)
             err = np.linalg.norm(s * src @ R.T + t - dst, axis=1)
             inl = err < inlier_tol
             key = (int(inl.sum()), -float(np.sqrt(np.mean(err[inl] ** 2))) if inl.any() else -np.inf)
@@ -85,11 +87,11 @@ def register(measured: dict[int, np.ndarray], target: dict[int, np.ndarray], sup
                 best = (key, inl)
         if best is not None and best[1].sum() >= 3:
             inl = best[1]
-            R, t, s = kabsch(src[inl], dst[inl], with_scale)
+            R, t, s = _pose(src[inl], dst[inl], with_scale)
             used = [common[k] for k in np.flatnonzero(inl)]
             out = [common[k] for k in np.flatnonzero(~inl)]
             note = "" if not out else f"support(s) {out} disagree with the others by more than {inlier_tol * 1000:.0f} mm and were left out"
-            if abs(s - 1) > 0.02:
+            if abs(s - 1) > tol.deploy_scale_warn:
                 note += (f"{'; ' if note else ''}the measurement is {abs(s - 1) * 100:.1f} % too "
                          f"{'small' if s > 1 else 'large'} on the supports: check --tag-size against the printed "
                          "tags (measure the scale bar on the sheet)")
@@ -104,9 +106,9 @@ def register(measured: dict[int, np.ndarray], target: dict[int, np.ndarray], sup
     dst = np.array([target[i] for i in ids])
     keep = np.ones(len(ids), bool)
     for _ in range(10):
-        R, t, s = kabsch(src[keep], dst[keep], False)  # a scale here would absorb deformation
+        R, t, s = _pose(src[keep], dst[keep], False)  # a scale here would absorb deformation
         err = np.linalg.norm(s * src @ R.T + t - dst, axis=1)
-        new = err <= np.quantile(err, 0.7) if len(ids) > 4 else keep
+        new = err <= np.quantile(err, KEEP_FRACTION) if len(ids) > 4 else keep
         if np.array_equal(new, keep):
             break
         keep = new

@@ -24,10 +24,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .camera_model import CameraModel, project, undistort_pixels
+from egg.contracts.camera import CameraModel
+from egg.contracts.tags import DEFAULT_FAMILY, TagFamily
 
-#: number of bit cells across a 36h11 tag's black square (6 data bits + 1 black border each side)
-TAG_BITS = 8
+from .camera_model import project, undistort_pixels
+from .tags import tag_image
 
 
 @dataclass
@@ -40,21 +41,16 @@ class Patch:
     R: np.ndarray
 
 
-def tag_texture(tag_id: int, quiet_bits: int = 2, bit_px: int = 12, dictionary: str = "DICT_APRILTAG_36h11") -> np.ndarray:
+def tag_texture(tag_id: int, quiet_bits: int = 2, bit_px: int = 12, family: TagFamily = DEFAULT_FAMILY) -> np.ndarray:
     """An AprilTag image (float32, 1 = white) with a white quiet zone of ``quiet_bits`` cells."""
-    import cv2
-
-    d = cv2.aruco.getPredefinedDictionary(getattr(cv2.aruco, dictionary))
-    marker = cv2.aruco.generateImageMarker(d, int(tag_id), TAG_BITS * bit_px, borderBits=1)
-    pad = quiet_bits * bit_px
-    marker = cv2.copyMakeBorder(marker, pad, pad, pad, pad, cv2.BORDER_CONSTANT, value=255)
-    return marker.astype(np.float32) / 255.0
+    return tag_image(tag_id, quiet_bits, bit_px, family).astype(np.float32) / 255.0
 
 
-def tag_patch(tag_id: int, tag_size: float, centre, R, quiet_bits: int = 2) -> Patch:
+def tag_patch(tag_id: int, tag_size: float, centre, R, quiet_bits: int = 2, family: TagFamily = DEFAULT_FAMILY) -> Patch:
     """A tag whose black square has side ``tag_size`` (m), centred at ``centre``."""
-    full = tag_size * (TAG_BITS + 2 * quiet_bits) / TAG_BITS
-    return Patch(tag_texture(tag_id, quiet_bits), (full, full), np.asarray(centre, float), np.asarray(R, float))
+    full = tag_size * (family.bits + 2 * quiet_bits) / family.bits
+    return Patch(tag_texture(tag_id, quiet_bits, family=family), (full, full), np.asarray(centre, float),
+                 np.asarray(R, float))
 
 
 def tag_corners_world(tag_size: float, centre, R) -> np.ndarray:

@@ -18,49 +18,30 @@ from pathlib import Path
 
 import numpy as np
 
-from egg import __version__
-from egg.files import write_atomic, write_json
+from egg.contracts import report as report_contract
+from egg.contracts.report import Report, Settings
+from egg.files import write_atomic
 
 from .check import CheckResult
 
 OK, OFF, GREY = (60, 170, 60), (40, 40, 220), (150, 150, 150)  # BGR
 
 
-def report_json(result: CheckResult) -> dict:
-    """The egg.deploy/1 document."""
+def to_report(result: CheckResult) -> Report:
+    """The ``egg.deploy/1`` document of a check (:class:`egg.contracts.report.Report`)."""
     t = result.target
     recon = result.reconstruction
-    reg = result.registration
-    counts = {"ok": 0, "off": 0, "unmeasured": 0}
-    nodes = []
-    for c in t.ids:
-        doc = result.nodes[int(c)].to_json(result.tolerance)
-        counts[doc["verdict"]] += 1
-        nodes.append(doc)
-    errors = [n["distance"] for n in nodes if n["distance"] is not None]
-    return {
-        "schema": "egg.deploy/1",
-        "version": __version__,
-        "design": t.design_ref or None,
-        "target": t.target_ref or None,
-        "camera": {"K": result.camera.K.tolist(), "dist": result.camera.dist.tolist(),
-                   "image_size": list(result.camera.image_size)},
-        "settings": {"tag_size": result.tag_size, "tag_offset": result.tag_offset, "tolerance": result.tolerance,
-                     "tag_family": "tag36h11"},
-        "mode": recon.mode if recon else "none",
-        "reprojection_rms_px": None if recon is None or not np.isfinite(recon.rms_px) else recon.rms_px,
-        "registration": reg.to_json() if reg else None,
-        "summary": {**counts, "max_distance": max(errors) if errors else None,
-                    "photos": len(result.photos), "photos_used": sum(1 for p in result.photos if p.used)},
-        "nodes": nodes,
-        "missing": result.missing,
-        "rejected": result.rejected,
-        "photos": [{"name": p.name, "tags": len(p.detections), "used": len(p.used), "note": p.note}
-                   for p in result.photos],
-        "bumps": result.bumps,
-        "actions": result.actions,
-        "notes": result.notes,
-    }
+    return Report(
+        design=t.design_ref, target=t.target_ref, camera=result.camera,
+        settings=Settings(result.tag_size, result.tag_offset, result.tolerance),
+        nodes=tuple(result.nodes[int(c)].record(result.tolerance) for c in t.ids),
+        mode=recon.mode if recon else "none",
+        reprojection_rms_px=None if recon is None or not np.isfinite(recon.rms_px) else float(recon.rms_px),
+        registration=result.registration.record() if result.registration else None,
+        missing=tuple(result.missing), rejected=tuple(result.rejected),
+        photos=tuple({"name": p.name, "tags": len(p.detections), "used": len(p.used), "note": p.note}
+                     for p in result.photos),
+        bumps=tuple(result.bumps), actions=tuple(result.actions), notes=tuple(result.notes))
 
 
 def _colour(result: CheckResult, tag: int):
@@ -189,13 +170,14 @@ img{{max-width:100%}} li{{margin:.3em 0}}</style></head><body>
 """
 
 
-def write_report(result: CheckResult, out_dir: str | Path, *, photos: bool = True) -> Path:
-    """Write the report folder; returns the path of report.json."""
+def write_report(result: CheckResult, out_dir: str | Path, *, photos: bool = True) -> Report:
+    """Write the report folder (report.json last); returns the report."""
     import cv2
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    doc = report_json(result)
+    rep = to_report(result)
+    doc = rep.to_dict()
     files = []
     if photos:
         for ph in result.photos:
@@ -208,4 +190,5 @@ def write_report(result: CheckResult, out_dir: str | Path, *, photos: bool = Tru
                 files.append(name)
     write_atomic(out / "deviation_map.png", deviation_map(result))
     write_atomic(out / "index.html", _html(doc, files))
-    return write_json(out / "report.json", doc)
+    report_contract.write(out / "report.json", rep)
+    return rep

@@ -1,9 +1,9 @@
-"""Small synthetic designs, deployed states and photo sets (for tests, benchmarks and demos).
+"""Synthetic site photos with known truth (for tests, benchmarks and rehearsals).
 
-A design here is a grid of two member families on the shallow vault
-``z = h cos(pi x / a) cos(pi y / b)`` over ``[-a/2, a/2] x [-b/2, b/2]`` (metres), written as an
-egg.design/1 dict with the team's extra fields (integer ids, connection normals, member
-connection lists). It stands in for the layout engine's output in tests.
+The design comes from the contract (a real layout read with :func:`egg.contracts.design.read`,
+or the exact cylinder grid :func:`egg.contracts.design.cylinder_grid`); this module only puts
+tags on its connections, moves them (the "deployed" state), and renders photos of them with a
+known camera (:mod:`render`).
 """
 
 from __future__ import annotations
@@ -12,69 +12,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from egg import __version__
+from egg.contracts.camera import CameraModel
+from egg.contracts.design import Design
 
-from .camera_model import CameraModel
 from .render import Patch, look_at, render, tag_patch
-
-
-def _vault(x, y, a, b, h):
-    z = h * np.cos(np.pi * x / a) * np.cos(np.pi * y / b)
-    zx = -h * np.pi / a * np.sin(np.pi * x / a) * np.cos(np.pi * y / b)
-    zy = -h * np.pi / b * np.cos(np.pi * x / a) * np.sin(np.pi * y / b)
-    n = np.stack([-zx, -zy, np.ones_like(z)], axis=-1)
-    return z, n / np.linalg.norm(n, axis=-1, keepdims=True)
-
-
-def grid_design(n_g: int = 6, n_h: int = 4, size=(3.0, 2.0), height: float = 0.4,
-                thickness: float = 0.003) -> dict:
-    """An egg.design/1 dict: ``n_g`` family-0 members along x, ``n_h`` family-1 members along y.
-
-    Connection ``i * n_h + j`` joins member ``i`` (family 0, at y_j... see below) and member
-    ``n_g + j``. Supports: the four corners and the middles of the two long sides.
-    """
-    a, b = size
-    xs = np.linspace(-a / 2, a / 2, n_h)  # family-1 members sit at x = xs[j]
-    ys = np.linspace(-b / 2, b / 2, n_g)  # family-0 members sit at y = ys[i]
-    connections, members = [], []
-    pts = np.zeros((n_g, n_h, 3))
-    for i in range(n_g):
-        for j in range(n_h):
-            z, n = _vault(xs[j], ys[i], a, b, height)
-            pts[i, j] = (xs[j], ys[i], z)
-            cid = i * n_h + j
-            connections.append({
-                "id": cid, "members": [i, n_g + j], "point": pts[i, j].tolist(),
-                "point_plane": [float(xs[j]), float(ys[i])], "s": [0.0, 0.0], "s_plane": [0.0, 0.0],
-                "boundary": bool(i in (0, n_g - 1) or j in (0, n_h - 1)), "normal": n.tolist(),
-            })
-    for i in range(n_g):
-        seg = np.linalg.norm(np.diff(pts[i], axis=0), axis=1)
-        members.append({"id": i, "family": 0, "boundary": i in (0, n_g - 1), "length": float(seg.sum()),
-                        "surface": pts[i].tolist(), "plane": [[-a / 2, float(ys[i])], [a / 2, float(ys[i])]],
-                        "connections": [i * n_h + j for j in range(n_h)]})
-    for j in range(n_h):
-        seg = np.linalg.norm(np.diff(pts[:, j], axis=0), axis=1)
-        members.append({"id": n_g + j, "family": 1, "boundary": j in (0, n_h - 1), "length": float(seg.sum()),
-                        "surface": pts[:, j].tolist(), "plane": [[float(xs[j]), -b / 2], [float(xs[j]), b / 2]],
-                        "connections": [i * n_h + j for i in range(n_g)]})
-    for c in connections:  # arc lengths along both members
-        i, j = divmod(c["id"], n_h)
-        s_g = float(np.linalg.norm(np.diff(pts[i, : j + 1], axis=0), axis=1).sum())
-        s_h = float(np.linalg.norm(np.diff(pts[: i + 1, j], axis=0), axis=1).sum())
-        c["s"] = [s_g, s_h]
-        c["s_plane"] = [s_g, s_h]
-    support_ids = sorted({0, n_h - 1, (n_g - 1) * n_h, n_g * n_h - 1, n_h // 2, (n_g - 1) * n_h + n_h // 2})
-    supports = [{"connection": k, "point": connections[k]["point"], "normal": connections[k]["normal"]} for k in support_ids]
-    corners = [pts[0, 0].tolist(), pts[0, -1].tolist(), pts[-1, -1].tolist(), pts[-1, 0].tolist()]
-    return {
-        "schema": "egg.design/1", "version": __version__, "units": "m",
-        "surface": {"path": "synthetic:vault", "sha256": "", "vertices": 0, "faces": 0},
-        "corners": corners, "alpha": float(np.pi / 2), "alpha_range": [float(np.pi / 2), float(np.pi / 2)],
-        "members": members, "connections": connections, "notches": [], "supports": supports,
-        "lamella": {"width": 0.05, "thickness": thickness, "material": "poplar-plywood"},
-        "notch_tolerance": 0.002,
-    }
 
 
 def tag_rotation(normal, along) -> np.ndarray:
@@ -97,30 +38,30 @@ class Scene:
     tag_offset: float
 
 
-def deployed_scene(design: dict, displacement: dict[int, np.ndarray] | None = None, *, tag_size: float = 0.04,
+def deployed_scene(design: Design, displacement: dict[int, np.ndarray] | None = None, *, tag_size: float = 0.04,
                    tag_offset: float | None = None, rigid: tuple[np.ndarray, np.ndarray] | None = None,
                    tilt_sigma: float = 0.0, rng: np.random.Generator | None = None) -> Scene:
     """Tags on the design's connections, moved by ``displacement`` (id -> (3,) m), then the whole
     site moved by the rigid motion ``rigid = (R, t)`` (the measuring frame is arbitrary).
     ``tag_offset`` defaults to half the lamella thickness, as `egg deploy check` assumes."""
     if tag_offset is None:
-        tag_offset = float(design.get("lamella", {}).get("thickness", 0.0)) / 2
+        tag_offset = float(design.lamella.thickness) / 2
     rng = rng if rng is not None else np.random.default_rng(0)
     displacement = displacement or {}
     R0, t0 = rigid if rigid is not None else (np.eye(3), np.zeros(3))
     ids, nodes, normals, patches = [], [], [], []
-    for c in design["connections"]:
-        p = np.asarray(c["point"], float) + np.asarray(displacement.get(c["id"], np.zeros(3)))
-        n = np.asarray(c["normal"], float)
+    for c in design.connections:
+        p = np.asarray(c.point, float) + np.asarray(displacement.get(c.id, np.zeros(3)))
+        n = np.asarray(c.normal if c.normal is not None else (0.0, 0.0, 1.0), float)
         if tilt_sigma > 0:
             n = n + rng.normal(0, tilt_sigma, 3)
             n /= np.linalg.norm(n)
         R = tag_rotation(n, [1.0, 0.0, 0.0])
         p, R = R0 @ p + t0, R0 @ R
-        ids.append(c["id"])
+        ids.append(c.id)
         nodes.append(p)
         normals.append(R[:, 2])
-        patches.append(tag_patch(c["id"], tag_size, p + tag_offset * R[:, 2], R))
+        patches.append(tag_patch(c.id, tag_size, p + tag_offset * R[:, 2], R))
     return Scene(np.array(ids), np.array(nodes), np.array(normals), patches, tag_size, tag_offset)
 
 

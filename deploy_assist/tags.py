@@ -1,6 +1,8 @@
-"""Printable AprilTag 36h11 sheets at true scale, the tag id map, and tag size advice.
+"""Printable AprilTag sheets at true scale, the tag id map, and tag size advice.
 
-One tag per connection node, by default tag id = connection id (36h11 has 587 ids, 0..586).
+One tag per connection node of the family :data:`egg.contracts.tags.DEFAULT_FAMILY` (tag36h11:
+587 ids, 0..586), by default tag id = connection id. The id map is written through the
+contract :mod:`egg.contracts.tags` (``egg.tags/1``).
 Each tag is printed with its black square of side ``tag_size`` (the size passed to
 `egg deploy check --tag-size`), a white quiet zone of ``quiet_bits`` cells around it (the
 detector needs it), a thin grey cutting line, and its label. Every page has a 100 mm scale bar.
@@ -15,19 +17,18 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-from egg import __version__
+from egg.contracts import tags as tags_contract
+from egg.contracts.camera import NOMINAL_HFOV, focal_px
+from egg.contracts.design import Design
+from egg.contracts.tags import DEFAULT_FAMILY, TagFamily, TagMap
 from egg.errors import EggValueError
-from egg.files import write_json
 
 from .sheets import A4, new_page, save_pages, scale_bar
 
-N_TAGS_36H11 = 587
+#: a tag needs about this many pixels across in a photo to be found and measured well
 MIN_TAG_PX = 40
-
-
-def focal_px(width_px: int, hfov: float) -> float:
-    """Focal length in pixels from image width (px) and horizontal field of view (rad)."""
-    return width_px / 2 / math.tan(hfov / 2)
+#: printable black-square sides (m): smaller tags do not print crisply, larger do not fit A4
+TAG_SIZE_RANGE = (0.005, 0.5)
 
 
 def tag_pixels(tag_size: float, distance: float, width_px: int, hfov: float) -> float:
@@ -35,7 +36,7 @@ def tag_pixels(tag_size: float, distance: float, width_px: int, hfov: float) -> 
     return focal_px(width_px, hfov) * tag_size / distance
 
 
-def recommend_tag_size(distance: float, width_px: int = 4000, hfov: float = math.radians(69.0),
+def recommend_tag_size(distance: float, width_px: int = 4000, hfov: float = NOMINAL_HFOV,
                        min_px: float = MIN_TAG_PX, step: float = 0.005) -> float:
     """The smallest tag side (m, rounded up to ``step``) that spans ``min_px`` at ``distance``."""
     if distance <= 0 or width_px <= 0:
@@ -44,28 +45,39 @@ def recommend_tag_size(distance: float, width_px: int = 4000, hfov: float = math
     return math.ceil(s / step - 1e-9) * step
 
 
-def tag_map(design: dict) -> dict[int, int]:
-    """Connection id -> tag id (identity), checked against the 36h11 family size."""
-    ids = [int(c["id"]) for c in design.get("connections", [])]
+def tag_image(tag_id: int, quiet_bits: int = 2, bit_px: int = 10, family: TagFamily = DEFAULT_FAMILY):
+    """A tag as printed: uint8 image (255 = white), ``bit_px`` pixels per bit cell, the black
+    square of ``family.bits`` cells plus a white quiet zone of ``quiet_bits`` cells around it."""
+    import cv2
+
+    dictionary = cv2.aruco.getPredefinedDictionary(getattr(cv2.aruco, family.opencv))
+    img = cv2.aruco.generateImageMarker(dictionary, int(tag_id), family.bits * bit_px, borderBits=1)
+    pad = quiet_bits * bit_px
+    return cv2.copyMakeBorder(img, pad, pad, pad, pad, cv2.BORDER_CONSTANT, value=255)
+
+
+def tag_map(design: Design, family: TagFamily = DEFAULT_FAMILY) -> dict[int, int]:
+    """Connection id -> tag id (identity), checked against the family's size."""
+    ids = [c.id for c in design.connections]
     if not ids:
         raise EggValueError("the design has no connections; regenerate it with `egg layout`")
-    if max(ids) >= N_TAGS_36H11 or min(ids) < 0:
-        raise EggValueError(f"connection ids run to {max(ids)} but tag36h11 has only {N_TAGS_36H11} tags (0..586); "
-                            "split the grid into modules and print one sheet set per module")
+    if max(ids) >= family.ids or min(ids) < 0:
+        raise EggValueError(f"connection ids run to {max(ids)} but {family.name} has only {family.ids} tags "
+                            f"(0..{family.ids - 1}); split the grid into modules and print one sheet set per module")
     return {c: c for c in ids}
 
 
-def write_tag_sheets(design: dict, tag_size: float, out_pdf: str | Path, *, quiet_bits: int = 2,
-                     page_mm=A4, margin_mm: float = 12.0, design_ref: dict | None = None) -> list[Path]:
-    """Write the PDF (+ one PNG per page) and ``<stem>.json`` (the id map). Returns the paths."""
-    import cv2
-
-    if not 0.005 <= tag_size <= 0.5:
-        raise EggValueError(f"tag size {tag_size * 1000:.1f} mm is implausible; pass the black square's side, e.g. --size 40mm")
-    mapping = tag_map(design)
-    dictionary = cv2.aruco.getPredefinedDictionary(cv2.aruco.DICT_APRILTAG_36h11)
+def write_tag_sheets(design: Design, tag_size: float, out_pdf: str | Path, *, quiet_bits: int = 2,
+                     page_mm=A4, margin_mm: float = 12.0, family: TagFamily = DEFAULT_FAMILY) -> list[Path]:
+    """Write the PDF (+ one PNG per page) and ``<stem>.json`` (the id map, ``egg.tags/1``).
+    ``tag_size`` is the black square's side in metres. Returns the paths, the id map last."""
+    lo, hi = TAG_SIZE_RANGE
+    if not lo <= tag_size <= hi:
+        raise EggValueError(f"tag size {tag_size * 1000:.1f} mm is implausible; pass the black square's side, "
+                            f"{lo * 1000:g}..{hi * 1000:g} mm, e.g. --size 40mm")
+    mapping = tag_map(design, family)
     s = tag_size * 1000
-    full = s * (8 + 2 * quiet_bits) / 8
+    full = s * (family.bits + 2 * quiet_bits) / family.bits
     label_h = 6.0
     cell_w, cell_h = full + 4, full + label_h + 4
     w, h = page_mm
@@ -82,22 +94,20 @@ def write_tag_sheets(design: dict, tag_size: float, out_pdf: str | Path, *, quie
             r, c = divmod(k, cols)
             x0 = margin_mm + c * cell_w + 2
             y0 = margin_mm + r * cell_h + 2
-            img = cv2.aruco.generateImageMarker(dictionary, tag, 8 * 10, borderBits=1)
-            pad = quiet_bits * 10
-            img = cv2.copyMakeBorder(img, pad, pad, pad, pad, cv2.BORDER_CONSTANT, value=255)
+            img = tag_image(tag, quiet_bits, 10, family)
             ax.imshow(img, cmap="gray", vmin=0, vmax=255, interpolation="nearest",
                       extent=[x0, x0 + full, y0 + full, y0])
             ax.add_patch(_rect(x0, y0, full, full))
             ax.text(x0 + full / 2, y0 + full + 3.5, f"node {conn}  (tag {tag})", ha="center", va="center", fontsize=7)
-        ax.text(margin_mm, h - margin_mm + 4, f"EGG deployment tags, tag36h11, black square {s:.1f} mm; "
+        ax.text(margin_mm, h - margin_mm + 4, f"EGG deployment tags, {family.name}, black square {s:.1f} mm; "
                 f"page {p // per_page + 1}; stick each tag centred on its node, printed side up", fontsize=6)
         scale_bar(ax, margin_mm, h - margin_mm - 4)
         figures.append(fig)
     out_pdf = Path(out_pdf)
     paths = save_pages(figures, out_pdf)
-    doc = {"schema": "egg.tags/1", "version": __version__, "family": "tag36h11", "tag_size": tag_size,
-           "quiet_bits": quiet_bits, "design": design_ref, "tags": {str(c): t for c, t in mapping.items()}}
-    paths.append(write_json(out_pdf.with_suffix(".json"), doc))
+    ref = design.source if design.source is not None and design.source.sha256 else None
+    doc = TagMap(mapping, family.name, tag_size, quiet_bits, ref)
+    paths.append(tags_contract.write(out_pdf.with_suffix(".json"), doc))
     return paths
 
 
@@ -107,9 +117,4 @@ def _rect(x, y, w, h):
     return Rectangle((x, y), w, h, fill=False, ec="0.6", lw=0.3, ls="--")
 
 
-def side_px_table(tag_size: float, width_px: int, hfov: float, distances=(1.0, 2.0, 3.0, 4.0, 5.0)) -> list[tuple[float, float]]:
-    """(distance m, tag side px) for a quick printout."""
-    return [(d, tag_pixels(tag_size, d, width_px, hfov)) for d in distances]
-
-
-__all__ = ["recommend_tag_size", "tag_pixels", "focal_px", "tag_map", "write_tag_sheets", "side_px_table"]
+__all__ = ["recommend_tag_size", "tag_pixels", "tag_map", "write_tag_sheets"]

@@ -14,6 +14,9 @@ from collections import deque
 
 import numpy as np
 
+from egg.contracts.report import Report
+from egg.tolerances import tol
+
 from .check import Photo, check
 from .detection import TagDetector
 from .report import write_report
@@ -27,15 +30,17 @@ def _similar(a: Photo, b: Photo, frac: float = 0.02) -> bool:
     return shift < frac * a.image.shape[1]
 
 
-def watch(camera, target, camera_model, out_dir, *, tag_size: float, tag_offset: float = 0.0,
-          tolerance: float = 0.01, window: int = 8, every: int = 1, min_tags: int = 4,
+def watch(camera, target, camera_model, out_dir, *, tag_size: float, tag_offset: float | None = None,
+          tolerance: float = tol.deploy_node, window: int = 8, every: int = 1, min_tags: int = 4,
           max_frames: int | None = None, detector: TagDetector | None = None, on_update=None, sleep: float = 0.0,
-          scale: bool = True):
-    """Run until the camera yields no frame (or ``max_frames``). Returns (last result, updates)."""
+          scale: bool = True) -> Report | None:
+    """Run until the camera yields no frame (or ``max_frames``). ``camera``: a
+    :class:`machines.camera.Camera`; ``camera_model``: its calibration or None; lengths in m.
+    ``on_update(report, k)`` after the k-th rewrite. Returns the last report (None: no update)."""
     detector = detector or TagDetector("opencv")
     known = set(target.node_of_tag)
     frames: deque[Photo] = deque(maxlen=window)
-    result, updates, n = None, 0, 0
+    rep, updates, n = None, 0, 0
     while max_frames is None or n < max_frames:
         frame = camera.read()
         if frame is None:
@@ -55,10 +60,10 @@ def watch(camera, target, camera_model, out_dir, *, tag_size: float, tag_offset:
             frames.append(ph)
         result = check(list(frames), target, camera_model, tag_size=tag_size, tag_offset=tag_offset,
                        tolerance=tolerance, detector=detector, min_views=1, scale=scale)
-        write_report(result, out_dir)
+        rep = write_report(result, out_dir)
         updates += 1
         if on_update is not None:
-            on_update(result, updates)
+            on_update(rep, updates)
         if sleep:
             time.sleep(sleep)
-    return result, updates
+    return rep

@@ -30,6 +30,16 @@ class Tolerances:
     # -- machines (machines/) ------------------------------------------------------------------
 
     # -- deployment checks (deploy_assist/) ----------------------------------------------------
+    #: allowed deviation of a deployed node from its target (m): `egg deploy check --tolerance`
+    deploy_node: float = 0.01
+    #: a support counts as agreeing with the registration within max(tolerance, this) (m)
+    deploy_inlier_min: float = 0.005
+    #: a registration scale further than this (relative) from 1 is flagged (wrong tag size, scaled print)
+    deploy_scale_warn: float = 0.02
+    #: a node seen in one photo only is kept when that view alone pins it to this 1-sigma (m)
+    deploy_single_view_sigma: float = 0.002
+    #: supports closer than this (m) to one line fix no rotation about it
+    deploy_collinear: float = 1e-6
 
 
 tol = Tolerances()

@@ -1,29 +1,37 @@
 """End-to-end deployment check on rendered photos of a perturbed grid with known truth."""
 
+import json
+
 import cv2
 import numpy as np
 import pytest
 
 from deploy_assist import synthetic as S
 from deploy_assist.check import Photo, check
-from deploy_assist.registration import kabsch, register
-from deploy_assist.report import report_json, write_report
-from deploy_assist.targets import target_from_design
+from deploy_assist.registration import register
+from deploy_assist.report import to_report, write_report
+from deploy_assist.targets import load_target, target_from_design
+from egg.contracts import design as design_contract
+from egg.contracts import report as report_contract
+from egg.contracts.design import cylinder_grid
+from egg.errors import EggValueError
+from egg.fit import fit
 
 TAG, OFFSET, TOL = 0.05, 0.004, 0.01
 
 
 def _normal(design, c):
-    return np.array(design["connections"][c]["normal"])
+    return np.array(design.connection_by_id[c].normal)
 
 
 @pytest.fixture(scope="module")
-def site():
-    design = S.grid_design(5, 4, size=(1.2, 0.8), height=0.15)
+def site(tmp_path_factory):
+    # an exact grid on a cylinder (5 x 5 nodes 0.2 m apart, 0.1 m sag), through the design contract
+    design = cylinder_grid(tmp_path_factory.mktemp("design"), n_members=5, width=0.8, radius=1.5, thickness=0.003)
     # two neighbours along member 1 pushed up together (a wrong-way bump), one node sideways,
     # one node just inside the tolerance
-    disp = {5: 0.025 * _normal(design, 5), 6: 0.03 * _normal(design, 6), 13: np.array([0.0, 0.02, 0.0]),
-            10: -0.006 * _normal(design, 10)}
+    disp = {6: 0.025 * _normal(design, 6), 7: 0.03 * _normal(design, 7), 13: np.array([0.0, 0.02, 0.0]),
+            16: -0.006 * _normal(design, 16)}
     Rr = cv2.Rodrigues(np.array([0.04, -0.03, 0.5]))[0]
     scene = S.deployed_scene(design, disp, tag_size=TAG, tag_offset=OFFSET, rigid=(Rr, np.array([0.3, -0.2, 0.1])))
     cam = S.phone_camera(1200, 900)
@@ -58,19 +66,23 @@ def test_recovered_deviations_and_verdicts(site, tmp_path):
     # normal parts: signs and sizes of the pushed nodes
     for c, r in res.nodes.items():
         assert r.normal_deviation == pytest.approx(disp.get(c, np.zeros(3)) @ _normal(design, c), abs=0.003)
-    assert res.nodes[6].normal_deviation > 0 > res.nodes[10].normal_deviation
-    # the bump of neighbours 5 and 6 (consecutive on member 1) is flagged, and comes first
-    assert res.bumps and res.bumps[0]["nodes"] == [5, 6] and res.bumps[0]["direction"] == "too high"
+    assert res.nodes[7].normal_deviation > 0 > res.nodes[16].normal_deviation
+    # the bump of neighbours 6 and 7 (consecutive on member 1) is flagged, and comes first
+    assert res.bumps and res.bumps[0]["nodes"] == [6, 7] and res.bumps[0]["direction"] == "too high"
     texts = [a["text"] for a in res.actions]
     assert texts[0].startswith("bump in the wrong direction")
     node_actions = [a for a in res.actions if a["kind"] == "node"]
-    assert [a["connection"] for a in node_actions] == [6, 5, 13]
-    assert node_actions[0]["text"] == "node 6: 30 mm too high, push down"
+    assert [a["connection"] for a in node_actions] == [7, 6, 13]
+    assert node_actions[0]["text"] == "node 7: 30 mm too high, push down"
     assert "sideways" in node_actions[2]["text"]
-    # the report follows the contract
-    path = write_report(res, tmp_path / "report")
-    doc = report_json(res)
+    # the report follows the contract and reads back through it unchanged
+    rep = write_report(res, tmp_path / "report")
+    path = tmp_path / "report" / "report.json"
+    doc = rep.to_dict()
     assert doc["schema"] == "egg.deploy/1" and path.is_file()
+    again = report_contract.read(path)
+    assert again.to_dict() == {**doc, "toolkit": again.toolkit} and again.summary == rep.summary
+    assert not again.all_good and again.summary["off"] == 3
     assert (tmp_path / "report" / "index.html").is_file() and (tmp_path / "report" / "deviation_map.png").is_file()
     assert len(list((tmp_path / "report" / "photos").glob("*.jpg"))) == len(images)
     keys = {"connection", "tag", "measured", "target", "deviation", "distance", "normal_deviation", "uncertainty",
@@ -113,16 +125,16 @@ def test_registration_survives_one_bad_support():
     wrong = {i: 0.95 * p for i, p in measured.items()}
     assert "too small" in register(wrong, target, supports=[0, 1, 2, 4, 5], with_scale=True, inlier_tol=0.01).note
     assert register(small, target, supports=[0, 1, 2], with_scale=True).scale == 1.0
-    # closed form: Kabsch of an exact rotation returns it
+    # closed form: the toolkit's fit of an exact rotation returns it
     src = np.array(list(measured.values()))[:6]
-    R2, t2, s2 = kabsch(src, src @ R.T + t)
-    assert np.allclose(R2, R) and s2 == 1.0
+    f = fit(src, src @ R.T + t)
+    assert np.allclose(f.rotation, R) and f.scale == 1.0
 
 
 def test_schur_covariance_equals_the_dense_inverse():
     import scipy.sparse
 
-    from deploy_assist.reconstruction import _tag_covariances
+    from deploy_assist.reconstruction import tag_covariances
 
     rng = np.random.default_rng(2)
     nc, T = 12, 5
@@ -135,22 +147,29 @@ def test_schur_covariance_equals_the_dense_inverse():
             rows.append(blk)
     J = np.vstack(rows)
     dense = np.linalg.inv(J.T @ J)
-    blocks = _tag_covariances(scipy.sparse.csr_matrix(J), nc, T)
+    blocks = tag_covariances(scipy.sparse.csr_matrix(J), nc, T)
     for k in range(T):
         assert np.allclose(blocks[k], dense[nc + 6 * k: nc + 6 * k + 6, nc + 6 * k: nc + 6 * k + 6])
 
 
-def test_target_from_sim_json_replaces_the_design_points(site):
+def test_target_from_sim_json_replaces_the_design_points(site, tmp_path):
     design, disp, scene, cam, images = site
     # a simulation that predicted exactly the deployed shape: every node is then on target
     sim = {"schema": "egg.sim/1", "nodes": [
-        {"connection": c["id"], "point": (np.array(c["point"]) + disp.get(c["id"], np.zeros(3))).tolist(),
-         "normal": c["normal"]} for c in design["connections"]]}
-    target = target_from_design(design, sim)
+        {"connection": c.id, "point": (np.array(c.point) + disp.get(c.id, np.zeros(3))).tolist(),
+         "normal": c.normal.tolist()} for c in design.connections]}
+    design_contract.write(tmp_path / "design.json", design)
+    (tmp_path / "sim.json").write_text(json.dumps(sim))
+    target = load_target(tmp_path / "design.json", tmp_path / "sim.json")
+    assert target.target_ref.path == str(tmp_path / "sim.json") and target.design_ref.sha256
     photos = [Photo(f"p{i}.jpg", im) for i, im in enumerate(images)]
     res = check(photos, target, cam, tag_size=TAG, tag_offset=OFFSET, tolerance=TOL)
     assert all(r.verdict(TOL) == "ok" for r in res.nodes.values())
     assert max(r.distance for r in res.nodes.values()) < 0.002
-    assert res.actions == [] and res.bumps == []
-    with pytest.raises(Exception, match="egg.sim"):
-        target_from_design(design, {"schema": "egg.design/1"})
+    assert res.actions == [] and res.bumps == [] and to_report(res).all_good
+    # a sim.json that is not one, or misses nodes, is refused in one line
+    with pytest.raises(EggValueError, match="egg.sim/1"):
+        load_target(tmp_path / "design.json", tmp_path / "design.json")
+    (tmp_path / "sim2.json").write_text(json.dumps({**sim, "nodes": sim["nodes"][:-1] + [{"connection": "x"}]}))
+    with pytest.raises(EggValueError, match="2 problems.*not an integer id.*point"):
+        load_target(tmp_path / "design.json", tmp_path / "sim2.json")

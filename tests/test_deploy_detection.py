@@ -3,10 +3,11 @@
 import numpy as np
 import pytest
 
-from deploy_assist.camera_model import CameraModel, project
+from deploy_assist.camera_model import project
 from deploy_assist.detection import TagDetector, refine_corners_by_edges
 from deploy_assist.render import look_at, render, tag_corners_world, tag_patch
 from deploy_assist.synthetic import tag_rotation
+from egg.contracts.camera import CameraModel
 
 
 @pytest.fixture(scope="module")

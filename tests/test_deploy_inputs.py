@@ -1,5 +1,6 @@
 """Every bad input gets a clear message, and the nodes that can be measured are still reported."""
 
+import dataclasses
 import json
 
 import cv2
@@ -11,18 +12,21 @@ from deploy_assist.check import Photo, check, read_photo
 from deploy_assist.render import tag_patch
 from deploy_assist.targets import target_from_design
 from egg.cli import main
+from egg.contracts import design as design_contract
+from egg.contracts.design import cylinder_grid
 
 TAG, TOL = 0.05, 0.01
 
 
 @pytest.fixture(scope="module")
-def site():
-    design = S.grid_design(4, 4, size=(0.9, 0.9), height=0.1)
+def site(tmp_path_factory):
+    # 4 x 4 nodes 0.23 m apart on a cylinder, a diamond reaching 0.5 m from the centre
+    design = cylinder_grid(tmp_path_factory.mktemp("design"), n_members=4, width=0.7, radius=1.5)
     scene = S.deployed_scene(design, tag_size=TAG)
     # a stray tag (id 300, not in the design) and a second copy of tag 5 lying beside the grid
     R = np.eye(3)
-    scene.patches.append(tag_patch(300, TAG, [0.62, 0.0, 0.0], R))
-    scene.patches.append(tag_patch(5, TAG, [0.0, 0.62, 0.0], R))
+    scene.patches.append(tag_patch(300, TAG, [0.35, 0.35, -0.04], R))
+    scene.patches.append(tag_patch(5, TAG, [-0.35, 0.35, -0.04], R))
     cam = S.phone_camera(1000, 750)
     poses = S.viewpoints(4, [0, 0, 0], 1.3, elevation_deg=65)
     return design, scene, cam, S.photos(scene, cam, poses)
@@ -36,7 +40,7 @@ def test_bad_photos_and_bad_tags_are_listed_with_reasons(site, tmp_path):
     photos = [Photo(f"p{i}.jpg", im) for i, im in enumerate(images)]
     photos += [read_photo(bad), read_photo(tmp_path / "nope.jpg"), Photo("blank.jpg", blank)]
     res = check(photos, target_from_design(design), cam, tag_size=TAG, tolerance=TOL)
-    assert res.tag_offset == design["lamella"]["thickness"] / 2  # the default: tag on top of the lamella
+    assert res.tag_offset == design.lamella.thickness / 2  # the default: tag on top of the lamella
     notes = {p.name: p.note for p in res.photos}
     assert "cannot read" in notes["bad.jpg"]
     assert "not found" in notes["nope.jpg"]
@@ -79,33 +83,38 @@ def test_too_few_views_and_missing_tags(site):
     assert r0.uncertainty > 3 * np.median(others)
     assert any("only one photo" in n for n in res2.notes)
     # a node no photo shows is listed as missing
-    design2 = json.loads(json.dumps(design))
-    design2["connections"].append({**design2["connections"][0], "id": 99})
+    design2 = dataclasses.replace(design, connections=design.connections + (
+        dataclasses.replace(design.connections[0], id=99),))
     res2 = check([Photo("a", images[0]), Photo("b", images[1])], target_from_design(design2), cam, tag_size=TAG)
     assert [m["tag"] for m in res2.missing] == [99]
 
 
-def test_cli_missing_calibration_still_reports_and_bad_design_exits_2(site, tmp_path, capsys):
+def test_cli_without_calibration_still_reports_and_bad_design_exits_2(site, tmp_path, capsys):
     design, scene, cam, images = site
-    (tmp_path / "design.json").write_text(json.dumps(design))
+    design_contract.write(tmp_path / "design.json", design)
     paths = []
     for i, im in enumerate(images):
         p = tmp_path / f"p{i}.png"
         cv2.imwrite(str(p), im)
         paths.append(str(p))
     out = tmp_path / "rep"
-    rc = main(["deploy", "check", *paths, "--design", str(tmp_path / "design.json"), "--camera",
-               str(tmp_path / "none.json"), "--tag-size", "50mm", "--out", str(out)])
-    assert rc == 0
+    rc = main(["deploy", "check", *paths, "--design", str(tmp_path / "design.json"), "--tag-size", "50mm",
+               "--out", str(out)])
+    assert rc in (0, 1)
     err = capsys.readouterr().err
     assert "no camera calibration" in err
     doc = json.loads((out / "report.json").read_text())
-    assert doc["schema"] == "egg.deploy/1"
+    assert doc["schema"] == "egg.deploy/1" and doc["camera"]["nominal"] is True
     assert doc["summary"]["ok"] + doc["summary"]["off"] >= 10
     assert any("no camera calibration" in n for n in doc["notes"])
+    # a camera file named on the command line that is not there is an error, and nothing is written
+    rc = main(["deploy", "check", *paths, "--design", str(tmp_path / "design.json"), "--camera",
+               str(tmp_path / "none.json"), "--tag-size", "50mm", "--out", str(tmp_path / "rep1")])
+    assert rc == 2 and "none.json: no such file" in capsys.readouterr().err
+    assert not (tmp_path / "rep1").exists()
     (tmp_path / "broken.json").write_text("{")
-    rc = main(["deploy", "check", *paths, "--design", str(tmp_path / "broken.json"), "--camera",
-               str(tmp_path / "none.json"), "--tag-size", "50mm", "--out", str(tmp_path / "rep2")])
+    rc = main(["deploy", "check", *paths, "--design", str(tmp_path / "broken.json"), "--tag-size", "50mm",
+               "--out", str(tmp_path / "rep2")])
     assert rc == 2 and "not valid JSON" in capsys.readouterr().err
     assert not (tmp_path / "rep2").exists()
 

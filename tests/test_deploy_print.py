@@ -8,22 +8,28 @@ import cv2
 import numpy as np
 import pytest
 
-from deploy_assist import synthetic as S
-from deploy_assist.board import BoardSpec, board_image, write_board
+from deploy_assist.board import board_image, write_board_pages
 from deploy_assist.calibration import calibrate
-from deploy_assist.camera_model import CameraModel, read_camera, write_camera
 from deploy_assist.detection import TagDetector
 from deploy_assist.render import Patch, look_at, render
 from deploy_assist.tags import recommend_tag_size, tag_pixels, write_tag_sheets
+from egg.contracts import camera as camera_contract
+from egg.contracts import design as design_contract
+from egg.contracts import tags as tags_contract
+from egg.contracts.camera import CameraModel
+from egg.contracts.design import cylinder_grid
+from egg.contracts.tags import BoardSpec
 from egg.errors import EggValueError
 
 
 def test_tag_sheets_print_at_true_scale(tmp_path):
-    design = S.grid_design(3, 3)
+    design_contract.write(tmp_path / "design.json", cylinder_grid(tmp_path, n_members=3))
+    design = design_contract.read(tmp_path / "design.json")
     paths = write_tag_sheets(design, 0.04, tmp_path / "tags.pdf")
     assert paths[0].read_bytes()[:4] == b"%PDF"
-    doc = json.loads((tmp_path / "tags.json").read_text())
-    assert doc["tags"] == {str(i): i for i in range(9)} and doc["tag_size"] == 0.04
+    tag_map = tags_contract.read(tmp_path / "tags.json")
+    assert tag_map.tags == {i: i for i in range(9)} and tag_map.tag_size == 0.04
+    assert tag_map.design.sha256 == design.source.sha256 and tag_map.family == "tag36h11"
     png = cv2.imread(str(tmp_path / "tags_p1.png"), cv2.IMREAD_GRAYSCALE)
     dets = TagDetector("opencv").detect(png)
     assert sorted(d.tag for d in dets) == list(range(6))  # 2 x 3 tags of 60 mm cells per A4 page
@@ -40,15 +46,16 @@ def test_size_advice_follows_the_40_px_rule():
 
 
 def test_too_many_nodes_for_36h11_is_refused(tmp_path):
-    design = S.grid_design(25, 25)  # 625 connections > 587 tags
+    design = cylinder_grid(tmp_path, n_members=25, points=3, mesh_n=5)  # 625 connections > 587 tags
     with pytest.raises(EggValueError, match="587"):
         write_tag_sheets(design, 0.04, tmp_path / "t.pdf")
 
 
 def test_board_and_calibration_recover_the_camera(tmp_path):
     spec = BoardSpec()
-    paths = write_board(spec, tmp_path / "board.pdf")
+    paths = write_board_pages(spec, tmp_path / "board.pdf")
     assert json.loads(paths[-1].read_text())["dictionary"] == "DICT_5X5_100"
+    assert tags_contract.read_board(paths[-1]) == spec
     tex = board_image(spec).astype(np.float32) / 255
     tex = cv2.copyMakeBorder(tex, 60, 60, 60, 60, cv2.BORDER_CONSTANT, value=1.0)  # white paper margin
     w_m = (spec.squares_x + 1) * spec.square
@@ -69,9 +76,10 @@ def test_board_and_calibration_recover_the_camera(tmp_path):
     assert cam.K[0, 0] == pytest.approx(820, rel=0.01) and cam.K[1, 1] == pytest.approx(820, rel=0.01)
     assert cam.K[0, 2] == pytest.approx(405, abs=5) and cam.K[1, 2] == pytest.approx(296, abs=5)
     assert cam.dist[0] == pytest.approx(-0.12, abs=0.03)
-    write_camera(tmp_path / "camera.json", cam)
-    again = read_camera(tmp_path / "camera.json")
+    camera_contract.write(tmp_path / "camera.json", cam)
+    again = camera_contract.read(tmp_path / "camera.json")
     assert np.allclose(again.K, cam.K) and again.image_size == (800, 600)
+    assert again.views == 8 - len(notes) and tags_contract.board_from_dict(again.board) == spec
     # too few usable photos (two good ones and an unreadable one) are refused
     with pytest.raises(EggValueError, match="only 2 photos"):
         calibrate(images[:2] + [("x", None)], spec)
