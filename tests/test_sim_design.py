@@ -129,9 +129,9 @@ def test_cli_simulate_writes_sim_json_and_pictures(design_file, tmp_path, capsys
     doc = json.loads(out.read_text())
     assert doc["converged"] and doc["settings"]["scale"] == 2.0
     assert doc["design"]["sha256"] and len(doc["design"]["sha256"]) == 64
-    assert doc["pictures"] == {"deviation": "deviation.png", "stress": "stress.png"}
-    assert (tmp_path / "run" / "deviation.png").stat().st_size > 10_000
-    assert (tmp_path / "run" / "stress.png").stat().st_size > 10_000
+    assert doc["pictures"] == {"deviation": "sim-pictures/deviation.png", "stress": "sim-pictures/stress.png"}
+    assert (tmp_path / "run" / "sim-pictures" / "deviation.png").stat().st_size > 10_000
+    assert (tmp_path / "run" / "sim-pictures" / "stress.png").stat().st_size > 10_000
     assert "converged" in capsys.readouterr().out
 
 

@@ -23,16 +23,13 @@ import numpy as np
 from ..contracts.design import Connection, Design, Member
 from ..errors import EggValueError
 from ..tolerances import tol
+from .limits import MAX_ITER, MAX_POINTS, MAX_SCALE, MAX_VERTICES, MIN_POINTS
 from .section import Section
 from .sliding import friction_mu
 from .structure import Structure
 
 #: standard gravity, m/s^2, along -z (designs are z-up)
 G = 9.80665
-#: vertices on the longest member: fewer cannot bend, more than this cannot be meant
-MIN_POINTS, MAX_POINTS = 6, 2000
-#: scale factors beyond this cannot be meant (a 0.85 m desktop grid at f = 100 is 85 m)
-MAX_SCALE = 100.0
 
 
 @dataclass
@@ -71,21 +68,52 @@ def design_surface(design: Design) -> tuple[np.ndarray, np.ndarray]:
     return s.vertices, s.faces
 
 
-def check_settings(scale: float = 1.0, points: int = 50, friction="paper", material: str | None = None) -> float:
-    """Refuse settings that cannot be simulated (one line each); returns the friction mu."""
-    from .. import materials
-
+def check_scale(scale, example: str = "--scale 2") -> float:
+    """The scale factor f if it is a finite number in (0, :data:`MAX_SCALE`], else a one-line
+    error (``example`` is the fix it suggests)."""
     if isinstance(scale, bool) or not isinstance(scale, (int, float)) or not math.isfinite(scale) or scale <= 0:
-        raise EggValueError(f"scale factor {scale} is not a positive finite number; use e.g. --scale 2")
+        raise EggValueError(f"scale factor {scale} is not a positive finite number; use e.g. {example}")
     if scale > MAX_SCALE:
         raise EggValueError(f"scale factor {scale:g} is above the limit of {MAX_SCALE:g}; "
                             "scale the design surface before `egg layout` instead")
+    return float(scale)
+
+
+def check_settings(scale: float = 1.0, points: int = 50, friction="paper", material: str | None = None,
+                   max_iter: int | None = None) -> float:
+    """Refuse settings that cannot be simulated (one line each); returns the friction mu."""
+    from .. import materials
+
+    check_scale(scale)
     if isinstance(points, bool) or not isinstance(points, int) or not MIN_POINTS <= points <= MAX_POINTS:
         raise EggValueError(f"{points} points per member is outside {MIN_POINTS}..{MAX_POINTS}; "
                             "use e.g. --points 50")
+    if max_iter is not None and (isinstance(max_iter, bool) or not isinstance(max_iter, int)
+                                 or not 1 <= max_iter <= MAX_ITER):
+        raise EggValueError(f"max_iter {max_iter!r} must be a whole number from 1 to {MAX_ITER}; use e.g. "
+                            "--max-iter 300")
     if material is not None:
         materials.get(material)
     return friction_mu(friction)
+
+
+def vertex_counts(design: Design, points: int) -> dict[int, int]:
+    """Rod vertices per member id: ``points`` on the longest member, the same edge length on the
+    others (at least :data:`MIN_POINTS`). Counted on the unscaled design, so that every scale
+    factor gets the same discretisation."""
+    edge = max(m.length for m in design.members) / max(points - 1, 2)
+    return {m.id: max(int(np.ceil(m.length / edge * (1 - tol.sim_count_rounding))) + 1, MIN_POINTS)
+            for m in design.members}
+
+
+def check_size(design: Design, points: int) -> int:
+    """Refuse a model too large to be meant (more than :data:`MAX_VERTICES` rod vertices);
+    returns the number of vertices."""
+    total = sum(vertex_counts(design, points).values())
+    if total > MAX_VERTICES:
+        raise EggValueError(f"{len(design.members)} members at {points} points make {total} rod vertices, above the "
+                            f"limit of {MAX_VERTICES}; use fewer --points or a design with fewer members")
+    return total
 
 
 def from_design(design: Design, scale: float = 1.0, gravity: bool = False, material: str | None = None,
@@ -101,6 +129,7 @@ def from_design(design: Design, scale: float = 1.0, gravity: bool = False, mater
         raise TypeError("from_design takes an egg.contracts.design.Design; read design.json with "
                         "egg.contracts.design.read")
     mu = check_settings(scale, points, friction, material)
+    check_size(design, points)
     f = float(scale)
     lam = design.lamella
     mat = material or lam.material or "poplar-plywood"
@@ -110,15 +139,13 @@ def from_design(design: Design, scale: float = 1.0, gravity: bool = False, mater
     members = sorted(design.members, key=lambda m: m.id)
     family = {m.id: m.family for m in members}
     conns = design.connection_by_id
-    edge = max(m.length for m in members) / max(points - 1, 2)
+    counts = vertex_counts(design, points)
     rod_of, member_ids = {}, []
     for m in members:
         pts, nrm = _initial_centreline(m, conns, f)
         pts = pts + (-0.5 if m.family == 0 else 0.5) * h * nrm
         L = m.length * f
-        # counted on the unscaled design, so that every scale factor gets the same discretisation
-        n = max(int(np.ceil(m.length / edge * (1 - tol.sim_count_rounding))) + 1, MIN_POINTS)
-        rod_of[m.id] = st.add_rod(pts, section, normal=nrm, n=n, name=f"member {m.id}", length=L)
+        rod_of[m.id] = st.add_rod(pts, section, normal=nrm, n=counts[m.id], name=f"member {m.id}", length=L)
         member_ids.append(m.id)
     notches = {(n.connection, n.member): n for n in design.notches}
     slack = design.notch_tolerance * f + tol.sim_on_rod

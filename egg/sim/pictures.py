@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import io
 from pathlib import Path
+from typing import Callable
 
 import numpy as np
 
@@ -69,13 +70,13 @@ def grid_picture(lines: list, values: list, path, label: str, title: str = "",
     return save(fig, path)
 
 
-def simulation_pictures(outcome, sim, out_dir) -> dict[str, str]:
+def simulation_pictures(outcome, sim, place: Callable[[str], Path]) -> dict[str, str]:
     """deviation.png (distance / lamella width) and stress.png (sigma / strength) of an
-    :class:`~egg.sim.simulate.Outcome` and its :class:`~egg.contracts.sim.Sim`; name -> path."""
+    :class:`~egg.sim.simulate.Outcome` and its :class:`~egg.contracts.sim.Sim`, written to
+    ``place(file_name)`` (e.g. :meth:`egg.outputs.OutputFolder.path`); name -> path."""
     from .deviation import surface_distances
     from .stress import vertex_stress
 
-    out_dir = Path(out_dir)
     model, system, res = outcome.model, outcome.system, outcome.result
     lines, dev, sig = [], [], []
     dist = surface_distances(res.positions(), model.surface_vertices, model.surface_faces)
@@ -89,11 +90,11 @@ def simulation_pictures(outcome, sim, out_dir) -> dict[str, str]:
     d = sim.deviation
     files = {
         "deviation": grid_picture(
-            lines, dev, out_dir / "deviation.png", "distance to design surface / lamella width",
+            lines, dev, place("deviation.png"), "distance to design surface / lamella width",
             f"deviation: mean {d.mean * 1e3:.2f} mm, max {d.max * 1e3:.2f} mm, NRMSE {d.nrmse * 1e3:.3f} mm"
             f" (f = {model.scale:g}, {'converged' if sim.converged else 'NOT converged'})", supports=sup),
         "stress": grid_picture(
-            lines, sig, out_dir / "stress.png", "bending stress / strength",
+            lines, sig, place("stress.png"), "bending stress / strength",
             f"peak bending stress {sim.peak_stress / 1e6:.1f} MPa; "
             f"breaking lamellas: {', '.join(map(str, sim.breaking)) or 'none'}",
             vmax=max(1.0, max(float(np.max(v)) for v in sig)), supports=sup, cmap="magma"),
@@ -101,11 +102,10 @@ def simulation_pictures(outcome, sim, out_dir) -> dict[str, str]:
     return {k: str(v) for k, v in files.items()}
 
 
-def scaling_pictures(study, out_dir) -> dict[str, str]:
+def scaling_pictures(study, place: Callable[[str], Path]) -> dict[str, str]:
     """nrmse_vs_scale.png (with and without gravity, per material) and materials.png of an
-    :class:`~egg.contracts.scaling.Scaling`; name -> path."""
+    :class:`~egg.contracts.scaling.Scaling`, written to ``place(file_name)``; name -> path."""
     plt = _plt()
-    out_dir = Path(out_dir)
     fig, ax = plt.subplots(figsize=(7.5, 5))
     for k, m in enumerate(study.materials):
         c = f"C{k}"
@@ -124,7 +124,7 @@ def scaling_pictures(study, out_dir) -> dict[str, str]:
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
     fig.tight_layout()
-    p1 = save(fig, out_dir / "nrmse_vs_scale.png")
+    p1 = save(fig, place("nrmse_vs_scale.png"))
     fig, ax1 = plt.subplots(figsize=(7.5, 4.5))
     names = [m.material for m in study.materials]
     vals = [m.nrmse_at_compare if m.nrmse_at_compare is not None else np.nan for m in study.materials]
@@ -139,5 +139,5 @@ def scaling_pictures(study, out_dir) -> dict[str, str]:
     fig.legend(loc="upper right", fontsize=8)
     ax1.set_title(f"Materials at f = {study.compare_at:g}")
     fig.tight_layout()
-    p2 = save(fig, out_dir / "materials.png")
+    p2 = save(fig, place("materials.png"))
     return {"nrmse_vs_scale": str(p1), "materials": str(p2)}

@@ -26,12 +26,11 @@ from ..contracts.design import Design
 from ..contracts.scaling import Case, MaterialSummary, Scaling
 from ..errors import EggValueError
 from ..progress import report
-from .model import MAX_SCALE
+from .limits import MAX_CASES
+from .model import check_scale, check_settings
 
 #: the paper's three materials (SCF 2020, Table 2)
 PAPER_MATERIALS = ("limewood", "birch-plywood", "poplar-plywood")
-#: at most this many simulations in one study
-MAX_CASES = 1000
 
 
 def parse_factors(text: str) -> list[float]:
@@ -44,28 +43,28 @@ def parse_factors(text: str) -> list[float]:
             st = float(step) if step else 1.0
             if not (math.isfinite(lo) and math.isfinite(hi) and math.isfinite(st)) or st <= 0 or hi < lo:
                 raise ValueError
-            if (hi - lo) / st > MAX_CASES:
-                raise EggValueError(f"factors {text!r} give more than {MAX_CASES} factors; use a larger step")
-            vals = list(np.arange(lo, hi + 1e-9 * max(1, hi), st))
+            count = (hi - lo) / st
+            vals = [] if count > MAX_CASES else list(np.arange(lo, hi + 1e-9 * max(1, hi), st))
         else:
             vals = [float(v) for v in text.split(",") if v.strip()]
     except ValueError:
         raise EggValueError(f"cannot read factors {text!r}; write e.g. 1..6, 1..3:0.5 or 1,2,5") from None
+    if len(vals) > MAX_CASES or (".." in text and not vals):
+        raise EggValueError(f"factors {text!r} give more than {MAX_CASES} factors; use a larger step")
     check_factors(vals, text)
     return [float(v) for v in vals]
 
 
 def check_factors(factors, text=None) -> None:
-    """Refuse factors that are not positive, finite and at most :data:`MAX_SCALE`."""
+    """Refuse factors that are not positive, finite and at most :data:`egg.sim.limits.MAX_SCALE`."""
     shown = text if text is not None else ",".join(f"{f:g}" for f in factors)
     if not len(factors):
         raise EggValueError("no scale factors given; write e.g. --factors 1..6")
     for f in factors:
-        if isinstance(f, bool) or not isinstance(f, (int, float)) or not math.isfinite(f) or f <= 0:
-            raise EggValueError(f"scale factors must be positive finite numbers, got {shown!r}; write e.g. 1..6")
-        if f > MAX_SCALE:
-            raise EggValueError(f"scale factor {f:g} in {shown!r} is above the limit of {MAX_SCALE:g}; "
-                                "scale the design surface before `egg layout` instead")
+        try:
+            check_scale(f, example="--factors 1..6")
+        except EggValueError as exc:
+            raise EggValueError(f"--factors {shown!r}: {exc}") from None
 
 
 def run_case(design: Design, material: str, scale: float, gravity: bool, friction="paper",
@@ -110,31 +109,42 @@ def cases(materials, factors, gravity_modes=(False, True)):
     return [(m, float(f), bool(g)) for m in materials for f in factors for g in gravity_modes]
 
 
-def run_study(design: Design, factors, materials, gravity_modes=(False, True), friction="paper",
-              points: int = 50, workers: int | None = None, scheduler: str | None = None,
-              client=None, progress=None, max_iter: int = 300, connect_timeout: float = 10.0,
-              allow_insecure_scheduler: bool = False) -> list[Case]:
-    """Run every case; returns the rows in case order.
-
-    ``scheduler``: address of a Dask scheduler (``tls://host:8786``, or ``tcp://`` on this
-    machine; elsewhere only with ``allow_insecure_scheduler``, see :func:`egg.sim.cluster.connect`);
-    ``client``: an existing ``distributed.Client`` (tests pass one on a LocalCluster). Otherwise
-    a process pool with ``workers`` processes (default: all cores).
-    """
+def check_study(design: Design, factors, materials, gravity_modes=(False, True), friction="paper",
+                points: int = 50, workers: int | None = None):
+    """Everything that can be wrong with a study, checked before any work: factors, material
+    ids, the number of cases, workers, and the design itself (its model is built once). Returns
+    the design's surface (vertices, faces), read once to be shipped to every worker."""
     from .. import materials as mat_table
     from .model import design_surface, from_design
 
     check_factors(list(factors))
     for m in materials:
         mat_table.get(m)  # a clear error for an unknown id before any work starts
-    todo = cases(materials, factors, gravity_modes)
-    if len(todo) > MAX_CASES:
-        raise EggValueError(f"{len(todo)} simulations is above the limit of {MAX_CASES}; study fewer factors "
-                            "or materials")
+    n = len(cases(materials, factors, gravity_modes))
+    if n > MAX_CASES:
+        raise EggValueError(f"{n} simulations is above the limit of {MAX_CASES}; study fewer factors or materials")
     if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
         raise EggValueError(f"workers {workers!r} must be a positive whole number; use e.g. --workers 4")
-    surface = design_surface(design)  # read once, shipped to every worker
+    surface = design_surface(design)
     from_design(design, points=points, friction=friction, surface=surface)  # a broken design fails here
+    return surface
+
+
+def run_study(design: Design, factors, materials, gravity_modes=(False, True), friction="paper",
+              points: int = 50, workers: int | None = None, scheduler: str | None = None,
+              client=None, progress=None, max_iter: int = 300, connect_timeout: float = 10.0,
+              allow_insecure_scheduler: bool = False, surface=None) -> list[Case]:
+    """Run every case; returns the rows in case order.
+
+    ``scheduler``: address of a Dask scheduler (``tls://host:8786``, or ``tcp://`` on this
+    machine; elsewhere only with ``allow_insecure_scheduler``, see :func:`egg.sim.cluster.connect`);
+    ``client``: an existing ``distributed.Client`` (tests pass one on a LocalCluster). Otherwise
+    a process pool with ``workers`` processes (default: all cores). ``surface``: what
+    :func:`check_study` returned, if it was called (else it is called here).
+    """
+    if surface is None:
+        surface = check_study(design, factors, materials, gravity_modes, friction, points, workers)
+    todo = cases(materials, factors, gravity_modes)
     extra = (friction, points, max_iter)
     rows: list = [None] * len(todo)
     if client is not None or scheduler:
@@ -211,7 +221,7 @@ def run_scale(design: str | Path | Design, *, factors=(1.0, 2.0, 3.0, 4.0, 5.0, 
               friction: str | float = "paper", points: int = 50, max_iter: int = 300,
               compare_at: float | None = None, workers: int | None = None, scheduler: str | None = None,
               scheduler_timeout: float = 10.0, allow_insecure_scheduler: bool = False, client=None,
-              out: str | Path | None = None, progress=None) -> Scaling:
+              out: str | Path | None = None, force: bool = False, progress=None) -> Scaling:
     """``egg scale``: simulate ``design`` at every scale factor in ``factors`` (0 < f <= 100),
     with and without gravity, for every material id in ``materials``, in parallel.
 
@@ -220,11 +230,15 @@ def run_scale(design: str | Path | Design, *, factors=(1.0, 2.0, 3.0, 4.0, 5.0, 
     materials are ranked (default 5); ``workers``: processes (default all cores);
     ``scheduler``: a Dask scheduler address instead (``scheduler_timeout`` seconds to connect;
     see :func:`egg.sim.cluster.connect` for ``allow_insecure_scheduler``). ``out``: a folder for
-    scaling.json, scaling.csv, nrmse_vs_scale.png and materials.png (None: nothing written).
-    Returns the :class:`~egg.contracts.scaling.Scaling` document.
+    scaling.json, scaling.csv, nrmse_vs_scale.png and materials.png (None: nothing written),
+    owned through :class:`egg.outputs.OutputFolder` (``force`` writes beside files it did not
+    write). Returns the :class:`~egg.contracts.scaling.Scaling` document; ``failed`` lists the
+    cases that did not converge. Bad input raises a one-line error before any work.
     """
-    from .simulate import as_design
-    from .sliding import friction_mu
+    from contextlib import nullcontext
+
+    from ..outputs import OutputFolder
+    from .simulate import as_design, inputs_of
 
     factors = [float(f) for f in factors]
     check_factors(factors)
@@ -233,20 +247,30 @@ def run_scale(design: str | Path | Design, *, factors=(1.0, 2.0, 3.0, 4.0, 5.0, 
         raise EggValueError("no materials given; name at least one material id, e.g. --materials limewood")
     if compare_at is not None and (not math.isfinite(compare_at) or compare_at <= 0):
         raise EggValueError(f"compare_at {compare_at} must be a positive factor; use e.g. --compare-at 5")
-    friction_mu(friction)
+    check_settings(points=points, friction=friction, max_iter=max_iter)
     d = as_design(design)
-    rows = run_study(d, factors, materials, friction=friction, points=points, workers=workers,
-                     scheduler=scheduler, client=client, progress=progress, max_iter=max_iter,
-                     connect_timeout=scheduler_timeout, allow_insecure_scheduler=allow_insecure_scheduler)
-    study = summarise(rows, compare_at=compare_at, design=d.source)
-    if out is not None:
-        from ..contracts.scaling import write
-        from ..files import write_atomic
-        from .pictures import scaling_pictures
+    surface = check_study(d, factors, materials, friction=friction, points=points, workers=workers)
+    own = scheduler is not None and client is None
+    if own:  # connected before anything is written: a bad address leaves no trace
+        from .cluster import connect
 
-        out = Path(out)
-        pics = scaling_pictures(study, out)
-        study = study.with_pictures({k: Path(v).name for k, v in pics.items()})
-        write_atomic(out / "scaling.csv", study.csv())
-        write(out / "scaling.json", study)
+        client = connect(scheduler, scheduler_timeout, allow_insecure_scheduler)
+    try:
+        folder = (OutputFolder(out, command="egg scale", inputs=inputs_of(d), force=force)
+                  if out is not None else nullcontext())
+        with folder:
+            rows = run_study(d, factors, materials, friction=friction, points=points, workers=workers,
+                             client=client, progress=progress, max_iter=max_iter, surface=surface)
+            study = summarise(rows, compare_at=compare_at, design=d.source)
+            if out is not None:
+                from ..contracts.scaling import write
+                from .pictures import scaling_pictures
+
+                pics = scaling_pictures(study, folder.path)
+                study = study.with_pictures({k: Path(v).name for k, v in pics.items()})
+                folder.write("scaling.csv", study.csv())
+                write(folder.path("scaling.json"), study)
+    finally:
+        if own:
+            client.close()
     return study

@@ -15,6 +15,7 @@ The outcome says honestly whether every stage converged (residual force and iter
 
 from __future__ import annotations
 
+import os
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -92,14 +93,16 @@ def equilibrium(system, options=SolverOptions(), gravity: bool = True, progress=
 def simulate(design: Design, scale: float = 1.0, gravity: bool = False, material: str | None = None,
              friction="paper", points: int = 50, options: SolverOptions = SolverOptions(),
              init: str = "surface", flat_steps: int = 8, progress=None,
-             surface: tuple[np.ndarray, np.ndarray] | None = None) -> Outcome:
-    """Simulate the deployed grid of ``design`` and return the outcome (see the module doc)."""
+             surface: tuple[np.ndarray, np.ndarray] | None = None, model: GridModel | None = None) -> Outcome:
+    """Simulate the deployed grid of ``design`` and return the outcome (see the module doc).
+    ``model``: the design's :func:`~egg.sim.model.from_design` with these settings, if built."""
     if init not in INITS:
         raise EggValueError(f"init {init!r} is neither 'surface' nor 'flat'; use --init surface")
     t0 = time.perf_counter()
     report(progress, "simulate: model", 0, 1)
-    model = from_design(design, scale=scale, gravity=gravity, material=material,
-                        friction=friction, points=points, surface=surface)
+    if model is None:
+        model = from_design(design, scale=scale, gravity=gravity, material=material,
+                            friction=friction, points=points, surface=surface)
     system = model.structure.build()
     report(progress, "simulate: model", 1, 1)
     stages: list = []
@@ -117,42 +120,97 @@ def as_design(design: str | Path | Design) -> Design:
     return design if isinstance(design, Design) else design_contract.read(design)
 
 
+def inputs_of(design: Design) -> list[str]:
+    """The files a run reads (design.json and its surface mesh): never replaced by its outputs."""
+    return [p for p in ((design.source.path if design.source else None), design.surface.path) if p]
+
+
+def relative_to_document(path: str | Path, document: str | Path | None) -> str:
+    """``path`` relative to the folder of ``document`` when it lies inside it, else as given."""
+    path = Path(path)
+    if document is None or str(document) == "-":
+        return str(path)
+    base = Path(document).parent.resolve()
+    full = path.resolve()
+    return str(full.relative_to(base)) if full.is_relative_to(base) else str(path)
+
+
+def check_output(out: str | Path, force: bool = False) -> None:
+    """Refuse, before any work, an output path that cannot take sim.json: a folder, an existing
+    file that is not an ``egg.sim/1`` document (unless ``force``), or a place that cannot be
+    written. ``-`` and special files (``/dev/null``, FIFOs) are fine: they are written into."""
+    from ..contracts.document import load
+    from ..contracts.sim import FIX, SCHEMA
+    from ..errors import EggError, EggFileError
+    from ..outputs import is_special
+
+    path = Path(out)
+    if is_special(path):
+        return
+    if path.is_dir():
+        raise EggFileError(f"{path}: is a folder; give the file to write, e.g. --out {path / 'sim.json'}")
+    if path.exists() and not force:
+        try:
+            load(path, SCHEMA, FIX)
+        except EggError:
+            raise EggFileError(f"{path}: exists and is not an {SCHEMA} document, so it is not this command's to "
+                               "replace; choose another output name or pass --force") from None
+    probe = path.parent
+    while not probe.exists() and probe != probe.parent:
+        probe = probe.parent
+    if not probe.is_dir() or not os.access(probe, os.W_OK | os.X_OK):
+        raise EggFileError(f"{probe}: cannot write there; choose a writable place for --out")
+
+
 def run_simulate(design: str | Path | Design, *, gravity: bool = False, scale: float = 1.0,
                  material: str | None = None, friction: str | float = "paper", points: int = 50,
                  init: str = "surface", max_iter: int = 300, out: str | Path | None = None,
-                 pictures: str | Path | None = None, progress=None) -> Sim:
+                 pictures: str | Path | None = None, force: bool = False, progress=None) -> Sim:
     """``egg simulate``: the static equilibrium of the deployed grid of ``design``.
 
     ``design``: design.json (a path) or a :class:`~egg.contracts.design.Design`. ``gravity``:
     self-weight along -z (9.80665 m/s^2); ``scale``: the factor f of geometry and cross-section
     (0 < f <= 100); ``material``: an id of egg/data/materials.toml (None: the design's);
-    ``friction``: pseudo-friction mu or a preset name (see :data:`egg.sim.sliding.FRICTION_PRESETS`);
-    ``points``: vertices on the longest member (6..2000); ``init``: "surface" or "flat";
-    ``max_iter``: Newton iterations per stage. ``out``: sim.json to write (None: nothing
-    written); ``pictures``: folder for deviation.png and stress.png (None: none). Returns the
-    :class:`~egg.contracts.sim.Sim` (SI units), also when the solver did not converge
+    ``friction``: pseudo-friction mu (0..10) or a preset name (see
+    :data:`egg.sim.sliding.FRICTION_PRESETS`); ``points``: vertices on the longest member
+    (6..2000); ``init``: "surface" or "flat"; ``max_iter``: Newton iterations per stage.
+
+    ``out``: sim.json to write (None: nothing written; ``-``: standard output; an existing file
+    must be an egg.sim/1 document unless ``force``). ``pictures``: a folder for deviation.png and
+    stress.png (None: none), owned through :class:`egg.outputs.OutputFolder` (``force`` writes
+    beside files it did not write); when it is sim.json's folder, sim.json is one of its files.
+    Returns the :class:`~egg.contracts.sim.Sim` (SI units), also when the solver did not converge
     (``converged`` False, ``status`` says why). Bad input raises a one-line
-    :class:`~egg.errors.EggError` before any work.
+    :class:`~egg.errors.EggError` before any work, and nothing is written.
     """
-    check_settings(scale, points, friction, material)
+    from contextlib import nullcontext
+
+    from ..contracts.sim import write
+    from ..outputs import OutputFolder, write_output_json
+
+    check_settings(scale, points, friction, material, max_iter)
     if init not in INITS:
         raise EggValueError(f"init {init!r} is neither 'surface' nor 'flat'; use --init surface")
-    if isinstance(max_iter, bool) or not isinstance(max_iter, int) or max_iter < 1:
-        raise EggValueError(f"max_iter {max_iter!r} must be a positive whole number; use e.g. --max-iter 300")
     d = as_design(design)
-    outcome = simulate(d, scale=scale, gravity=gravity, material=material, friction=friction, points=points,
-                       options=SolverOptions(max_iter=max_iter), init=init, progress=progress)
-    sim = sim_document(outcome, d.source, init=init, max_iter=max_iter)
-    if pictures is not None:
-        from .pictures import simulation_pictures
-
-        files = simulation_pictures(outcome, sim, pictures)
-        base = Path(out).parent.resolve() if out is not None else None
-        sim = sim.with_pictures({k: (str(Path(v).resolve().relative_to(base))
-                                     if base is not None and Path(v).resolve().is_relative_to(base) else str(v))
-                                 for k, v in files.items()})
     if out is not None:
-        from ..contracts.sim import write
+        check_output(out, force)
+    t0 = time.perf_counter()
+    model = from_design(d, scale=scale, gravity=gravity, material=material, friction=friction, points=points)
+    folder = (OutputFolder(pictures, command="egg simulate", inputs=inputs_of(d), force=force)
+              if pictures is not None else nullcontext())
+    with folder:
+        outcome = simulate(d, scale=scale, gravity=gravity, material=material, friction=friction, points=points,
+                           options=SolverOptions(max_iter=max_iter), init=init, progress=progress, model=model)
+        outcome.seconds = time.perf_counter() - t0
+        sim = sim_document(outcome, d.source, init=init, max_iter=max_iter)
+        inside = out is not None and pictures is not None and Path(out).parent.resolve() == Path(pictures).resolve()
+        if pictures is not None:
+            from .pictures import simulation_pictures
 
-        write(out, sim)
+            files = simulation_pictures(outcome, sim, folder.path)
+            sim = sim.with_pictures({k: relative_to_document(v, out) for k, v in files.items()})
+        if inside:
+            write(folder.path(Path(out).name), sim)
+        elif out is not None:
+            write_output_json(out, sim.to_dict(), force=force)
     return sim

@@ -20,6 +20,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .limits import MAX_FRICTION_MU
+
 FRICTION_MU = 0.1
 FRICTION_EPS = 1e-4
 NOTCH_WEIGHT = 0.1
@@ -39,10 +41,6 @@ FRICTION_PRESETS = {
     **{name: sliding for name, (_, sliding) in FRICTION_COEFFICIENTS.items()},
     "stuck": 1.0,
 }
-
-
-#: pseudo-friction mu above this cannot be meant ("stuck" is 1)
-MAX_FRICTION_MU = 10.0
 
 
 def friction_mu(preset_or_value) -> float:
