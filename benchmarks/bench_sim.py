@@ -44,8 +44,8 @@ def timed_simulation(design, gravity: bool, points: int = 50):
     res, stages = equilibrium(system, gravity=gravity)
     t2 = time.perf_counter()
     return {"build_s": t1 - t0, "solve_s": t2 - t1, "ndof": system.ndof,
-            "iterations": sum(s["iterations"] for s in stages),
-            "converged": all(s["converged"] for s in stages), "residual": res.residual}
+            "iterations": sum(s.iterations for s in stages),
+            "converged": all(s.converged for s in stages), "residual": res.residual}
 
 
 def main() -> None:
