@@ -303,6 +303,13 @@ def test_scale_on_something_that_is_not_a_scheduler_is_one_line(not_a_scheduler,
     assert not (tmp_path / "study").exists()
 
 
+def test_scale_on_tls_without_certificates_says_so(design_file, tmp_path, capsys):
+    pytest.importorskip("distributed")
+    one_line_error(capsys, ["scale", design_file, "--scheduler", "tls://127.0.0.1:1", "--scheduler-timeout", "1",
+                            "--out", tmp_path / "study"], "no TLS certificates", "distributed.comm.tls")
+    assert not (tmp_path / "study").exists()
+
+
 def test_scale_without_dask_names_the_extra(design_file, tmp_path, capsys, monkeypatch):
     monkeypatch.setitem(sys.modules, "distributed", None)  # import distributed -> ImportError
     one_line_error(capsys, ["scale", design_file, "--scheduler", "tcp://127.0.0.1:8786",

@@ -70,6 +70,12 @@ def connect(address: str, timeout: float = 10.0, allow_insecure: bool = False):
         return distributed.Client(address, timeout=f"{timeout}s")
     except EggError:
         raise
+    except TypeError as exc:
+        if "ssl" not in str(exc).lower():
+            raise EggValueError(f"{address} does not answer as a Dask scheduler (TypeError); check the address "
+                                "and port") from None
+        raise EggValueError(f"{address}: no TLS certificates are configured for Dask; set distributed.comm.tls "
+                            "(client certificate, key and CA) in the Dask configuration") from None
     except (OSError, TimeoutError):
         raise EggValueError(f"cannot reach the Dask scheduler at {address} within {timeout:g} s; check the "
                             "address and that the scheduler runs") from None
