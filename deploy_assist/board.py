@@ -13,6 +13,7 @@ from pathlib import Path
 from egg.contracts import tags as tags_contract
 from egg.contracts.tags import BoardSpec
 from egg.errors import EggValueError
+from egg.outputs import is_special, write_output_json
 
 from .sheets import new_page, save_pages, scale_bar
 
@@ -34,9 +35,10 @@ def board_image(spec: BoardSpec, px_per_square: int = 120):
                                           marginSize=0, borderBits=1)
 
 
-def write_board_pages(spec: BoardSpec, out_pdf: str | Path) -> list[Path]:
+def write_board_pages(spec: BoardSpec, out_pdf: str | Path, force: bool = False) -> list[Path]:
     """A4 landscape PDF + PNG at true scale, and ``<stem>.json`` with the spec (``egg.board/1``).
-    Returns the paths, the spec last."""
+    An existing .json that is not a board spec is replaced only with ``force``. Returns the
+    paths, the spec last (into a special file only the PDF)."""
     w_mm, h_mm = 297.0, 210.0
     bw, bh = spec.squares_x * spec.square * 1000, spec.squares_y * spec.square * 1000
     if bw > w_mm - 20 or bh > h_mm - 30:
@@ -51,5 +53,6 @@ def write_board_pages(spec: BoardSpec, out_pdf: str | Path) -> list[Path]:
     scale_bar(ax, x0, y0 + bh + 16)
     out_pdf = Path(out_pdf)
     paths = save_pages([fig], out_pdf)
-    paths.append(tags_contract.write_board(out_pdf.with_suffix(".json"), spec))
+    if not is_special(out_pdf):
+        paths.append(write_output_json(out_pdf.with_suffix(".json"), spec.to_dict(), force=force))
     return paths

@@ -7,21 +7,33 @@ Heavy imports happen inside the library calls so `egg --help` stays fast.
 
 from __future__ import annotations
 
+import argparse
+import math
 import sys
 
-from egg.errors import EggValueError
 from egg.units import LENGTH_HELP, angle_arg, count_arg, length_arg, number_arg, positive_length
+
+#: the largest count on either side of a WxH pair (pixels of a photo, squares of a board)
+PAIR_MAX = 100_000
 
 
 def pixel_pair(text: str, what: str = "resolution") -> tuple[int, int]:
-    """``"WxH"`` of two positive whole numbers (pixels, or squares of a board), e.g. ``4000x3000``."""
+    """argparse type: ``"WxH"`` of two positive whole numbers (pixels, or squares of a board),
+    e.g. ``4000x3000``. The one parser of such pairs (lengths WxH: :func:`egg.units.parse_size`)."""
     try:
         w, h = (int(v) for v in str(text).strip().lower().split("x"))
     except ValueError:
-        raise EggValueError(f"cannot read {what} {str(text).strip()!r}; write WIDTHxHEIGHT, e.g. 4000x3000") from None
-    if w <= 0 or h <= 0:
-        raise EggValueError(f"{what} {str(text).strip()!r} must be two positive whole numbers, e.g. 4000x3000")
+        raise argparse.ArgumentTypeError(f"cannot read {what} {str(text).strip()!r}; write WIDTHxHEIGHT with whole "
+                                         "numbers, e.g. 4000x3000") from None
+    if not (0 < w <= PAIR_MAX and 0 < h <= PAIR_MAX):
+        raise argparse.ArgumentTypeError(f"{what} {str(text).strip()!r} must be two whole numbers from 1 to "
+                                         f"{PAIR_MAX}, e.g. 4000x3000")
     return w, h
+
+
+FORCE_FILE_HELP = "replace an existing .json of another kind (a user's file is refused without it)"
+EXIT_HELP = ("exit codes: 0 every node measured and within tolerance; 1 the check ran and found nodes off or "
+             "unmeasured, or measured nothing; 2 bad input (one line on stderr)")
 
 
 def _missing_opencv(args) -> int:
@@ -51,9 +63,10 @@ def register(subparsers) -> None:
                    help=f"working distance for the size advice (default 3m; {LENGTH_HELP})")
     p.add_argument("--resolution", type=pixel_pair, default="4000x3000",
                    help="photo resolution WxH in pixels for the size advice (default 4000x3000)")
-    p.add_argument("--hfov", type=angle_arg(0.0, 3.1, lo_open=True), default="69deg",
+    p.add_argument("--hfov", type=angle_arg(0.0, math.radians(170.0), lo_open=True), default="69deg",
                    help="camera horizontal field of view (default 69deg, a phone main camera; bare number = deg)")
     p.add_argument("--out", default="tags.pdf", help="output PDF (default tags.pdf); PNG pages and the .json id map go next to it")
+    p.add_argument("--force", action="store_true", help=FORCE_FILE_HELP)
     p.set_defaults(func=_tags)
 
     p = sub.add_parser("board", help="printable ChArUco calibration board (PDF + PNG + spec .json)")
@@ -62,6 +75,7 @@ def register(subparsers) -> None:
                    help="squares across x down (default 7x5)")
     p.add_argument("--square", type=size, default="35mm", help=f"square side (default 35mm; {LENGTH_HELP})")
     p.add_argument("--marker", type=size, default="26mm", help=f"marker side (default 26mm; {LENGTH_HELP})")
+    p.add_argument("--force", action="store_true", help=FORCE_FILE_HELP)
     p.set_defaults(func=_board)
 
     p = sub.add_parser("calibrate", help="camera.json from photos of the ChArUco board")
@@ -71,12 +85,13 @@ def register(subparsers) -> None:
                    f"(overrides the spec; {LENGTH_HELP})")
     p.add_argument("--max-rms", type=number_arg(0.0, lo_open=True, kind="RMS in px"), default=1.0,
                    help="refuse calibrations above this RMS in px (default 1.0)")
-    p.add_argument("--out", default="camera.json")
+    p.add_argument("--out", default="camera.json", help="camera.json to write (default camera.json)")
+    p.add_argument("--force", action="store_true", help=FORCE_FILE_HELP)
     p.set_defaults(func=_calibrate)
 
     for name in ("check", "watch"):
         p = sub.add_parser(name, help="measure the deployed grid from photos and write the report" if name == "check"
-                           else "live check: camera frames keep updating the report")
+                           else "live check: camera frames keep updating the report", epilog=EXIT_HELP)
         if name == "check":
             p.add_argument("photos", nargs="+", help="site photos, or a folder of them")
         else:
@@ -110,7 +125,10 @@ def register(subparsers) -> None:
         p.add_argument("--rigid", action="store_true",
                        help="register on the supports without the global scale factor (default: rigid + scale "
                             "when >= 4 supports are measured)")
-        p.add_argument("--out", default="report", help="report folder (default report/)")
+        p.add_argument("--out", default="report", help="report folder (default report/); a folder holding files "
+                       "this command did not write is refused")
+        p.add_argument("--force", action="store_true", help="write the report beside files the folder already holds "
+                       "(nothing the command did not write is replaced or deleted)")
         p.set_defaults(func=_check if name == "check" else _watch)
 
 
@@ -120,7 +138,7 @@ def _tags(args) -> int:
 
     w = args.resolution[0]
     tags = run_tags(args.design, size=args.size, distance=args.distance, resolution=args.resolution,
-                    hfov=args.hfov, out=args.out)
+                    hfov=args.hfov, out=args.out, force=args.force)
     advice = recommend_tag_size(args.distance, w, args.hfov)
     px = tag_pixels(tags.tag_size, args.distance, w, args.hfov)
     print(f"tag size {tags.tag_size * 1000:.0f} mm spans {px:.0f} px at {args.distance:.1f} m on a {w} px wide photo "
@@ -135,7 +153,7 @@ def _tags(args) -> int:
 def _board(args) -> int:
     from .commands import run_board
 
-    run_board(squares=args.squares, square=args.square, marker=args.marker, out=args.out)
+    run_board(squares=args.squares, square=args.square, marker=args.marker, out=args.out, force=args.force)
     print(f"wrote {args.out}, its PNG and the board spec")
     return 0
 
@@ -143,7 +161,8 @@ def _board(args) -> int:
 def _calibrate(args) -> int:
     from .commands import run_calibrate
 
-    cam = run_calibrate(args.photos, board=args.board, square=args.square, max_rms_px=args.max_rms, out=args.out)
+    cam = run_calibrate(args.photos, board=args.board, square=args.square, max_rms_px=args.max_rms, out=args.out,
+                        force=args.force)
     for n in cam.extra.get("notes", []):
         print(f"note: {n}", file=sys.stderr)
     print(f"wrote {args.out}: fx={cam.K[0, 0]:.1f} fy={cam.K[1, 1]:.1f} px, RMS {cam.rms_px:.3f} px "
@@ -168,11 +187,11 @@ def _check(args) -> int:
 
     from .commands import run_check
 
-    _no_camera(args)
     report = run_check(args.design, args.photos, camera=args.calibration, sim=args.target, tag_map=args.tag_map,
                        tag_size=args.tag_size, tolerance=args.tolerance, tag_offset=args.tag_offset,
                        detector=args.detector, min_views=args.min_views, rigid=args.rigid, out=args.out,
-                       progress=stderr_progress())
+                       force=args.force, progress=stderr_progress())
+    _no_camera(args)
     for ph in report.photos:
         if ph["note"]:
             print(f"photo {ph['name']}: {ph['note']}", file=sys.stderr)
@@ -181,25 +200,40 @@ def _check(args) -> int:
     print(f"wrote {args.out}/report.json: {_summary(report)}")
     for a in report.actions[:10]:
         print(f"  {a['text']}")
-    return 0
+    return _exit_code(report, "check")
+
+
+def _exit_code(report, step: str) -> int:
+    """0 when every node is measured and within tolerance, else 1 with the reason on stderr."""
+    from .report import unmeasured_advice
+
+    if report.all_good:
+        return 0
+    s = report.summary
+    why = unmeasured_advice(s) if report.measured == 0 else [f"{s['off']} node(s) off, {s['unmeasured']} not measured"]
+    print(f"egg deploy {step}: check failed: {why[0]}", file=sys.stderr)
+    return 1
 
 
 def _watch(args) -> int:
     from .commands import run_watch
 
-    _no_camera(args)
-
     def show(report, k):
+        if k == 1:
+            _no_camera(args)
         print(f"update {k}: {_summary(report)}", flush=True)
 
     report = run_watch(args.design, source=args.source, camera=args.calibration, sim=args.target,
                        tag_map=args.tag_map, tag_size=args.tag_size, tolerance=args.tolerance,
                        tag_offset=args.tag_offset, detector=args.detector, rigid=args.rigid, every=args.every,
-                       window=args.window, max_frames=args.max_frames, out=args.out, on_update=show)
+                       window=args.window, max_frames=args.max_frames, out=args.out, force=args.force,
+                       on_update=show)
     if report is None:
-        raise EggValueError("no frame showed at least 4 known tags; point the camera at the grid")
+        print("egg deploy watch: check failed: no frame showed at least 4 known tags; point the camera at the grid",
+              file=sys.stderr)
+        return 1
     print(f"wrote {args.out}/report.json: {_summary(report)}")
-    return 0
+    return _exit_code(report, "watch")
 
 
 __all__ = ["register"]

@@ -14,6 +14,7 @@ stays fast.
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 from typing import Callable, Iterable
 
@@ -24,6 +25,7 @@ from egg.contracts.camera import NOMINAL_HFOV, CameraModel
 from egg.contracts.report import Report
 from egg.contracts.tags import BoardSpec, TagMap
 from egg.errors import EggFileError, EggValueError
+from egg.outputs import OutputFolder, write_output_json
 from egg.progress import Progress
 from egg.tolerances import tol
 from machines.camera import IMAGE_SUFFIXES
@@ -55,7 +57,7 @@ def photo_paths(photos: str | Path | Iterable[str | Path]) -> list[Path]:
 def run_check(design: str | Path, photos: str | Path | Iterable[str | Path], *, camera: str | Path | None = None,
               sim: str | Path | None = None, tag_map: str | Path | None = None, tag_size: float,
               tolerance: float = tol.deploy_node, tag_offset: float | None = None, detector: str = "opencv",
-              min_views: int = 1, rigid: bool = False, out: str | Path | None = None,
+              min_views: int = 1, rigid: bool = False, out: str | Path | None = None, force: bool = False,
               progress: Progress | None = None) -> Report:
     """Measure the deployed grid from ``photos`` and compare it with the target.
 
@@ -67,8 +69,12 @@ def run_check(design: str | Path, photos: str | Path | Iterable[str | Path], *, 
     ``tag_offset``: tag centre to node along the tag normal, m (default half the lamella
     thickness); ``detector``: "opencv", "pupil" or "auto"; ``min_views``: photos needed per node;
     ``rigid``: register without the global scale factor. ``out``: the report folder to write
-    (report.json, deviation_map.png, index.html, photos/); None writes nothing.
-    Returns the ``egg.deploy/1`` report (:class:`egg.contracts.report.Report`).
+    (report.json, deviation_map.png, index.html, photos/), owned as an
+    :class:`egg.outputs.OutputFolder`: a folder holding other files is refused unless ``force``
+    (which writes beside them and deletes nothing it did not write); None writes nothing.
+    Every input is read and checked before anything is written.
+    Returns the ``egg.deploy/1`` report (:class:`egg.contracts.report.Report`); its ``all_good``
+    is what the command's exit code 0 means.
     """
     from .check import check, read_photo
     from .detection import TagDetector
@@ -79,19 +85,29 @@ def run_check(design: str | Path, photos: str | Path | Iterable[str | Path], *, 
     target = load_target(design, sim, tag_map)
     cam = camera_contract.read(camera) if camera is not None else None
     detect = TagDetector(detector)
-    images = [read_photo(p) for p in photo_paths(photos)]
-    result = check(images, target, cam, tag_size=tag_size, tag_offset=tag_offset, tolerance=tolerance,
-                   detector=detect, min_views=min_views, scale=not rigid, progress=progress)
-    return write_report(result, out) if out is not None else to_report(result)
+    paths = photo_paths(photos)
+
+    def run():
+        images = [read_photo(p) for p in paths]
+        return check(images, target, cam, tag_size=tag_size, tag_offset=tag_offset, tolerance=tolerance,
+                     detector=detect, min_views=min_views, scale=not rigid, progress=progress)
+
+    if out is None:
+        return to_report(run())
+    inputs = [design, sim, camera, tag_map, *paths]
+    with OutputFolder(out, command="egg deploy check", inputs=[p for p in inputs if p is not None],
+                      force=force) as folder:
+        return write_report(run(), folder)
 
 
 def run_watch(design: str | Path, *, source: str | int = 0, camera: str | Path | None = None,
               sim: str | Path | None = None, tag_map: str | Path | None = None, tag_size: float,
               tolerance: float = tol.deploy_node, tag_offset: float | None = None, detector: str = "opencv",
               rigid: bool = False, every: int | None = None, window: int = 8, max_frames: int | None = None,
-              out: str | Path = "report", on_update: Callable[[Report, int], None] | None = None) -> Report | None:
+              out: str | Path = "report", force: bool = False,
+              on_update: Callable[[Report, int], None] | None = None) -> Report | None:
     """Live check: frames of ``source`` (a device index, a stream URL, or a folder of images to
-    replay) keep rewriting the report folder ``out``. Every ``every``-th frame is searched
+    replay) keep rewriting the report folder ``out`` (owned as in :func:`run_check`). Every ``every``-th frame is searched
     (default 5 for a camera, 1 for a folder); ``window`` distinct views are kept. Lengths in m,
     the other arguments as :func:`run_check`. ``on_update(report, k)`` is called after each
     rewrite. Returns the last report, or None when no frame showed enough tags."""
@@ -109,43 +125,47 @@ def run_watch(design: str | Path, *, source: str | int = 0, camera: str | Path |
     try:
         return watch(stream, target, cam_model, out, tag_size=tag_size, tag_offset=tag_offset, tolerance=tolerance,
                      window=window, every=every or (1 if folder else 5), max_frames=max_frames,
-                     detector=TagDetector(detector), on_update=on_update, scale=not rigid)
+                     detector=TagDetector(detector), on_update=on_update, scale=not rigid, force=force)
     finally:
         stream.close()
 
 
 def run_tags(design: str | Path, *, size: float | None = None, distance: float = 3.0,
              resolution: tuple[int, int] = (4000, 3000), hfov: float = NOMINAL_HFOV,
-             out: str | Path = "tags.pdf") -> TagMap:
+             out: str | Path = "tags.pdf", force: bool = False) -> TagMap:
     """Printable tag sheets for the design's nodes: ``out`` (PDF), one PNG per page beside it and
     the id map ``<stem>.json``. ``size``: the black square's side in m (None: the smallest that
     spans 40 px at ``distance`` m on a photo of ``resolution`` (w, h) px with the horizontal field
-    of view ``hfov`` rad). Returns the tag map (``egg.tags/1``)."""
+    of view ``hfov`` rad). An existing ``<stem>.json`` that is not a tag map is replaced only with
+    ``force``. Returns the tag map (``egg.tags/1``)."""
     from .tags import recommend_tag_size, write_tag_sheets
 
     chosen = size if size is not None else recommend_tag_size(distance, resolution[0], hfov)
-    paths = write_tag_sheets(design_contract.read(design), chosen, out)
-    return tags_contract.read(paths[-1])
+    claim_output(Path(out).with_suffix(".json"), tags_contract.SCHEMA, force)
+    return write_tag_sheets(design_contract.read(design), chosen, out, force=force)[0]
 
 
 def run_board(*, squares: tuple[int, int] = (7, 5), square: float = 0.035, marker: float = 0.026,
-              out: str | Path = "board.pdf") -> BoardSpec:
+              out: str | Path = "board.pdf", force: bool = False) -> BoardSpec:
     """A printable ChArUco board of ``squares`` (across, down) with ``square`` and ``marker``
     sides in m: ``out`` (PDF), a PNG and ``<stem>.json``. Returns its spec (``egg.board/1``)."""
     from .board import write_board_pages
 
     spec = tags_contract.board_from_dict({"squares_x": squares[0], "squares_y": squares[1], "square": square,
                                           "marker": marker}, "the board")
-    write_board_pages(spec, out)
+    claim_output(Path(out).with_suffix(".json"), tags_contract.BOARD_SCHEMA, force)
+    write_board_pages(spec, out, force=force)
     return spec
 
 
 def run_calibrate(photos: str | Path | Iterable[str | Path], *, board: str | Path | None = None,
-                  square: float | None = None, max_rms_px: float = 1.0, out: str | Path = "camera.json") -> CameraModel:
+                  square: float | None = None, max_rms_px: float = 1.0, out: str | Path = "camera.json",
+                  force: bool = False) -> CameraModel:
     """Calibrate the camera from photos of the board and write ``out`` (camera.json). ``board``:
     board.json from :func:`run_board` (default: the default board); ``square``: the printed
     square's measured side in m (rescales the spec); ``max_rms_px``: refuse a calibration above
-    this reprojection RMS (px). Photos that could not be used are listed in ``notes``.
+    this reprojection RMS (px). Photos that could not be used are listed in ``notes``. An existing
+    ``out`` that is not a camera.json is replaced only with ``force``.
     Returns the camera (``egg.camera/1``)."""
     import dataclasses
 
@@ -153,6 +173,7 @@ def run_calibrate(photos: str | Path | Iterable[str | Path], *, board: str | Pat
 
     from .calibration import calibrate
 
+    claim_output(out, camera_contract.SCHEMA, force)
     spec = tags_contract.read_board(board) if board is not None else BoardSpec()
     if square is not None:
         _check_lengths(square=square)
@@ -160,8 +181,23 @@ def run_calibrate(photos: str | Path | Iterable[str | Path], *, board: str | Pat
     images = [(p.name, cv2.imread(str(p), cv2.IMREAD_GRAYSCALE)) for p in photo_paths(photos)]
     cam, notes = calibrate(images, spec, max_rms_px=max_rms_px)
     cam = dataclasses.replace(cam, extra={**cam.extra, "notes": notes}) if notes else cam
-    camera_contract.write(out, cam)
+    write_output_json(out, cam.to_dict(), force=force)
     return cam
+
+
+def claim_output(path: str | Path, schema: str, force: bool = False) -> None:
+    """Refuse early, before the work, an output file that exists and is not a ``schema`` document
+    (a user's file); :func:`egg.outputs.write_output` refuses it again when writing."""
+    p = Path(path)
+    if force or not p.is_file():
+        return
+    try:
+        doc = json.loads(p.read_bytes())
+    except (OSError, ValueError):
+        doc = None
+    if not (isinstance(doc, dict) and doc.get("schema") == schema):
+        raise EggFileError(f"{p}: exists and is not an {schema} document, so it is not this command's to replace; "
+                           "choose another output name or pass --force")
 
 
 def _check_lengths(**lengths: float) -> None:

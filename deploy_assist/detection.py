@@ -122,7 +122,9 @@ def refine_corners_by_edges(gray: np.ndarray, corners: np.ndarray, passes: int =
             cov = np.einsum("nki,nkj->nij", d, d)
             evals, evecs = np.linalg.eigh(cov)
             direction = evecs[:, :, 1]
-            resid = np.sqrt(evals[:, 0] / np.maximum(cnt[:, 0], 1))
+            # the smaller eigenvalue of a straight edge is 0 up to rounding, which can make it
+            # slightly negative: clamp it, or its square root is NaN (and a RuntimeWarning)
+            resid = np.sqrt(np.maximum(evals[:, 0], 0.0) / np.maximum(cnt[:, 0], 1))
             good[:, s] = (cnt[:, 0] >= 6) & (resid < 0.15 * cell[:, s, 0] + 0.2)
             lines.append((m, direction))
         for i in range(4):
@@ -177,8 +179,8 @@ class TagDetector:
         if backend == "pupil":
             if not has_pupil:
                 raise EggValueError(
-                    "the pupil detector backend needs pupil-apriltags, which is not installed; "
-                    "`pip install pupil-apriltags` (or the toolkit's apriltags extra) or use --detector opencv"
+                    "the pupil detector backend needs pupil-apriltags, which is not installed; install the toolkit's "
+                    "`tags` extra (`pip install pupil-apriltags`) or use --detector opencv"
                 )
             self._pupil = _pupil_detector(family, threads)
         else:
@@ -209,5 +211,8 @@ class TagDetector:
             return []
         c = np.array([np.asarray(x, float).reshape(4, 2) for x in corners])
         if self.refine_edges:
-            c = refine_corners_by_edges(gray, c, bits=self.family.bits)
+            # a degenerate quad (a side of zero length, or no contrast across any profile of a side)
+            # gives NaN intermediates that the fit's masks then reject: they must not print warnings
+            with np.errstate(invalid="ignore", divide="ignore"):
+                c = refine_corners_by_edges(gray, c, bits=self.family.bits)
         return [Detection(int(i), c[k]) for k, i in enumerate(np.asarray(ids).ravel())]

@@ -19,8 +19,8 @@ from pathlib import Path
 import numpy as np
 
 from egg.contracts import report as report_contract
-from egg.contracts.report import Report, Settings
-from egg.files import write_atomic
+from egg.contracts.report import VERDICTS, Report, Settings
+from egg.outputs import OutputFolder, safe_name
 
 from .check import CheckResult
 
@@ -139,8 +139,10 @@ def _html(doc: dict, photo_files: list[str]) -> str:
         mm = (lambda v: "" if v is None else f"{v * 1000:.1f}")
         rows.append(f"<tr class='{n['verdict']}'><td>{n['connection']}</td><td>{n['verdict']}</td>"
                     f"<td>{mm(n['distance'])}</td><td>{mm(n['normal_deviation'])}</td>"
-                    f"<td>{mm(n['uncertainty'])}</td><td>{n['views']}</td><td>{e(n.get('reason', ''))}</td></tr>")
-    acts = "".join(f"<li>{e(a['text'])}</li>" for a in doc["actions"]) or "<li>nothing to do: all measured nodes are within tolerance</li>"
+                    f"<td>{mm(n['uncertainty'])}</td><td>{n['views']}</td>"
+                    f"<td class='why'>{e(n.get('reason', n.get('note', '')))}</td></tr>")
+    acts = "".join(f"<li>{e(a['text'])}</li>" for a in doc["actions"])
+    acts += "".join(f"<li>{e(t)}</li>" for t in unmeasured_advice(s))
     probs = "".join(f"<li>tag {m['tag']} (node {m['connection']}): {e(m['reason'])}</li>" for m in doc["missing"])
     probs += "".join(f"<li>tag {r['tag']} in {e(str(r['photo']))}: {e(r['reason'])}</li>" for r in doc["rejected"])
     probs += "".join(f"<li>photo {e(p['name'])}: {e(p['note'])}</li>" for p in doc["photos"] if p["note"])
@@ -150,10 +152,12 @@ def _html(doc: dict, photo_files: list[str]) -> str:
     return f"""<!doctype html>
 <html lang="en"><head><meta charset="utf-8"><meta name="viewport" content="width=device-width, initial-scale=1">
 <title>Deployment check</title>
-<style>body{{font-family:sans-serif;font-size:18px;margin:1em;}} .big{{font-size:28px}}
+<style>body{{font-family:sans-serif;font-size:18px;margin:1em;max-width:60em;overflow-wrap:anywhere}}
+.big{{font-size:28px}} *{{box-sizing:border-box}}
 .ok td:nth-child(2){{color:#2a2}} .off td:nth-child(2){{color:#d22;font-weight:bold}} .unmeasured td:nth-child(2){{color:#888}}
-table{{border-collapse:collapse}} td,th{{border-bottom:1px solid #ddd;padding:4px 10px;text-align:right}}
-img{{max-width:100%}} li{{margin:.3em 0}}</style></head><body>
+.scroll{{max-width:100%;overflow-x:auto}} table{{border-collapse:collapse;width:100%;font-size:16px}}
+td,th{{border-bottom:1px solid #ddd;padding:4px 6px;text-align:right;vertical-align:top}} td.why{{text-align:left}}
+img{{max-width:100%;height:auto}} figure{{margin:1em 0}} li{{margin:.3em 0}}</style></head><body>
 <h1>Deployment check</h1>
 <p class="big"><span style="color:#2a2">{s['ok']} ok</span> &middot; <span style="color:#d22">{s['off']} off</span>
 &middot; <span style="color:#888">{s['unmeasured']} not measured</span> (tolerance {tol:.0f} mm)</p>
@@ -163,32 +167,56 @@ img{{max-width:100%}} li{{margin:.3em 0}}</style></head><body>
 <h2>Notes</h2><ul>{notes or '<li>none</li>'}</ul>
 <p>Mode: {e(doc['mode'])}; reprojection RMS {doc['reprojection_rms_px'] or 0:.2f} px; registration
 {e(doc['registration']['method'] if doc['registration'] else 'none')}.</p>
-<h2>Nodes</h2><table><tr><th>node</th><th>verdict</th><th>distance mm</th><th>normal mm (+ high)</th>
-<th>&plusmn; mm</th><th>views</th><th>why</th></tr>{''.join(rows)}</table>
+<h2>Nodes</h2><div class="scroll"><table><tr><th>node</th><th>verdict</th><th>distance mm</th>
+<th>normal mm (+ high)</th><th>&plusmn; mm</th><th>views</th><th>why</th></tr>{''.join(rows)}</table></div>
 <h2>Photos</h2>{imgs}
 </body></html>
 """
 
 
-def write_report(result: CheckResult, out_dir: str | Path, *, photos: bool = True) -> Report:
-    """Write the report folder (report.json last); returns the report."""
+def unmeasured_advice(summary: dict) -> list[str]:
+    """What the crew's list says beyond the actions: that nothing could be measured, that some
+    nodes were not measured, or that there is nothing to do."""
+    measured = sum(v for k, v in summary.items() if k in VERDICTS and k != "unmeasured")
+    if measured == 0:
+        return ["nothing was measured: no photo gave usable tags; photograph the grid so that every node's tag "
+                "shows in at least two photos (see Problems and Notes)"]
+    if summary["unmeasured"]:
+        return [f"{summary['unmeasured']} node(s) were not measured: photograph them (see the table)"]
+    if summary["off"] == 0:
+        return ["nothing to do: every node is within tolerance"]
+    return []
+
+
+def write_report(result: CheckResult, out: str | Path | OutputFolder, *, photos: bool = True,
+                 command: str = "egg deploy check", force: bool = False) -> Report:
+    """Write the report folder ``out`` (report.json, deviation_map.png, index.html and
+    photos/<name>.jpg) as an :class:`egg.outputs.OutputFolder` it owns (an open one, or a path
+    opened here with ``command`` and ``force``). Returns the report."""
+    if not isinstance(out, OutputFolder):
+        with OutputFolder(out, command=command, force=force) as folder:
+            return write_report(result, folder, photos=photos)
     import cv2
 
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
     rep = to_report(result)
     doc = rep.to_dict()
-    files = []
+    files, taken = [], set()
     if photos:
         for ph in result.photos:
             if ph.image is None:
                 continue
             ok, buf = cv2.imencode(".jpg", annotate(result, ph), [cv2.IMWRITE_JPEG_QUALITY, 85])
             if ok:
-                name = f"photos/{Path(ph.name).stem}.jpg"
-                write_atomic(out / name, buf.tobytes())
+                stem = base = safe_name(Path(ph.name).stem, "photo")
+                k = 1
+                while stem in taken:  # a.jpg and a.png, or names that map to the same safe name
+                    k += 1
+                    stem = f"{base}-{k}"
+                taken.add(stem)
+                name = f"photos/{stem}.jpg"
+                out.write(name, buf.tobytes())
                 files.append(name)
-    write_atomic(out / "deviation_map.png", deviation_map(result))
-    write_atomic(out / "index.html", _html(doc, files))
-    report_contract.write(out / "report.json", rep)
+    out.write("deviation_map.png", deviation_map(result))
+    out.write("index.html", _html(doc, files))
+    report_contract.write(out.path("report.json"), rep)
     return rep

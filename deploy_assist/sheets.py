@@ -10,7 +10,7 @@ from __future__ import annotations
 import io
 from pathlib import Path
 
-from egg.files import write_atomic
+from egg.outputs import is_special, write_output
 
 A4 = (210.0, 297.0)  # mm, portrait
 
@@ -41,7 +41,9 @@ def scale_bar(ax, x: float, y: float, length_mm: float = 100.0) -> None:
 
 
 def save_pages(figures, out_pdf: str | Path, dpi: int = 300) -> list[Path]:
-    """Write all pages into ``out_pdf`` and ``<stem>_p<k>.png``; returns the paths written."""
+    """Write all pages into ``out_pdf`` and ``<stem>_p<k>.png`` beside it (through
+    :func:`egg.outputs.write_output`); returns the paths written. Into a special file (``-``,
+    ``/dev/null``, a FIFO) only the PDF is written: there is no folder to put PNG pages beside it."""
     import matplotlib.pyplot as plt
     from matplotlib.backends.backend_pdf import PdfPages
 
@@ -50,10 +52,11 @@ def save_pages(figures, out_pdf: str | Path, dpi: int = 300) -> list[Path]:
     with PdfPages(buf) as pdf:
         for fig in figures:
             pdf.savefig(fig)
-    paths = [write_atomic(out_pdf, buf.getvalue())]
+    paths = [write_output(out_pdf, buf.getvalue())]
     for k, fig in enumerate(figures, start=1):
-        png = io.BytesIO()
-        fig.savefig(png, format="png", dpi=dpi)
-        paths.append(write_atomic(out_pdf.with_name(f"{out_pdf.stem}_p{k}.png"), png.getvalue()))
+        if not is_special(out_pdf):
+            png = io.BytesIO()
+            fig.savefig(png, format="png", dpi=dpi)
+            paths.append(write_output(out_pdf.with_name(f"{out_pdf.stem}_p{k}.png"), png.getvalue()))
         plt.close(fig)
     return paths

@@ -17,11 +17,11 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-from egg.contracts import tags as tags_contract
 from egg.contracts.camera import NOMINAL_HFOV, focal_px
 from egg.contracts.design import Design
 from egg.contracts.tags import DEFAULT_FAMILY, TagFamily, TagMap
 from egg.errors import EggValueError
+from egg.outputs import is_special, write_output_json
 
 from .sheets import A4, new_page, save_pages, scale_bar
 
@@ -68,9 +68,12 @@ def tag_map(design: Design, family: TagFamily = DEFAULT_FAMILY) -> dict[int, int
 
 
 def write_tag_sheets(design: Design, tag_size: float, out_pdf: str | Path, *, quiet_bits: int = 2,
-                     page_mm=A4, margin_mm: float = 12.0, family: TagFamily = DEFAULT_FAMILY) -> list[Path]:
-    """Write the PDF (+ one PNG per page) and ``<stem>.json`` (the id map, ``egg.tags/1``).
-    ``tag_size`` is the black square's side in metres. Returns the paths, the id map last."""
+                     page_mm=A4, margin_mm: float = 12.0, family: TagFamily = DEFAULT_FAMILY,
+                     force: bool = False) -> tuple[TagMap, list[Path]]:
+    """Write the PDF (+ one PNG per page) and ``<stem>.json`` (the id map, ``egg.tags/1``; an
+    existing file that is not a tag map is replaced only with ``force``). ``tag_size`` is the
+    black square's side in metres. Returns the tag map and the paths written (the id map last;
+    into a special file only the PDF)."""
     lo, hi = TAG_SIZE_RANGE
     if not lo <= tag_size <= hi:
         raise EggValueError(f"tag size {tag_size * 1000:.1f} mm is implausible; pass the black square's side, "
@@ -107,8 +110,9 @@ def write_tag_sheets(design: Design, tag_size: float, out_pdf: str | Path, *, qu
     paths = save_pages(figures, out_pdf)
     ref = design.source if design.source is not None and design.source.sha256 else None
     doc = TagMap(mapping, family.name, tag_size, quiet_bits, ref)
-    paths.append(tags_contract.write(out_pdf.with_suffix(".json"), doc))
-    return paths
+    if not is_special(out_pdf):
+        paths.append(write_output_json(out_pdf.with_suffix(".json"), doc.to_dict(), force=force))
+    return doc, paths
 
 
 def _rect(x, y, w, h):

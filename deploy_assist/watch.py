@@ -33,7 +33,7 @@ def _similar(a: Photo, b: Photo, frac: float = 0.02) -> bool:
 def watch(camera, target, camera_model, out_dir, *, tag_size: float, tag_offset: float | None = None,
           tolerance: float = tol.deploy_node, window: int = 8, every: int = 1, min_tags: int = 4,
           max_frames: int | None = None, detector: TagDetector | None = None, on_update=None, sleep: float = 0.0,
-          scale: bool = True) -> Report | None:
+          scale: bool = True, force: bool = False) -> Report | None:
     """Run until the camera yields no frame (or ``max_frames``). ``camera``: a
     :class:`machines.camera.Camera`; ``camera_model``: its calibration or None; lengths in m.
     ``on_update(report, k)`` after the k-th rewrite. Returns the last report (None: no update)."""
@@ -60,7 +60,7 @@ def watch(camera, target, camera_model, out_dir, *, tag_size: float, tag_offset:
             frames.append(ph)
         result = check(list(frames), target, camera_model, tag_size=tag_size, tag_offset=tag_offset,
                        tolerance=tolerance, detector=detector, min_views=1, scale=scale)
-        rep = write_report(result, out_dir)
+        rep = write_report(result, out_dir, command="egg deploy watch", force=force)
         updates += 1
         if on_update is not None:
             on_update(rep, updates)

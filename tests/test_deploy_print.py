@@ -25,9 +25,10 @@ from egg.errors import EggValueError
 def test_tag_sheets_print_at_true_scale(tmp_path):
     design_contract.write(tmp_path / "design.json", cylinder_grid(tmp_path, n_members=3))
     design = design_contract.read(tmp_path / "design.json")
-    paths = write_tag_sheets(design, 0.04, tmp_path / "tags.pdf")
+    written, paths = write_tag_sheets(design, 0.04, tmp_path / "tags.pdf")
     assert paths[0].read_bytes()[:4] == b"%PDF"
     tag_map = tags_contract.read(tmp_path / "tags.json")
+    assert tag_map == written
     assert tag_map.tags == {i: i for i in range(9)} and tag_map.tag_size == 0.04
     assert tag_map.design.sha256 == design.source.sha256 and tag_map.family == "tag36h11"
     png = cv2.imread(str(tmp_path / "tags_p1.png"), cv2.IMREAD_GRAYSCALE)
