@@ -70,6 +70,24 @@ def read_photo(path: str | Path) -> Photo:
     return Photo(path.name, image)
 
 
+def camera_for_photos(photos: list[Photo], camera: CameraModel | None) -> tuple[CameraModel, tuple | None, list[str]]:
+    """The camera for these photos, their most common size (w, h) px (None: no photo readable)
+    and notes: a nominal camera without a calibration, a calibration rescaled to the photos.
+    A calibration of another aspect ratio is a one-line error."""
+    sizes = [ph.image.shape[1::-1] for ph in photos if ph.image is not None]
+    size = max(set(sizes), key=sizes.count) if sizes else None  # the most common photo size
+    notes = []
+    if camera is None:  # no calibration: a nominal phone camera, clearly flagged
+        camera = camera_contract.nominal(size or NOMINAL_SIZE)
+        notes.append("no camera calibration: assumed a 69 deg field of view and no lens distortion; "
+                     "deviations are approximate - calibrate the camera with `egg deploy calibrate`")
+    if size is None or tuple(camera.image_size) == size:
+        return camera, size, notes
+    notes.append(f"calibration was made at {camera.image_size[0]}x{camera.image_size[1]}; "
+                 f"scaled to the photos' {size[0]}x{size[1]}")
+    return camera.scaled_to(size), size, notes
+
+
 def check(photos: list[Photo], target: Target, camera: CameraModel | None, *, tag_size: float,
           tag_offset: float | None = None,
           tolerance: float = tol.deploy_node, detector: TagDetector | None = None, min_views: int = 1,
@@ -93,9 +111,7 @@ def check(photos: list[Photo], target: Target, camera: CameraModel | None, *, ta
         tag_offset = target.thickness / 2
     node_of_tag = target.node_of_tag
     rejected: list[dict] = []
-    notes: list[str] = []
-    sizes = [ph.image.shape[1::-1] for ph in photos if ph.image is not None]
-    size = max(set(sizes), key=sizes.count) if sizes else None  # the most common photo size
+    cam, size, notes = camera_for_photos(photos, camera)
     for k, ph in enumerate(photos):
         report(progress, "detecting tags", k, len(photos))
         if ph.image is None:
@@ -134,17 +150,6 @@ def check(photos: list[Photo], target: Target, camera: CameraModel | None, *, ta
             rejected.append({"tag": t, "photo": ph.name, "reason": "this tag id appears twice in another photo, so "
                                                                  "this copy is ambiguous; replace the wrong copy"})
     usable = [ph for ph in photos if ph.used]
-    if camera is None:  # no calibration: a nominal phone camera, clearly flagged
-        camera = camera_contract.nominal(size or NOMINAL_SIZE)
-        notes.append("no camera calibration: assumed a 69 deg field of view and no lens distortion; "
-                     "deviations are approximate - calibrate the camera with `egg deploy calibrate`")
-    if size is None:
-        cam = camera
-    else:
-        cam = camera if tuple(camera.image_size) == size else camera.scaled_to(size)
-        if cam is not camera:
-            notes.append(f"calibration was made at {camera.image_size[0]}x{camera.image_size[1]}; "
-                         f"scaled to the photos' {size[0]}x{size[1]}")
     index = target.index()
     design_centres, design_normals = {}, {}
     for c, t in target.tag_of.items():

@@ -76,7 +76,7 @@ def run_check(design: str | Path, photos: str | Path | Iterable[str | Path], *, 
     Returns the ``egg.deploy/1`` report (:class:`egg.contracts.report.Report`); its ``all_good``
     is what the command's exit code 0 means.
     """
-    from .check import check, read_photo
+    from .check import camera_for_photos, check, read_photo
     from .detection import TagDetector
     from .report import to_report, write_report
     from .targets import load_target
@@ -86,9 +86,10 @@ def run_check(design: str | Path, photos: str | Path | Iterable[str | Path], *, 
     cam = camera_contract.read(camera) if camera is not None else None
     detect = TagDetector(detector)
     paths = photo_paths(photos)
+    images = [read_photo(p) for p in paths]
+    camera_for_photos(images, cam)  # a calibration that does not fit the photos: refused before any work
 
     def run():
-        images = [read_photo(p) for p in paths]
         return check(images, target, cam, tag_size=tag_size, tag_offset=tag_offset, tolerance=tolerance,
                      detector=detect, min_views=min_views, scale=not rigid, progress=progress)
 

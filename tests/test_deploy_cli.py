@@ -116,12 +116,14 @@ def test_bad_documents_and_paths_are_one_line_errors_and_write_nothing(site, tmp
     doc = json.loads((site / "design.json").read_text())
     (tmp_path / "array.json").write_text(json.dumps([doc]))
     del doc["connections"][3]["point"]
+    camera_contract.write(tmp_path / "square.json", camera_contract.nominal((1000, 1000)))
     (tmp_path / "nopoint.json").write_text(json.dumps(doc))
     cases = [
         (["--design", str(tmp_path / "array.json")], ["array.json", "not an egg.design/1 document", "a JSON list"]),
         (["--design", str(tmp_path / "nopoint.json")], ["nopoint.json", "connections[3].point"]),
         (["--camera", str(tmp_path / "none.json")], ["none.json: no such file", "egg deploy calibrate"]),
         (["--target", str(site / "camera.json")], ["camera.json", "not an egg.sim/1 document"]),
+        (["--camera", str(tmp_path / "square.json")], ["another aspect ratio than the calibration (1000x1000)"]),
     ]
     for flags, words in cases:
         args = ["deploy", "check", str(site / "good"), "--design", str(site / "design.json"), "--camera",

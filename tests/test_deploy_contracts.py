@@ -38,8 +38,10 @@ def test_tag_map_round_trip_and_every_problem_at_once(tmp_path):
                      "tag 3 is given to connections 0 and 2")
 
 
-def test_board_spec_checks():
-    assert tags_contract.board_from_dict(BoardSpec().to_dict()) == BoardSpec()
+def test_board_spec_round_trip_and_checks(tmp_path):
+    spec = BoardSpec(9, 6, 0.03, 0.022)
+    tags_contract.write_board(tmp_path / "board.json", spec)
+    assert tags_contract.read_board(tmp_path / "board.json") == spec
     with pytest.raises(EggValueError, match="3 problems.*at least 3 x 3.*marker must be smaller.*AprilTags"):
         tags_contract.board_from_dict({"squares_x": 2, "square": 0.02, "marker": 0.03,
                                        "dictionary": "DICT_APRILTAG_36h11"})
