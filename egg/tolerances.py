@@ -5,6 +5,8 @@ from dataclasses import dataclass
 
 @dataclass(frozen=True)
 class Tolerances:
+    # -- layout (egg/) -------------------------------------------------------------------------
+
     #: relative length agreement required for condition (i) after exact refinement
     length_rel: float = 1e-6
     #: accepted when no nudge of the start reaches ``length_rel`` (highly curved coarse meshes)
@@ -22,8 +24,36 @@ class Tolerances:
     #: how far (m) a position along a member may lie beyond its ends and still count as on it:
     #: a micrometre, far below the fabrication tolerance and far above rounding in design.json
     fab_position: float = 1e-6
+    #: a vertex is uncovered by shortest geodesics when its gap exceeds this share of the mean side length
+    coverage_gap_rel: float = 0.02
+    #: two sheets of a folding fan within this relative length are two near-equal shortest geodesics
+    double_path_rel: float = 5e-3
+    #: connections of two modules on their shared lamella further apart than this (m) are warned about
+    shared_offset: float = 1e-4
+    #: supports of two modules closer than this (m) are one shared support
+    shared_support: float = 1e-3
+    #: half-width (rad) of the angle window searched around a member's predicted direction
+    member_search_angle: float = 0.02
+    #: a corner or split point farther than this many mean edge lengths from the surface is refused
+    snap_edges: float = 3.0
 
     # -- simulation (egg/sim) ------------------------------------------------------------------
+    #: residual force at equilibrium, relative to the structure's force scale max(weight, B1/L^2)
+    sim_force_rel: float = 1e-8
+    #: points of a member's polyline closer than this (m) are one point
+    sim_duplicate_point: float = 1e-12
+    #: an arc-length position within this (m) of a rod's end still lies on the rod
+    sim_on_rod: float = 1e-9
+    #: below this |t1 x t2| two edge tangents count as parallel (transport = identity)
+    sim_parallel: float = 1e-14
+    #: a lamella normal this close (|n - (n.t) t|) to its tangent is replaced by a perpendicular
+    sim_normal_along_tangent: float = 1e-9
+    #: a sliding end starts at least this far (edge units) inside its notch on the flat start
+    sim_slide_start_pad: float = 1e-3
+    #: a continuation parameter (load, deployment) within this of 1 has arrived
+    sim_continuation_done: float = 1e-12
+    #: relative slack when a ratio of lengths becomes a count (edges per member)
+    sim_count_rounding: float = 1e-9
 
     # -- fabrication (fab/) --------------------------------------------------------------------
 
