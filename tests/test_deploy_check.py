@@ -1,6 +1,6 @@
 """End-to-end deployment check on rendered photos of a perturbed grid with known truth."""
 
-import json
+import dataclasses
 
 import cv2
 import numpy as np
@@ -13,9 +13,11 @@ from deploy_assist.report import to_report, write_report
 from deploy_assist.targets import load_target, target_from_design
 from egg.contracts import design as design_contract
 from egg.contracts import report as report_contract
+from egg.contracts import sim as sim_contract
 from egg.contracts.design import cylinder_grid
 from egg.errors import EggValueError
 from egg.fit import fit
+from egg.sim import run_simulate
 
 TAG, OFFSET, TOL = 0.05, 0.004, 0.01
 
@@ -154,22 +156,25 @@ def test_schur_covariance_equals_the_dense_inverse():
 
 def test_target_from_sim_json_replaces_the_design_points(site, tmp_path):
     design, disp, scene, cam, images = site
-    # a simulation that predicted exactly the deployed shape: every node is then on target
-    sim = {"schema": "egg.sim/1", "nodes": [
-        {"connection": c.id, "point": (np.array(c.point) + disp.get(c.id, np.zeros(3))).tolist(),
-         "normal": c.normal.tolist()} for c in design.connections]}
     design_contract.write(tmp_path / "design.json", design)
-    (tmp_path / "sim.json").write_text(json.dumps(sim))
+    sim = run_simulate(tmp_path / "design.json", points=20)  # the real writer, about 0.4 s
+    # the same document, as if the simulation had predicted exactly the deployed shape: every
+    # node is then on target
+    exact = tuple(dataclasses.replace(n, point=np.array(design.connection_by_id[n.connection].point)
+                                      + disp.get(n.connection, np.zeros(3)),
+                                      normal=design.connection_by_id[n.connection].normal) for n in sim.nodes)
+    sim_contract.write(tmp_path / "sim.json", dataclasses.replace(sim, nodes=exact))
     target = load_target(tmp_path / "design.json", tmp_path / "sim.json")
     assert target.target_ref.path == str(tmp_path / "sim.json") and target.design_ref.sha256
+    assert target.thickness == sim.settings.thickness
     photos = [Photo(f"p{i}.jpg", im) for i, im in enumerate(images)]
     res = check(photos, target, cam, tag_size=TAG, tag_offset=OFFSET, tolerance=TOL)
     assert all(r.verdict(TOL) == "ok" for r in res.nodes.values())
     assert max(r.distance for r in res.nodes.values()) < 0.002
     assert res.actions == [] and res.bumps == [] and to_report(res).all_good
-    # a sim.json that is not one, or misses nodes, is refused in one line
-    with pytest.raises(EggValueError, match="egg.sim/1"):
+    # a sim.json that is not one, or lacks nodes of the design, is refused in one line
+    with pytest.raises(EggValueError, match="not an egg.sim/1 document"):
         load_target(tmp_path / "design.json", tmp_path / "design.json")
-    (tmp_path / "sim2.json").write_text(json.dumps({**sim, "nodes": sim["nodes"][:-1] + [{"connection": "x"}]}))
-    with pytest.raises(EggValueError, match="2 problems.*not an integer id.*point"):
+    sim_contract.write(tmp_path / "sim2.json", dataclasses.replace(sim, nodes=sim.nodes[:-1]))
+    with pytest.raises(EggValueError, match="sim.json has no nodes for connections \\[24\\]"):
         load_target(tmp_path / "design.json", tmp_path / "sim2.json")
