@@ -52,13 +52,13 @@ def make_site(seed: int = 7):
 
 def pavilion(out: Path) -> None:
     """The real layout of the built-in pavilion (SCF 2020 desktop model, 0.85 x 0.57 m) from
-    `egg layout`, 16 mm tags, a 12 mm wrong-way dip of three neighbours, 6 photos from 0.95 m."""
-    from egg.cli import main as egg_main
+    `egg layout` (the library call), 16 mm tags, a 12 mm wrong-way dip of three neighbours, 6 photos from 0.95 m."""
+    from egg.pipeline import run_layout
 
     out.mkdir(parents=True, exist_ok=True)
     design_path = out / "design.json"
     if not design_path.is_file():
-        egg_main(["layout", "example:pavilion", "--out", str(design_path)])
+        run_layout("example:pavilion", out=design_path)  # what `egg layout example:pavilion` does
     design = design_contract.read(design_path)
     rng = np.random.default_rng(0)
     supports = {s.connection for s in design.supports}

@@ -103,8 +103,8 @@ def register(subparsers) -> None:
                            help="frames kept for the reconstruction (default 8)")
             p.add_argument("--max-frames", type=count_arg(1, None, "--max-frames"), help="stop after this many frames")
         p.add_argument("--design", required=True, help="design.json")
-        p.add_argument("--target", help="sim.json (default: the design surface points)")
-        p.add_argument("--camera" if name == "check" else "--calibration", dest="calibration",
+        p.add_argument("--target", metavar="SIM_JSON", help="sim.json (default: the design surface points)")
+        p.add_argument("--camera" if name == "check" else "--calibration", dest="calibration", metavar="CAMERA_JSON",
                        help="camera.json from `egg deploy calibrate` (default: a nominal 69 deg phone camera "
                             "without distortion; approximate results, said in the report)")
         p.add_argument("--tag-size", type=size, required=True,
