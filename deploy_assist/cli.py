@@ -11,6 +11,7 @@ import argparse
 import math
 import sys
 
+from egg.tolerances import tol
 from egg.units import LENGTH_HELP, angle_arg, count_arg, length_arg, number_arg, positive_length
 
 #: the largest count on either side of a WxH pair (pixels of a photo, squares of a board)
@@ -112,8 +113,8 @@ def register(subparsers) -> None:
         p.add_argument("--tag-offset", type=length_arg(-1.0, 1.0),
                        help=f"distance tag centre -> node along the tag normal; {LENGTH_HELP} "
                             "(default: half the design's lamella thickness)")
-        p.add_argument("--tolerance", type=positive_length(hi=10.0), default="10mm",
-                       help=f"allowed node deviation (default 10mm; {LENGTH_HELP})")
+        p.add_argument("--tolerance", type=positive_length(hi=10.0), default=f"{tol.deploy_node * 1000:g}mm",
+                       help=f"allowed node deviation (default {tol.deploy_node * 1000:g}mm; {LENGTH_HELP})")
         p.add_argument("--tag-map", help="tag id map .json from `egg deploy tags` (default: tag id = connection id)")
         p.add_argument("--detector", default="opencv", choices=("opencv", "pupil", "auto"),
                        help="corner backend (default opencv with edge-refit corners; pupil needs pupil-apriltags)")
