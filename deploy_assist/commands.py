@@ -14,7 +14,6 @@ stays fast.
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import Callable, Iterable
 
@@ -25,7 +24,7 @@ from egg.contracts.camera import NOMINAL_HFOV, CameraModel
 from egg.contracts.report import Report
 from egg.contracts.tags import BoardSpec, TagMap
 from egg.errors import EggFileError, EggValueError
-from egg.outputs import OutputFolder, write_output_json
+from egg.outputs import OutputFolder, check_output, write_output_json
 from egg.progress import Progress
 from egg.tolerances import tol
 from machines.camera import IMAGE_SUFFIXES
@@ -142,7 +141,7 @@ def run_tags(design: str | Path, *, size: float | None = None, distance: float =
     from .tags import recommend_tag_size, write_tag_sheets
 
     chosen = size if size is not None else recommend_tag_size(distance, resolution[0], hfov)
-    claim_output(Path(out).with_suffix(".json"), tags_contract.SCHEMA, force)
+    check_output(Path(out).with_suffix(".json"), tags_contract.SCHEMA, force)
     return write_tag_sheets(design_contract.read(design), chosen, out, force=force)[0]
 
 
@@ -154,7 +153,7 @@ def run_board(*, squares: tuple[int, int] = (7, 5), square: float = 0.035, marke
 
     spec = tags_contract.board_from_dict({"squares_x": squares[0], "squares_y": squares[1], "square": square,
                                           "marker": marker}, "the board")
-    claim_output(Path(out).with_suffix(".json"), tags_contract.BOARD_SCHEMA, force)
+    check_output(Path(out).with_suffix(".json"), tags_contract.BOARD_SCHEMA, force)
     write_board_pages(spec, out, force=force)
     return spec
 
@@ -174,7 +173,7 @@ def run_calibrate(photos: str | Path | Iterable[str | Path], *, board: str | Pat
 
     from .calibration import calibrate
 
-    claim_output(out, camera_contract.SCHEMA, force)
+    check_output(out, camera_contract.SCHEMA, force)
     spec = tags_contract.read_board(board) if board is not None else BoardSpec()
     if square is not None:
         _check_lengths(square=square)
@@ -184,21 +183,6 @@ def run_calibrate(photos: str | Path | Iterable[str | Path], *, board: str | Pat
     cam = dataclasses.replace(cam, extra={**cam.extra, "notes": notes}) if notes else cam
     write_output_json(out, cam.to_dict(), force=force)
     return cam
-
-
-def claim_output(path: str | Path, schema: str, force: bool = False) -> None:
-    """Refuse early, before the work, an output file that exists and is not a ``schema`` document
-    (a user's file); :func:`egg.outputs.write_output` refuses it again when writing."""
-    p = Path(path)
-    if force or not p.is_file():
-        return
-    try:
-        doc = json.loads(p.read_bytes())
-    except (OSError, ValueError):
-        doc = None
-    if not (isinstance(doc, dict) and doc.get("schema") == schema):
-        raise EggFileError(f"{p}: exists and is not an {schema} document, so it is not this command's to replace; "
-                           "choose another output name or pass --force")
 
 
 def _check_lengths(**lengths: float) -> None:

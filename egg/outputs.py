@@ -69,13 +69,23 @@ def write_output(path: str | os.PathLike, data: bytes | str, schema: str | None 
         with open(path, "wb" if isinstance(data, bytes) else "w") as handle:
             handle.write(data)
         return path
+    check_output(path, schema, force)
+    return write_atomic(path, data)
+
+
+def check_output(path: str | os.PathLike, schema: str | None = None, force: bool = False) -> None:
+    """Refuse an output file that cannot be written, before the work that makes it: a folder, an
+    existing file that is not a ``schema`` document (a user's file; unless ``force``), or a place
+    this process cannot create files in. ``-`` and special files are fine: they are written into."""
+    path = Path(path)
+    if is_special(path):
+        return
     if path.is_dir():
         raise EggFileError(f"{path}: is a folder; give a file name for the output, e.g. {path / 'out.json'}")
     if path.exists() and schema is not None and not force and _schema_of(path) != schema:
         raise EggFileError(f"{path}: exists and is not an {schema} document, so it is not this command's to replace; "
                            "choose another output name or pass --force")
     _check_writable(path.parent if str(path.parent) else Path("."))
-    return write_atomic(path, data)
 
 
 def write_output_json(path: str | os.PathLike, document: dict, force: bool = False) -> Path:

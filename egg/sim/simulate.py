@@ -15,7 +15,6 @@ The outcome says honestly whether every stage converged (residual force and iter
 
 from __future__ import annotations
 
-import os
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -24,8 +23,9 @@ import numpy as np
 
 from ..contracts import design as design_contract
 from ..contracts.design import Design
-from ..contracts.sim import Sim
+from ..contracts.sim import SCHEMA, Sim
 from ..errors import EggValueError
+from ..outputs import check_output
 from ..progress import report
 from ..tolerances import tol
 from .document import sim_document, stage_of
@@ -135,33 +135,6 @@ def relative_to_document(path: str | Path, document: str | Path | None) -> str:
     return str(full.relative_to(base)) if full.is_relative_to(base) else str(path)
 
 
-def check_output(out: str | Path, force: bool = False) -> None:
-    """Refuse, before any work, an output path that cannot take sim.json: a folder, an existing
-    file that is not an ``egg.sim/1`` document (unless ``force``), or a place that cannot be
-    written. ``-`` and special files (``/dev/null``, FIFOs) are fine: they are written into."""
-    from ..contracts.document import load
-    from ..contracts.sim import FIX, SCHEMA
-    from ..errors import EggError, EggFileError
-    from ..outputs import is_special
-
-    path = Path(out)
-    if is_special(path):
-        return
-    if path.is_dir():
-        raise EggFileError(f"{path}: is a folder; give the file to write, e.g. --out {path / 'sim.json'}")
-    if path.exists() and not force:
-        try:
-            load(path, SCHEMA, FIX)
-        except EggError:
-            raise EggFileError(f"{path}: exists and is not an {SCHEMA} document, so it is not this command's to "
-                               "replace; choose another output name or pass --force") from None
-    probe = path.parent
-    while not probe.exists() and probe != probe.parent:
-        probe = probe.parent
-    if not probe.is_dir() or not os.access(probe, os.W_OK | os.X_OK):
-        raise EggFileError(f"{probe}: cannot write there; choose a writable place for --out")
-
-
 def run_simulate(design: str | Path | Design, *, gravity: bool = False, scale: float = 1.0,
                  material: str | None = None, friction: str | float = "paper", points: int = 50,
                  init: str = "surface", max_iter: int = 300, out: str | Path | None = None,
@@ -193,7 +166,7 @@ def run_simulate(design: str | Path | Design, *, gravity: bool = False, scale: f
         raise EggValueError(f"init {init!r} is neither 'surface' nor 'flat'; use --init surface")
     d = as_design(design)
     if out is not None:
-        check_output(out, force)
+        check_output(out, SCHEMA, force)
     t0 = time.perf_counter()
     model = from_design(d, scale=scale, gravity=gravity, material=material, friction=friction, points=points)
     folder = (OutputFolder(pictures, command="egg simulate", inputs=inputs_of(d), force=force)
