@@ -18,7 +18,11 @@ def register(subparsers) -> None:
                               description="Lamella drawings, grain-aligned nesting, pass-through segments, PTFE stickers, "
                               f"support moulds, bill of materials and plan. Lengths: {LENGTH_HELP}.")
     p.add_argument("design", type=Path, help="design.json written by egg layout")
-    p.add_argument("--out", type=Path, default=Path("fab"), help="output folder (default fab/)")
+    p.add_argument("--out", type=Path, default=Path("fab"),
+                   help="output folder (default fab/); a re-run replaces only the files egg fab wrote there; a folder "
+                        "holding other files is refused unless --force")
+    p.add_argument("--force", action="store_true",
+                   help="write into a folder that holds other files, beside them (none of them is replaced or deleted)")
     p.add_argument("--stock", default=None, metavar="ID",
                    help="panel preset of fab/data/panels.toml to cut, used as given even if its thickness differs from "
                         "the design's (default: the preset of the design's material and thickness; none is an error)")
@@ -75,7 +79,7 @@ def handle(args) -> int:
         overlap=_length(args.overlap, "--overlap"), spacing=_length(args.spacing, "--spacing"),
         end_allowance=_length(args.end_allowance, "--end-allowance"), tab=_length(args.tab, "--tab"),
         common_line=args.common_line, cross_grain=args.cross_grain, allow_cross_grain=args.allow_cross_grain,
-        progress=stderr_progress(sys.stderr))
+        force=args.force, progress=stderr_progress(sys.stderr))
     s = doc.summary
     print(f"egg fab: {s['pieces']} lamella pieces on {s['boards']} boards from {s['stock_panels']} panel(s) "
           f"(yield {100 * s['yield']:.1f}%), {s['segments']} segments, {s['laser_time_min']:.1f} min of laser time, "

@@ -127,20 +127,78 @@ def split_positions(total_lo: float, total_hi: float, blocked, max_len: float, p
         f"most {max_len:.0f} mm; use a longer panel (--panel) or a design with fewer connections")
 
 
-def _label_fits(region, shapes) -> bool:
-    return all(not region.intersects(s) for s in shapes)
+class _Blocked:
+    """Shapes a label must not touch, with their bounds in an array for a quick first test."""
+
+    def __init__(self, shapes=()):
+        self.shapes, self.bounds = [], []
+        for g in shapes:
+            self.add(g)
+
+    def add(self, geom) -> None:
+        self.shapes.append(geom)
+        self.bounds.append(geom.bounds)
+
+    def intervals(self, v0: float, v1: float, u0: float = -math.inf, u1: float = math.inf) -> list[tuple[float, float]]:
+        """Merged u intervals where a shape lies inside the band v0 <= v <= v1 (only shapes
+        reaching into u0 <= u <= u1)."""
+        band = None
+        out = []
+        for g, (x0, y0, x1, y1) in zip(self.shapes, self.bounds):
+            if y1 < v0 or y0 > v1 or x1 < u0 or x0 > u1:
+                continue
+            if y0 < v0 or y1 > v1:  # partly in the band: its extent there
+                band = band or sbox(-1e9, v0, 1e9, v1)
+                piece = g.intersection(band)
+                if piece.is_empty:
+                    continue
+                x0, _, x1, _ = piece.bounds
+            out.append((x0, x1))
+        out.sort()
+        merged: list[list[float]] = []
+        for x0, x1 in out:
+            if merged and x0 <= merged[-1][1]:
+                merged[-1][1] = max(merged[-1][1], x1)
+            else:
+                merged.append([x0, x1])
+        return [tuple(m) for m in merged]
+
+    def grown(self, by: float) -> "_Blocked":
+        return _Blocked([g.buffer(by) for g in self.shapes])
 
 
-def _place_text(text: str, u_pref: float, h: float, part: Part, blocked_shapes, direction: int = 1,
-                max_shift: float = 400.0):
-    """First u near ``u_pref`` (searching along ``direction``) where ``text`` fits; None otherwise."""
-    tw, th = text_size(text, h)
-    inner = sbox(part.u0 + 1.0, -part.width / 2 + 0.8, part.u1 - 1.0, part.width / 2 - 0.8)
-    for shift in np.arange(0.0, max_shift, 1.0):
-        u = u_pref + direction * shift
-        region = sbox(u, -th / 2 - 0.5, u + tw, th / 2 + 0.5) if direction > 0 else sbox(u - tw, -th / 2 - 0.5, u, th / 2 + 0.5)
-        if inner.contains(region) and _label_fits(region, blocked_shapes):
-            return (u if direction > 0 else u - tw), tw
+def _bands(part: Part, h: float, edge: float = 0.8) -> list[float]:
+    """Centre lines v (mm) a text of height ``h`` may run along: the middle, then beside the holes
+    near either long edge."""
+    side = part.width / 2 - edge - h / 2 - 0.5
+    return [0.0] + ([side, -side] if side > 0 else [])
+
+
+def _place_text(text: str, u_pref: float, h: float, part: Part, blocked: _Blocked, direction: int = 1,
+                max_shift: float = 400.0, v: float = 0.0, width: float | None = None):
+    """The free place nearest ``u_pref`` (searching along ``direction``) where ``text`` (or a box
+    ``width`` long) of height ``h`` centred on ``v`` fits inside the part and touches nothing in
+    ``blocked``, at most ``max_shift`` mm away; returns (u of its left end, its length) or None."""
+    tw = text_size(text, h)[0] if width is None else width
+    lo, hi = part.u0 + 1.0, part.u1 - 1.0
+    if abs(v) + h / 2 + 0.5 > part.width / 2 - 0.8 or tw > hi - lo:
+        return None
+    reach = max_shift + tw + 1.0
+    taken = blocked.intervals(v - h / 2 - 0.5, v + h / 2 + 0.5, u_pref - reach, u_pref + reach)
+    if direction > 0:  # left ends to try: the preferred one, then the end of every blocked interval
+        starts = [max(u_pref, lo)] + [x1 + 1e-6 for _, x1 in taken if x1 > u_pref]
+        for left in sorted(starts):
+            if left - u_pref > max_shift or left + tw > hi:
+                return None
+            if all(x1 <= left or x0 >= left + tw for x0, x1 in taken):
+                return left, tw
+    else:  # right ends to try, going down
+        ends = [min(u_pref, hi)] + [x0 - 1e-6 for x0, _ in taken if x0 < u_pref]
+        for right in sorted(ends, reverse=True):
+            if u_pref - right > max_shift or right - tw < lo:
+                return None
+            if all(x1 <= right - tw or x0 >= right for x0, x1 in taken):
+                return right - tw, tw
     return None
 
 
@@ -153,49 +211,97 @@ def _shape_geom(shape):
     return Polygon(shape.points) if shape.closed else LineString(shape.points)
 
 
+#: fractions of the label height tried in turn where the strip is crowded
+SIZES = (1.0, 0.7, 0.5, 0.35)
+
+
+def _member_label(part: Part, h: float, blocked: _Blocked, gap: float) -> bool:
+    """Engrave the member/piece id with 'UP' and the direction arrow; they are never dropped.
+
+    Tried in turn: the id and the arrow side by side, in the middle of the strip or beside the
+    holes along either long edge, at decreasing heights; then the id alone ("M12", no "UP") and
+    the arrow on their own. Returns False only when even that found no free place (then they are
+    engraved at the smallest height at the start of the piece, over whatever lies there).
+    """
+    name = part.info.get("label", part.key)
+    span = max(part.length - 2.0, 1.0)
+    roomy = blocked.grown(1.0)  # keep the member label apart from holes and connection ids
+
+    def engrave_text(text, u, v, hh):
+        part.features.extend(Feature("ENGRAVE", p, {"kind": "label", "text": text})
+                             for p in text_outlines(text, u, v, hh, anchor="left"))
+        blocked.add(sbox(u, v - hh / 2, u + text_size(text, hh)[0], v + hh / 2).buffer(gap))
+
+    def engrave_arrow(u, length, v, hh):
+        part.features.append(Feature("ENGRAVE", arrow_outline(u + length / 2, v, length, 0.8 * hh),
+                                     {"kind": "arrow", "text": "direction"}))
+        blocked.add(sbox(u, v - hh / 2, u + length, v + hh / 2).buffer(gap))
+
+    for text in (f"{name} UP", name):
+        for k in SIZES:
+            hh = k * h
+            alen = max(text_size("-->", hh)[0], 2.5 * hh)
+            for v in _bands(part, hh):
+                both = _place_text(text, part.u0 + 3.0, hh, part, roomy, 1, span, v,
+                                   width=text_size(text, hh)[0] + 2 * gap + alen)
+                if both:
+                    engrave_text(text, both[0], v, hh)
+                    engrave_arrow(both[0] + text_size(text, hh)[0] + 2 * gap, alen, v, hh)
+                    return True
+    # apart: the id where it fits, the arrow where it fits
+    placed_text = placed_arrow = False
+    for k in SIZES:
+        hh = k * h
+        for v in _bands(part, hh):
+            if not placed_text and (spot := _place_text(name, part.u0 + 3.0, hh, part, roomy, 1, span, v)):
+                engrave_text(name, spot[0], v, hh)
+                placed_text = True
+            alen = max(text_size("-->", hh)[0], 2.5 * hh)
+            if not placed_arrow and (spot := _place_text("", part.u0 + 3.0, hh, part, roomy, 1, span, v, width=alen)):
+                engrave_arrow(spot[0], alen, v, hh)
+                placed_arrow = True
+    hh = SIZES[-1] * h
+    if not placed_text:
+        engrave_text(name, part.u0 + 1.5, 0.0, hh)
+    if not placed_arrow:
+        engrave_arrow(part.u0 + 1.5, 2.5 * hh, 0.0, hh)
+    return placed_text and placed_arrow
+
+
 def add_labels(part: Part, conn_labels: bool = True, label_height: float | None = None) -> int:
-    """Engrave member/piece id, 'UP' face, direction arrow and connection ids; returns #omitted."""
+    """Engrave the member/piece id, 'UP' face and direction arrow (always, see
+    :func:`_member_label`), then a ``C<id>`` beside every hole where there is room; returns how
+    many labels found no free place (connection ids left out, or a member label over a hole)."""
     h = label_height or min(0.35 * part.width, 6.0)
     gap = 1.0
-    blocked = [_shape_geom(f.shape).buffer(gap) for f in part.features if f.layer == "HOLES"]
+    blocked = _Blocked(_shape_geom(f.shape).buffer(gap) for f in part.features if f.layer == "HOLES")
     omitted = 0
+    if not _member_label(part, h, blocked, gap):
+        omitted = 1
+        part.info.setdefault("labels_missing", []).append(f"{part.info.get('label', part.key)} (engraved over a hole)")
     if conn_labels:
         for f in [f for f in part.features if f.layer == "HOLES"]:
             text = f"C{f.meta['connection']}"
             b = f.shape.bounds()
             placed = False
             for hh in (h, 0.7 * h, 0.5 * h):  # smaller text where connections crowd
-                for u_pref, d in ((b[2] + gap, 1), (b[0] - gap, -1)):
-                    spot = _place_text(text, u_pref, hh, part, blocked, d, max_shift=3 * hh)
-                    if spot:
-                        u, tw = spot
-                        polys = text_outlines(text, u, 0.0, hh, anchor="left")
-                        part.features += [Feature("ENGRAVE", p, {"kind": "label", "text": text}) for p in polys]
-                        blocked.append(sbox(u, -hh / 2, u + tw, hh / 2).buffer(gap))
-                        placed = True
+                for v in _bands(part, hh):
+                    for u_pref, d in ((b[2] + gap, 1), (b[0] - gap, -1)) if v == 0 else ((b[0], 1), (b[2], -1)):
+                        spot = _place_text(text, u_pref, hh, part, blocked, d, max_shift=3 * hh, v=v)
+                        if spot:
+                            u, tw = spot
+                            polys = text_outlines(text, u, v, hh, anchor="left")
+                            part.features += [Feature("ENGRAVE", p, {"kind": "label", "text": text}) for p in polys]
+                            blocked.add(sbox(u, v - hh / 2, u + tw, v + hh / 2).buffer(gap))
+                            placed = True
+                            break
+                    if placed:
                         break
                 if placed:
                     break
             omitted += not placed
-    name = part.info.get("label", part.key)
-    text = f"{name} UP"
-    for hh in (h, 0.7 * h, 0.5 * h):
-        roomy = [b.buffer(0.4 * hh) for b in blocked]  # keep the member label apart from connection ids
-        spot = _place_text(text, part.u0 + 3.0, hh, part, roomy, 1, max_shift=max(part.length - 10, 1))
-        if spot:
-            break
-    if spot:
-        u, tw = spot
-        part.features += [Feature("ENGRAVE", p, {"kind": "label", "text": text}) for p in text_outlines(text, u, 0.0, hh, anchor="left")]
-        blocked.append(sbox(u, -hh / 2, u + tw, hh / 2).buffer(gap))
-        spot2 = _place_text("-->", u + tw + 2 * gap, hh, part, blocked, 1, max_shift=max(part.length - 10, 1))
-        if spot2:
-            ua, alen = spot2  # the arrow takes the free box found for a "-->" of this height
-            part.features.append(Feature("ENGRAVE", arrow_outline(ua + alen / 2, 0.0, alen, 0.8 * hh), {"kind": "arrow", "text": "direction"}))
-        else:
-            omitted += 1
-    else:
-        omitted += 1
+            if not placed:
+                part.info.setdefault("labels_missing", []).append(text)
     return omitted
 
 
@@ -213,14 +319,19 @@ def build_lamellas(design: DesignMM, hole_d: float, opts: LamellaOptions) -> tup
                                             opts.splice_len_factor * width, opts.min_piece)
         bounds = [lo, *joints, hi]
         n = len(bounds) - 1
+        kept = 0
         for k in range(n):
             key = f"M{mid}" if n == 1 else f"M{mid}.{k + 1}"
             part = Part(key=key, kind="lamella", member=mid, u0=bounds[k], u1=bounds[k + 1], width=width,
                         info={"label": key if n == 1 else f"M{mid} {k + 1}/{n}", "piece": k + 1, "pieces": n,
                               "joint_start": k > 0, "joint_end": k < n - 1})
             part.features = [f for f in holes if bounds[k] <= f.shape.bounds()[0] and f.shape.bounds()[2] <= bounds[k + 1]]
+            kept += len(part.features)
             omitted += add_labels(part, label_height=opts.label_height)
             pieces.append(part)
+        if kept != len(holes):
+            raise EggValueError(f"{len(holes) - kept} hole(s) of member {mid} fall outside its pieces; "
+                                "give a larger --end-allowance (e.g. 15mm)")
         for k, p in enumerate(joints):
             key = f"S{mid}.{k + 1}"
             plate = Part(key=key, kind="splice", member=mid, u0=-plate_len / 2, u1=plate_len / 2, width=width,
@@ -230,5 +341,6 @@ def build_lamellas(design: DesignMM, hole_d: float, opts: LamellaOptions) -> tup
     total = sum(p.length for p in pieces)
     if width > 0 and any(p.length > opts.max_piece_length + 1e-6 for p in pieces):
         raise EggValueError("internal: a lamella piece is longer than the panel")  # pragma: no cover
+    missing = {p.key: p.info["labels_missing"] for p in pieces + plates if p.info.get("labels_missing")}
     return pieces, plates, {"labels_omitted": omitted, "total_length_mm": total, "pieces": len(pieces),
-                            "splice_plates": len(plates)}
+                            "splice_plates": len(plates), "labels_missing": missing}

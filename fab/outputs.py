@@ -12,12 +12,11 @@ Layout of the folder (all paths in job.json are relative to it):
 from __future__ import annotations
 
 import math
-from pathlib import Path
 
 import numpy as np
 
 from egg.contracts import fabjob, vectorjob
-from egg.files import write_atomic
+from egg.outputs import safe_name
 from egg.progress import report
 
 from . import bom, dxf, job, plan, previews, supports, svg
@@ -71,37 +70,39 @@ def _placement_record(pl, part) -> dict:
     return rec
 
 
-def _write_board(bp: BoardPlan, folder: Path, root: Path, stem: str, title: str, bed) -> dict:
-    """Drawings of a board and its segments' files; the fields of fabjob.Panel/StickerSheet
-    that belong to the drawings (``dxf``, ``svg``, ``png``, ``segments``)."""
+def _write_board(bp: BoardPlan, out, sub: str, stem: str, title: str, bed) -> dict:
+    """Drawings of a board and its segments' files under ``sub/`` of the output folder ``out``
+    (an :class:`egg.outputs.OutputFolder`); the fields of fabjob.Panel/StickerSheet that belong to
+    the drawings (``dxf``, ``svg``, ``png``, ``segments``), as paths relative to the folder."""
     b = bp.board
+    stem = safe_name(stem)
     layers = board_layers(bp)
     windows = [("WINDOWS", *s.window[:2], min(s.window[2], b.width + 2), s.window[3], True) for s in bp.segments]
     feats = bp.features + mark_features(bp)
-    dxf_path = dxf.write_features(folder / f"{stem}.dxf", feats)
-    svg.write(folder / f"{stem}.svg", layers, (b.width, b.length),
+    files = {kind: f"{sub}/{stem}.{kind}" for kind in ("dxf", "svg", "png")}
+    dxf.write_features(out.path(files["dxf"]), feats)
+    svg.write(out.path(files["svg"]), layers, (b.width, b.length),
               rects=windows, labels=[(4, s.feed_offset + 14, f"seg {s.index}") for s in bp.segments])
-    previews.write_png(folder / f"{stem}.png", layers, (b.width, b.length), rects=windows, title=title)
-    seg_dir = folder / stem
+    previews.write_png(out.path(files["png"]), layers, (b.width, b.length), rects=windows, title=title)
     segs = []
     for s, vj, secs in zip(bp.segments, bp.jobs, bp.seconds):
-        vector = vectorjob.write(seg_dir / f"seg-{s.index:02d}.json", vj)
+        seg = {kind: f"{sub}/{stem}/seg-{s.index:02d}.{kind}" for kind in ("json", "dxf", "svg")}
+        vectorjob.write(out.path(seg["json"]), vj)
         bed_layers = to_bed(s)
-        seg_dxf = dxf.write_paths(seg_dir / f"seg-{s.index:02d}.dxf", bed_layers)
-        seg_svg = svg.write(seg_dir / f"seg-{s.index:02d}.svg", bed_layers, (bed[0], bed[1]))
+        dxf.write_paths(out.path(seg["dxf"]), bed_layers)
+        svg.write(out.path(seg["svg"]), bed_layers, (bed[0], bed[1]))
         prev = bp.segments[s.index - 1].feed_offset if s.index else 0.0
         segs.append(fabjob.Segment(
             index=s.index, feed_offset_mm=_r(s.feed_offset), push_mm=_r(s.feed_offset - prev),
             window_mm=tuple(_r(v) for v in s.window),
             zone_mm=[[_r(x), _r(y)] for x, y in np.asarray(s.zone.exterior.coords)] if s.zone.geom_type == "Polygon" else None,
-            vector=str(vector.relative_to(root)), dxf=str(seg_dxf.relative_to(root)), svg=str(seg_svg.relative_to(root)),
+            vector=seg["json"], dxf=seg["dxf"], svg=seg["svg"],
             align_marks_mm=[[_r(x), _r(y)] for x, y in s.align_marks],
             engrave_marks_mm=[[_r(x), _r(y)] for x, y in s.engrave_marks],
             align_marks_bed_mm=[[_r(x), _r(y)] for x, y in vj.align_marks_mm],
             path_length_mm=job.layer_lengths(s), paths={layer: len(p) for layer, p in s.paths.items()},
             laser_time_min=_r(secs / 60.0, 3)))
-    return {"dxf": str(dxf_path.relative_to(root)), "svg": str((folder / f"{stem}.svg").relative_to(root)),
-            "png": str((folder / f"{stem}.png").relative_to(root)), "segments": tuple(segs)}
+    return {**files, "segments": tuple(segs)}
 
 
 FRAMES = {
@@ -126,15 +127,15 @@ def _support_record(b, conc, files: dict) -> fabjob.SupportBlock:
         placement=supports.placement(b), warnings=tuple(supports.mould_warnings(b, conc)))
 
 
-def write(fp: FabPlan, out: Path, progress=None) -> fabjob.FabDocument:
-    """Write every file of the plan into ``out`` and return the egg.fab/1 document (job.json)."""
-    out = Path(out)
+def write(fp: FabPlan, out, progress=None) -> fabjob.FabDocument:
+    """Write every file of the plan into ``out`` (an :class:`egg.outputs.OutputFolder`: each file is
+    registered there as owned) and return the egg.fab/1 document (job.json)."""
     o = fp.options
     parts = {p.key: p for p in fp.pieces + fp.plates + fp.stickers}
     panels, placements, sheets, blocks = [], [], [], []
     for k, bp in enumerate(fp.boards):
         report(progress, "fab: writing panels", k, len(fp.boards))
-        rec = _write_board(bp, out / "panels", out, f"panel-{k:02d}", f"panel {k} ({bp.board.width:.0f} x {bp.board.length:.0f} mm)", o.bed)
+        rec = _write_board(bp, out, "panels", f"panel-{k:02d}", f"panel {k} ({bp.board.width:.0f} x {bp.board.length:.0f} mm)", o.bed)
         panels.append(fabjob.Panel(
             index=k, **rec, stock_panel=bp.board.stock, stock_offset_x_mm=_r(bp.board.stock_offset_x),
             size_mm=(_r(bp.board.width), _r(bp.board.length)), thickness_mm=fp.panel.thickness_mm,
@@ -145,7 +146,7 @@ def write(fp: FabPlan, out: Path, progress=None) -> fabjob.FabDocument:
         placements += [_placement_record(pl, parts[pl.key]) for pl in bp.placements]
     report(progress, "fab: writing panels", len(fp.boards), len(fp.boards))
     for k, sp in enumerate(fp.sheets):
-        rec = _write_board(sp, out / "stickers", out, f"sheet-{k:02d}", f"PTFE sheet {k}", o.bed)
+        rec = _write_board(sp, out, "stickers", f"sheet-{k:02d}", f"PTFE sheet {k}", o.bed)
         stickers = [{**_placement_record(pl, parts[pl.key]), "notch": parts[pl.key].info["notch"],
                      "connection": parts[pl.key].info["connection"], "member": parts[pl.key].info["member"],
                      "face": parts[pl.key].info["face"], "angle_deg": round(parts[pl.key].info["angle_deg"], 3)}
@@ -153,18 +154,18 @@ def write(fp: FabPlan, out: Path, progress=None) -> fabjob.FabDocument:
         sheets.append(fabjob.StickerSheet(index=k, **rec, size_mm=(_r(sp.board.width), _r(sp.board.length)),
                                           foil=fp.foil.id, stickers=stickers))
     for b in fp.blocks:
-        stem = out / "supports" / f"support-{b.index:02d}"
+        stem = f"supports/{safe_name(f'support-{b.index:02d}')}"
         files = {}
         for name, mesh in (("block", supports.block_mesh(b)), ("mould", supports.mould_mesh(b, fp.concrete)),
                            ("anchor", supports.anchor_mesh(b, fp.concrete))):
-            write_atomic(f"{stem}-{name}.stl", mesh.export(file_type="stl"))
-            files[f"{name}_stl"] = f"supports/support-{b.index:02d}-{name}.stl"
-        dxf.write_features(f"{stem}-formwork.dxf", supports.formwork_features(b, fp.concrete))
-        files["formwork_dxf"] = f"supports/support-{b.index:02d}-formwork.dxf"
+            files[f"{name}_stl"] = f"{stem}-{name}.stl"
+            out.write(files[f"{name}_stl"], mesh.export(file_type="stl"))
+        files["formwork_dxf"] = f"{stem}-formwork.dxf"
+        dxf.write_features(out.path(files["formwork_dxf"]), supports.formwork_features(b, fp.concrete))
         blocks.append(_support_record(b, fp.concrete, files))
     s = summary(fp)
     table = bom.rows(s)
-    write_atomic(out / "bom.csv", bom.to_csv(table))
+    out.write("bom.csv", bom.to_csv(table))
     settings = fabjob.Settings(
         material=fp.panel.id, process=fp.panel.process, panel_mm=(fp.panel.length_mm, fp.panel.width_mm),
         bed_mm=tuple(o.bed), kerf_mm=o.kerf, spacing_mm=o.spacing, overlap_mm=o.overlap,
@@ -177,6 +178,6 @@ def write(fp: FabPlan, out: Path, progress=None) -> fabjob.FabDocument:
         placements=placements, sticker_sheets=tuple(sheets), supports=tuple(blocks),
         stickers=sum(len(sh.stickers) for sh in sheets), notches=len(fp.design.notches),
         summary={k: (v if not hasattr(v, "id") else v.id) for k, v in s.items() if k != "segment_times"})
-    write_atomic(out / "plan.html", plan.render(fp, doc.to_dict(), table))
-    fabjob.write(out / "job.json", doc)
+    out.write("plan.html", plan.render(fp, doc.to_dict(), table))
+    fabjob.write(out.path("job.json"), doc)
     return doc

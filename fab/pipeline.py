@@ -179,6 +179,10 @@ def validate(design: DesignMM, opts: FabOptions) -> presets.PanelPreset:
     if design.width_mm > panel.length_mm:
         raise EggValueError(f"the lamella ({design.width_mm:.1f} mm) is wider than the panel; use a larger --panel")
     nesting.check_grain(nesting.NestOptions(cross_grain=opts.cross_grain, allow_cross_grain=opts.allow_cross_grain))
+    need = presets.hardware_for_width(design.width_mm).hole_mm / 2 + 1.0
+    if opts.end_allowance < need:
+        raise EggValueError(f"--end-allowance {opts.end_allowance:g} mm leaves no wood around the end holes (their radius is "
+                            f"{need - 1:.1f} mm); give at least {need:.1f}mm, e.g. --end-allowance 15mm")
     return panel
 
 
@@ -270,6 +274,10 @@ def plan(design: DesignMM, opts: FabOptions = FabOptions(), progress=None) -> Fa
     report(progress, "fab: lamella drawings", 0, 1)
     pieces, plates, lstats = build_lamellas(design, hw.hole_mm, LamellaOptions(end_allowance=opts.end_allowance, max_piece_length=max_len))
     report(progress, "fab: lamella drawings", 1, 1)
+    if lstats["labels_missing"]:
+        keys = sorted(lstats["labels_missing"], key=_natural)
+        notes.append(f"{sum(len(v) for v in lstats['labels_missing'].values())} label(s) found no free place on "
+                     f"{len(keys)} piece(s) ({_few(keys)}): the plan lists them per piece; write them on by hand")
     sopts = segments.SegmentOptions(bed_width=opts.bed[0], bed_depth=opts.bed[1], overlap=opts.overlap)
     boards, nstats = _plan_boards(pieces + plates, panel.length_mm, panel.width_mm, opts.bed, panel.saw_kerf_mm,
                                   nopts, sopts, opts.tab, opts.tab_pitch, progress, "fab: nesting + segments")
@@ -286,6 +294,10 @@ def plan(design: DesignMM, opts: FabOptions = FabOptions(), progress=None) -> Fa
         fsopts = segments.SegmentOptions(bed_width=opts.bed[0], bed_depth=opts.bed[1], overlap=min(opts.overlap, opts.bed[1] / 2 - 1))
         sheets, _ = _plan_boards(stk, sheet_l, sheet_w, (sheet_w, 0), 0.0,
                                  fopts, fsopts, 0.0, 1e9, progress, "fab: PTFE stickers")
+        bare = [s.key for s in stk if s.info.get("unlabelled")]
+        if bare:
+            notes.append(f"{len(bare)} sticker(s) too small for their notch id ({_few(bare)}): they are placed by the "
+                         "sheet's table in job.json")
         if (sheet_l, sheet_w) != (foil.sheet_length_mm, foil.sheet_width_mm):
             notes.append(f"foil sheets ({foil.sheet_length_mm:.0f} x {foil.sheet_width_mm:.0f} mm) are larger than the "
                          f"{opts.bed[0]:g} x {opts.bed[1]:g} mm bed: trim them to {sheet_w:.0f} x {sheet_l:.0f} mm "
@@ -300,12 +312,33 @@ def plan(design: DesignMM, opts: FabOptions = FabOptions(), progress=None) -> Fa
     if blocks and not supports.has_boolean_engine():
         notes.append("the printed moulds have no anchor bore (install manifold3d for it): drill the mould floor where "
                      "the anchor STL shows, or use the plywood formwork")
+    tall = [b for b in blocks if b.heights.max() > b.side]
+    if tall:
+        named = _few([f"block {b.index}: {b.heights.max():.0f} mm on {b.side:.0f} mm" for b in tall], 6)
+        notes.append(f"{len(tall)} support block(s) are taller than wide ({named}): brace them while they cure "
+                     "and when placed")
+    high = [b for b in blocks if supports.mould_height(b, conc) > conc.printer_max_mm]
+    if high:
+        named = _few([f"block {b.index}: {supports.mould_height(b, conc):.0f} mm" for b in high], 6)
+        notes.append(f"{len(high)} mould(s) are taller than a printer makes ({conc.printer_max_mm:.0f} mm: {named}): "
+                     "cast those blocks in the plywood formwork")
     steep = [b for b in blocks if b.tilt_deg > conc.steep_tilt_deg]
     if steep:
         notes.append(f"{len(steep)} support(s) ({', '.join(f'block {b.index}: {b.tilt_deg:.0f} deg' for b in steep)}) are "
                      f"steeper than {conc.steep_tilt_deg:.0f} deg: the grid may slide off the incline before it is screwed "
                      "to the anchor; fix it there first")
     return FabPlan(design, opts, panel, hw, pieces, plates, boards, nstats, stk, sheets, foil, blocks, conc, notes, lstats)
+
+
+def _natural(key: str):
+    import re
+
+    return [int(t) if t.isdigit() else t for t in re.split(r"(\d+)", key)]
+
+
+def _few(keys: list[str], n: int = 12) -> str:
+    """``a, b, c`` or ``a, b, ... (k more)``: pieces named in a note."""
+    return ", ".join(keys[:n]) + (f", and {len(keys) - n} more" if len(keys) > n else "")
 
 
 def foil_sheet_size(foil: presets.Foil, bed: tuple[float, float]) -> tuple[float, float]:

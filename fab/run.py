@@ -11,6 +11,8 @@ import time
 from pathlib import Path
 
 M_TO_MM = 1000.0
+#: the command named in the output folder's manifest
+COMMAND = "egg fab"
 
 
 def options(*, material: str | None = None, stock: str | None = None, panel: tuple[float, float] | None = None,
@@ -32,7 +34,7 @@ def run_fab(design: str | Path, out: str | Path, *, material: str | None = None,
             panel: tuple[float, float] | None = None, bed: tuple[float, float] = (1.0, 0.5),
             kerf: float = 0.0002, overlap: float = 0.02, spacing: float = 0.002, end_allowance: float = 0.015,
             tab: float = 0.001, tab_pitch: float = 0.3, common_line: bool = False, cross_grain: bool = False,
-            allow_cross_grain: bool = False, progress=None):
+            allow_cross_grain: bool = False, force: bool = False, progress=None):
     """Plan the fabrication of ``design`` (design.json) and write every file into the folder ``out``.
 
     Lengths in metres: ``panel`` = (length along the face grain, width across) of the stock panel
@@ -46,43 +48,32 @@ def run_fab(design: str | Path, out: str | Path, *, material: str | None = None,
     is an error listing the stocks. ``common_line`` cuts shared edges once; ``cross_grain`` lays
     lamellas across the grain (needs ``allow_cross_grain``). ``progress(step, done, total)``.
 
+    ``out`` is an output folder the command owns (:class:`egg.outputs.OutputFolder`): a re-run
+    replaces exactly the files the last run wrote (listed in its manifest); a folder holding other
+    files (the design, the user's notes) is refused, or with ``force`` written beside them, never
+    replacing or deleting a file fab did not write; a file given as ``out`` is refused.
+
     Returns the :class:`egg.contracts.fabjob.FabDocument` written as ``out/job.json`` (mm).
-    Bad input raises :class:`egg.errors.EggValueError` before anything is written.
+    Bad input raises :class:`egg.errors.EggValueError` (or :class:`~egg.errors.EggFileError` for
+    the output folder) before anything is written.
     """
     from egg.contracts import design as design_contract
+    from egg.outputs import OutputFolder
 
-    from . import pipeline
+    from . import outputs, pipeline
 
+    out = Path(out)
     dmm = design_contract.read(design).mm()
+    # an existing folder is checked before the long planning step; a new one is made only when
+    # there is something to write into it
+    folder = OutputFolder(out, command=COMMAND, inputs=[design], force=force) if out.exists() else None
     opts = options(material=material, stock=stock, panel=panel, bed=bed, kerf=kerf, overlap=overlap, spacing=spacing,
                    end_allowance=end_allowance, tab=tab, tab_pitch=tab_pitch, common_line=common_line,
                    cross_grain=cross_grain, allow_cross_grain=allow_cross_grain)
     fp = pipeline.plan(dmm, opts, progress)
-    return _write_replacing(fp, Path(out), progress)
-
-
-def _write_replacing(fp, out: Path, progress):
-    """Write into a temporary folder beside ``out``, then rename it over ``out``."""
-    import shutil
-    import tempfile
-
-    from . import outputs
-
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
-    try:
-        doc = outputs.write(fp, tmp, progress)
-        old = None
-        if out.exists():
-            old = out.parent / f".{out.name}.old-{tmp.name[-8:]}"
-            out.rename(old)
-        tmp.rename(out)
-        if old is not None:
-            shutil.rmtree(old, ignore_errors=True)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
-    return doc
+    folder = folder or OutputFolder(out, command=COMMAND, inputs=[design], force=force)
+    with folder:
+        return outputs.write(fp, folder, progress)
 
 
 def demo_step(out_dir: Path, design_path: Path, progress) -> dict:

@@ -36,6 +36,7 @@ def design(tmp_path, design_source):
     (["--spacing", "0"], "overlap"),
     (["--spacing=-3mm"], "overlap"),
     (["--end-allowance=-20mm"], "negative"),
+    (["--end-allowance", "0"], "no wood around the end holes"),
     (["--tab=-1mm"], "negative"),
     (["--kerf", "5mm"], "implausible"),
     (["--bed", "100000x500mm"], "larger than"),
@@ -89,12 +90,9 @@ def test_fab_across_grain_material_is_cut_along_the_grain_with_a_note(tmp_path, 
     assert any("simulated" in n for n in doc["notes"])
 
 
-def test_fab_replaces_existing_output_folder_whole(tmp_path, design):
+def test_fab_writes_every_listed_file(tmp_path, design):
     out = tmp_path / "out"
-    out.mkdir()
-    (out / "stale.txt").write_text("old")
     assert main(["fab", str(design), "--out", str(out)]) == 0
-    assert not (out / "stale.txt").exists() and (out / "job.json").is_file()
     doc = json.loads((out / "job.json").read_text())
     for key in ("schema", "panels", "placements", "sticker_sheets", "supports", "bom", "plan"):
         assert key in doc
