@@ -5,7 +5,8 @@ pass-through segments for a laser bed smaller than the panel, PTFE notch sticker
 support blocks with their moulds, the bill of materials, a printable plan and fab/job.json
 (egg.fab/1, written through egg.contracts.fabjob).
 
-The library call is :func:`run_fab` (lengths in METRES, like design.json). Inside this package
+The library call is :func:`run_fab` (lengths in METRES, like design.json); ``demo_step`` is the
+hook of ``egg demo``. Inside this package
 every length is in MILLIMETRES (the fabrication frame) and every angle in radians unless a name
 says ``_deg``; the design is read through ``egg.contracts.design.read(path).mm()``.
 
@@ -28,8 +29,8 @@ says ``_deg``; the design is read through ``egg.contracts.design.read(path).mm()
 
 def __getattr__(name: str):
     # lazy: ``egg --help`` imports fab.cli, which must not pull in numpy/shapely/matplotlib
-    if name == "run_fab":
-        from .run import run_fab
+    if name in ("run_fab", "demo_step"):
+        from . import run
 
-        return run_fab
+        return getattr(run, name)
     raise AttributeError(f"module 'fab' has no attribute {name!r}")

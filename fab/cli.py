@@ -88,9 +88,3 @@ def handle(args) -> int:
         print(f"egg fab: note: {n}", file=sys.stderr)
     return 0
 
-
-def demo_step(out_dir: Path, design_path: Path, progress) -> dict:
-    """The fabrication step of ``egg demo`` (:func:`fab.run.demo_step`)."""
-    from .run import demo_step as step
-
-    return step(out_dir, design_path, progress)

@@ -137,7 +137,7 @@ def test_fab_run_fab_takes_metres_and_returns_the_document_it_wrote_issue_10(tmp
 
 
 def test_fab_demo_step_writes_beside_the_design_and_links_exist(tmp_path, design):
-    from fab.cli import demo_step
+    from fab import demo_step
 
     (tmp_path / "keep.txt").write_text("the demo's other files stay")
     info = demo_step(tmp_path, design, None)
