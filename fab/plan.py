@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import html
 
-_CSS = """body{font-family:sans-serif;max-width:60em;margin:1.5em auto;padding:0 1em;color:#222;line-height:1.4}
+_CSS = """*{box-sizing:border-box} body{font-family:sans-serif;max-width:60em;margin:1.5em auto;padding:0 1em;color:#222;line-height:1.4}
 h2{border-bottom:2px solid #c33;margin-top:2em} table{border-collapse:collapse;margin:.5em 0}
 .wide{overflow-x:auto;-webkit-overflow-scrolling:touch;max-width:100%}
 td,th{border:1px solid #bbb;padding:3px 8px;text-align:left;vertical-align:top} .step{page-break-inside:avoid}
