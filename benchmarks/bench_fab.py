@@ -10,6 +10,7 @@ model of `egg machine simulate` (machines.timing) with machines/data/processes.t
 
 from __future__ import annotations
 
+import shutil
 import sys
 import time
 from pathlib import Path
@@ -23,6 +24,8 @@ from egg.contracts import design as contract  # noqa: E402
 
 def case(name: str, design_path: Path, **kw) -> dict:
     out = ROOT / "out" / f"fab-{name}"
+    if out.is_dir() and not (out / ".egg-manifest.json").is_file():
+        shutil.rmtree(out)  # the benchmark's own scratch folder, written before output folders had a manifest
     t = time.perf_counter()
     doc = fab.run_fab(design_path, out, **kw)
     dt = time.perf_counter() - t
