@@ -97,12 +97,30 @@ class Link:
         return out
 
     # protocol --------------------------------------------------------------
-    def wake(self, wait_s: float = 2.0) -> ControllerInfo:
-        """Wake the controller, detect its banner, flush, then ask ``$I`` for its buffer sizes."""
+    def wake(self, wait_s: float = 2.0, boot_s: float = 5.0) -> ControllerInfo:
+        """Wake the controller, detect its banner, flush, then ask ``$I`` for its buffer sizes.
+
+        The wake-up lines are answered ``ok`` (GRBL acknowledges empty lines). A controller still
+        booting after ``wait_s`` (a fresh EEPROM is written and dumped first: ``error:7`` and ``$$``)
+        answers late, and its ``ok`` would be taken for the reply to the next command: so until the
+        banner or an ``ok`` has come, the wait goes on up to ``boot_s`` more seconds, and after it
+        until the line has been quiet for a moment."""
         self.write(b"\r\n\r\n")
-        for line in self.wait(wait_s):
-            if protocol.kind(line) == "banner":
-                self.info.banner, self.info.version = line, protocol.banner_version(line)
+        start = self.clock()
+        answered = False
+        quiet_since = start
+        while True:
+            now = self.clock()
+            if now >= start + wait_s and (answered or now >= start + wait_s + boot_s) and now - quiet_since >= 0.25:
+                break
+            lines = self.read_lines(0.05)
+            if lines:
+                quiet_since = self.clock()
+            for line in lines:
+                kind = protocol.kind(line)
+                if kind == "banner":
+                    self.info.banner, self.info.version = line, protocol.banner_version(line)
+                answered = answered or kind in ("banner", "ok")
         self.flush_input()
         status, lines = self.command("$I", timeout=5.0)
         for line in lines:
@@ -186,12 +204,18 @@ class Link:
 
 
 def open_port(url: str, baud: int = 115200, timeout: float = 0.05):
-    """A pyserial port for ``url`` (device path, socket://, rfc2217://, loop://)."""
+    """A pyserial port for ``url`` (device path, socket://, rfc2217://, loop://), opened exclusively:
+    a second sender cannot open the same device and interleave bytes with a running laser job
+    (pyserial ``exclusive=True``: ``flock`` on POSIX devices, always exclusive on Windows; socket
+    URLs have no lock, the server decides)."""
     import serial
 
     try:
-        return serial.serial_for_url(url, baudrate=baud, timeout=timeout)
+        return serial.serial_for_url(url, baudrate=baud, timeout=timeout, exclusive=True)
     except (serial.SerialException, ValueError) as exc:
+        if "exclusively lock" in str(exc):
+            raise EggValueError(f"{url} is in use by another program (it holds the port's lock); stop the other "
+                                "sender first: two programs streaming to one laser interleave their bytes") from None
         raise EggValueError(f"cannot open {url!r} ({exc}); give a serial device like /dev/ttyUSB0 or socket://HOST:PORT") from None
 
 

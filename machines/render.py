@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from egg.files import write_atomic
+from egg.outputs import write_output
 
 
 def draw_toolpath(moves, path: str | Path, bed_mm: tuple | None = None, title: str = "") -> Path:
@@ -40,4 +40,4 @@ def draw_toolpath(moves, path: str | Path, bed_mm: tuple | None = None, title: s
     buf = io.BytesIO()
     fig.savefig(buf, format="png")
     plt.close(fig)
-    return write_atomic(path, buf.getvalue())
+    return write_output(path, buf.getvalue())

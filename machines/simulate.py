@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 
-from egg.files import write_json
+from egg.outputs import write_output_json
 
 from . import session
 from .grbl_sim import GrblSim
@@ -50,5 +50,5 @@ def simulate(program: Program, faults=(), png: str | None = None, report: str | 
         draw_toolpath(sim.toolpath, png, bed_mm=bed, title=f"{title}: {rep['job_time_s']:.1f} s, cut {cut / 1000:.2f} m")
         rep["png"] = str(png)
     if report:
-        write_json(report, {"schema": "egg.machinesim/1", **rep})
+        write_output_json(report, {"schema": "egg.machinesim/1", **rep})  # into /dev/null, never over it
     return rep
