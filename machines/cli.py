@@ -152,8 +152,23 @@ def _settings(items) -> tuple:
     return tuple(out)
 
 
+def _is_terminal(stream) -> bool:
+    try:
+        return stream.isatty()
+    except (AttributeError, ValueError):
+        return False
+
+
 def _progress_printer(streamer_ref):
+    """A progress bar with ETA and state on a terminal; one line per segment otherwise (a log)."""
+    seen = set()
+
     def show(step, done, total):
+        if not _is_terminal(sys.stderr):
+            if streamer_ref.get("s") not in seen:
+                seen.add(streamer_ref.get("s"))
+                sys.stderr.write(f"{step}: {total} lines\n")
+            return
         s = streamer_ref.get("s")
         eta = f" ETA {int(s.eta_s // 60)}:{int(s.eta_s % 60):02d}" if s is not None and s.eta_s is not None else ""
         state = f" {s.status.state}" if s is not None and s.status is not None else ""
@@ -177,7 +192,8 @@ def _operator_wait(prompt: str) -> bool:
     """Wait for the operator at the terminal; a closed standard input is an error, not a traceback."""
     from egg.errors import EggError
 
-    sys.stderr.write("\n")
+    if _is_terminal(sys.stderr):
+        sys.stderr.write("\n")
     try:
         input(prompt)
     except EOFError:
@@ -210,7 +226,8 @@ def _stream(args) -> int:
                          gcode_dir=args.gcode_dir, force=args.force, wait=None if args.yes else _operator_wait,
                          progress=_progress_printer(ref), control=control, observer=lambda s: ref.__setitem__("s", s),
                          warn=_warn)
-    sys.stderr.write("\n")
+    if _is_terminal(sys.stderr):
+        sys.stderr.write("\n")
     for key, value in _settings(args.set):
         print(f"set ${key}={value:g}")
     return _print_segments(doc)

@@ -50,28 +50,6 @@ class Prepared:
     segment: jobs.SegmentJob | None = None
 
 
-def resolve_machine(machine, bed_mm: tuple, kind: str = "grbl", s_max: float | None = None) -> presets.MachineProfile:
-    """The machine profile for a job on a bed of ``bed_mm`` (see the module docstring); ``s_max``
-    (the controller's $30) replaces the profile's."""
-    if isinstance(machine, presets.MachineProfile):
-        prof = machine
-    elif machine in (None, "auto"):
-        prof = presets.machine_for_bed(bed_mm, kind)
-    else:
-        prof = presets.machine(str(machine))
-    if s_max is not None:
-        if not s_max > 0:
-            raise EggValueError(f"s_max {s_max:g} must be positive: give the controller's $30 (e.g. 1000)")
-        prof = dataclasses.replace(prof, s_max=float(s_max))
-    return prof
-
-
-def resolve_material(material, job) -> presets.MaterialPreset:
-    if isinstance(material, presets.MaterialPreset):
-        return material
-    return presets.material(str(material) if material else job.material)
-
-
 @contextmanager
 def machine_output(folder: str | Path, inputs=(), force: bool = False):
     """The machine stage's output folder: an :class:`OutputFolder` of ``egg machine`` that keeps the
@@ -106,8 +84,8 @@ def prepare_programs(source: str | Path, *, segment: str | None = None, machine=
         raise EggValueError(f"{source} has {len(segs)} segments; give a folder as the output or pick one with --segment")
     texts = []
     for seg in segs:
-        prof = resolve_machine(machine, seg.job.bed_mm, "grbl", s_max)
-        mat = resolve_material(material, seg.job)
+        prof = presets.resolve_machine(machine, seg.job.bed_mm, "grbl", s_max)
+        mat = presets.resolve_material(material, seg.job.material)
         if mat.warning and warn is not None:
             warn(f"{mat.id}: {mat.warning}")
         texts.append((seg, gcode.generate(seg.job, mat, prof, gcode.GcodeOptions(laser=laser))))
@@ -142,7 +120,7 @@ def run_gcode(job: str | Path, out: str | Path, *, machine=None, segment: str | 
                              out_dir=None if single else out, single_out=out if single else None, force=force, warn=warn)
     files = []
     for p in progs:
-        prof = resolve_machine(machine, p.segment.job.bed_mm, "grbl", s_max)
+        prof = presets.resolve_machine(machine, p.segment.job.bed_mm, "grbl", s_max)
         seconds, _ = program_time(p.program, prof.grbl_settings(), prof.planner_blocks)
         files.append({"segment": p.key, "path": str(p.path), "lines": len(p.program.lines), "machine": prof.id,
                       "planner_time_s": round(seconds, 3)})
@@ -269,8 +247,8 @@ def run_spool(source: str | Path, queue: str | Path, *, jobs_dir: str | Path | N
     with machine_output(folder, inputs=[source], force=force) as dest:
         for seg in segs:
             ref = seg.segment
-            prof = resolve_machine(machine, seg.job.bed_mm, "trotec")
-            mat = resolve_material(material, seg.job)
+            prof = presets.resolve_machine(machine, seg.job.bed_mm, "trotec")
+            mat = presets.resolve_material(material, seg.job.material)
             sheet, panel = (ref.sheet, ref.panel) if ref else ("panel", "0")
             count = sum(1 for s in segs if s.segment is None or (s.segment.sheet, s.segment.panel) == (sheet, panel))
             info = trotec.SegmentInfo(panel=panel, index=ref.index if ref else 0, count=count,
@@ -307,6 +285,6 @@ def run_simulate(source: str | Path, *, segment: str | None = None, machine=None
     bed = prep.segment.job.bed_mm if prep.segment is not None else None
     if bed is None and machine in (None, "auto"):
         machine = "grbl-laser"  # a G-code file names no bed: the generic profile
-    prof = resolve_machine(machine, bed or (0.0, 0.0), "grbl", s_max)
+    prof = presets.resolve_machine(machine, bed or (0.0, 0.0), "grbl", s_max)
     return simulate(prep.program, faults=faults, png=png, report=report, report_buffer=buffer_report, title=prep.key,
-                    settings=prof.grbl_settings())
+                    settings=prof.grbl_settings(), rx_size=prof.rx_buffer or 128, planner_blocks=prof.planner_blocks or 15)

@@ -45,14 +45,15 @@ def limit_by_axes(limit: float, unit: tuple) -> float:
 
 def junction_speed(prev_unit: tuple, unit: tuple, accel: float, deviation_mm: float) -> float:
     """Maximum speed (mm/s) through the corner between two unit moves (GRBL 1.1 junction deviation)."""
-    cos_theta = -sum(a * b for a, b in zip(prev_unit, unit))
+    (p0, p1, p2), (u0, u1, u2) = prev_unit, unit
+    cos_theta = -(p0 * u0 + p1 * u1 + p2 * u2)
     if cos_theta > 0.999999:  # a full reversal: stop
         return 0.0
     if cos_theta < -0.999999:  # straight on
         return math.inf
-    ju = [b - a for a, b in zip(prev_unit, unit)]
-    norm = math.sqrt(sum(x * x for x in ju))
-    a_j = accel / (max(abs(x) for x in ju) / norm) if norm > 0 else accel  # limit_by_axes along ju
+    j0, j1, j2 = u0 - p0, u1 - p1, u2 - p2
+    norm = math.sqrt(j0 * j0 + j1 * j1 + j2 * j2)
+    a_j = accel / (max(abs(j0), abs(j1), abs(j2)) / norm) if norm > 0 else accel  # limit_by_axes along ju
     sin_half = math.sqrt(0.5 * (1.0 - cos_theta))
     return math.sqrt(max(0.0, a_j * deviation_mm * sin_half / (1.0 - sin_half)))
 
@@ -114,15 +115,17 @@ class Planner:
         return len(self.blocks) >= self.size
 
     def add(self, target: tuple, feed_mm_min: float | None, line: int = 0, beam: bool = False, s: float = 0.0) -> Block | None:
-        """Queue a move to ``target``; ``feed_mm_min`` None means rapid (G0). Zero-length moves are dropped."""
+        """Queue a move to ``target`` (x, y, z mm); ``feed_mm_min`` None means rapid (G0). Zero-length
+        moves are dropped."""
         target = tuple(target)
-        delta = [t - p for t, p in zip(target, self.position)]
-        length = math.sqrt(sum(x * x for x in delta))
+        (x, y, z), (px, py, pz) = target, self.position
+        dx, dy, dz = x - px, y - py, z - pz
+        length = math.sqrt(dx * dx + dy * dy + dz * dz)
         if length < MIN_LENGTH_MM:
             self.position = target
             return None
-        unit = tuple(x / length for x in delta)
-        axis = max(abs(u) for u in unit)  # limit_by_axes: the per-axis limits along ``unit``
+        unit = (dx / length, dy / length, dz / length)
+        axis = max(abs(unit[0]), abs(unit[1]), abs(unit[2]))  # limit_by_axes: the per-axis limits along ``unit``
         rate = self.max_rate / axis
         nominal = rate if feed_mm_min is None else min(feed_mm_min / 60.0, rate)
         accel = self.accel / axis

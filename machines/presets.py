@@ -11,7 +11,7 @@ of the machine's maximum.
 from __future__ import annotations
 
 import tomllib
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import lru_cache
 from importlib import resources
 from pathlib import Path
@@ -166,3 +166,28 @@ def machine_for_bed(bed_mm: tuple, kind: str = "grbl", path: str | None = None) 
         raise EggValueError(f"no {kind} machine profile has a bed of at least {bed_mm[0]:g} x {bed_mm[1]:g} mm; "
                             "add one to machines.toml or pass --machine")
     return min(fits, key=lambda m: m.bed_mm[0] * m.bed_mm[1])
+
+
+def resolve_machine(choice, bed_mm: tuple, kind: str = "grbl", s_max: float | None = None) -> MachineProfile:
+    """The machine profile for a job on a bed of ``bed_mm`` (width, depth mm): ``choice`` is a
+    profile, a profile id, or None/"auto" (the smallest profile of ``kind`` whose bed holds it);
+    ``s_max`` (the controller's $30) replaces the profile's."""
+    if isinstance(choice, MachineProfile):
+        prof = choice
+    elif choice in (None, "auto"):
+        prof = machine_for_bed(bed_mm, kind)
+    else:
+        prof = machine(str(choice))
+    if s_max is not None:
+        if not s_max > 0:
+            raise EggValueError(f"s_max {s_max:g} must be positive: give the controller's $30 (e.g. 1000)")
+        prof = replace(prof, s_max=float(s_max))
+    return prof
+
+
+def resolve_material(choice, default_id: str) -> MaterialPreset:
+    """``choice`` as a preset: a preset, an id of the process table, or None (``default_id``, the
+    id the vector job names)."""
+    if isinstance(choice, MaterialPreset):
+        return choice
+    return material(str(choice) if choice else default_id)

@@ -11,8 +11,9 @@ from __future__ import annotations
 
 import hashlib
 import re
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
+from typing import NamedTuple
 
 from egg.errors import EggFileError, EggValueError
 
@@ -24,7 +25,9 @@ _SMAX = re.compile(r"egg\s+s_max\s*=\s*([0-9.]+)", re.I)
 
 def clean(line: str) -> str:
     """Upper-case, comment-free, whitespace-free form of one G-code line (GRBL's own normalisation)."""
-    return re.sub(r"\s+", "", _COMMENT.sub("", line)).upper()
+    if ";" in line or "(" in line:
+        line = _COMMENT.sub("", line)
+    return "".join(line.split()).upper()
 
 
 def words(line: str) -> list[tuple[str, float]]:
@@ -49,9 +52,10 @@ class Modal:
         return Modal(self.units, self.distance, self.spindle, self.feed, self.s, self.motion, self.coolant)
 
 
-@dataclass(frozen=True)
-class Line:
-    """One line to send. ``source`` is the 1-based line number in the file; positions in mm."""
+class Line(NamedTuple):
+    """One line to send. ``source`` is the 1-based line number in the file; positions in mm;
+    ``modal`` the modal state after the line (shared by consecutive lines that leave it as it is:
+    read it, do not change it)."""
 
     text: str
     source: int
@@ -59,7 +63,7 @@ class Line:
     start: tuple
     end: tuple
     beam: bool
-    modal: Modal = field(compare=False, repr=False)
+    modal: Modal
 
 
 @dataclass
@@ -124,6 +128,7 @@ class Program:
 def parse(text: str, path: str | None = None) -> Program:
     """Parse G-code text into a :class:`Program` (positions tracked in mm, absolute machine frame)."""
     modal = Modal()
+    snapshot = modal.copy()  # shared by the lines after which the modal state is the same
     pos = (0.0, 0.0, 0.0)
     lines, boundaries = [], []
     s_max = None
@@ -134,12 +139,17 @@ def parse(text: str, path: str | None = None) -> Program:
         if not c or c.startswith("%"):
             continue
         if c.startswith("$"):
-            lines.append(Line(c, n, False, pos, pos, False, modal.copy()))
+            lines.append(Line(c, n, False, pos, pos, False, snapshot))
             continue
         ws = words(c)
         axes = {}
         explicit_motion = None
+        changed = False
         for k, v in ws:
+            if k in "XYZ":
+                axes[k] = v
+                continue
+            old = (modal.units, modal.distance, modal.spindle, modal.coolant, modal.feed, modal.s)
             if k == "G":
                 g = int(round(v)) if abs(v - round(v)) < 1e-9 else v
                 if g in (0, 1, 2, 3):
@@ -158,10 +168,10 @@ def parse(text: str, path: str | None = None) -> Program:
                 modal.feed = v
             elif k == "S":
                 modal.s = v
-            elif k in "XYZ":
-                axes[k] = v
-        if explicit_motion is not None:
+            changed = changed or old != (modal.units, modal.distance, modal.spindle, modal.coolant, modal.feed, modal.s)
+        if explicit_motion is not None and explicit_motion != modal.motion:
             modal.motion = explicit_motion
+            changed = True
         motion = bool(axes) and modal.motion in (0, 1, 2, 3)
         start = pos
         if motion:
@@ -174,7 +184,9 @@ def parse(text: str, path: str | None = None) -> Program:
         beam = motion and modal.motion != 0 and modal.spindle in ("M3", "M4") and modal.s > 0
         if motion and modal.motion == 0:
             boundaries.append(len(lines))
-        lines.append(Line(c, n, motion, start, pos, beam, modal.copy()))
+        if changed:
+            snapshot = modal.copy()
+        lines.append(Line(c, n, motion, start, pos, beam, snapshot))
     digest = hashlib.sha256(text.encode()).hexdigest()
     return Program(lines=lines, boundaries=boundaries, sha256=digest, s_max=s_max, path=path)
 

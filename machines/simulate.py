@@ -20,9 +20,12 @@ from .timing import program_time
 
 
 def simulate(program: Program, faults=(), png: str | None = None, report: str | None = None,
-             report_buffer: bool = False, title: str = "", settings: dict | None = None) -> dict:
-    """Stream ``program`` into a simulated controller; returns the report dict (times s, lengths mm)."""
-    sim = GrblSim(faults=faults, report_buffer=report_buffer or None, settings=settings)
+             report_buffer: bool = False, title: str = "", settings: dict | None = None, rx_size: int = 128,
+             planner_blocks: int = 15) -> dict:
+    """Stream ``program`` into a simulated controller with GRBL ``settings``, an RX buffer of
+    ``rx_size`` bytes and ``planner_blocks`` blocks; returns the report dict (times s, lengths mm)."""
+    sim = GrblSim(rx_size=rx_size, planner_blocks=planner_blocks, faults=faults, report_buffer=report_buffer or None,
+                  settings=settings)
     link = session.connect(SimSerial(sim))
     t_start = sim.t
     res, _ = session.stream(link, program, StreamOptions(), with_estimate=False)

@@ -65,13 +65,13 @@ def program_time(program: Program, settings: dict | None = None, planner_blocks:
                     max_rate=float(min(s[110], s[111])) / 60.0, deviation=float(s[11]), size=planner_blocks)
 
 
-def estimate_seconds(job: VectorJob, machine: presets.MachineProfile | None = None,
-                     material: presets.MaterialPreset | None = None) -> float:
+def estimate_seconds(job: VectorJob, machine: presets.MachineProfile | str | None = None,
+                     material: presets.MaterialPreset | str | None = None) -> float:
     """Planner-ideal run time (s) of ``job``: the process table's speeds and passes for
-    ``job.material`` (or ``material``), on ``machine`` (default: the smallest GRBL profile whose
-    bed holds the job's bed)."""
-    machine = machine or presets.machine_for_bed(job.bed_mm)
-    material = material or presets.material(job.material)
+    ``job.material`` (or ``material``, a preset or an id), on ``machine`` (a profile or an id;
+    default: the smallest GRBL profile whose bed holds the job's bed)."""
+    machine = presets.resolve_machine(machine, job.bed_mm)
+    material = presets.resolve_material(material, job.material)
     seconds, _ = program_time(parse(gcode.generate(job, material, machine)), settings=machine.grbl_settings(),
                               planner_blocks=machine.planner_blocks)
     return seconds
