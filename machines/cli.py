@@ -188,18 +188,19 @@ def _print_segments(doc) -> int:
     return 0 if doc["ok"] else 1
 
 
-def _operator_wait(prompt: str) -> bool:
-    """Wait for the operator at the terminal; a closed standard input is an error, not a traceback."""
-    from egg.errors import EggError
-
-    if _is_terminal(sys.stderr):
-        sys.stderr.write("\n")
-    try:
-        input(prompt)
-    except EOFError:
-        raise EggError("standard input is closed, so nobody can confirm the next segment; run from a terminal, "
-                       "or pass --yes to go on without waiting (the segments done are in their journals)") from None
-    return True
+def _operator(state: dict):
+    """Wait for the operator at the terminal between segments; a closed standard input stops the job
+    (``state["closed"]`` is set) instead of raising EOFError at the prompt."""
+    def wait(prompt: str) -> bool:
+        if _is_terminal(sys.stderr):
+            sys.stderr.write("\n")
+        try:
+            input(prompt)
+        except EOFError:
+            state["closed"] = True
+            return False
+        return True
+    return wait
 
 
 # ---------------------------------------------------------------------- handlers
@@ -217,20 +218,27 @@ def _gcode(args) -> int:
 def _stream(args) -> int:
     from .commands import run_stream
 
-    ref = {}
+    ref, state = {}, {}
     with _ctrl_c_aborts() as control:
         doc = run_stream(args.input, args.port, segment=args.segment, machine=_machine(args), material=args.material,
                          laser="M3" if args.m3 else "M4", s_max=args.s_max, baud=args.baud, wake_s=args.wake,
                          resume=args.resume, journal_path=args.journal, on_error=args.on_error, check=args.check,
                          settings=_settings(args.set), check_settings=not args.no_settings_check,
-                         gcode_dir=args.gcode_dir, force=args.force, wait=None if args.yes else _operator_wait,
+                         gcode_dir=args.gcode_dir, force=args.force, wait=None if args.yes else _operator(state),
                          progress=_progress_printer(ref), control=control, observer=lambda s: ref.__setitem__("s", s),
                          warn=_warn)
     if _is_terminal(sys.stderr):
         sys.stderr.write("\n")
     for key, value in _settings(args.set):
         print(f"set ${key}={value:g}")
-    return _print_segments(doc)
+    rc = _print_segments(doc)
+    if state.get("closed"):
+        from egg.errors import EggError
+
+        nxt = next(seg["key"] for seg in doc["segments"] if seg["status"] == "not started")
+        raise EggError(f"standard input is closed, so nobody confirmed the next segment: stopped before {nxt} (the "
+                       "segments done are in their journals); run from a terminal, or pass --yes to go on without waiting")
+    return rc
 
 
 class _ctrl_c_aborts:
@@ -319,19 +327,24 @@ def _spool(args) -> int:
 
     from .commands import run_spool
 
+    state = {}
+
     def wait(prompt: str) -> bool:
         print(prompt)
         try:
             return input("Press Enter when ready for the next job (q stops): ").strip().lower() != "q"
         except EOFError:
-            from egg.errors import EggError
-
-            raise EggError("standard input is closed, so nobody can confirm the next job; run from a terminal, or "
-                           "pass --yes to place every job without waiting") from None
+            state["closed"] = True
+            return False
 
     doc = run_spool(args.input, args.queue, jobs_dir=args.jobs, machine=_machine(args), material=args.material,
                     wait=None if args.yes else wait, progress=stderr_progress(), force=args.force)
     print(f"{len(doc['placed'])} of {len(doc['jobs'])} jobs placed in {args.queue}")
+    if state.get("closed"):
+        from egg.errors import EggError
+
+        raise EggError(f"standard input is closed, so nobody confirmed the next job: {len(doc['placed'])} of "
+                       f"{len(doc['jobs'])} placed; run from a terminal, or pass --yes to place every job without waiting")
     return 0 if doc["ok"] else 1
 
 

@@ -70,10 +70,11 @@ def _write_if_changed(target: Path, text: str) -> None:
 def prepare_programs(source: str | Path, *, segment: str | None = None, machine=None, material=None,
                      laser: str = "M4", s_max: float | None = None, out_dir: str | Path | None = None,
                      single_out: str | Path | None = None, force: bool = False,
-                     warn: Callable[[str], None] | None = None) -> list[Prepared]:
+                     warn: Callable[[str], None] | None = None, journals: bool = False) -> list[Prepared]:
     """The programs for ``source``: a G-code file as it is, or the G-code made for each selected
     segment of a fab job or vector job, written to ``single_out`` (one segment), ``out_dir``, or by
-    default the machine folder (:func:`machines.jobs.machine_folder`)."""
+    default the machine folder (:func:`machines.jobs.machine_folder`). ``journals``: the stream
+    journals beside the G-code files are this folder's files too (the stream writes them)."""
     source = Path(source)
     if jobs.is_gcode(source):
         if segment is not None:
@@ -99,7 +100,8 @@ def prepare_programs(source: str | Path, *, segment: str | None = None, machine=
         for seg, text in texts:
             target = dest.path(f"{seg.key}.gcode")
             _write_if_changed(target, text)
-            dest.path(journal.default_path(target).name)  # the journal stream writes belongs here too
+            if journals:
+                dest.path(journal.default_path(target).name)
             out.append(Prepared(seg.key, program.parse(text, path=str(target)), target, seg))
     return out
 
@@ -147,7 +149,7 @@ def run_stream(source: str | Path, port, *, segment: str | None = None, machine=
     if on_error not in ("stop", "skip"):
         raise EggValueError(f"on_error must be stop or skip, not {on_error!r}")
     progs = prepare_programs(source, segment=segment, machine=machine, material=material, laser=laser, s_max=s_max,
-                             out_dir=gcode_dir, force=force, warn=warn)
+                             out_dir=gcode_dir, force=force, warn=warn, journals=journal_path is None and not check)
     if journal_path is not None and len(progs) != 1:
         raise EggValueError(f"--journal names one journal but {source} has {len(progs)} segments; pick one with "
                             "--segment or leave the journals at their default place")
@@ -242,7 +244,8 @@ def run_spool(source: str | Path, queue: str | Path, *, jobs_dir: str | Path | N
     from .spool import spool
 
     segs = jobs.segment_jobs(source)
-    folder = Path(jobs_dir) if jobs_dir is not None else jobs.machine_folder(source) / "trotec"
+    # the default trotec/ lies inside the machine folder, which is one output folder with one manifest
+    folder, prefix = (Path(jobs_dir), "") if jobs_dir is not None else (jobs.machine_folder(source), "trotec/")
     folders, prev = [], {}
     with machine_output(folder, inputs=[source], force=force) as dest:
         for seg in segs:
@@ -257,8 +260,8 @@ def run_spool(source: str | Path, queue: str | Path, *, jobs_dir: str | Path | N
                                       kind=sheet)
             prev[(sheet, panel)] = info.feed_offset_mm
             for name, data in trotec.job_files(seg.job, mat, prof, info).items():
-                dest.write(f"{seg.key}/{name}", data)
-            folders.append(dest.root / seg.key)
+                dest.write(f"{prefix}{seg.key}/{name}", data)
+            folders.append(dest.root / f"{prefix}{seg.key}")
     placed = spool(folders, queue, wait=wait, progress=progress)
     return {"schema": "egg.spool/1", "queue": str(queue), "jobs": [str(f) for f in folders],
             "placed": [p.name for p in placed], "ok": len(placed) == len(folders)}

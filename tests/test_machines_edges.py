@@ -122,8 +122,12 @@ def test_stream_exit_codes_and_closed_stdin_issue11(tmp_path, capsys, monkeypatc
     monkeypatch.setattr("builtins.input", closed)
     with SimServer(GrblSim(), time_scale=300.0) as server:
         assert main(["machine", "stream", str(job), "--port", server.url, "--wake", "0.2"]) == 2
-    err = capsys.readouterr().err.strip().splitlines()
+    got = capsys.readouterr()
+    err = got.err.strip().splitlines()
     assert "standard input is closed" in err[-1] and "--yes" in err[-1] and "Traceback" not in "".join(err)
+    assert "stopped before panel-0-segment-01" in err[-1] and "lines streamed" in got.out  # segment 0 ran and says so
+    assert main(["machine", "spool", str(job), "--queue", str(tmp_path / "q")]) == 2
+    assert "1 of 2 placed" in capsys.readouterr().err
     with SimServer(GrblSim(faults=[Fault("error", line=30, code=22)]), time_scale=300.0) as server:
         assert main(["machine", "stream", str(job), "--port", server.url, "--wake", "0.2", "--yes"]) == 1
     assert "error:22" in capsys.readouterr().out
