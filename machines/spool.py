@@ -14,8 +14,9 @@ import shutil
 from pathlib import Path
 from typing import Callable
 
+from egg.contracts.document import load
 from egg.errors import EggFileError
-from egg.files import read_json, write_json
+from egg.files import write_json
 
 
 def spool(folders: list[Path], queue: str | Path, wait: Callable[[str], bool] | None = None,
@@ -52,4 +53,7 @@ def spool(folders: list[Path], queue: str | Path, wait: Callable[[str], bool] | 
 def placed(queue: str | Path) -> list[str]:
     """Names of the jobs the spooler placed in ``queue`` (from spool.json)."""
     path = Path(queue) / "spool.json"
-    return read_json(path)["placed"] if path.is_file() else []
+    if not path.is_file():
+        return []
+    doc, _ = load(path, "egg.spool/1", "it is rewritten by the next `egg machine spool` into this queue")
+    return [str(name) for name in doc.get("placed") or []]
