@@ -225,7 +225,8 @@ def check_settings(settings: dict, max_s: float, s_max_file: float | None = None
     A setting the controller does not list is not judged (grblHAL and stand-ins may omit some)."""
     problems = []
     if 32 in settings and int(settings[32]) != 1:
-        problems.append("laser mode is off ($32=0): G0 travels and stops would keep the beam on; "
+        problems.append("laser mode is off ($32=0): the beam would not follow the speed (M4 burns at every stop and "
+                        "corner) and travels of files without S0 on G0 would fire; "
                         "enable it with `egg machine status --port URL --set 32=1`")
     s30 = settings.get(30)
     if s30 is not None and max_s > s30 + 1e-9:
