@@ -141,7 +141,9 @@ def run_stream(source: str | Path, port, *, segment: str | None = None, machine=
 
     ``wait(prompt) -> bool`` is asked before every segment after the first (the operator pushes
     the panel through); False stops. ``settings``: (number, value) pairs written first
-    (send-response). ``resume``: continue each program from its journal. ``check``: GRBL check
+    (send-response). ``resume``: continue from the journals: with several segments the finished ones
+    are skipped, the interrupted one resumes at its path boundary, later ones start at their first
+    line (one program alone must have a journal that is not finished). ``check``: GRBL check
     mode, nothing moves. Returns ``{"ok", "segments": [{key, gcode, journal, status, message,
     last_acked_line, last_executed_line, resume_index, elapsed_s}]}``; it stops at the first
     segment that does not finish.
@@ -158,17 +160,29 @@ def run_stream(source: str | Path, port, *, segment: str | None = None, machine=
     try:
         for key, value in settings:
             link.write_setting(int(key), float(value))
-        for k, prep in enumerate(progs):
-            if k > 0 and wait is not None and not wait(f"Segment {prep.key} next: push the panel through and re-align "
-                                                       "it, then press Enter (Ctrl-C stops) "):
+        streamed = False
+        for prep in progs:
+            jpath = Path(journal_path) if journal_path is not None else journal.default_path(prep.path)
+            resume_this = resume
+            if resume and len(progs) > 1 and not check:
+                # resuming a job of several segments: the finished ones are skipped, the interrupted one
+                # resumes from its journal, the ones never started run from their first line
+                if not jpath.is_file():
+                    resume_this = False
+                elif journal.read(jpath, sha256=prep.program.sha256).state == "done":
+                    results.append({"key": prep.key, "gcode": str(prep.path), "journal": str(jpath), "status": "done",
+                                    "message": f"{prep.key}: already done (its journal says so), skipped", "ok": True})
+                    continue
+            if streamed and wait is not None and not wait(f"Segment {prep.key} next: push the panel through and "
+                                                          "re-align it, then press Enter (Ctrl-C stops) "):
                 results.append({"key": prep.key, "status": "not started", "message": "stopped by the operator"})
                 break
-            jpath = Path(journal_path) if journal_path is not None else journal.default_path(prep.path)
+            streamed = True
             opts = StreamOptions(on_error=on_error, journal=str(jpath), port_name=str(port))
             if check:
                 res = session.dry_run(link, prep.program, progress=progress, check_settings=check_settings)
             else:
-                res, _ = session.stream(link, prep.program, opts, resume=resume, observer=observer, progress=progress,
+                res, _ = session.stream(link, prep.program, opts, resume=resume_this, observer=observer, progress=progress,
                                         control=control, check_settings=check_settings)
             results.append({"key": prep.key, "gcode": str(prep.path), "journal": None if check else str(jpath),
                             "status": res.status, "message": res.message, "ok": res.ok,

@@ -202,3 +202,27 @@ def test_feed_units():
     parse = feed_arg()
     assert parse("3000") == 3000.0 and parse("3000mm/min") == 3000.0
     assert parse("50mm/s") == pytest.approx(3000.0) and parse("0.05m/s") == pytest.approx(3000.0)
+
+
+def test_resume_a_job_of_several_segments(tmp_path):
+    """--resume on a fab job: the finished segment is skipped, the interrupted one resumes from its
+    journal (the library call, on the simulator in simulated time)."""
+    import machines
+
+    job = fab_job(tmp_path / "fab", n_segments=2, n_parts=2)
+    first = machines.run_stream(job, SimSerial(GrblSim(faults=[Fault("disconnect", line=367)])))  # in segment 1
+    assert not first["ok"] and [seg["status"] for seg in first["segments"]] == ["done", "lost"]
+    folder = tmp_path / "machine"
+    rec = json.loads((folder / "panel-0-segment-01.gcode.journal.json").read_text())
+    assert rec["state"] == "lost" and rec["resume_index"] > 0
+    asked = []
+    sim = GrblSim()
+    again = machines.run_stream(job, SimSerial(sim), resume=True, wait=lambda prompt: asked.append(prompt) or True)
+    assert again["ok"] and again["segments"][0]["message"] == "panel-0-segment-00: already done (its journal says so), skipped"
+    assert asked == []  # nothing ran before segment 1 in this run: no push-through prompt
+    got = [line for line in sim.received if not line.startswith("$")]
+    seg1 = program.read(folder / "panel-0-segment-01.gcode")
+    assert got[-1] == "G4P0" and got[-2] == seg1.lines[-1].text
+    assert len(got) == len(seg1.resume_lines(rec["resume_index"])) + 1  # the preamble, the rest of segment 1, G4 P0
+    assert len(got) < len(seg1.lines)
+    assert json.loads((folder / "panel-0-segment-01.gcode.journal.json").read_text())["state"] == "done"
