@@ -255,7 +255,7 @@ def run_spool(source: str | Path, queue: str | Path, *, jobs_dir: str | Path | N
     machine folder), then place them into the job software's ``queue`` folder one at a time,
     asking ``wait(prompt) -> bool`` between them. Returns what was placed."""
     from . import trotec
-    from .spool import spool
+    from .spool import SCHEMA, spool
 
     segs = jobs.segment_jobs(source)
     # the default trotec/ lies inside the machine folder, which is one output folder with one manifest
@@ -277,7 +277,7 @@ def run_spool(source: str | Path, queue: str | Path, *, jobs_dir: str | Path | N
                 dest.write(f"{prefix}{seg.key}/{name}", data)
             folders.append(dest.root / f"{prefix}{seg.key}")
     placed = spool(folders, queue, wait=wait, progress=progress)
-    return {"schema": "egg.spool/1", "queue": str(queue), "jobs": [str(f) for f in folders],
+    return {"schema": SCHEMA, "queue": str(queue), "jobs": [str(f) for f in folders],
             "placed": [p.name for p in placed], "ok": len(placed) == len(folders)}
 
 

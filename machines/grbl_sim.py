@@ -23,11 +23,10 @@ import math
 import re
 from dataclasses import dataclass
 
-from .grbl_system import WAIT, system_command
+from .grbl_system import VERSION, WAIT, system_command
 from .planner import Planner, profile, profile_time, walk
 from .program import clean
 
-VERSION = "1.1h"
 BANNER = f"Grbl {VERSION} ['$' for help]"
 REALTIME = {0x3F, 0x21, 0x7E, 0x18, 0x85}
 LINE_BUFFER = 80

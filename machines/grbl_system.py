@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import re
 
+#: the firmware version the simulator reports (banner, ``$I``)
+VERSION = "1.1h"
 _SETTING = re.compile(r"^\$(\d+)=([-+]?(?:\d+\.?\d*|\.\d+))$")
 EEPROM_WRITE_S = 0.025
 WAIT = object()
@@ -16,8 +18,6 @@ WAIT = object()
 
 def system_command(sim, line: str):
     """Run one ``$`` line on ``sim``; returns 0 (ok), an error code, or WAIT (not finished yet)."""
-    from .grbl_sim import VERSION
-
     if sim.busy_until is not None:  # this very line ($H or $n=) is still running
         r = sim.wait_busy()
         if r == 0 and line == "$H":

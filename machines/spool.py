@@ -18,6 +18,9 @@ from egg.contracts.document import load
 from egg.errors import EggFileError
 from egg.files import write_json
 
+#: ``spool.json`` in the queue folder: what the spooler placed and what is pending
+SCHEMA = "egg.spool/1"
+
 
 def spool(folders: list[Path], queue: str | Path, wait: Callable[[str], bool] | None = None,
           progress=None) -> list[Path]:
@@ -36,7 +39,7 @@ def spool(folders: list[Path], queue: str | Path, wait: Callable[[str], bool] | 
         shutil.copytree(folder, tmp)
         os.replace(tmp, target)
         placed.append(target)
-        write_json(queue / "spool.json", {"schema": "egg.spool/1", "placed": [p.name for p in placed],
+        write_json(queue / "spool.json", {"schema": SCHEMA, "placed": [p.name for p in placed],
                                           "pending": [Path(f).name for f in folders[k + 1:]]})
         if progress:
             progress("spool", k + 1, len(folders))
@@ -55,5 +58,5 @@ def placed(queue: str | Path) -> list[str]:
     path = Path(queue) / "spool.json"
     if not path.is_file():
         return []
-    doc, _ = load(path, "egg.spool/1", "it is rewritten by the next `egg machine spool` into this queue")
+    doc, _ = load(path, SCHEMA, "it is rewritten by the next `egg machine spool` into this queue")
     return [str(name) for name in doc.get("placed") or []]
