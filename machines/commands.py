@@ -50,28 +50,6 @@ class Prepared:
     segment: jobs.SegmentJob | None = None
 
 
-def resolve_machine(machine, bed_mm: tuple, kind: str = "grbl", s_max: float | None = None) -> presets.MachineProfile:
-    """The machine profile for a job on a bed of ``bed_mm`` (see the module docstring); ``s_max``
-    (the controller's $30) replaces the profile's."""
-    if isinstance(machine, presets.MachineProfile):
-        prof = machine
-    elif machine in (None, "auto"):
-        prof = presets.machine_for_bed(bed_mm, kind)
-    else:
-        prof = presets.machine(str(machine))
-    if s_max is not None:
-        if not s_max > 0:
-            raise EggValueError(f"s_max {s_max:g} must be positive: give the controller's $30 (e.g. 1000)")
-        prof = dataclasses.replace(prof, s_max=float(s_max))
-    return prof
-
-
-def resolve_material(material, job) -> presets.MaterialPreset:
-    if isinstance(material, presets.MaterialPreset):
-        return material
-    return presets.material(str(material) if material else job.material)
-
-
 @contextmanager
 def machine_output(folder: str | Path, inputs=(), force: bool = False):
     """The machine stage's output folder: an :class:`OutputFolder` of ``egg machine`` that keeps the
@@ -92,10 +70,11 @@ def _write_if_changed(target: Path, text: str) -> None:
 def prepare_programs(source: str | Path, *, segment: str | None = None, machine=None, material=None,
                      laser: str = "M4", s_max: float | None = None, out_dir: str | Path | None = None,
                      single_out: str | Path | None = None, force: bool = False,
-                     warn: Callable[[str], None] | None = None) -> list[Prepared]:
+                     warn: Callable[[str], None] | None = None, journals: bool = False) -> list[Prepared]:
     """The programs for ``source``: a G-code file as it is, or the G-code made for each selected
     segment of a fab job or vector job, written to ``single_out`` (one segment), ``out_dir``, or by
-    default the machine folder (:func:`machines.jobs.machine_folder`)."""
+    default the machine folder (:func:`machines.jobs.machine_folder`). ``journals``: the stream
+    journals beside the G-code files are this folder's files too (the stream writes them)."""
     source = Path(source)
     if jobs.is_gcode(source):
         if segment is not None:
@@ -106,8 +85,8 @@ def prepare_programs(source: str | Path, *, segment: str | None = None, machine=
         raise EggValueError(f"{source} has {len(segs)} segments; give a folder as the output or pick one with --segment")
     texts = []
     for seg in segs:
-        prof = resolve_machine(machine, seg.job.bed_mm, "grbl", s_max)
-        mat = resolve_material(material, seg.job)
+        prof = presets.resolve_machine(machine, seg.job.bed_mm, "grbl", s_max)
+        mat = presets.resolve_material(material, seg.job.material)
         if mat.warning and warn is not None:
             warn(f"{mat.id}: {mat.warning}")
         texts.append((seg, gcode.generate(seg.job, mat, prof, gcode.GcodeOptions(laser=laser))))
@@ -121,7 +100,8 @@ def prepare_programs(source: str | Path, *, segment: str | None = None, machine=
         for seg, text in texts:
             target = dest.path(f"{seg.key}.gcode")
             _write_if_changed(target, text)
-            dest.path(journal.default_path(target).name)  # the journal stream writes belongs here too
+            if journals:
+                dest.path(journal.default_path(target).name)
             out.append(Prepared(seg.key, program.parse(text, path=str(target)), target, seg))
     return out
 
@@ -142,7 +122,7 @@ def run_gcode(job: str | Path, out: str | Path, *, machine=None, segment: str | 
                              out_dir=None if single else out, single_out=out if single else None, force=force, warn=warn)
     files = []
     for p in progs:
-        prof = resolve_machine(machine, p.segment.job.bed_mm, "grbl", s_max)
+        prof = presets.resolve_machine(machine, p.segment.job.bed_mm, "grbl", s_max)
         seconds, _ = program_time(p.program, prof.grbl_settings(), prof.planner_blocks)
         files.append({"segment": p.key, "path": str(p.path), "lines": len(p.program.lines), "machine": prof.id,
                       "planner_time_s": round(seconds, 3)})
@@ -161,7 +141,9 @@ def run_stream(source: str | Path, port, *, segment: str | None = None, machine=
 
     ``wait(prompt) -> bool`` is asked before every segment after the first (the operator pushes
     the panel through); False stops. ``settings``: (number, value) pairs written first
-    (send-response). ``resume``: continue each program from its journal. ``check``: GRBL check
+    (send-response). ``resume``: continue from the journals: with several segments the finished ones
+    are skipped, the interrupted one resumes at its path boundary, later ones start at their first
+    line (one program alone must have a journal that is not finished). ``check``: GRBL check
     mode, nothing moves. Returns ``{"ok", "segments": [{key, gcode, journal, status, message,
     last_acked_line, last_executed_line, resume_index, elapsed_s}]}``; it stops at the first
     segment that does not finish.
@@ -169,7 +151,7 @@ def run_stream(source: str | Path, port, *, segment: str | None = None, machine=
     if on_error not in ("stop", "skip"):
         raise EggValueError(f"on_error must be stop or skip, not {on_error!r}")
     progs = prepare_programs(source, segment=segment, machine=machine, material=material, laser=laser, s_max=s_max,
-                             out_dir=gcode_dir, force=force, warn=warn)
+                             out_dir=gcode_dir, force=force, warn=warn, journals=journal_path is None and not check)
     if journal_path is not None and len(progs) != 1:
         raise EggValueError(f"--journal names one journal but {source} has {len(progs)} segments; pick one with "
                             "--segment or leave the journals at their default place")
@@ -178,17 +160,29 @@ def run_stream(source: str | Path, port, *, segment: str | None = None, machine=
     try:
         for key, value in settings:
             link.write_setting(int(key), float(value))
-        for k, prep in enumerate(progs):
-            if k > 0 and wait is not None and not wait(f"Segment {prep.key} next: push the panel through and re-align "
-                                                       "it, then press Enter (Ctrl-C stops) "):
+        streamed = False
+        for prep in progs:
+            jpath = Path(journal_path) if journal_path is not None else journal.default_path(prep.path)
+            resume_this = resume
+            if resume and len(progs) > 1 and not check:
+                # resuming a job of several segments: the finished ones are skipped, the interrupted one
+                # resumes from its journal, the ones never started run from their first line
+                if not jpath.is_file():
+                    resume_this = False
+                elif journal.read(jpath, sha256=prep.program.sha256).state == "done":
+                    results.append({"key": prep.key, "gcode": str(prep.path), "journal": str(jpath), "status": "done",
+                                    "message": f"{prep.key}: already done (its journal says so), skipped", "ok": True})
+                    continue
+            if streamed and wait is not None and not wait(f"Segment {prep.key} next: push the panel through and "
+                                                          "re-align it, then press Enter (Ctrl-C stops) "):
                 results.append({"key": prep.key, "status": "not started", "message": "stopped by the operator"})
                 break
-            jpath = Path(journal_path) if journal_path is not None else journal.default_path(prep.path)
+            streamed = True
             opts = StreamOptions(on_error=on_error, journal=str(jpath), port_name=str(port))
             if check:
                 res = session.dry_run(link, prep.program, progress=progress, check_settings=check_settings)
             else:
-                res, _ = session.stream(link, prep.program, opts, resume=resume, observer=observer, progress=progress,
+                res, _ = session.stream(link, prep.program, opts, resume=resume_this, observer=observer, progress=progress,
                                         control=control, check_settings=check_settings)
             results.append({"key": prep.key, "gcode": str(prep.path), "journal": None if check else str(jpath),
                             "status": res.status, "message": res.message, "ok": res.ok,
@@ -261,16 +255,17 @@ def run_spool(source: str | Path, queue: str | Path, *, jobs_dir: str | Path | N
     machine folder), then place them into the job software's ``queue`` folder one at a time,
     asking ``wait(prompt) -> bool`` between them. Returns what was placed."""
     from . import trotec
-    from .spool import spool
+    from .spool import SCHEMA, spool
 
     segs = jobs.segment_jobs(source)
-    folder = Path(jobs_dir) if jobs_dir is not None else jobs.machine_folder(source) / "trotec"
+    # the default trotec/ lies inside the machine folder, which is one output folder with one manifest
+    folder, prefix = (Path(jobs_dir), "") if jobs_dir is not None else (jobs.machine_folder(source), "trotec/")
     folders, prev = [], {}
     with machine_output(folder, inputs=[source], force=force) as dest:
         for seg in segs:
             ref = seg.segment
-            prof = resolve_machine(machine, seg.job.bed_mm, "trotec")
-            mat = resolve_material(material, seg.job)
+            prof = presets.resolve_machine(machine, seg.job.bed_mm, "trotec")
+            mat = presets.resolve_material(material, seg.job.material)
             sheet, panel = (ref.sheet, ref.panel) if ref else ("panel", "0")
             count = sum(1 for s in segs if s.segment is None or (s.segment.sheet, s.segment.panel) == (sheet, panel))
             info = trotec.SegmentInfo(panel=panel, index=ref.index if ref else 0, count=count,
@@ -279,10 +274,10 @@ def run_spool(source: str | Path, queue: str | Path, *, jobs_dir: str | Path | N
                                       kind=sheet)
             prev[(sheet, panel)] = info.feed_offset_mm
             for name, data in trotec.job_files(seg.job, mat, prof, info).items():
-                dest.write(f"{seg.key}/{name}", data)
-            folders.append(dest.root / seg.key)
+                dest.write(f"{prefix}{seg.key}/{name}", data)
+            folders.append(dest.root / f"{prefix}{seg.key}")
     placed = spool(folders, queue, wait=wait, progress=progress)
-    return {"schema": "egg.spool/1", "queue": str(queue), "jobs": [str(f) for f in folders],
+    return {"schema": SCHEMA, "queue": str(queue), "jobs": [str(f) for f in folders],
             "placed": [p.name for p in placed], "ok": len(placed) == len(folders)}
 
 
@@ -307,6 +302,6 @@ def run_simulate(source: str | Path, *, segment: str | None = None, machine=None
     bed = prep.segment.job.bed_mm if prep.segment is not None else None
     if bed is None and machine in (None, "auto"):
         machine = "grbl-laser"  # a G-code file names no bed: the generic profile
-    prof = resolve_machine(machine, bed or (0.0, 0.0), "grbl", s_max)
+    prof = presets.resolve_machine(machine, bed or (0.0, 0.0), "grbl", s_max)
     return simulate(prep.program, faults=faults, png=png, report=report, report_buffer=buffer_report, title=prep.key,
-                    settings=prof.grbl_settings())
+                    settings=prof.grbl_settings(), rx_size=prof.rx_buffer or 128, planner_blocks=prof.planner_blocks or 15)

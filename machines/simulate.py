@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 
-from egg.files import write_json
+from egg.outputs import write_output_json
 
 from . import session
 from .grbl_sim import GrblSim
@@ -20,9 +20,12 @@ from .timing import program_time
 
 
 def simulate(program: Program, faults=(), png: str | None = None, report: str | None = None,
-             report_buffer: bool = False, title: str = "", settings: dict | None = None) -> dict:
-    """Stream ``program`` into a simulated controller; returns the report dict (times s, lengths mm)."""
-    sim = GrblSim(faults=faults, report_buffer=report_buffer or None, settings=settings)
+             report_buffer: bool = False, title: str = "", settings: dict | None = None, rx_size: int = 128,
+             planner_blocks: int = 15) -> dict:
+    """Stream ``program`` into a simulated controller with GRBL ``settings``, an RX buffer of
+    ``rx_size`` bytes and ``planner_blocks`` blocks; returns the report dict (times s, lengths mm)."""
+    sim = GrblSim(rx_size=rx_size, planner_blocks=planner_blocks, faults=faults, report_buffer=report_buffer or None,
+                  settings=settings)
     link = session.connect(SimSerial(sim))
     t_start = sim.t
     res, _ = session.stream(link, program, StreamOptions(), with_estimate=False)
@@ -50,5 +53,5 @@ def simulate(program: Program, faults=(), png: str | None = None, report: str | 
         draw_toolpath(sim.toolpath, png, bed_mm=bed, title=f"{title}: {rep['job_time_s']:.1f} s, cut {cut / 1000:.2f} m")
         rep["png"] = str(png)
     if report:
-        write_json(report, {"schema": "egg.machinesim/1", **rep})
+        write_output_json(report, {"schema": "egg.machinesim/1", **rep})  # into /dev/null, never over it
     return rep

@@ -14,8 +14,12 @@ import shutil
 from pathlib import Path
 from typing import Callable
 
+from egg.contracts.document import load
 from egg.errors import EggFileError
-from egg.files import read_json, write_json
+from egg.files import write_json
+
+#: ``spool.json`` in the queue folder: what the spooler placed and what is pending
+SCHEMA = "egg.spool/1"
 
 
 def spool(folders: list[Path], queue: str | Path, wait: Callable[[str], bool] | None = None,
@@ -35,7 +39,7 @@ def spool(folders: list[Path], queue: str | Path, wait: Callable[[str], bool] | 
         shutil.copytree(folder, tmp)
         os.replace(tmp, target)
         placed.append(target)
-        write_json(queue / "spool.json", {"schema": "egg.spool/1", "placed": [p.name for p in placed],
+        write_json(queue / "spool.json", {"schema": SCHEMA, "placed": [p.name for p in placed],
                                           "pending": [Path(f).name for f in folders[k + 1:]]})
         if progress:
             progress("spool", k + 1, len(folders))
@@ -52,4 +56,7 @@ def spool(folders: list[Path], queue: str | Path, wait: Callable[[str], bool] | 
 def placed(queue: str | Path) -> list[str]:
     """Names of the jobs the spooler placed in ``queue`` (from spool.json)."""
     path = Path(queue) / "spool.json"
-    return read_json(path)["placed"] if path.is_file() else []
+    if not path.is_file():
+        return []
+    doc, _ = load(path, SCHEMA, "it is rewritten by the next `egg machine spool` into this queue")
+    return [str(name) for name in doc.get("placed") or []]
