@@ -95,6 +95,21 @@ def parse_point(text: str, scale: float = 1.0, what: str = "point") -> tuple[flo
     return tuple(v * scale for v in values)
 
 
+def parse_feed(text: str | float) -> float:
+    """A feed (speed) such as ``"3000"``, ``"3000mm/min"``, ``"50mm/s"`` or ``"0.05m/s"``, in mm/min
+    (GRBL's F unit; a bare number is mm/min, the length part is read by :func:`parse_length`)."""
+    raw = str(text).strip()
+    length, _, per = raw.partition("/")
+    if per not in ("", "min", "s"):
+        raise EggValueError(f"feed {raw!r}: write mm/min or mm/s, e.g. 3000mm/min")
+    if not per and not re.search(r"[a-zA-Z]", length):
+        length += "mm"
+    return parse_length(length) * 1000.0 * (60.0 if per == "s" else 1.0)
+
+
+FEED_HELP = "a speed with a unit (mm/min, mm/s); a bare number is mm/min"
+
+
 def length_scale(unit: str) -> float:
     """Metres per ``unit`` (for ``--units`` of a surface file)."""
     if unit not in LENGTH_UNITS:
@@ -133,6 +148,11 @@ def positive_length(hi: float | None = None):
 def angle_arg(lo: float | None = None, hi: float | None = None, lo_open: bool = False):
     """An argparse type: an angle (bare number degrees) in radians within [lo, hi] radians."""
     return _ranged(parse_angle, "angle", lambda v: f"{math.degrees(v):g} deg", lo, hi, lo_open)
+
+
+def feed_arg(lo: float = 0.0, hi: float = 1e6):
+    """An argparse type: a feed in mm/min (:func:`parse_feed`) in (lo, hi] mm/min."""
+    return _ranged(parse_feed, "feed", lambda v: f"{v:g} mm/min", lo, hi, lo_open=True)
 
 
 def number_arg(lo: float | None = None, hi: float | None = None, lo_open: bool = False, kind: str = "number"):

@@ -7,37 +7,14 @@ inside the handlers so ``egg --help`` stays fast.
 
 from __future__ import annotations
 
-import argparse
 import sys
 
-from egg.units import count_arg, number_arg, parse_length
+from egg.units import FEED_HELP, count_arg, feed_arg, number_arg
 
 #: mm/min per (metre per second)
 _MM_MIN_PER_M_S = 60000.0
 
 
-def feed_arg(lo: float = 0.0, hi: float = 1e6):
-    """An argparse type: a feed in mm/min; ``3000``, ``3000mm/min``, ``50mm/s`` or ``0.05m/s`` (a bare
-    number is mm/min; the length part goes through :func:`egg.units.parse_length`)."""
-    def convert(text: str) -> float:
-        raw = str(text).strip()
-        length, _, per = raw.partition("/")
-        if per not in ("", "min", "s"):
-            raise argparse.ArgumentTypeError(f"feed {raw!r}: write mm/min or mm/s, e.g. 3000mm/min")
-        try:
-            metres = parse_length(length)
-        except ValueError as exc:
-            raise argparse.ArgumentTypeError(str(exc)) from None
-        value = metres * 1000.0 * (60.0 if per == "s" else 1.0)
-        if not (lo < value <= hi):
-            raise argparse.ArgumentTypeError(f"feed {raw!r} must be more than {lo:g} and at most {hi:g} mm/min")
-        return value
-
-    convert.__name__ = "feed"
-    return convert
-
-
-FEED_HELP = "a speed with a unit (mm/min, mm/s); a bare number is mm/min"
 
 
 def register(subparsers) -> None:

@@ -38,16 +38,16 @@ def test_vector_job_name_is_never_a_path_issue11(tmp_path):
     assert not any(line.startswith("M3") for line in lines) and lines[0].startswith("; egg machine gcode")
 
 
-def test_panel_index_is_never_a_path_issue11(tmp_path):
+def test_panel_index_is_never_a_path_issue11(tmp_path, capsys):
     job = fab_job(tmp_path / "fab", n_segments=1, n_parts=1)
     doc = json.loads(job.read_text())
     doc["panels"][0]["index"] = "/../../../../x"
     job.write_text(json.dumps(doc))
-    assert main(["machine", "gcode", str(job), "--out", str(tmp_path / "out")]) == 0
-    files = _files(tmp_path / "out")
-    assert files[0] == ".egg-manifest.json" and len(files) == 2 and "/" not in files[1]
-    assert files[1].startswith("panel-") and files[1].endswith("-segment-00.gcode")
-    assert not [f for f in _files(tmp_path) if not f.startswith(("fab/", "out/"))]
+    # the fab job contract refuses an index that is not an integer, before anything is written
+    assert main(["machine", "gcode", str(job), "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "panels[0].index is '/../../../../x', not an integer id" in err[0]
+    assert not [f for f in _files(tmp_path) if not f.startswith("fab/")]
 
 
 @pytest.mark.parametrize("vector", ["../outside.json", "/etc/passwd"])

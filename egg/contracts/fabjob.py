@@ -257,7 +257,7 @@ def from_dict(doc: dict, folder: Path, where: str = "job.json") -> FabJob:
     for sheet, key in (("panel", "panels"), ("sheet", "sticker_sheets")):
         for p, panel in enumerate(a.listing(doc.get(key) or [], key)):
             panel = a.mapping(panel, f"{key}[{p}]")
-            pid = str(panel.get("index", p))
+            pid = str(a.integer(panel.get("index", p), f"{key}[{p}].index"))
             segs = a.listing(panel.get("segments", []), f"{key}[{p}].segments")
             for s, seg in enumerate(segs):
                 seg = a.mapping(seg, f"{key}[{p}].segments[{s}]")
