@@ -17,8 +17,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from .contracts.design import Design
-from .files import write_atomic
-from .pipeline import LAYOUT_PICTURES, run_layout
+from .outputs import OutputFolder
+from .pipeline import LAYOUT_PICTURES, layout_design, load_patch, write_pictures
 from .progress import Progress, report
 
 EXAMPLE = "example:pavilion"
@@ -62,29 +62,50 @@ class Demo:
     layout_seconds: float = 0.0
 
 
-def run_demo(out: str | Path = "demo-out", *, progress: Progress | None = None) -> Demo:
+def run_demo(out: str | Path = "demo-out", *, force: bool = False, progress: Progress | None = None) -> Demo:
     """Lay out the pavilion example (default options) into ``out/design.json`` with its pictures
     in ``out/layout/``, run every installed later stage (:data:`STAGES`) on it, and write
-    ``out/index.html``, a summary page with their figures and pictures."""
+    ``out/index.html``, a summary page with their figures and pictures.
+
+    ``out`` is a folder this command owns (:class:`egg.outputs.OutputFolder`): a folder holding
+    other files is refused before the work, unless ``force`` (then written beside them); a
+    re-run replaces what the last run wrote.
+    """
     out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    start = time.perf_counter()
-    design_path = out / "design.json"
-    design = run_layout(EXAMPLE, out=design_path, pictures=out / "layout", progress=progress)
-    seconds = time.perf_counter() - start
-    demo = Demo(design, layout_seconds=seconds)
-    demo.sections.append(("Layout", {"design": design_path.name,
-                                     "pictures": [f"layout/{name}" for name in LAYOUT_PICTURES],
-                                     "figures": layout_figures(design, seconds)}))
-    for stage in STAGES:
-        step = stage.find()
-        if step is None:
-            continue
-        report(progress, f"demo: {stage.title.lower()}", 0, 1)
-        demo.sections.append((stage.title, step(out, design_path, progress)))
-        report(progress, f"demo: {stage.title.lower()}", 1, 1)
-    demo.index = write_atomic(out / "index.html", summary_page(demo.sections))
+    with OutputFolder(out, "egg demo", force=force) as folder:
+        start = time.perf_counter()
+        surf, corners = load_patch(EXAMPLE)
+        result, design = layout_design(surf, corners, progress=progress)
+        design_path = folder.write_json("design.json", design.to_dict())
+        write_pictures(result, folder, "layout/")
+        seconds = time.perf_counter() - start
+        demo = Demo(design, layout_seconds=seconds)
+        demo.sections.append(("Layout", {"design": design_path.name,
+                                         "pictures": [f"layout/{name}" for name in LAYOUT_PICTURES],
+                                         "figures": layout_figures(design, seconds)}))
+        for stage in STAGES:
+            step = stage.find()
+            if step is None:
+                continue
+            report(progress, f"demo: {stage.title.lower()}", 0, 1)
+            began = time.time()
+            demo.sections.append((stage.title, step(out, design_path, progress)))
+            for rel in sorted(_written_since(out, began) - folder.foreign):  # what the stage wrote is the demo's
+                folder.path(rel)
+            report(progress, f"demo: {stage.title.lower()}", 1, 1)
+        demo.index = folder.write("index.html", summary_page(demo.sections))
     return demo
+
+
+def _written_since(root: Path, began: float) -> set[str]:
+    """Plain (not hidden) files below ``root`` written since ``began`` (a time.time()), as
+    relative POSIX paths."""
+    out = set()
+    for p in root.rglob("*"):
+        rel = p.relative_to(root)
+        if p.is_file() and not any(part.startswith(".") for part in rel.parts) and p.stat().st_mtime >= began - 1e-3:
+            out.add(rel.as_posix())
+    return out
 
 
 def layout_figures(design: Design, seconds: float) -> dict:

@@ -65,7 +65,10 @@ def build(surface: Surface, corners) -> GeodesicPatch:
         raise InfeasiblePatchError(f"a patch needs exactly 4 corners, got {len(corners)}; give four X,Y,Z points")
     ids = np.array([int(c) if np.ndim(c) == 0 else surface.snap_to_vertex(c) for c in corners])
     if len(set(ids.tolist())) < 4:
-        raise InfeasiblePatchError("two corners snap to the same mesh vertex; pick corners further apart or refine the mesh (--refine)")
+        a, b = next((i, j) for i in range(4) for j in range(i + 1, 4) if ids[i] == ids[j])
+        raise InfeasiblePatchError(f"corners {a} and {b} snap to the same mesh vertex {ids[a]}: check --units (the corners "
+                                   "are read in the surface file's units), pick corners further apart, or refine the "
+                                   "mesh (--refine)")
     sides = [geodesics.shortest_path(surface, ids[k], ids[(k + 1) % 4]) for k in range(4)]
     lengths = np.array([polylines.length(s) for s in sides])
     fewest = min(len(s) - 1 for s in sides)

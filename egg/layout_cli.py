@@ -7,7 +7,19 @@ import sys
 from pathlib import Path
 
 from .errors import EggValueError
-from .units import parse_angle, parse_length, parse_point
+from .tolerances import tol
+from .units import LENGTH_HELP, count_arg, length_arg, parse_angle, parse_point, positive_length
+
+
+def _alpha(text: str):
+    """argparse type of --alpha: ``auto`` or an angle (a bare number is degrees) in radians."""
+    if str(text).strip() == "auto":
+        return "auto"
+    try:
+        value = parse_angle(text)
+    except EggValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+    return value
 
 
 def _corners(tokens) -> list | None:
@@ -55,10 +67,14 @@ def _add_surface_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--corners", nargs="+", metavar="X,Y,Z",
                    help="four patch corners in order around the patch, in the surface's units, snapped to the "
                         "nearest vertex (or four vertex ids); examples have defaults")
-    p.add_argument("--units", default="m", help="units of the surface file and corners: m, cm, mm, in, ft (default m)")
+    p.add_argument("--units", default="m", help="units of the surface file, --corners and the points of --split and "
+                                                "--module-grid: m, cm, mm, in, ft (default m)")
     p.add_argument("--component", choices=["largest"], help="keep the largest piece of a mesh with several")
-    p.add_argument("--refine", type=parse_length, metavar="LENGTH",
-                   help="subdivide the mesh until no edge is longer than LENGTH (e.g. 5mm; bare numbers are metres)")
+    p.add_argument("--refine", type=positive_length(), metavar="LENGTH",
+                   help=f"subdivide the mesh until no edge is longer than LENGTH, e.g. 5mm ({LENGTH_HELP})")
+    p.add_argument("--force", action="store_true",
+                   help="replace an output file that is not a document of this command, and write --pictures beside "
+                        "files this command did not write (they are never deleted)")
 
 
 def register(subparsers) -> None:
@@ -72,21 +88,25 @@ def register(subparsers) -> None:
                     "geodesics, planar quad, distance maps, cladding functions, exact members, connections, notches "
                     "and supports. Writes design.json (egg.design/1) and, with --pictures, PNGs.")
     _add_surface_args(p)
-    p.add_argument("--alpha", default="auto", help="planar angle at corner 0: auto or an angle like 95deg or 1.6rad "
-                                                   "(bare numbers are degrees)")
-    p.add_argument("--members", nargs=2, type=int, metavar=("NG", "NH"),
-                   help="member counts of family 0 and 1, boundary members included (default 12 12)")
+    p.add_argument("--alpha", default="auto", type=_alpha,
+                   help="planar angle at corner 0: auto or an angle like 95deg or 1.6rad (a bare number is degrees)")
+    p.add_argument("--members", nargs=2, type=count_arg(2, tol.max_members, "member count"), metavar=("NG", "NH"),
+                   help=f"member counts of family 0 and 1, boundary members included, 2..{tol.max_members} "
+                        "(default 12 12)")
     p.add_argument("--spacing", choices=["uniform", "adaptive"], default="uniform",
                    help="uniform in boundary arc length, or feature-adaptive (denser where the surface bends)")
-    p.add_argument("--width", type=parse_length, help="lamella width, e.g. 10mm (default 2%% of the patch size)")
-    p.add_argument("--thickness", type=parse_length, help="lamella thickness, e.g. 1mm (default width/10)")
+    p.add_argument("--width", type=positive_length(), metavar="LENGTH",
+                   help=f"lamella width, e.g. 10mm, at most 20%% of the shortest side (default 2%% of the patch "
+                        f"size; {LENGTH_HELP})")
+    p.add_argument("--thickness", type=positive_length(), metavar="LENGTH",
+                   help=f"lamella thickness, e.g. 1mm, at most the width (default width/10; {LENGTH_HELP})")
     p.add_argument("--material", default="limewood", help="material id from the materials table (default limewood)")
     p.add_argument("--supports", nargs="+", type=int, metavar="ID",
                    help="connection ids of the supports (default: corners and boundary curvature extrema)")
     p.add_argument("--add-support", nargs="+", type=int, default=[], metavar="ID", help="add supports")
     p.add_argument("--remove-support", nargs="+", type=int, default=[], metavar="ID", help="remove supports")
-    p.add_argument("--notch-tolerance", type=lambda t: parse_length(t, "mm"), default=None,
-                   help="sliding below this needs no notch (default 0.1mm; bare numbers are mm)")
+    p.add_argument("--notch-tolerance", type=length_arg(0.0), default=None, metavar="LENGTH",
+                   help=f"sliding below this needs no notch (default 0.1mm; {LENGTH_HELP})")
     p.add_argument("--split", nargs="+", metavar="auto|X,Y,Z",
                    help="split the patch into modules (SCF 2020, Section 3.1): auto (over the regions no shortest "
                         "geodesic covers) or pairs of points X,Y,Z X,Y,Z on opposite sides, one pair per split; "
@@ -94,8 +114,10 @@ def register(subparsers) -> None:
     p.add_argument("--module-grid", nargs="+", metavar="A B X,Y,Z",
                    help="modules from a grid of corners: A x B modules along side 0 and side 3, then the "
                         "(A+1)(B+1) corner points row by row (the first row along side 0 from corner 0)")
-    p.add_argument("--pictures", type=Path, metavar="DIR", help="also write the pictures into DIR")
-    p.add_argument("--out", type=Path, default=Path("design.json"), help="output file (default design.json)")
+    p.add_argument("--pictures", type=Path, metavar="DIR",
+                   help="also write the pictures into DIR (a folder of this command's own: see --force)")
+    p.add_argument("--out", type=Path, default=Path("design.json"),
+                   help="output file (default design.json; - for standard output)")
     p.set_defaults(func=cmd_layout)
 
     p = subparsers.add_parser(
@@ -104,14 +126,18 @@ def register(subparsers) -> None:
                     "Gaussian curvature and the injectivity bound pi/sqrt(K_max), and the coverage by shortest "
                     "geodesics (regions none crosses, pairs of boundary points with two near-equal ones).")
     _add_surface_args(p)
-    p.add_argument("--json", type=Path, help="also write the report as JSON")
+    p.add_argument("--json", type=Path, help="also write the report as JSON (egg.check/1)")
     p.add_argument("--pictures", type=Path, metavar="DIR", help="write the criterion and coverage plots into DIR")
     p.set_defaults(func=cmd_check)
 
     p = subparsers.add_parser("demo", help="run the whole pipeline on the built-in pavilion example",
                               description="Lay out the pavilion example and run every later stage that is "
                                           "installed, into a folder with pictures and an HTML summary.")
-    p.add_argument("--out", type=Path, default=Path("demo-out"), help="output folder (default demo-out)")
+    p.add_argument("--out", type=Path, default=Path("demo-out"),
+                   help="output folder of this command's own (default demo-out): a folder holding other files is "
+                        "refused unless --force")
+    p.add_argument("--force", action="store_true",
+                   help="write into a folder that holds other files, beside them (they are never deleted)")
     p.set_defaults(func=cmd_demo)
 
 
@@ -135,17 +161,19 @@ def cmd_layout(args) -> int:
 
     doc = run_layout(
         args.surface, _corners(args.corners), **_surface_options(args),
-        alpha="auto" if str(args.alpha).strip() == "auto" else parse_angle(args.alpha),
+        alpha=args.alpha,
         members=tuple(args.members) if args.members else (12, 12), spacing=args.spacing, width=args.width,
         thickness=args.thickness, material=args.material, supports=args.supports, add_supports=args.add_support,
         remove_supports=args.remove_support, notch_tolerance=args.notch_tolerance, split=_splits(args.split),
-        module_grid=_module_grid(args.module_grid), out=args.out, pictures=args.pictures,
+        module_grid=_module_grid(args.module_grid), out=args.out, pictures=args.pictures, force=args.force,
         progress=stderr_progress())
+    summary = sys.stderr if str(args.out) == "-" else sys.stdout  # `--out -`: the document alone on stdout
     if hasattr(doc, "modules"):
         for w in doc.warnings:
             print(f"warning: {w}", file=sys.stderr)
         print(f"{args.out}: {len(doc.modules)} modules ({', '.join(doc.module_files)}), "
-              f"{len(doc.shared_lamellas)} shared lamella(s), {len(doc.shared_supports)} shared support(s)")
+              f"{len(doc.shared_lamellas)} shared lamella(s), {len(doc.shared_supports)} shared support(s)",
+              file=summary)
         return 0
     lo, hi = doc.alpha_range
     print(f"alpha = {math.degrees(doc.alpha):.2f} deg, feasible domain [{math.degrees(lo):.2f}, "
@@ -153,7 +181,7 @@ def cmd_layout(args) -> int:
     for w in doc.warnings:
         print(f"warning: {w}", file=sys.stderr)
     print(f"{args.out}: {len(doc.members)} members, {len(doc.connections)} connections, "
-          f"{len(doc.notches)} notches, {len(doc.supports)} supports")
+          f"{len(doc.notches)} notches, {len(doc.supports)} supports", file=summary)
     return 0
 
 
@@ -164,7 +192,7 @@ def cmd_check(args) -> int:
     from .progress import stderr_progress
 
     report = run_check(args.surface, _corners(args.corners), **_surface_options(args), out=args.json,
-                       pictures=args.pictures, progress=stderr_progress())
+                       pictures=args.pictures, force=args.force, progress=stderr_progress())
     print("side lengths (m): " + ", ".join(f"{x:.4f}" for x in report.side_lengths))
     print("surface corner angles (deg): " + ", ".join(f"{math.degrees(a):.1f}" for a in report.corner_angles))
     print(f"geodesic diagonals e = {report.diagonals[0]:.4f} m, f = {report.diagonals[1]:.4f} m")
@@ -175,7 +203,7 @@ def cmd_check(args) -> int:
         print(f"warning: {w}")
     if report.problem:
         print(f"infeasible: {report.problem}")
-        return 2
+        return 1  # the check ran and found the patch infeasible
     lo, hi = report.alpha_domain
     print(f"feasible: alpha in [{math.degrees(lo):.2f}, {math.degrees(hi):.2f}] deg")
     return 0
@@ -185,6 +213,6 @@ def cmd_demo(args) -> int:
     from .demo import run_demo
     from .progress import stderr_progress
 
-    demo = run_demo(args.out, progress=stderr_progress())
+    demo = run_demo(args.out, force=args.force, progress=stderr_progress())
     print(f"{demo.index}: summary of {len(demo.sections)} stage(s)")
     return 0

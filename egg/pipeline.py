@@ -17,7 +17,7 @@ import numpy as np
 
 from . import coverage as cov_mod
 from . import design as design_mod
-from . import examples, layout, modules
+from . import examples, layout, modules, sanity
 from . import pictures as drawings
 from . import surface as surface_mod
 from .contracts import check as check_contract
@@ -25,14 +25,13 @@ from .contracts import design as design_contract
 from .contracts import modules as modules_contract
 from .contracts.design import Design
 from .errors import EggValueError
+from .outputs import OutputFolder, is_special, write_output_json
 from .progress import Progress
 from .tolerances import tol
 from .units import length_scale
 
 #: the pictures of a layout, written into ``pictures`` by :func:`run_layout`
 LAYOUT_PICTURES = ("surface.png", "planar.png", "distance_maps.png", "criterion.png")
-#: most members per family: more cannot be meant (and would run for minutes)
-MAX_MEMBERS = 200
 
 
 def load_patch(surface, corners=None, units: str = "m", component: str | None = None,
@@ -44,16 +43,20 @@ def load_patch(surface, corners=None, units: str = "m", component: str | None = 
     None for an example's own corners. ``refine`` (m) subdivides the mesh until no edge is longer.
     """
     scale = length_scale(units)
+    if corners is not None:
+        corners = scale_corners(corners, scale)  # bad corners are refused before the mesh is read
     if isinstance(surface, surface_mod.Surface):
         surf, name = surface, surface.path
     else:
         name = str(surface)
         surf = surface_mod.load(name, units=units, component=component, refine=refine)
+        sanity.surface_size(surf, units)
     if corners is None:
         if not name.startswith(surface_mod.EXAMPLE_PREFIX):
             raise EggValueError("--corners is required for a surface file; give four X,Y,Z points around the patch")
         return surf, list(examples.get(name[len(surface_mod.EXAMPLE_PREFIX):]).corners)
-    return surf, scale_corners(corners, scale)
+    sanity.points_on_surface(surf, corners, "corner", units)
+    return surf, corners
 
 
 def scale_corners(corners, scale: float) -> list:
@@ -81,8 +84,8 @@ def _members(members) -> tuple[int, int]:
         raise EggValueError(f"--members takes two counts (family 0 and 1), got {len(counts)}")
     if min(counts) < 2:
         raise EggValueError("--members counts include the 2 boundary members, so each must be at least 2")
-    if max(counts) > MAX_MEMBERS:
-        raise EggValueError(f"--members {counts[0]} {counts[1]} is more than the limit of {MAX_MEMBERS} per family; "
+    if max(counts) > tol.max_members:
+        raise EggValueError(f"--members {counts[0]} {counts[1]} is more than the limit of {tol.max_members} per family; "
                             "give fewer members")
     return counts
 
@@ -92,7 +95,7 @@ def run_layout(surface, corners=None, *, units: str = "m", alpha: float | str = 
                thickness: float | None = None, material: str = "limewood", supports: list[int] | None = None,
                add_supports=(), remove_supports=(), notch_tolerance: float | None = None,
                refine: float | None = None, component: str | None = None, split=None, module_grid=None,
-               out: str | Path | None = None, pictures: str | Path | None = None,
+               out: str | Path | None = None, pictures: str | Path | None = None, force: bool = False,
                progress: Progress | None = None) -> Design | modules_contract.Modules:
     """``egg layout``: the elastic geodesic grid of a surface patch (TOG 2020, SCF 2020).
 
@@ -106,35 +109,79 @@ def run_layout(surface, corners=None, *, units: str = "m", alpha: float | str = 
     ``material``: an id of egg/data/materials.toml. ``supports``, ``add_supports``,
     ``remove_supports``: connection ids. ``split``: "auto" or pairs ``([x, y, z], [x, y, z])``
     in ``units`` on opposite sides; ``module_grid``: ``((A, B), points)`` with (A+1)(B+1) corner
-    points in ``units`` row by row. ``out``: where to write the document (None: not written);
-    ``pictures``: a folder for the PNGs. ``progress(step, done, total)`` is called on the way.
+    points in ``units`` row by row. ``out``: the document's file (None: not written; a special
+    file such as /dev/null is written into; an existing file that is not a layout document is
+    replaced only with ``force``); ``pictures``: a folder of PNGs this command owns
+    (egg.outputs.OutputFolder: refused when it holds other files, unless ``force``).
+    ``progress(step, done, total)`` is called on the way.
 
     Returns the :class:`~egg.contracts.design.Design` (``egg.design/1``), or with ``split`` or
     ``module_grid`` the :class:`~egg.contracts.modules.Modules` (``egg.modules/1``, whose module
     designs are also written beside ``out`` as ``NAME.module-K.json``). Bad input raises an
-    :class:`~egg.errors.EggError` with one line naming the problem and the fix.
+    :class:`~egg.errors.EggError` with one line naming the problem and the fix, before the long
+    work where it can be seen then; nothing is written unless the layout succeeds.
     """
     counts = _members(members)
-    notch = tol.notch if notch_tolerance is None else float(notch_tolerance)
+    if alpha != "auto" and not (isinstance(alpha, (int, float)) and np.isfinite(alpha)):
+        raise EggValueError(f"alpha is {alpha!r}; give an angle in radians or \"auto\"")
+    modular = split is not None or module_grid is not None
+    if modular and (alpha != "auto" or supports or add_supports or remove_supports):
+        raise EggValueError("with --split every module chooses its own alpha and supports; drop --alpha and the "
+                            "support flags, or lay out each module on its own")
+    sanity.output_file(out, (modules_contract.SCHEMA,) if modular else (design_contract.SCHEMA,), force)
     options = dict(members=counts, spacing=spacing, width=width, thickness=thickness, material=material,
-                   notch_tolerance=notch, progress=progress)
-    if split is not None or module_grid is not None:
-        if alpha != "auto" or supports or add_supports or remove_supports:
-            raise EggValueError("with --split every module chooses its own alpha and supports; drop --alpha and the "
-                                "support flags, or lay out each module on its own")
-        return _run_modules(surface, corners, units, component, refine, split, module_grid, out, pictures, options)
-    surf, corners_m = load_patch(surface, corners, units, component, refine)
-    result = layout.layout(surf, corners_m, alpha=alpha, supports=supports, add_supports=add_supports,
-                           remove_supports=remove_supports, **options)
-    doc = design_mod.from_layout(result)
-    if out is not None:
-        design_contract.write(out, doc)
-    if pictures is not None:
-        write_pictures(result, Path(pictures))
-    return doc
+                   notch_tolerance=tol.notch if notch_tolerance is None else float(notch_tolerance), progress=progress)
+    inputs = [p for p in (surface, out) if isinstance(p, (str, Path))]
+    with _PictureFolder(pictures, "egg layout", inputs, force) as folder:
+        if modular:
+            return _run_modules(surface, corners, units, component, refine, split, module_grid, out, folder,
+                                force, options)
+        surf, corners_m = load_patch(surface, corners, units, component, refine)
+        sanity.lamella_section(surf, corners_m, width, thickness)
+        result, doc = layout_design(surf, corners_m, alpha=alpha, supports=supports, add_supports=add_supports,
+                                    remove_supports=remove_supports, **options)
+        if out is not None:
+            write_output_json(out, doc.to_dict(), force=force)
+        if folder is not None:
+            write_pictures(result, folder)
+        return doc
 
 
-def _run_modules(surface, corners, units, component, refine, split, module_grid, out, pictures, options):
+def layout_design(surf: surface_mod.Surface, corners, **options) -> tuple[layout.Layout, Design]:
+    """:func:`egg.layout.layout` (same arguments: metres, radians) and its design document."""
+    result = layout.layout(surf, corners, **options)
+    return result, design_mod.from_layout(result)
+
+
+class _PictureFolder:
+    """An :class:`~egg.outputs.OutputFolder` opened before the work (so that a folder that cannot
+    be used is refused at once) and kept only when the work succeeds: a folder it made for a
+    run that failed is removed again when it is still empty. ``None`` for no folder."""
+
+    def __init__(self, path, command: str, inputs, force: bool):
+        self.path, self.command, self.inputs, self.force = path, command, inputs, force
+        self.folder, self.made = None, False
+
+    def __enter__(self) -> OutputFolder | None:
+        if self.path is None:
+            return None
+        self.made = not Path(self.path).exists()
+        self.folder = OutputFolder(self.path, self.command, inputs=self.inputs, force=self.force)
+        return self.folder
+
+    def __exit__(self, exc_type, exc, tb) -> None:
+        if self.folder is None:
+            return
+        if exc_type is None:
+            self.folder.close()
+        elif self.made:
+            try:
+                Path(self.path).rmdir()  # only when empty: nothing of ours was written
+            except OSError:
+                self.folder.close(ok=False)
+
+
+def _run_modules(surface, corners, units, component, refine, split, module_grid, out, folder, force, options):
     scale = length_scale(units)
     if module_grid is not None:
         shape, points = module_grid
@@ -142,38 +189,58 @@ def _run_modules(surface, corners, units, component, refine, split, module_grid,
         if min(shape) < 1:
             raise EggValueError(f"--module-grid {shape[0]} {shape[1]}: give at least 1 x 1 modules")
         surf, _ = load_patch(surface, [0, 1, 2, 3], units, component, refine)
-        pts = np.asarray(points, dtype=float).reshape(-1, 3) * scale
+        pts = scale_points(points, scale, "--module-grid point")
+        sanity.points_on_surface(surf, pts, "--module-grid point", units)
+        sanity.lamella_section(surf, [pts[0], pts[shape[0]], pts[-1], pts[-1 - shape[0]]], options["width"],
+                               options["thickness"])
         result = modules.layout_corner_grid(surf, pts, shape, **options)
     else:
         surf, corners_m = load_patch(surface, corners, units, component, refine)
-        splits = "auto" if split == "auto" else [(np.asarray(p, float) * scale, np.asarray(q, float) * scale)
-                                                 for p, q in split]
+        sanity.lamella_section(surf, corners_m, options["width"], options["thickness"])
+        if split == "auto":
+            splits = "auto"
+        else:
+            pts = scale_points([p for pair in split for p in pair], scale, "--split point")
+            sanity.points_on_surface(surf, pts, "--split point", units)
+            splits = [(pts[i], pts[i + 1]) for i in range(0, len(pts), 2)]
         result = modules.layout_modules(surf, corners_m, splits, **options)
-    stem = Path(out).stem if out is not None else "design"
+    stem = Path(out).stem if out is not None and not is_special(Path(out)) else "design"
     doc = modules.document(result, [f"{stem}.module-{k}.json" for k in range(len(result.modules))])
     if out is not None:
-        modules_contract.write(out, doc)
-    if pictures is not None:
-        folder = Path(pictures)
-        folder.mkdir(parents=True, exist_ok=True)
-        drawings.modules_view(result, folder / "modules.png")
+        beside = Path(out).parent if not is_special(Path(out)) else None
+        if beside is not None:
+            for name, module in zip(doc.module_files, doc.modules):
+                write_output_json(beside / name, module.to_dict(), force=force)
+        write_output_json(out, doc.to_dict(), force=force)
+    if folder is not None:
+        drawings.modules_view(result, folder.path("modules.png"))
         for k, mod in enumerate(result.modules):
-            write_pictures(mod, folder / f"module-{k}")
+            write_pictures(mod, folder, f"module-{k}/")
     return doc
 
 
-def write_pictures(result: layout.Layout, folder: Path) -> list[Path]:
-    """The pictures of a layout (:data:`LAYOUT_PICTURES`) written into ``folder``."""
-    folder = Path(folder)
-    folder.mkdir(parents=True, exist_ok=True)
-    surface_png, planar_png, maps_png, criterion_png = (folder / name for name in LAYOUT_PICTURES)
+def scale_points(points, scale: float, what: str) -> np.ndarray:
+    """Points ``[x, y, z]`` times ``scale`` as an (n, 3) array in metres; refused unless finite."""
+    try:
+        pts = np.asarray(points, dtype=float).reshape(-1, 3)
+    except (TypeError, ValueError):
+        raise EggValueError(f"{what}s must be X,Y,Z triples") from None
+    if not np.all(np.isfinite(pts)):
+        raise EggValueError(f"a {what} is not finite; give real numbers X,Y,Z")
+    return pts * scale
+
+
+def write_pictures(result: layout.Layout, folder: OutputFolder, prefix: str = "") -> list[Path]:
+    """The pictures of a layout (:data:`LAYOUT_PICTURES`) written into the output ``folder``
+    (under ``prefix``, e.g. ``"layout/"``)."""
+    surface_png, planar_png, maps_png, criterion_png = (folder.path(prefix + name) for name in LAYOUT_PICTURES)
     return [drawings.surface_view(result, surface_png), drawings.planar_layout(result, planar_png),
             drawings.cladding_maps(result, maps_png), drawings.criterion_plot(result.check, result.alpha, criterion_png)]
 
 
 def run_check(surface, corners=None, *, units: str = "m", refine: float | None = None,
               component: str | None = None, out: str | Path | None = None, pictures: str | Path | None = None,
-              progress: Progress | None = None) -> check_contract.Check:
+              force: bool = False, progress: Progress | None = None) -> check_contract.Check:
     """``egg check``: the feasibility report of a patch, without a layout.
 
     The convex geodesic quad, the diagonal criterion over alpha and the feasible alpha domain, the
@@ -181,20 +248,23 @@ def run_check(surface, corners=None, *, units: str = "m", refine: float | None =
     geodesics. Arguments as for :func:`run_layout` (``refine`` in metres). ``out``: where to write
     the ``egg.check/1`` report (None: not written); ``pictures``: a folder for criterion.png and
     coverage.png. Returns the :class:`~egg.contracts.check.Check`; an infeasible patch is a
-    report with ``feasible`` false and the ``problem``, not an error.
+    report with ``feasible`` false and the ``problem`` (exit code 1 on the command line), not an
+    error.
     """
-    surf, corners_m = load_patch(surface, corners, units, component, refine)
-    check = layout.check_patch(surf, corners_m, progress=progress)
-    patch = check.patch
-    cover = cov_mod.diagnose(surf, patch, layout.inside_patch(surf, patch), check.maps, progress=progress)
-    report = check_report(surf, check, cover)
-    if out is not None:
-        check_contract.write(out, report)
-    if pictures is not None:
-        folder = Path(pictures)
-        drawings.criterion_plot(check, None, folder / "criterion.png")
-        drawings.coverage_view(surf, patch, cover, folder / "coverage.png")
-    return report
+    sanity.output_file(out, (check_contract.SCHEMA,), force)
+    inputs = [p for p in (surface, out) if isinstance(p, (str, Path))]
+    with _PictureFolder(pictures, "egg check", inputs, force) as folder:
+        surf, corners_m = load_patch(surface, corners, units, component, refine)
+        check = layout.check_patch(surf, corners_m, progress=progress)
+        patch = check.patch
+        cover = cov_mod.diagnose(surf, patch, layout.inside_patch(surf, patch), check.maps, progress=progress)
+        report = check_report(surf, check, cover)
+        if out is not None:
+            write_output_json(out, report.to_dict(), force=force)
+        if folder is not None:
+            drawings.criterion_plot(check, None, folder.path("criterion.png"))
+            drawings.coverage_view(surf, patch, cover, folder.path("coverage.png"))
+        return report
 
 
 def check_report(surf: surface_mod.Surface, check: layout.PatchCheck, cover: cov_mod.Coverage) -> check_contract.Check:

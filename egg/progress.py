@@ -23,19 +23,24 @@ def report(progress: Optional[Progress], step: str, done: int = 1, total: int = 
 
 
 def stderr_progress(stream=None) -> Progress:
-    """A reporter that draws one updating line per step on ``stream`` (default: the current
-    ``sys.stderr``, looked up when called)."""
+    """The command line's reporter on ``stream`` (default: the current ``sys.stderr``).
+
+    On a terminal it draws one updating bar per step; when the stream is not a terminal (a log
+    file, a pipe, CI) it writes one line per finished step, with the time it ended at.
+    """
     stream = sys.stderr if stream is None else stream
     start = time.perf_counter()
+    isatty = getattr(stream, "isatty", None)
+    bars = bool(isatty and isatty())
     state = {"step": None}
 
-    def _progress(step: str, done: int, total: int) -> None:
+    def _bar(step: str, done: int, total: int) -> None:
         elapsed = time.perf_counter() - start
         if state["step"] not in (None, step):
             stream.write("\n")
         state["step"] = step
         width = 24
-        filled = int(width * done / max(total, 1))
+        filled = int(width * min(done, total) / max(total, 1))
         bar = "#" * filled + "." * (width - filled)
         stream.write(f"\r[{elapsed:6.1f}s] {step:<34} [{bar}] {done}/{total}")
         _open_lines.add(stream)
@@ -45,7 +50,13 @@ def stderr_progress(stream=None) -> Progress:
             state["step"] = None
         stream.flush()
 
-    return _progress
+    def _line(step: str, done: int, total: int) -> None:
+        if done >= total:
+            stream.write(f"[{time.perf_counter() - start:6.1f}s] {step}: done" + (f" ({total})" if total > 1 else "")
+                         + "\n")
+            stream.flush()
+
+    return _bar if bars else _line
 
 
 def end_lines() -> None:

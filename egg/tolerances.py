@@ -34,6 +34,8 @@ class Tolerances:
     shared_support: float = 1e-3
     #: half-width (rad) of the angle window searched around a member's predicted direction
     member_search_angle: float = 0.02
+    #: most members per family: more cannot be meant (and would run for minutes)
+    max_members: int = 200
     #: a corner or split point farther than this many mean edge lengths from the surface is refused
     snap_edges: float = 3.0
 

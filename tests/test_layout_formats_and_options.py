@@ -69,8 +69,10 @@ def test_egg_layout_writes_design_and_pictures(tmp_path, capsys):
     doc = json.loads(out.read_text())
     assert doc["alpha"] == pytest.approx(np.radians(60))
     assert len(doc["connections"]) == 25
-    assert sorted(p.name for p in (tmp_path / "pics").iterdir()) == ["criterion.png", "distance_maps.png",
-                                                                      "planar.png", "surface.png"]
+    assert sorted(p.name for p in (tmp_path / "pics").iterdir()) == [".egg-manifest.json", "criterion.png",
+                                                                      "distance_maps.png", "planar.png", "surface.png"]
+    manifest = json.loads((tmp_path / "pics" / ".egg-manifest.json").read_text())
+    assert manifest["command"] == "egg layout" and len(manifest["files"]) == 4
 
 
 def test_egg_check_reports_domain(tmp_path, capsys):
@@ -85,7 +87,7 @@ def test_design_records_how_to_reload_its_surface(tmp_path, monkeypatch, capsys)
     path = tmp_path / "saddle_mm.obj"
     trimesh.Trimesh(surf.vertices * 1000, surf.faces).export(path)
     monkeypatch.chdir(tmp_path)
-    corners = ["-400,-400,80", "400,-400,0", "400,400,0", "-400,400,0"]
+    corners = ["-400,-400,0", "400,-400,0", "400,400,0", "-400,400,0"]
     assert main(["layout", "saddle_mm.obj", "--units", "mm", "--corners", *corners, "--members", "5", "5",
                  "--out", "d.json"]) == 0
     record = json.loads((tmp_path / "d.json").read_text())["surface"]

@@ -1,0 +1,111 @@
+"""Checks that catch the common mistakes before the long work starts (issue 11): a mesh whose
+size suggests other units than given, corners far from the surface, a lamella out of proportion
+to the patch, an output that cannot be written. Each raises one line naming the problem and the
+fix; lengths in metres."""
+
+from __future__ import annotations
+
+import json
+import math
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from .errors import EggFileError, EggValueError
+from .outputs import is_special
+from .surface import Surface
+from .tolerances import tol
+from .units import LENGTH_UNITS
+
+#: a surface this large or small (m across) was almost surely loaded with the wrong --units
+LARGEST_SURFACE = 100.0
+SMALLEST_SURFACE = 0.01
+#: a lamella wider than this share of the shortest patch side cannot bend into the patch
+WIDTH_SHARE = 0.2
+#: units offered as the likely ones, most common first
+_LIKELY = ("mm", "cm", "m", "in", "ft")
+
+
+def surface_size(surf: Surface, units: str) -> None:
+    """Refuse a surface more than 100 m or less than 1 cm across: name the likely ``--units``."""
+    extent = float(np.ptp(surf.vertices, axis=0).max())
+    if SMALLEST_SURFACE <= extent <= LARGEST_SURFACE:
+        return
+    raw = extent / LENGTH_UNITS[units]  # the extent in the file's own numbers
+    likely = min((u for u in _LIKELY if u != units), key=lambda u: abs(math.log10(raw * LENGTH_UNITS[u])))
+    size = "more than 100 m" if extent > LARGEST_SURFACE else "less than 1 cm"
+    raise EggValueError(f"{surf.path}: the surface is {extent:.4g} m across with --units {units}, {size}; the file is "
+                        f"probably in {likely} ({raw * LENGTH_UNITS[likely]:.3g} m across): pass --units {likely}")
+
+
+def points_on_surface(surf: Surface, points, what: str = "corner", units: str = "m") -> None:
+    """Refuse points (m) farther than ``tol.snap_edges`` mean edge lengths from the surface:
+    they would snap silently to a vertex far from where they were meant."""
+    pts = [(k, np.asarray(p, float)) for k, p in enumerate(points) if np.ndim(p) == 1]
+    if not pts:
+        return
+    _, _, closest = surf.locate(np.array([p for _, p in pts]))
+    reach = tol.snap_edges * surf.mean_edge_length
+    for (k, p), foot in zip(pts, closest):
+        d = float(np.linalg.norm(p - foot))
+        if d > reach:
+            scale = LENGTH_UNITS[units]
+            shown = ",".join(f"{x / scale:g}" for x in p)
+            raise EggValueError(f"{what} {k} ({shown}) lies {d:.4g} m from the surface, more than "
+                                f"{tol.snap_edges:g} mean edge lengths ({1000 * reach:.3g} mm); give a point on the "
+                                f"surface in its units (--units {units})")
+
+
+def lamella_section(surf: Surface, corners, width: float | None, thickness: float | None) -> None:
+    """Refuse a lamella wider than 20% of the shortest side of the patch (measured between the
+    corners, m) or thicker than it is wide."""
+    pts = np.array([surf.vertices[int(c)] if np.ndim(c) == 0 else np.asarray(c, float) for c in corners])
+    shortest = float(min(np.linalg.norm(pts[(k + 1) % 4] - pts[k]) for k in range(4)))
+    if width is not None and width > WIDTH_SHARE * shortest:
+        raise EggValueError(f"--width {1000 * width:g} mm is more than {100 * WIDTH_SHARE:.0f}% of the shortest side "
+                            f"of the patch ({1000 * shortest:.0f} mm); give a narrower lamella (a bare number is mm; "
+                            "leave --width out for the default, 2% of the patch size)")
+    if thickness is not None:
+        w = width if width is not None else round(0.02 * float(np.ptp(pts, axis=0).max()), 3)
+        if thickness > w:
+            raise EggValueError(f"--thickness {1000 * thickness:g} mm is more than the lamella width "
+                                f"({1000 * w:g} mm); a lamella is thinner than it is wide (a bare number is mm)")
+
+
+def output_file(path, schemas: tuple[str, ...], force: bool = False) -> None:
+    """Refuse, before the work, an output file that cannot be written: a folder, a file that is
+    not one of the command's documents (unless ``force``), or a place this process cannot write."""
+    if path is None:
+        return
+    path = Path(path)
+    if is_special(path):
+        return
+    if path.is_dir():
+        raise EggFileError(f"{path}: is a folder; give a file name for the output, e.g. --out {path / 'design.json'}")
+    if path.exists() and not force and _schema(path) not in schemas:
+        raise EggFileError(f"{path}: exists and is not an {' or '.join(schemas)} document, so it is not this "
+                           "command's to replace; choose another output name or pass --force")
+    writable_folder(path.parent if str(path.parent) else Path("."))
+
+
+def writable_folder(folder: Path) -> None:
+    """Refuse a folder (or the nearest existing folder above it) this process cannot create files in."""
+    probe = Path(folder)
+    while not probe.exists() and probe != probe.parent:
+        probe = probe.parent
+    if not probe.is_dir():
+        raise EggFileError(f"{probe}: is not a folder, so nothing can be written under it; choose another output path")
+    try:
+        with tempfile.TemporaryFile(dir=probe):
+            pass
+    except OSError as exc:
+        raise EggFileError(f"{probe}: cannot write there ({exc.strerror}); choose a writable output folder") from None
+
+
+def _schema(path: Path) -> str | None:
+    try:
+        doc = json.loads(path.read_bytes()[: 64 << 20])
+    except (OSError, ValueError):
+        return None
+    return doc.get("schema") if isinstance(doc, dict) else None
