@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 from pathlib import Path
 
@@ -19,6 +20,9 @@ def _alpha(text: str):
         value = parse_angle(text)
     except EggValueError as exc:
         raise argparse.ArgumentTypeError(str(exc)) from None
+    if not 0 < value < math.pi:
+        raise argparse.ArgumentTypeError(f"--alpha {str(text).strip()} is not an angle of a quad corner; give one "
+                                         "between 0 and 180 deg, or auto")
     return value
 
 
@@ -154,8 +158,6 @@ def _surface_options(args) -> dict:
 
 
 def cmd_layout(args) -> int:
-    import math
-
     from .pipeline import run_layout
     from .progress import stderr_progress
 
@@ -186,8 +188,6 @@ def cmd_layout(args) -> int:
 
 
 def cmd_check(args) -> int:
-    import math
-
     from .pipeline import run_check
     from .progress import stderr_progress
 

@@ -56,6 +56,7 @@ def load_patch(surface, corners=None, units: str = "m", component: str | None = 
             raise EggValueError("--corners is required for a surface file; give four X,Y,Z points around the patch")
         return surf, list(examples.get(name[len(surface_mod.EXAMPLE_PREFIX):]).corners)
     sanity.points_on_surface(surf, corners, "corner", units)
+    sanity.vertex_ids(surf, corners)
     return surf, corners
 
 
@@ -122,8 +123,8 @@ def run_layout(surface, corners=None, *, units: str = "m", alpha: float | str = 
     work where it can be seen then; nothing is written unless the layout succeeds.
     """
     counts = _members(members)
-    if alpha != "auto" and not (isinstance(alpha, (int, float)) and np.isfinite(alpha)):
-        raise EggValueError(f"alpha is {alpha!r}; give an angle in radians or \"auto\"")
+    if alpha != "auto" and not (isinstance(alpha, (int, float)) and 0 < alpha < np.pi):
+        raise EggValueError(f"alpha is {alpha!r}; give the angle at corner 0 in radians, between 0 and pi, or \"auto\"")
     modular = split is not None or module_grid is not None
     if modular and (alpha != "auto" or supports or add_supports or remove_supports):
         raise EggValueError("with --split every module chooses its own alpha and supports; drop --alpha and the "

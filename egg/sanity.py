@@ -57,6 +57,15 @@ def points_on_surface(surf: Surface, points, what: str = "corner", units: str = 
                                 f"surface in its units (--units {units})")
 
 
+def vertex_ids(surf: Surface, corners) -> None:
+    """Refuse corners given as vertex ids that the mesh does not have."""
+    n = len(surf.vertices)
+    for k, c in enumerate(corners):
+        if np.ndim(c) == 0 and not 0 <= int(c) < n:
+            raise EggValueError(f"corner {k} is vertex {int(c)}, but the mesh has vertices 0..{n - 1}; give a vertex id "
+                                "in that range or the corner as X,Y,Z")
+
+
 def lamella_section(surf: Surface, corners, width: float | None, thickness: float | None) -> None:
     """Refuse a lamella wider than 20% of the shortest side of the patch (measured between the
     corners, m) or thicker than it is wide."""

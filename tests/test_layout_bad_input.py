@@ -10,7 +10,10 @@ from egg.cli import main
 
 
 def run(capsys, *argv):
-    code = main([str(a) for a in argv])
+    try:
+        code = main([str(a) for a in argv])
+    except SystemExit as exc:  # a usage error found by argparse: one line, exit 2
+        code = exc.code
     err = capsys.readouterr().err.replace("\r", "\n").strip().splitlines()
     return code, [line for line in err if line.strip() and not line.startswith("[")]
 
@@ -142,4 +145,5 @@ def test_units_scale_the_surface(capsys, tmp_path):
 
 def test_negative_values_with_units_reach_their_own_check(capsys, tmp_path):
     path = write_obj(tmp_path / "s.obj", *grid())
-    expect_error(capsys, ["outside the feasible domain"], "layout", path, "--corners", *CORNERS, "--alpha", "-5deg")
+    expect_error(capsys, ["--alpha -5deg", "between 0 and 180 deg"], "layout", path, "--corners", *CORNERS,
+                 "--alpha", "-5deg")

@@ -167,6 +167,8 @@ def test_split_point_far_from_the_surface(capsys, tmp_path):
     (["--thickness", "1parsec"], ["unknown length unit"]),
     (["--alpha", "95parsec"], ["unknown angle unit"]),
     (["--alpha", "nan"], ["not a finite angle"]),
+    (["--alpha", "1e308deg"], ["between 0 and 180 deg"]),
+    (["--alpha", "-5"], ["between 0 and 180 deg"]),
 ])
 def test_lengths_and_angles_take_units(capsys, tmp_path, no_layout, argv, words):
     refused(capsys, tmp_path, words, "layout", "example:saddle", *argv, "--out", tmp_path / "d.json")
@@ -277,3 +279,8 @@ def test_out_dash_writes_the_document_alone_to_stdout(capsys):
     assert main(["layout", "example:saddle", "--members", "5", "5", "--out", "-"]) == 0
     doc = json.loads(capsys.readouterr().out)
     assert doc["schema"] == "egg.design/1" and len(doc["connections"]) == 25
+
+
+def test_corner_vertex_id_beyond_the_mesh(capsys, tmp_path, saddle_obj, no_layout):
+    refused(capsys, tmp_path, ["corner 3 is vertex 99999", "vertices 0..1680"], "layout", saddle_obj,
+            "--corners", "0", "40", "1680", "99999", "--out", tmp_path / "d.json")
