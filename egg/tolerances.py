@@ -40,12 +40,38 @@ class Tolerances:
     snap_edges: float = 3.0
 
     # -- simulation (egg/sim) ------------------------------------------------------------------
+    #: residual force at equilibrium, relative to the structure's force scale max(weight, B1/L^2)
+    sim_force_rel: float = 1e-8
+    #: points of a member's polyline closer than this (m) are one point
+    sim_duplicate_point: float = 1e-12
+    #: an arc-length position within this (m) of a rod's end still lies on the rod
+    sim_on_rod: float = 1e-9
+    #: below this |t1 x t2| two edge tangents count as parallel (transport = identity)
+    sim_parallel: float = 1e-14
+    #: a lamella normal this close (|n - (n.t) t|) to its tangent is replaced by a perpendicular
+    sim_normal_along_tangent: float = 1e-9
+    #: a sliding end starts at least this far (edge units) inside its notch on the flat start
+    sim_slide_start_pad: float = 1e-3
+    #: a continuation parameter (load, deployment) within this of 1 has arrived
+    sim_continuation_done: float = 1e-12
+    #: relative slack when a ratio of lengths becomes a count (edges per member)
+    sim_count_rounding: float = 1e-9
 
     # -- fabrication (fab/) --------------------------------------------------------------------
 
     # -- machines (machines/) ------------------------------------------------------------------
 
     # -- deployment checks (deploy_assist/) ----------------------------------------------------
+    #: allowed deviation of a deployed node from its target (m): `egg deploy check --tolerance`
+    deploy_node: float = 0.01
+    #: a support counts as agreeing with the registration within max(tolerance, this) (m)
+    deploy_inlier_min: float = 0.005
+    #: a registration scale further than this (relative) from 1 is flagged (wrong tag size, scaled print)
+    deploy_scale_warn: float = 0.02
+    #: a node seen in one photo only is kept when that view alone pins it to this 1-sigma (m)
+    deploy_single_view_sigma: float = 0.002
+    #: supports closer than this (m) to one line fix no rotation about it
+    deploy_collinear: float = 1e-6
 
 
 tol = Tolerances()
