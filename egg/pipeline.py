@@ -25,7 +25,7 @@ from .contracts import design as design_contract
 from .contracts import modules as modules_contract
 from .contracts.design import Design
 from .errors import EggValueError
-from .outputs import OutputFolder, is_special, write_output_json
+from .outputs import OutputFolder, check_output, is_special, write_output_json
 from .progress import Progress
 from .tolerances import tol
 from .units import length_scale
@@ -129,7 +129,8 @@ def run_layout(surface, corners=None, *, units: str = "m", alpha: float | str = 
     if modular and (alpha != "auto" or supports or add_supports or remove_supports):
         raise EggValueError("with --split every module chooses its own alpha and supports; drop --alpha and the "
                             "support flags, or lay out each module on its own")
-    sanity.output_file(out, (modules_contract.SCHEMA,) if modular else (design_contract.SCHEMA,), force)
+    if out is not None:  # refused before the work: a folder, a user's file, a place that cannot be written
+        check_output(out, modules_contract.SCHEMA if modular else design_contract.SCHEMA, force)
     options = dict(members=counts, spacing=spacing, width=width, thickness=thickness, material=material,
                    notch_tolerance=tol.notch if notch_tolerance is None else float(notch_tolerance), progress=progress)
     inputs = [p for p in (surface, out) if isinstance(p, (str, Path))]
@@ -252,7 +253,8 @@ def run_check(surface, corners=None, *, units: str = "m", refine: float | None =
     report with ``feasible`` false and the ``problem`` (exit code 1 on the command line), not an
     error.
     """
-    sanity.output_file(out, (check_contract.SCHEMA,), force)
+    if out is not None:
+        check_output(out, check_contract.SCHEMA, force)
     inputs = [p for p in (surface, out) if isinstance(p, (str, Path))]
     with _PictureFolder(pictures, "egg check", inputs, force) as folder:
         surf, corners_m = load_patch(surface, corners, units, component, refine)

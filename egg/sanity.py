@@ -1,19 +1,15 @@
 """Checks that catch the common mistakes before the long work starts (issue 11): a mesh whose
 size suggests other units than given, corners far from the surface, a lamella out of proportion
-to the patch, an output that cannot be written. Each raises one line naming the problem and the
-fix; lengths in metres."""
+to the patch. (Output paths are checked by :func:`egg.outputs.check_output`.) Each raises one
+line naming the problem and the fix; lengths in metres."""
 
 from __future__ import annotations
 
-import json
 import math
-import tempfile
-from pathlib import Path
 
 import numpy as np
 
-from .errors import EggFileError, EggValueError
-from .outputs import is_special
+from .errors import EggValueError
 from .surface import Surface
 from .tolerances import tol
 from .units import LENGTH_UNITS
@@ -80,41 +76,3 @@ def lamella_section(surf: Surface, corners, width: float | None, thickness: floa
         if thickness > w:
             raise EggValueError(f"--thickness {1000 * thickness:g} mm is more than the lamella width "
                                 f"({1000 * w:g} mm); a lamella is thinner than it is wide (a bare number is mm)")
-
-
-def output_file(path, schemas: tuple[str, ...], force: bool = False) -> None:
-    """Refuse, before the work, an output file that cannot be written: a folder, a file that is
-    not one of the command's documents (unless ``force``), or a place this process cannot write."""
-    if path is None:
-        return
-    path = Path(path)
-    if is_special(path):
-        return
-    if path.is_dir():
-        raise EggFileError(f"{path}: is a folder; give a file name for the output, e.g. --out {path / 'design.json'}")
-    if path.exists() and not force and _schema(path) not in schemas:
-        raise EggFileError(f"{path}: exists and is not an {' or '.join(schemas)} document, so it is not this "
-                           "command's to replace; choose another output name or pass --force")
-    writable_folder(path.parent if str(path.parent) else Path("."))
-
-
-def writable_folder(folder: Path) -> None:
-    """Refuse a folder (or the nearest existing folder above it) this process cannot create files in."""
-    probe = Path(folder)
-    while not probe.exists() and probe != probe.parent:
-        probe = probe.parent
-    if not probe.is_dir():
-        raise EggFileError(f"{probe}: is not a folder, so nothing can be written under it; choose another output path")
-    try:
-        with tempfile.TemporaryFile(dir=probe):
-            pass
-    except OSError as exc:
-        raise EggFileError(f"{probe}: cannot write there ({exc.strerror}); choose a writable output folder") from None
-
-
-def _schema(path: Path) -> str | None:
-    try:
-        doc = json.loads(path.read_bytes()[: 64 << 20])
-    except (OSError, ValueError):
-        return None
-    return doc.get("schema") if isinstance(doc, dict) else None

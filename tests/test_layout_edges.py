@@ -111,7 +111,8 @@ def test_members_limit_in_the_library():
 
 def test_out_that_is_an_existing_folder(capsys, tmp_path, no_layout):
     (tmp_path / "here").mkdir()
-    refused(capsys, tmp_path, ["is a folder", "design.json"], "layout", "example:saddle", "--out", tmp_path / "here")
+    refused(capsys, tmp_path, ["is a folder", "give a file name"], "layout", "example:saddle", "--out",
+            tmp_path / "here")
 
 
 def test_out_that_is_a_users_file_is_kept(capsys, tmp_path, no_layout):
