@@ -17,7 +17,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from .contracts.design import Design
-from .outputs import OutputFolder
+from .errors import EggFileError
+from .outputs import MANIFEST, OutputFolder
 from .pipeline import LAYOUT_PICTURES, layout_design, load_patch, write_pictures
 from .progress import Progress, report
 
@@ -48,7 +49,8 @@ class Stage:
 
 
 #: the later stages, in pipeline order
-STAGES = (Stage("Simulation", ("egg.sim", "egg.sim.cli")), Stage("Fabrication", ("fab", "fab.cli")))
+STAGES = (Stage("Simulation", ("egg.sim", "egg.sim.simulate", "egg.sim.cli")),
+          Stage("Fabrication", ("fab", "fab.run", "fab.cli")))
 
 
 @dataclass
@@ -72,7 +74,7 @@ def run_demo(out: str | Path = "demo-out", *, force: bool = False, progress: Pro
     re-run replaces what the last run wrote.
     """
     out = Path(out)
-    with OutputFolder(out, "egg demo", force=force) as folder:
+    with _demo_folder(out, force) as folder:
         start = time.perf_counter()
         surf, corners = load_patch(EXAMPLE)
         result, design = layout_design(surf, corners, progress=progress)
@@ -95,6 +97,19 @@ def run_demo(out: str | Path = "demo-out", *, force: bool = False, progress: Pro
             report(progress, f"demo: {stage.title.lower()}", 1, 1)
         demo.index = folder.write("index.html", summary_page(demo.sections))
     return demo
+
+
+def _demo_folder(out: Path, force: bool) -> OutputFolder:
+    """The demo's output folder. The later stages keep their own manifests in their sub-folders
+    (``sim/.egg-manifest.json``); those are the demo's too, so a re-run is not refused for them;
+    any other file the demo did not write is (unless ``force``)."""
+    folder = OutputFolder(out, "egg demo", force=True)
+    owned_dirs = {Path(f).parent for f in folder.owned_before}
+    stray = sorted(f for f in folder.foreign if not (Path(f).name == MANIFEST and Path(f).parent in owned_dirs))
+    if stray and not force:
+        raise EggFileError(f"{out}: holds {len(stray)} file(s) this command did not write (e.g. {stray[0]}); "
+                           "choose a new or empty output folder, or pass --force to write beside them")
+    return folder
 
 
 def _written_since(root: Path, began: float) -> set[str]:

@@ -246,9 +246,22 @@ def test_progress_draws_bars_on_a_terminal():
 
 @pytest.fixture
 def layout_only_demo(monkeypatch):
-    from egg import demo
+    """The demo with one small stand-in stage that, like egg simulate, keeps an owned folder of
+    its own (with its own manifest) inside the demo's folder."""
+    import types
 
-    monkeypatch.setattr(demo, "STAGES", ())
+    from egg import demo
+    from egg.outputs import OutputFolder
+
+    def demo_step(out_dir, design_path, progress):
+        with OutputFolder(out_dir / "extra", "egg extra") as folder:
+            folder.write("result.txt", design_path.name + "\n")
+        return {"figures": {"result": "extra/result.txt"}}
+
+    stage = types.ModuleType("extra_stage")
+    stage.demo_step = demo_step
+    monkeypatch.setitem(__import__("sys").modules, "extra_stage", stage)
+    monkeypatch.setattr(demo, "STAGES", (demo.Stage("Extra", ("extra_stage",)),))
     return demo
 
 
@@ -258,12 +271,15 @@ def test_demo_folder_is_owned_re_run_and_guarded(tmp_path, capsys, layout_only_d
     manifest = json.loads((out / ".egg-manifest.json").read_text())
     assert manifest["command"] == "egg demo"
     assert set(manifest["files"]) == {"design.json", "index.html", "layout/surface.png", "layout/planar.png",
-                                      "layout/distance_maps.png", "layout/criterion.png"}
+                                      "layout/distance_maps.png", "layout/criterion.png", "extra/result.txt"}
     page = (out / "index.html").read_text()
     assert '<meta name="viewport" content="width=device-width, initial-scale=1">' in page
     for pic in ("layout/surface.png", "layout/planar.png"):
         assert f"src='{pic}'" in page
-    # a re-run replaces its own files; a user's file in the folder stops it (before the work) unless --force
+    # a re-run replaces its own files (the stage's own manifest in extra/ is the demo's too) ...
+    assert main(["demo", "--out", str(out)]) == 0
+    assert (out / "extra" / "result.txt").read_text() == "design.json\n"
+    # ... a user's file in the folder stops it (before the work) unless --force
     (out / "notes.txt").write_text("mine\n")
     capsys.readouterr()
     refused(capsys, tmp_path, ["did not write", "notes.txt", "--force"], "demo", "--out", out)
