@@ -1,7 +1,8 @@
 """``egg demo``: the pavilion example through every stage that is installed, into one folder
 with the pictures and an HTML summary (index.html).
 
-The layout is :func:`egg.pipeline.run_layout`; every later stage is an entry of :data:`STAGES`,
+The layout is :func:`egg.pipeline.layout_design` (what ``egg layout`` runs, with the default
+options), written into the demo's own folder; every later stage is an entry of :data:`STAGES`,
 whose hook ``demo_step(out_dir, design_path, progress) -> dict`` (``figures``: a table,
 ``pictures``: PNG paths relative to ``out_dir``, any other key: a link) is looked up in the
 stage's library module first and then in its command module.
