@@ -1,7 +1,8 @@
 """``egg demo``: the pavilion example through every stage that is installed, into one folder
 with the pictures and an HTML summary (index.html).
 
-The layout is :func:`egg.pipeline.run_layout`; every later stage is an entry of :data:`STAGES`,
+The layout is :func:`egg.pipeline.layout_design` (what ``egg layout`` runs, with the default
+options), written into the demo's own folder; every later stage is an entry of :data:`STAGES`,
 whose hook ``demo_step(out_dir, design_path, progress) -> dict`` (``figures``: a table,
 ``pictures``: PNG paths relative to ``out_dir``, any other key: a link) is looked up in the
 stage's library module first and then in its command module.
@@ -17,8 +18,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from .contracts.design import Design
-from .files import write_atomic
-from .pipeline import LAYOUT_PICTURES, run_layout
+from .errors import EggFileError
+from .outputs import MANIFEST, OutputFolder
+from .pipeline import LAYOUT_PICTURES, layout_design, load_patch, write_pictures
 from .progress import Progress, report
 
 EXAMPLE = "example:pavilion"
@@ -48,7 +50,8 @@ class Stage:
 
 
 #: the later stages, in pipeline order
-STAGES = (Stage("Simulation", ("egg.sim", "egg.sim.cli")), Stage("Fabrication", ("fab", "fab.cli")))
+STAGES = (Stage("Simulation", ("egg.sim", "egg.sim.simulate", "egg.sim.cli")),
+          Stage("Fabrication", ("fab", "fab.run", "fab.cli")))
 
 
 @dataclass
@@ -62,29 +65,63 @@ class Demo:
     layout_seconds: float = 0.0
 
 
-def run_demo(out: str | Path = "demo-out", *, progress: Progress | None = None) -> Demo:
+def run_demo(out: str | Path = "demo-out", *, force: bool = False, progress: Progress | None = None) -> Demo:
     """Lay out the pavilion example (default options) into ``out/design.json`` with its pictures
     in ``out/layout/``, run every installed later stage (:data:`STAGES`) on it, and write
-    ``out/index.html``, a summary page with their figures and pictures."""
+    ``out/index.html``, a summary page with their figures and pictures.
+
+    ``out`` is a folder this command owns (:class:`egg.outputs.OutputFolder`): a folder holding
+    other files is refused before the work, unless ``force`` (then written beside them); a
+    re-run replaces what the last run wrote.
+    """
     out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    start = time.perf_counter()
-    design_path = out / "design.json"
-    design = run_layout(EXAMPLE, out=design_path, pictures=out / "layout", progress=progress)
-    seconds = time.perf_counter() - start
-    demo = Demo(design, layout_seconds=seconds)
-    demo.sections.append(("Layout", {"design": design_path.name,
-                                     "pictures": [f"layout/{name}" for name in LAYOUT_PICTURES],
-                                     "figures": layout_figures(design, seconds)}))
-    for stage in STAGES:
-        step = stage.find()
-        if step is None:
-            continue
-        report(progress, f"demo: {stage.title.lower()}", 0, 1)
-        demo.sections.append((stage.title, step(out, design_path, progress)))
-        report(progress, f"demo: {stage.title.lower()}", 1, 1)
-    demo.index = write_atomic(out / "index.html", summary_page(demo.sections))
+    with _demo_folder(out, force) as folder:
+        start = time.perf_counter()
+        surf, corners = load_patch(EXAMPLE)
+        result, design = layout_design(surf, corners, progress=progress)
+        design_path = folder.write_json("design.json", design.to_dict())
+        write_pictures(result, folder, "layout/")
+        seconds = time.perf_counter() - start
+        demo = Demo(design, layout_seconds=seconds)
+        demo.sections.append(("Layout", {"design": design_path.name,
+                                         "pictures": [f"layout/{name}" for name in LAYOUT_PICTURES],
+                                         "figures": layout_figures(design, seconds)}))
+        for stage in STAGES:
+            step = stage.find()
+            if step is None:
+                continue
+            report(progress, f"demo: {stage.title.lower()}", 0, 1)
+            began = time.time()
+            demo.sections.append((stage.title, step(out, design_path, progress)))
+            for rel in sorted(_written_since(out, began) - folder.foreign):  # what the stage wrote is the demo's
+                folder.path(rel)
+            report(progress, f"demo: {stage.title.lower()}", 1, 1)
+        demo.index = folder.write("index.html", summary_page(demo.sections))
     return demo
+
+
+def _demo_folder(out: Path, force: bool) -> OutputFolder:
+    """The demo's output folder. The later stages keep their own manifests in their sub-folders
+    (``sim/.egg-manifest.json``); those are the demo's too, so a re-run is not refused for them;
+    any other file the demo did not write is (unless ``force``)."""
+    folder = OutputFolder(out, "egg demo", force=True)
+    owned_dirs = {Path(f).parent for f in folder.owned_before}
+    stray = sorted(f for f in folder.foreign if not (Path(f).name == MANIFEST and Path(f).parent in owned_dirs))
+    if stray and not force:
+        raise EggFileError(f"{out}: holds {len(stray)} file(s) this command did not write (e.g. {stray[0]}); "
+                           "choose a new or empty output folder, or pass --force to write beside them")
+    return folder
+
+
+def _written_since(root: Path, began: float) -> set[str]:
+    """Plain (not hidden) files below ``root`` written since ``began`` (a time.time()), as
+    relative POSIX paths."""
+    out = set()
+    for p in root.rglob("*"):
+        rel = p.relative_to(root)
+        if p.is_file() and not any(part.startswith(".") for part in rel.parts) and p.stat().st_mtime >= began - 1e-3:
+            out.add(rel.as_posix())
+    return out
 
 
 def layout_figures(design: Design, seconds: float) -> dict:
