@@ -5,7 +5,7 @@ The layout is :func:`egg.pipeline.layout_design` (what ``egg layout`` runs, with
 options), written into the demo's own folder; every later stage is an entry of :data:`STAGES`,
 whose hook ``demo_step(out_dir, design_path, progress) -> dict`` (``figures``: a table,
 ``pictures``: PNG paths relative to ``out_dir``, any other key: a link) is looked up in the
-stage's library module first and then in its command module.
+stage's library package (never in a command module: the CLI only parses, calls and prints).
 """
 
 from __future__ import annotations
@@ -18,8 +18,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from .contracts.design import Design
-from .errors import EggFileError
-from .outputs import MANIFEST, OutputFolder
+from .outputs import OutputFolder
 from .pipeline import LAYOUT_PICTURES, layout_design, load_patch, write_pictures
 from .progress import Progress, report
 
@@ -28,10 +27,12 @@ EXAMPLE = "example:pavilion"
 
 @dataclass(frozen=True)
 class Stage:
-    """A later stage of the demo: its ``title`` and the modules that may hold its hook, in order."""
+    """A later stage of the demo: its ``title`` and the library modules that may hold its hook."""
 
     title: str
     modules: tuple[str, ...]
+    #: the sub-folder of the demo's folder that the stage writes (an output folder of its own)
+    folder: str
     hook: str = "demo_step"
 
     def find(self):
@@ -50,8 +51,7 @@ class Stage:
 
 
 #: the later stages, in pipeline order
-STAGES = (Stage("Simulation", ("egg.sim", "egg.sim.simulate", "egg.sim.cli")),
-          Stage("Fabrication", ("fab", "fab.run", "fab.cli")))
+STAGES = (Stage("Simulation", ("egg.sim",), "sim"), Stage("Fabrication", ("fab",), "fab"))
 
 
 @dataclass
@@ -75,7 +75,7 @@ def run_demo(out: str | Path = "demo-out", *, force: bool = False, progress: Pro
     re-run replaces what the last run wrote.
     """
     out = Path(out)
-    with _demo_folder(out, force) as folder:
+    with OutputFolder(out, "egg demo", force=force) as folder:
         start = time.perf_counter()
         surf, corners = load_patch(EXAMPLE)
         result, design = layout_design(surf, corners, progress=progress)
@@ -91,37 +91,11 @@ def run_demo(out: str | Path = "demo-out", *, force: bool = False, progress: Pro
             if step is None:
                 continue
             report(progress, f"demo: {stage.title.lower()}", 0, 1)
-            began = time.time()
+            folder.delegate(stage.folder)
             demo.sections.append((stage.title, step(out, design_path, progress)))
-            for rel in sorted(_written_since(out, began) - folder.foreign):  # what the stage wrote is the demo's
-                folder.path(rel)
             report(progress, f"demo: {stage.title.lower()}", 1, 1)
         demo.index = folder.write("index.html", summary_page(demo.sections))
     return demo
-
-
-def _demo_folder(out: Path, force: bool) -> OutputFolder:
-    """The demo's output folder. The later stages keep their own manifests in their sub-folders
-    (``sim/.egg-manifest.json``); those are the demo's too, so a re-run is not refused for them;
-    any other file the demo did not write is (unless ``force``)."""
-    folder = OutputFolder(out, "egg demo", force=True)
-    owned_dirs = {Path(f).parent for f in folder.owned_before}
-    stray = sorted(f for f in folder.foreign if not (Path(f).name == MANIFEST and Path(f).parent in owned_dirs))
-    if stray and not force:
-        raise EggFileError(f"{out}: holds {len(stray)} file(s) this command did not write (e.g. {stray[0]}); "
-                           "choose a new or empty output folder, or pass --force to write beside them")
-    return folder
-
-
-def _written_since(root: Path, began: float) -> set[str]:
-    """Plain (not hidden) files below ``root`` written since ``began`` (a time.time()), as
-    relative POSIX paths."""
-    out = set()
-    for p in root.rglob("*"):
-        rel = p.relative_to(root)
-        if p.is_file() and not any(part.startswith(".") for part in rel.parts) and p.stat().st_mtime >= began - 1e-3:
-            out.add(rel.as_posix())
-    return out
 
 
 def layout_figures(design: Design, seconds: float) -> dict:

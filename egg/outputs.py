@@ -134,7 +134,9 @@ class OutputFolder:
         self.force = force
         self.inputs = {Path(p).resolve() for p in inputs if p and str(p) != "-" and Path(p).exists()}
         self.written: set[str] = set()
+        self.delegated: set[str] = set()
         self.owned_before: set[str] = set()
+        self.delegated_before: set[str] = set()
         self.foreign: set[str] = set()
         self._open()
 
@@ -149,11 +151,13 @@ class OutputFolder:
             if manifest is not None and manifest.get("command") != self.command and not self.force:
                 raise EggFileError(f"{root}: was written by `{manifest.get('command')}`; give `{self.command}` a folder "
                                    "of its own, or pass --force to write beside those files")
-            self.owned_before = set(manifest.get("files", [])) if manifest and manifest.get("command") == self.command \
-                else set()
-            present = {str(p.relative_to(root)) for p in root.rglob("*") if p.is_file() or p.is_symlink()}
+            mine = bool(manifest) and manifest.get("command") == self.command
+            self.owned_before = set(manifest.get("files", [])) if mine else set()
+            self.delegated_before = set(manifest.get("folders", [])) if mine else set()
+            present = {p.relative_to(root).as_posix() for p in root.rglob("*") if p.is_file() or p.is_symlink()}
             present.discard(MANIFEST)
-            self.foreign = present - self.owned_before
+            self.foreign = {f for f in present - self.owned_before
+                            if not any(f.startswith(d + "/") for d in self.delegated_before)}
             if self.foreign and not self.force:
                 example = sorted(self.foreign)[0]
                 raise EggFileError(f"{root}: holds {len(self.foreign)} file(s) this command did not write (e.g. {example}); "
@@ -181,17 +185,23 @@ class OutputFolder:
         """The path of ``relative`` inside the folder, registered as owned (its parent folders
         are made). Refused: absolute paths, ``..``, hidden components, and files that are not
         this command's (an input, or a user's file when writing beside them)."""
-        rel = Path(relative)
-        if rel.is_absolute() or not rel.parts or any(p in ("", ".", "..") or p.startswith(".") for p in rel.parts):
-            raise EggFileError(f"{relative}: not a plain relative file name inside the output folder; "
-                               "this is a bug in the name given, use egg.outputs.safe_name")
-        key = rel.as_posix()
-        target = self.root / rel
+        key = _plain_relative(relative)
+        target = self.root / key
         if key in self.foreign or target.resolve() in self.inputs:
             raise EggFileError(f"{target}: exists and is not this command's file to replace; choose another output folder")
         target.parent.mkdir(parents=True, exist_ok=True)
         self.written.add(key)
         return target
+
+    def delegate(self, relative: str | os.PathLike) -> Path:
+        """A sub-folder handed to another command (e.g. ``egg demo`` runs ``egg simulate`` into
+        ``sim/``), which keeps its own manifest there: its files are not foreign to this folder on
+        a re-run, and this folder never removes them."""
+        key = _plain_relative(relative)
+        if any(f.startswith(key + "/") for f in self.foreign):
+            raise EggFileError(f"{self.root / key}: holds files this command did not write; choose another output folder")
+        self.delegated.add(key)
+        return self.root / key
 
     def write(self, relative: str | os.PathLike, data: bytes | str) -> Path:
         """Write ``data`` atomically to ``relative`` inside the folder."""
@@ -206,6 +216,7 @@ class OutputFolder:
         """Write the manifest; after a successful run remove the files owned before and not
         written again (only regular files listed in the old manifest, never anything else)."""
         files = self.written if ok else self.written | self.owned_before
+        folders = self.delegated if ok else self.delegated | self.delegated_before
         if ok:
             for rel in sorted(self.owned_before - self.written):
                 stale = self.root / rel
@@ -213,13 +224,23 @@ class OutputFolder:
                     stale.unlink()
                     _remove_empty_parents(stale.parent, self.root)
         write_atomic(self.root / MANIFEST, json.dumps(
-            {"schema": MANIFEST_SCHEMA, "command": self.command, "files": sorted(files)}, indent=2) + "\n")
+            {"schema": MANIFEST_SCHEMA, "command": self.command, "files": sorted(files), "folders": sorted(folders)},
+            indent=2) + "\n")
 
     def __enter__(self) -> "OutputFolder":
         return self
 
     def __exit__(self, exc_type, exc, tb) -> None:
         self.close(ok=exc_type is None)
+
+
+def _plain_relative(relative: str | os.PathLike) -> str:
+    """``relative`` as a POSIX path inside a folder; absolute paths, ``..`` and hidden parts are refused."""
+    rel = Path(relative)
+    if rel.is_absolute() or not rel.parts or any(p in ("", ".", "..") or p.startswith(".") for p in rel.parts):
+        raise EggFileError(f"{relative}: not a plain relative file name inside the output folder; "
+                           "this is a bug in the name given, use egg.outputs.safe_name")
+    return rel.as_posix()
 
 
 def _remove_empty_parents(folder: Path, root: Path) -> None:

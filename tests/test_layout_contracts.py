@@ -108,20 +108,18 @@ def test_demo_and_library_do_not_import_the_command_line():
     assert out.strip() == "[]"
 
 
-def test_demo_stage_hooks_are_found_in_the_library_module_first(monkeypatch):
+def test_demo_stage_hooks_are_found_in_the_library_module(monkeypatch):
     import types
 
     from egg import demo
 
-    lib, cli = types.ModuleType("fake_stage"), types.ModuleType("fake_stage.cli")
-    cli.demo_step = lambda *a: "cli"
+    lib = types.ModuleType("fake_stage")
     monkeypatch.setitem(sys.modules, "fake_stage", lib)
-    monkeypatch.setitem(sys.modules, "fake_stage.cli", cli)
-    stage = demo.Stage("Fake", ("fake_stage", "fake_stage.cli"))
-    assert stage.find()() == "cli"  # the existing hook in the command module still works
+    stage = demo.Stage("Fake", ("fake_stage",), "fake")
+    assert stage.find() is None  # a library without the hook: the stage is skipped
     lib.demo_step = lambda *a: "library"
     assert stage.find()() == "library"
-    assert demo.Stage("Missing", ("no_such_package_xyz",)).find() is None
+    assert demo.Stage("Missing", ("no_such_package_xyz",), "x").find() is None
 
 
 def test_summary_page_fits_a_tablet():

@@ -261,7 +261,7 @@ def layout_only_demo(monkeypatch):
     stage = types.ModuleType("extra_stage")
     stage.demo_step = demo_step
     monkeypatch.setitem(__import__("sys").modules, "extra_stage", stage)
-    monkeypatch.setattr(demo, "STAGES", (demo.Stage("Extra", ("extra_stage",)),))
+    monkeypatch.setattr(demo, "STAGES", (demo.Stage("Extra", ("extra_stage",), "extra"),))
     return demo
 
 
@@ -271,7 +271,8 @@ def test_demo_folder_is_owned_re_run_and_guarded(tmp_path, capsys, layout_only_d
     manifest = json.loads((out / ".egg-manifest.json").read_text())
     assert manifest["command"] == "egg demo"
     assert set(manifest["files"]) == {"design.json", "index.html", "layout/surface.png", "layout/planar.png",
-                                      "layout/distance_maps.png", "layout/criterion.png", "extra/result.txt"}
+                                      "layout/distance_maps.png", "layout/criterion.png"}
+    assert manifest["folders"] == ["extra"]  # handed to the stage, which owns it with its own manifest
     page = (out / "index.html").read_text()
     assert '<meta name="viewport" content="width=device-width, initial-scale=1">' in page
     for pic in ("layout/surface.png", "layout/planar.png"):

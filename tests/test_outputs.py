@@ -108,3 +108,18 @@ def test_write_output_writes_into_special_files_and_guards_user_files(tmp_path):
     assert json.loads((tmp_path / "s.json").read_text())["v"] == 2
     with pytest.raises(EggFileError, match="is a folder"):
         write_output(tmp_path, "x")
+
+
+def test_delegated_subfolders_belong_to_the_command_they_were_handed_to(tmp_path):
+    out = tmp_path / "demo"
+    for _ in range(2):  # a re-run is not refused for the sub-command's files
+        with OutputFolder(out, "egg demo") as demo:
+            demo.write("index.html", "x")
+            with OutputFolder(demo.delegate("sim"), "egg simulate") as sim:
+                sim.write("sim.json", "{}")
+    assert json.loads((out / MANIFEST).read_text())["folders"] == ["sim"]
+    (out / "sim" / "notes.txt").write_text("mine")
+    with pytest.raises(EggFileError, match="did not write"):  # the sub-command still guards its own folder
+        OutputFolder(out / "sim", "egg simulate")
+    with pytest.raises(EggFileError, match="plain relative"):
+        OutputFolder(tmp_path / "x", "egg demo").delegate("../y")

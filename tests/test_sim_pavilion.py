@@ -34,7 +34,7 @@ def test_simulate_pavilion_converges_close_to_the_design(pavilion, tmp_path):
 
 
 def test_demo_step_returns_files_and_figures(pavilion, tmp_path):
-    from egg.sim.cli import demo_step
+    from egg.sim import demo_step
 
     calls = []
     res = demo_step(tmp_path, pavilion, lambda step, done, total: calls.append(step))

@@ -15,7 +15,7 @@ The names below are imported lazily so that ``egg --help`` does not load scipy.
 _API = {
     "Section": "section", "Structure": "structure", "System": "structure",
     "solve": "solver", "Result": "solver", "SolverOptions": "solver",
-    "run_simulate": "simulate", "run_scale": "scaling",
+    "run_simulate": "simulate", "run_scale": "scaling", "demo_step": "simulate",
 }
 
 __all__ = list(_API)

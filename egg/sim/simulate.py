@@ -187,3 +187,31 @@ def run_simulate(design: str | Path | Design, *, gravity: bool = False, scale: f
         elif out is not None:
             write_output_json(out, sim.to_dict(), force=force)
     return sim
+
+
+def demo_step(out_dir: Path, design_path: Path, progress=None) -> dict:
+    """The simulation step of ``egg demo`` (called with the demo folder and its design.json).
+
+    Writes ``sim/sim.json`` (with gravity), ``sim/deviation.png`` and ``sim/stress.png`` under
+    ``out_dir`` (a thin call of :func:`egg.sim.run_simulate`) and returns, for the HTML summary,
+    ``{"sim.json": path, "figures": {label: value}, "pictures": [paths]}`` with paths relative
+    to ``out_dir``.
+    """
+    folder = Path(out_dir) / "sim"
+    sim = run_simulate(design_path, gravity=True, out=folder / "sim.json", pictures=folder, progress=progress)
+    d = sim.deviation
+    return {
+        "sim.json": "sim/sim.json",
+        "figures": {
+            "converged": sim.converged if sim.converged else f"NO: {sim.status}",
+            "Newton iterations": sim.iterations,
+            "residual force (N)": f"{sim.residual_force:.2e} (tolerance {sim.tolerance:.2e})",
+            "simulation time (s)": round(sim.seconds, 2),
+            "mean / max deviation (mm)": f"{1e3 * d.mean:.2f} / {1e3 * d.max:.2f}",
+            "NRMSE (mm)": round(1e3 * d.nrmse, 3),
+            "peak bending stress (MPa)": round(sim.peak_stress / 1e6, 1),
+            "material strength (MPa)": round(sim.stress[0].strength / 1e6, 1) if sim.stress else None,
+            "breaking lamellas": ", ".join(map(str, sim.breaking)) or "none",
+        },
+        "pictures": [f"sim/{Path(v).name}" for v in sim.pictures.values()],
+    }
