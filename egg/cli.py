@@ -82,7 +82,8 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-_NUMBER_LIST = re.compile(r"^-\.?\d[\d.]*(e[-+]?\d+)?([a-z°]*|(,[-+]?[\d.]+(e[-+]?\d+)?)+)$", re.IGNORECASE)
+_NUMBER = r"(?:\.?\d[\d.]*(?:e[-+]?\d+)?|inf|nan)"
+_NUMBER_LIST = re.compile(rf"^-{_NUMBER}(?:[a-z°/]*|(?:,[-+]?{_NUMBER})+)$", re.IGNORECASE)
 
 
 def _protect_negative_lists(argv: list[str]) -> list[str]:

@@ -36,6 +36,14 @@ class Audit:
             self.add(problem)
         return bool(condition)
 
+    def require_fields(self, doc: dict, names) -> None:
+        """Stop at once (with every problem so far) when ``doc`` lacks any of ``names``: the rest
+        of a reader indexes them."""
+        missing = [k for k in names if k not in doc]
+        if missing:
+            self.add(f"lacks {', '.join(missing)}")
+            self.raise_if_any()
+
     def number(self, value, name: str, default: float = math.nan, positive: bool = False,
                nonnegative: bool = False) -> float:
         """``value`` as a finite float; ``default`` (NaN: a problem) when it is not one."""

@@ -142,10 +142,7 @@ def write(path: str | Path, check: Check) -> Path:
 def from_dict(doc: dict, where: str = "check.json", source: FileRef | None = None) -> Check:
     """Check a report dict (as JSON gives it) and make a :class:`Check`."""
     a = Audit(where, FIX)
-    missing = [k for k in REQUIRED if k not in doc]
-    if missing:
-        a.add(f"lacks {', '.join(missing)}")
-        a.raise_if_any()
+    a.require_fields(doc, REQUIRED)
     domain = doc["alpha_domain"]
     if domain is not None:
         lo_hi = a.array(domain, (2,), "alpha_domain")
@@ -181,7 +178,7 @@ def from_dict(doc: dict, where: str = "check.json", source: FileRef | None = Non
         injectivity_bound=float(bound) if bound == float("inf") else a.number(bound, "injectivity_bound"),
         coverage=coverage,
         warnings=tuple(str(w) for w in a.listing(doc["warnings"], "warnings")),
-        surface=None if surface is None else surface_from_dict(surface, a),
+        surface=None if surface is None else SurfaceRecord.from_dict(surface, a),
         corners=None if corners is None else a.array(corners, (4, 3), "corners"),
         toolkit=str(doc.get("toolkit", "")),
         extra={k: v for k, v in doc.items() if k not in REQUIRED + ("toolkit", "units", "surface", "corners")},
@@ -203,14 +200,3 @@ def double_path_from_dict(value, name: str, a: Audit) -> DoublePath:
     d = a.mapping(value, name)
     return DoublePath(a.integer(d.get("family"), f"{name}.family"), a.number(d.get("u1"), f"{name}.u1"),
                       a.number(d.get("u2"), f"{name}.u2"))
-
-
-def surface_from_dict(value, a: Audit) -> SurfaceRecord:
-    """A :class:`~egg.contracts.design.SurfaceRecord` from its JSON object (problems go to ``a``)."""
-    s = a.mapping(value, "surface")
-    refine = s.get("refine")
-    return SurfaceRecord(path=a.text(s.get("path"), "surface.path"), sha256=str(s.get("sha256", "")),
-                         vertices=a.integer(s.get("vertices"), "surface.vertices"),
-                         faces=a.integer(s.get("faces"), "surface.faces"), units=str(s.get("units", "m")),
-                         component=s.get("component"),
-                         refine=None if refine is None else a.number(refine, "surface.refine", positive=True))

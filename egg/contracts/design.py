@@ -53,6 +53,17 @@ class SurfaceRecord:
         return {"path": self.path, "sha256": self.sha256, "vertices": self.vertices, "faces": self.faces,
                 "units": self.units, "component": self.component, "refine": self.refine}
 
+    @classmethod
+    def from_dict(cls, value, a: Audit) -> "SurfaceRecord":
+        """The record from its JSON object; problems go to ``a``. ``vertices``/``faces`` are counts."""
+        s = a.mapping(value, "surface")
+        refine = s.get("refine")
+        return cls(path=a.text(s.get("path"), "surface.path"), sha256=str(s.get("sha256", "")),
+                   vertices=a.integer(s.get("vertices"), "surface.vertices"),
+                   faces=a.integer(s.get("faces"), "surface.faces"), units=str(s.get("units", "m")),
+                   component=s.get("component"),
+                   refine=None if refine is None else a.number(refine, "surface.refine", positive=True))
+
 
 @dataclass(frozen=True)
 class Member:
@@ -297,12 +308,9 @@ def from_dict(doc: dict, where: str = "design.json") -> Design:
     ``tol.fab_position``), unit normals, a positive lamella section.
     """
     a = Audit(where, FIX)
-    missing = [k for k in REQUIRED if k not in doc]
-    if missing:
-        a.add(f"lacks {', '.join(missing)}")
-        a.raise_if_any()
+    a.require_fields(doc, REQUIRED)
     a.require(doc.get("units") == "m", f"units is {doc.get('units')!r}; design.json is in metres")
-    surface = _surface(a.mapping(doc["surface"], "surface"), a)
+    surface = SurfaceRecord.from_dict(doc["surface"], a)
     corners = a.array(doc["corners"], (4, 3), "corners")
     alpha = a.number(doc["alpha"], "alpha")
     rng = a.listing(doc["alpha_range"], "alpha_range")
@@ -329,19 +337,6 @@ def from_dict(doc: dict, where: str = "design.json") -> Design:
         checks=dict(doc.get("checks") or {}), warnings=tuple(str(w) for w in doc.get("warnings") or ()),
         toolkit=str(doc.get("toolkit", doc.get("version", ""))),
         extra={k: v for k, v in doc.items() if k not in FIELDS and k != "version"})
-
-
-def _surface(s: dict, a: Audit) -> SurfaceRecord:
-    def count(key):
-        v = s.get(key)
-        return v if isinstance(v, int) and not isinstance(v, bool) else (a.add(
-            f"surface.{key} is {type(v).__name__}, not the count of the mesh's {key}") or 0)
-
-    refine = s.get("refine")
-    return SurfaceRecord(path=a.text(s.get("path"), "surface.path"), sha256=str(s.get("sha256", "")),
-                         vertices=count("vertices"), faces=count("faces"), units=str(s.get("units", "m")),
-                         component=s.get("component"),
-                         refine=None if refine is None else a.number(refine, "surface.refine", positive=True))
 
 
 def _member(m, i: int, a: Audit) -> Member:
@@ -413,6 +408,8 @@ def _cross_check(members, connections, notches, supports, a: Audit) -> tuple[Mem
             if mid == -1 or not a.require(mid in by_id, f"connection {c.id} names member {mid}, which does not exist"):
                 continue
             length = by_id[mid].length
+            if not math.isfinite(length):
+                continue  # already reported on the member
             for name, s in (("s_plane", c.s_plane[k]), ("s", c.s[k])):
                 a.require(-slack <= s <= length + slack,
                           f"connection {c.id} lies at {name} = {1e3 * s:.4f} mm, outside member {mid} "
@@ -423,7 +420,7 @@ def _cross_check(members, connections, notches, supports, a: Audit) -> tuple[Mem
                          f"notch at connection {n.connection} on member {n.member}: they do not meet"):
             continue
         length = by_id[n.member].length
-        a.require(-slack <= min(n.start, n.end) and max(n.start, n.end) <= length + slack,
+        a.require(not math.isfinite(length) or -slack <= min(n.start, n.end) and max(n.start, n.end) <= length + slack,
                   f"notch at connection {n.connection} runs {1e3 * n.start:.3f}..{1e3 * n.end:.3f} mm, "
                   f"outside member {n.member}")
     for s in supports:

@@ -20,7 +20,7 @@ from ..errors import EggValueError
 from ..files import write_json
 from . import design as design_contract
 from .audit import Audit
-from .check import Region, region_from_dict, surface_from_dict
+from .check import Region, region_from_dict
 from .design import Design, SurfaceRecord
 from .document import TOOLKIT, FileRef, load
 
@@ -146,10 +146,7 @@ def write(path: str | Path, doc: Modules, module_designs: bool = True) -> Path:
 def from_dict(doc: dict, where: str = "modules.json", source: FileRef | None = None) -> Modules:
     """Check a modules dict (as JSON gives it) and make a :class:`Modules`."""
     a = Audit(where, FIX)
-    missing = [k for k in REQUIRED if k not in doc]
-    if missing:
-        a.add(f"lacks {', '.join(missing)}")
-        a.raise_if_any()
+    a.require_fields(doc, REQUIRED)
     a.require(doc.get("units") == "m", f"units is {doc.get('units')!r}; the modules document is in metres")
     designs = []
     listed = a.listing(doc["modules"], "modules")
@@ -173,7 +170,7 @@ def from_dict(doc: dict, where: str = "modules.json", source: FileRef | None = N
                   f"module_files[{k}] = {name!r} is not a plain file name")
     cov = a.mapping(doc["coverage"], "coverage")
     out = Modules(
-        surface=surface_from_dict(doc["surface"], a),
+        surface=SurfaceRecord.from_dict(doc["surface"], a),
         corners=a.array(doc["corners"], (4, 3), "corners"),
         splits=tuple(_split(s, f"splits[{k}]", a) for k, s in enumerate(a.listing(doc["splits"], "splits"))),
         grid_shape=shape, nodes=nodes, module_files=files, modules=tuple(designs),

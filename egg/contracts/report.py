@@ -174,10 +174,7 @@ FIELDS = ("schema", "toolkit", "version", "design", "target", "camera", "setting
 def from_dict(doc: dict, where: str = "report.json") -> Report:
     """Check a report dict (every problem at once) and make a :class:`Report`."""
     a = Audit(where, FIX)
-    missing = [k for k in ("camera", "settings", "nodes") if k not in doc]
-    if missing:
-        a.add(f"lacks {', '.join(missing)}")
-        a.raise_if_any()
+    a.require_fields(doc, ("camera", "settings", "nodes"))
     cam_doc = a.mapping(doc["camera"], "camera")
     cam = None
     try:

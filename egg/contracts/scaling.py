@@ -149,10 +149,7 @@ def write(path: str | Path, scaling: Scaling) -> Path:
 def from_dict(doc: dict, where: str = "scaling.json") -> Scaling:
     """Check a scaling dict and make a :class:`Scaling` (every problem at once)."""
     a = Audit(where, FIX)
-    missing = [k for k in ("schema", "design", "factors", "rows", "summary") if k not in doc]
-    if missing:
-        a.add(f"lacks {', '.join(missing)}")
-        a.raise_if_any()
+    a.require_fields(doc, ("schema", "design", "factors", "rows", "summary"))
     ref = doc["design"]
     if isinstance(ref, str):  # written so by the first version of egg scale
         design = FileRef(ref, "")

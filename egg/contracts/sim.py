@@ -263,10 +263,7 @@ def from_dict(doc: dict, where: str = "sim.json") -> Sim:
     unit node normals (normalised), unique node connections.
     """
     a = Audit(where, FIX)
-    missing = [k for k in REQUIRED if k not in doc]
-    if missing:
-        a.add(f"lacks {', '.join(missing)}")
-        a.raise_if_any()
+    a.require_fields(doc, REQUIRED)
     ref = a.mapping(doc["design"], "design")
     design = None if ref.get("path") is None else FileRef(a.text(ref.get("path"), "design.path"),
                                                            str(ref.get("sha256") or ""))
