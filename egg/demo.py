@@ -23,6 +23,9 @@ from .pipeline import LAYOUT_PICTURES, layout_design, load_patch, write_pictures
 from .progress import Progress, report
 
 EXAMPLE = "example:pavilion"
+#: the demo's lamellas are cut from 1 mm limewood veneer (fab's stock ``limewood-1mm``), as the
+#: SCF 2020 desktop model's were; the default thickness (width / 10 = 1.7 mm) is a stock nobody sells
+DEMO_THICKNESS = 0.001
 
 
 @dataclass(frozen=True)
@@ -78,7 +81,7 @@ def run_demo(out: str | Path = "demo-out", *, force: bool = False, progress: Pro
     with OutputFolder(out, "egg demo", force=force) as folder:
         start = time.perf_counter()
         surf, corners = load_patch(EXAMPLE)
-        result, design = layout_design(surf, corners, progress=progress)
+        result, design = layout_design(surf, corners, thickness=DEMO_THICKNESS, progress=progress)
         design_path = folder.write_json("design.json", design.to_dict())
         write_pictures(result, folder, "layout/")
         seconds = time.perf_counter() - start

@@ -93,12 +93,6 @@ def matching_stocks(design: DesignMM) -> list[presets.PanelPreset]:
             if p.material == design.material and abs(p.thickness_mm - design.thickness_mm) < 0.05]
 
 
-def nearest_stock(design: DesignMM) -> str:
-    """The preset of the design's material nearest in thickness, else poplar-plywood-3mm (for ``egg demo``)."""
-    same = [p for p in presets.panels().values() if p.material == design.material]
-    return min(same, key=lambda p: abs(p.thickness_mm - design.thickness_mm)).id if same else "poplar-plywood-3mm"
-
-
 def choose_panel(design: DesignMM, opts: FabOptions) -> tuple[presets.PanelPreset, str | None]:
     """The panel preset and, when an explicit ``stock`` differs from the design, a note saying so.
 

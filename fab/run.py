@@ -82,17 +82,12 @@ def demo_step(out_dir: Path, design_path: Path, progress) -> dict:
     ``out_dir`` is the demo's folder (it also holds design.json); the returned dict follows
     egg.demo: ``figures`` (a table), ``pictures`` (PNG paths relative to ``out_dir``) and links.
     """
-    from egg.contracts import design as design_contract
 
-    from . import pipeline
 
     start = time.perf_counter()
     out_dir = Path(out_dir)
     fab_dir = out_dir / "fab"
-    dmm = design_contract.read(design_path).mm()
-    # the demo's default lamella (17 x 1.7 mm) has no stock of its own: plan it on the nearest one, with a note
-    stock = None if pipeline.matching_stocks(dmm) else pipeline.nearest_stock(dmm)
-    doc = run_fab(design_path, fab_dir, stock=stock, progress=progress)
+    doc = run_fab(design_path, fab_dir, progress=progress)
     s = doc.summary
     rel = lambda p: str((fab_dir / p).relative_to(out_dir))  # noqa: E731
     return {
