@@ -15,27 +15,31 @@ import time
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
-EGG = [sys.executable, "-m", "egg.cli"]
+#: the `egg` command as installed (not `python -m`, which would put the working folder, and the
+#: output folders in it such as fab/, first on the import path)
+EGG = [str(Path(sys.executable).parent / "egg")]
 
 
-def timed(cmd: list[str], cwd: Path, repeat: int = 1) -> float:
-    best = float("inf")
+def timed(cmd: list[str], cwd: Path, repeat: int = 1) -> tuple[float, int]:
+    """Best wall time (s) of ``repeat`` runs of ``cmd`` and its exit code (0 or 1; else it stops)."""
+    best, code = float("inf"), 0
     for _ in range(repeat):
         start = time.perf_counter()
         done = subprocess.run(cmd, cwd=cwd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
         elapsed = time.perf_counter() - start
         if done.returncode not in (0, 1):
             raise SystemExit(f"{' '.join(cmd)} failed ({done.returncode}): {done.stderr.strip().splitlines()[-1:]}")
-        best = min(best, elapsed)
-    return best
+        best, code = min(best, elapsed), done.returncode
+    return best, code
 
 
 def commands(work: Path) -> list[tuple[str, list[str], int]]:
     return [
         ("egg --version (start-up reference)", EGG + ["--version"], 3),
-        ("egg layout example:pavilion", EGG + ["layout", "example:pavilion", "--out", "design.json"], 3),
+        ("egg layout example:pavilion --thickness 1mm", EGG + ["layout", "example:pavilion", "--thickness", "1mm",
+                                                      "--out", "design.json"], 3),
         ("egg simulate design.json", EGG + ["simulate", "design.json", "--out", "sim.json"], 1),
-        ("egg fab design.json", EGG + ["fab", "design.json", "--out", "fab", "--force"], 1),
+        ("egg fab design.json", EGG + ["fab", "design.json", "--out", "fab"], 1),
         ("egg demo", EGG + ["demo", "--out", "demo"], 1),
     ]
 
@@ -53,7 +57,8 @@ def main() -> int:
     with tempfile.TemporaryDirectory() as tmp:
         work = Path(tmp)
         for title, cmd, repeat in commands(work):
-            print(f"{title:<40} {timed(cmd, work, repeat):7.2f} s  (best of {repeat})", flush=True)
+            seconds, code = timed(cmd, work, repeat)
+            print(f"{title:<46} {seconds:7.2f} s  (best of {repeat}, exit {code})", flush=True)
     return 0
 
 
