@@ -112,3 +112,33 @@ def test_vector_job_round_trip_and_audit(tmp_path):
     raw["layers"][0]["paths"][0][1] = [float("nan"), 1]
     with pytest.raises(EggValueError, match="2 problems"):
         V.from_dict(raw)
+
+
+def test_each_stage_writes_what_the_next_reads(tmp_path):
+    """design -> simulate -> sim.json -> deploy target; design -> fab -> job.json -> vector jobs ->
+    machine G-code: every document read back through the contract of the stage after it."""
+    import fab
+    import machines
+    from deploy_assist.targets import load_target
+    from egg.contracts import fabjob
+    from egg.contracts import sim as sim_contract
+    from egg.sim import run_simulate
+
+    design = D.cylinder_grid(tmp_path, n_members=4, width=0.3, notch_slack=0.003)
+    D.write(tmp_path / "design.json", design)
+    run_simulate(tmp_path / "design.json", points=12, out=tmp_path / "sim.json", pictures=tmp_path / "sim-pictures")
+    sim = sim_contract.read(tmp_path / "sim.json")
+    assert sorted(sim.node_ids.tolist()) == sorted(c.id for c in design.connections)
+    target = load_target(tmp_path / "design.json", tmp_path / "sim.json")
+    simulated = dict(zip(sim.node_ids.tolist(), sim.node_points))
+    assert np.allclose(target.points, [simulated[c] for c in target.ids.tolist()])  # the target is the simulation
+
+    fab.run_fab(tmp_path / "design.json", tmp_path / "fab", stock="poplar-plywood-3mm")
+    job = fabjob.read(tmp_path / "fab" / "job.json")
+    assert job.design.sha256 == D.read(tmp_path / "design.json").source.sha256
+    for seg in job.segments:
+        vj = V.read(seg.vector)  # inside the job's folder, checked by the contract
+        x0, y0, x1, y1 = vj.bounds_mm
+        assert 0 <= x0 and 0 <= y0 and x1 <= vj.bed_mm[0] and y1 <= vj.bed_mm[1]
+    gcode = machines.run_gcode(tmp_path / "fab" / "job.json", tmp_path / "machine")
+    assert len(gcode["files"]) == len(job.segments)
