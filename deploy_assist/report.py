@@ -2,7 +2,7 @@
 
 Written into one folder::
 
-    report.json          the egg.deploy/1 document (CONTRACTS.md), metres, target frame
+    report.json          the egg.deploy/1 document (docs/deploy.md), metres, target frame
     deviation_map.png    top view of the grid, nodes coloured by normal deviation
     photos/<name>.jpg    each photo with its tags outlined (green ok, red off, grey not measured)
     index.html           one page for a tablet: summary, actions, map, table, photos

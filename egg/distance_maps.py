@@ -1,6 +1,6 @@
 """Distance maps D(u1, u2) on the surface and D_bar(u1, u2, alpha) in the plane.
 
-For each family of members (CONTRACTS.md: family 0 runs from side 0 to side 2, family 1 from
+For each family of members (docs/formats.md: family 0 runs from side 0 to side 2, family 1 from
 side 3 to side 1), u1 is the arc length on the start side and u2 on the end side, both measured
 from the family's first boundary member, with the same constant speed on surface and plane
 (TOG 2020, Section 4; SCF 2020, Section 2.2).

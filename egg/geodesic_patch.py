@@ -1,6 +1,6 @@
 """The surface patch: four corners and the four shortest geodesics between them.
 
-Corner k to corner k+1 is side k (CONTRACTS.md). The sides must form a convex geodesic quad
+Corner k to corner k+1 is side k (docs/formats.md). The sides must form a convex geodesic quad
 (SCF 2020, Section 3.2): at every corner the turn from the outgoing side to the incoming side
 has the same orientation and an interior angle below 180 degrees.
 """

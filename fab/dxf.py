@@ -1,4 +1,4 @@
-"""DXF output: R2000, millimetres ($INSUNITS = 4), layers of CONTRACTS.md (ezdxf).
+"""DXF output: R2000, millimetres ($INSUNITS = 4), layers of docs/fab.md (ezdxf).
 
 Only CIRCLE and LWPOLYLINE entities (a slot's half circles as bulges, bulge = tan(90deg/4) = 1),
 no TEXT and no SPLINE (NOTES, "DXF"). Every file is audited; an audit error aborts the run.

@@ -1,6 +1,6 @@
 """report.json (``egg.deploy/1``): the deployment check, written by ``egg deploy check`` (and
 rewritten by ``egg deploy watch``) into the report folder; read by anyone who wants the
-figures (docs/deploy.md, ../shared/CONTRACTS.md).
+figures (docs/deploy.md, docs/formats.md).
 
 All lengths in metres, in the target's frame (the design's, or sim.json's). Per node:
 ``deviation = measured - target``; ``normal_deviation`` its part along the target surface

@@ -1,5 +1,5 @@
 """sim.json (``egg.sim/1``): the simulated deployed grid, as ``egg simulate`` writes it and
-``egg deploy check`` reads it for its target (docs/sim.md, CONTRACTS.md).
+``egg deploy check`` reads it for its target (docs/sim.md, docs/formats.md).
 
 SI units throughout: lengths in metres, forces in newtons, energies in joules, stresses in
 pascals, gravity in m/s^2. :func:`read` checks the whole document and reports every problem in
