@@ -1,0 +1,29 @@
+"""Signals in the middle of a command (issue 11): Ctrl-C and SIGTERM end ``egg`` with one line
+and exit 130 / 143, and leave no half-written file (writes are atomic)."""
+
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+EGG = [str(Path(sys.executable).parent / "egg")]
+
+
+@pytest.mark.parametrize("sig, code", [(signal.SIGTERM, 143), (signal.SIGINT, 130)])
+def test_a_signal_mid_layout_leaves_nothing_half_written(tmp_path, sig, code):
+    proc = subprocess.Popen(EGG + ["layout", "example:pavilion", "--out", "design.json", "--pictures", "pics"],
+                            cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 60
+    while not (tmp_path / "pics").exists() and time.monotonic() < deadline:  # the work has begun
+        time.sleep(0.05)
+    time.sleep(0.3)
+    proc.send_signal(sig)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == code, err
+    lines = err.strip().splitlines()
+    assert "Traceback" not in err and "files already written are complete" in lines[-1]
+    leftovers = [p.name for p in tmp_path.rglob("*") if p.is_file() and p.name.endswith(".tmp")]
+    assert leftovers == [] and not (tmp_path / "design.json").exists()
