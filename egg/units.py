@@ -32,13 +32,19 @@ _NUMBER = re.compile(r"^\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?|[-+]?inf|n
                      re.IGNORECASE)
 
 
+#: how each kind of value is written, for the messages
+_EXAMPLES = {"length": "a number with a unit, e.g. 3mm", "angle": "a number with a unit, e.g. 95deg",
+             "feed": "a number with a unit, e.g. 3000mm/min"}
+
+
 def _split(text, kind: str) -> tuple[float, str]:
+    example = _EXAMPLES.get(kind, "a plain number, e.g. 2")
     match = _NUMBER.match(str(text))
     if not match:
-        raise EggValueError(f"cannot read {str(text).strip()!r} as a {kind}; write a number with a unit, e.g. 3mm")
+        raise EggValueError(f"cannot read {str(text).strip()!r} as a {kind}; write {example}")
     value = float(match.group(1))
     if not math.isfinite(value):
-        raise EggValueError(f"{str(text).strip()!r} is not a finite {kind}; give a number such as 3mm")
+        raise EggValueError(f"{str(text).strip()!r} is not a finite {kind}; write {example}")
     return value, match.group(2)
 
 
