@@ -15,6 +15,7 @@ import numpy as np
 
 from .contracts import design as contract
 from .contracts.design import Design
+from .contracts.document import rounded
 
 
 def surface_record(surf) -> contract.SurfaceRecord:
@@ -58,7 +59,7 @@ def from_layout(result) -> Design:
         spacing=result.spacing,
         notch_tolerance=result.notch_tolerance,
         checks={
-            "side_lengths": _r(check.patch.lengths), "surface_corner_angles": _r(check.patch.angles),
+            "side_lengths": rounded(check.patch.lengths), "surface_corner_angles": rounded(check.patch.angles),
             "diagonals": [check.criterion.e, check.criterion.f],
             "k_max": check.injectivity.k_max, "k_max_at": check.injectivity.where,
             "injectivity_bound": check.injectivity.bound,
@@ -67,6 +68,3 @@ def from_layout(result) -> Design:
         warnings=tuple(result.warnings),
     )
 
-
-def _r(x, digits: int = 9) -> list:
-    return np.round(np.asarray(x, dtype=float), digits).tolist()

@@ -22,6 +22,15 @@ def report(progress: Optional[Progress], step: str, done: int = 1, total: int = 
         progress(step, done, total)
 
 
+def is_terminal(stream) -> bool:
+    """True when ``stream`` is an open terminal (bars and prompts), False for a file, a pipe or a
+    closed stream (logs, CI)."""
+    try:
+        return bool(stream.isatty())
+    except (AttributeError, ValueError):
+        return False
+
+
 def stderr_progress(stream=None) -> Progress:
     """The command line's reporter on ``stream`` (default: the current ``sys.stderr``).
 
@@ -30,8 +39,7 @@ def stderr_progress(stream=None) -> Progress:
     """
     stream = sys.stderr if stream is None else stream
     start = time.perf_counter()
-    isatty = getattr(stream, "isatty", None)
-    bars = bool(isatty and isatty())
+    bars = is_terminal(stream)
     state = {"step": None}
 
     def _bar(step: str, done: int, total: int) -> None:

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import sys
 
+from egg.progress import is_terminal
 from egg.units import FEED_HELP, count_arg, feed_arg, number_arg
 
 #: mm/min per (metre per second)
@@ -129,19 +130,12 @@ def _settings(items) -> tuple:
     return tuple(out)
 
 
-def _is_terminal(stream) -> bool:
-    try:
-        return stream.isatty()
-    except (AttributeError, ValueError):
-        return False
-
-
 def _progress_printer(streamer_ref):
     """A progress bar with ETA and state on a terminal; one line per segment otherwise (a log)."""
     seen = set()
 
     def show(step, done, total):
-        if not _is_terminal(sys.stderr):
+        if not is_terminal(sys.stderr):
             if streamer_ref.get("s") not in seen:
                 seen.add(streamer_ref.get("s"))
                 sys.stderr.write(f"{step}: {total} lines\n")
@@ -169,7 +163,7 @@ def _operator(state: dict):
     """Wait for the operator at the terminal between segments; a closed standard input stops the job
     (``state["closed"]`` is set) instead of raising EOFError at the prompt."""
     def wait(prompt: str) -> bool:
-        if _is_terminal(sys.stderr):
+        if is_terminal(sys.stderr):
             sys.stderr.write("\n")
         try:
             input(prompt)
@@ -204,7 +198,7 @@ def _stream(args) -> int:
                          gcode_dir=args.gcode_dir, force=args.force, wait=None if args.yes else _operator(state),
                          progress=_progress_printer(ref), control=control, observer=lambda s: ref.__setitem__("s", s),
                          warn=_warn)
-    if _is_terminal(sys.stderr):
+    if is_terminal(sys.stderr):
         sys.stderr.write("\n")
     for key, value in _settings(args.set):
         print(f"set ${key}={value:g}")
@@ -232,10 +226,7 @@ class _ctrl_c_aborts:
             self.old = signal.signal(signal.SIGINT, self.on_interrupt)
         except ValueError:  # not in the main thread (tests): no keyboard control
             self.old = None
-        try:
-            self.tty = sys.stdin is not None and sys.stdin.isatty()
-        except (AttributeError, ValueError):
-            self.tty = False
+        self.tty = is_terminal(sys.stdin)
         if self.tty:
             sys.stderr.write("keys: h Enter = feed hold, r Enter = resume, a Enter or Ctrl-C = abort\n")
         return self.control if self.old is not None else None

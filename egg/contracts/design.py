@@ -23,7 +23,7 @@ import numpy as np
 from ..files import write_json
 from ..tolerances import tol
 from .audit import Audit
-from .document import TOOLKIT, FileRef, load
+from .document import TOOLKIT, FileRef, load, rounded
 
 SCHEMA = "egg.design/1"
 FIX = "regenerate it with `egg layout`"
@@ -172,24 +172,24 @@ class Design:
         doc = {
             "schema": SCHEMA, "toolkit": self.toolkit, "units": "m",
             "surface": self.surface.to_dict(),
-            "corners": _r(self.corners),
+            "corners": rounded(self.corners),
             "alpha": float(self.alpha), "alpha_range": [float(lo), float(hi)],
             "alpha_domain_deg": [round(math.degrees(lo), 3), round(math.degrees(hi), 3)],
-            "plane_corners": None if self.plane_corners is None else _r(self.plane_corners),
+            "plane_corners": None if self.plane_corners is None else rounded(self.plane_corners),
             "spacing": self.spacing, "notch_tolerance": float(self.notch_tolerance),
             "members": [{
                 "id": m.id, "family": m.family, "boundary": m.boundary, "length": float(m.length),
                 "u": None if m.u is None else [float(m.u[0]), float(m.u[1])],
-                "surface": _r(m.surface), "plane": _r(m.plane), "connections": list(m.connections),
+                "surface": rounded(m.surface), "plane": rounded(m.plane), "connections": list(m.connections),
             } for m in self.members],
             "connections": [{
-                "id": c.id, "members": list(c.members), "point": _r(c.point), "point_plane": _r(c.point_plane),
-                "s": _r(c.s), "s_plane": _r(c.s_plane), "boundary": c.boundary,
-                "normal": None if c.normal is None else _r(c.normal),
+                "id": c.id, "members": list(c.members), "point": rounded(c.point), "point_plane": rounded(c.point_plane),
+                "s": rounded(c.s), "s_plane": rounded(c.s_plane), "boundary": c.boundary,
+                "normal": None if c.normal is None else rounded(c.normal),
             } for c in self.connections],
             "notches": [{"connection": n.connection, "member": n.member, "from": float(n.start), "to": float(n.end)}
                         for n in self.notches],
-            "supports": [{"connection": s.connection, "point": _r(s.point), "normal": _r(s.normal)}
+            "supports": [{"connection": s.connection, "point": rounded(s.point), "normal": rounded(s.normal)}
                          for s in self.supports],
             "lamella": {"width": float(self.lamella.width), "thickness": float(self.lamella.thickness),
                         "material": self.lamella.material},
@@ -436,9 +436,6 @@ def _cross_check(members, connections, notches, supports, a: Audit) -> tuple[Mem
         out.append(m)
     return tuple(out)
 
-
-def _r(x, digits: int = 9) -> list:
-    return np.round(np.asarray(x, dtype=float), digits).tolist()
 
 
 # -- a builder for tests and benchmarks --------------------------------------------------------

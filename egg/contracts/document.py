@@ -8,12 +8,20 @@ import json
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
+
 from .. import __version__
 from ..errors import EggFileError, EggValueError
 from .audit import Audit
 
 #: written into every document as ``"toolkit"``
 TOOLKIT = f"egg {__version__}"
+
+
+def rounded(x, digits: int = 9) -> list:
+    """``x`` as (nested) JSON lists of floats rounded to ``digits`` decimals: 1e-9, a nanometre
+    for the metre documents, far below any fabrication tolerance."""
+    return np.round(np.asarray(x, dtype=float), digits).tolist()
 
 
 @dataclass(frozen=True)

@@ -22,7 +22,7 @@ from . import design as design_contract
 from .audit import Audit
 from .check import Region, region_from_dict
 from .design import Design, SurfaceRecord
-from .document import TOOLKIT, FileRef, load
+from .document import TOOLKIT, FileRef, load, rounded
 
 SCHEMA = "egg.modules/1"
 FIX = "regenerate it with `egg layout --split` or `--module-grid`"
@@ -40,7 +40,7 @@ class Split:
     sides: tuple[int, int]
 
     def to_dict(self) -> dict:
-        return {"from": _r(self.start), "to": _r(self.end), "sides": list(self.sides)}
+        return {"from": rounded(self.start), "to": rounded(self.end), "sides": list(self.sides)}
 
 
 @dataclass(frozen=True)
@@ -67,7 +67,7 @@ class SharedSupport:
     point: np.ndarray
 
     def to_dict(self) -> dict:
-        return {"modules": list(self.modules), "connections": list(self.connections), "point": _r(self.point)}
+        return {"modules": list(self.modules), "connections": list(self.connections), "point": rounded(self.point)}
 
 
 @dataclass(frozen=True)
@@ -112,9 +112,9 @@ class Modules:
         doc = {
             "schema": SCHEMA, "toolkit": self.toolkit, "units": "m",
             "surface": self.surface.to_dict(),
-            "corners": _r(self.corners),
+            "corners": rounded(self.corners),
             "splits": [s.to_dict() for s in self.splits],
-            "module_grid": {"shape": list(self.grid_shape), "nodes": _r(self.nodes)},
+            "module_grid": {"shape": list(self.grid_shape), "nodes": rounded(self.nodes)},
             "module_files": list(self.module_files),
             "modules": [m.to_dict() for m in self.modules],
             "shared_lamellas": [s.to_dict() for s in self.shared_lamellas],
@@ -227,6 +227,3 @@ def _coverage(value, name: str, a: Audit) -> CoverageSummary:
                                  for k, r in enumerate(a.listing(c.get("regions", []), f"{name}.regions"))),
                            a.integer(c.get("double_paths"), f"{name}.double_paths", default=0))
 
-
-def _r(x, digits: int = 9) -> list:
-    return np.round(np.asarray(x, dtype=float), digits).tolist()
