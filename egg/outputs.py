@@ -125,7 +125,8 @@ class OutputFolder:
 
     On leaving the block the manifest is written. After a successful run the files owned before
     and not written this time are removed; after an error nothing is removed and the manifest
-    keeps every file either run wrote.
+    keeps every file either run wrote (a folder made for a run that failed before writing
+    anything is removed again).
     """
 
     def __init__(self, path: str | os.PathLike, command: str, inputs=(), force: bool = False):
@@ -167,6 +168,7 @@ class OutputFolder:
                     raise EggFileError(f"{root / rel}: is an input of this command and a file it would replace; "
                                        "choose another output folder")
         _check_writable(root)
+        self.created = not root.exists()
         root.mkdir(parents=True, exist_ok=True)
 
     def _read_manifest(self) -> dict | None:
@@ -215,6 +217,9 @@ class OutputFolder:
     def close(self, ok: bool = True) -> None:
         """Write the manifest; after a successful run remove the files owned before and not
         written again (only regular files listed in the old manifest, never anything else)."""
+        if not ok and self.created and not self.written:
+            self.root.rmdir()  # made for a run that failed before writing: leave no empty folder behind
+            return
         files = self.written if ok else self.written | self.owned_before
         folders = self.delegated if ok else self.delegated | self.delegated_before
         if ok:

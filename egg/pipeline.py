@@ -11,6 +11,7 @@ The command line (:mod:`egg.layout_cli`) only parses flags, calls these and prin
 
 from __future__ import annotations
 
+from contextlib import nullcontext
 from pathlib import Path
 
 import numpy as np
@@ -134,7 +135,7 @@ def run_layout(surface, corners=None, *, units: str = "m", alpha: float | str = 
     options = dict(members=counts, spacing=spacing, width=width, thickness=thickness, material=material,
                    notch_tolerance=tol.notch if notch_tolerance is None else float(notch_tolerance), progress=progress)
     inputs = [p for p in (surface, out) if isinstance(p, (str, Path))]
-    with _PictureFolder(pictures, "egg layout", inputs, force) as folder:
+    with _picture_folder(pictures, "egg layout", inputs, force) as folder:
         if modular:
             return _run_modules(surface, corners, units, component, refine, split, module_grid, out, folder,
                                 force, options)
@@ -155,32 +156,10 @@ def layout_design(surf: surface_mod.Surface, corners, **options) -> tuple[layout
     return result, design_mod.from_layout(result)
 
 
-class _PictureFolder:
-    """An :class:`~egg.outputs.OutputFolder` opened before the work (so that a folder that cannot
-    be used is refused at once) and kept only when the work succeeds: a folder it made for a
-    run that failed is removed again when it is still empty. ``None`` for no folder."""
-
-    def __init__(self, path, command: str, inputs, force: bool):
-        self.path, self.command, self.inputs, self.force = path, command, inputs, force
-        self.folder, self.made = None, False
-
-    def __enter__(self) -> OutputFolder | None:
-        if self.path is None:
-            return None
-        self.made = not Path(self.path).exists()
-        self.folder = OutputFolder(self.path, self.command, inputs=self.inputs, force=self.force)
-        return self.folder
-
-    def __exit__(self, exc_type, exc, tb) -> None:
-        if self.folder is None:
-            return
-        if exc_type is None:
-            self.folder.close()
-        elif self.made:
-            try:
-                Path(self.path).rmdir()  # only when empty: nothing of ours was written
-            except OSError:
-                self.folder.close(ok=False)
+def _picture_folder(path, command: str, inputs, force: bool):
+    """The ``--pictures`` folder, opened before the work so that a folder that cannot be used is
+    refused at once (a context giving None for no folder)."""
+    return OutputFolder(path, command, inputs=inputs, force=force) if path is not None else nullcontext()
 
 
 def _run_modules(surface, corners, units, component, refine, split, module_grid, out, folder, force, options):
@@ -256,7 +235,7 @@ def run_check(surface, corners=None, *, units: str = "m", refine: float | None =
     if out is not None:
         check_output(out, check_contract.SCHEMA, force)
     inputs = [p for p in (surface, out) if isinstance(p, (str, Path))]
-    with _PictureFolder(pictures, "egg check", inputs, force) as folder:
+    with _picture_folder(pictures, "egg check", inputs, force) as folder:
         surf, corners_m = load_patch(surface, corners, units, component, refine)
         check = layout.check_patch(surf, corners_m, progress=progress)
         patch = check.patch

@@ -123,3 +123,15 @@ def test_delegated_subfolders_belong_to_the_command_they_were_handed_to(tmp_path
         OutputFolder(out / "sim", "egg simulate")
     with pytest.raises(EggFileError, match="plain relative"):
         OutputFolder(tmp_path / "x", "egg demo").delegate("../y")
+
+
+def test_a_folder_made_for_a_run_that_failed_before_writing_is_removed(tmp_path):
+    with pytest.raises(RuntimeError):
+        with OutputFolder(tmp_path / "new", "egg test"):
+            raise RuntimeError("bad input found after the folder was opened")
+    assert not (tmp_path / "new").exists()
+    (tmp_path / "kept").mkdir()  # a folder that was there before stays
+    with pytest.raises(RuntimeError):
+        with OutputFolder(tmp_path / "kept", "egg test"):
+            raise RuntimeError("boom")
+    assert (tmp_path / "kept").is_dir()
