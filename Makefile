@@ -16,6 +16,8 @@ demo: $(STAMP)
 	$(BIN)/egg demo --out demo-out
 
 test: $(STAMP)
+	@[ -x /usr/bin/chromium ] || command -v chromium >/dev/null || (apt-get update -qq && DEBIAN_FRONTEND=noninteractive \
+	  apt-get install -y -qq chromium) || echo "no chromium: the viewer's browser tests need Debian's chromium"
 	$(BIN)/python -m pytest
 
 lint: $(STAMP)

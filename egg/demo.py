@@ -21,6 +21,7 @@ from .contracts.design import Design
 from .outputs import OutputFolder
 from .pipeline import LAYOUT_PICTURES, layout_design, load_patch, write_pictures
 from .progress import Progress, report
+from .view import PAGE, view_page
 
 EXAMPLE = "example:pavilion"
 #: the demo's lamellas are cut from 1 mm limewood veneer (fab's stock ``limewood-1mm``), as the
@@ -71,7 +72,8 @@ class Demo:
 def run_demo(out: str | Path = "demo-out", *, force: bool = False, progress: Progress | None = None) -> Demo:
     """Lay out the pavilion example (default options) into ``out/design.json`` with its pictures
     in ``out/layout/``, run every installed later stage (:data:`STAGES`) on it, and write
-    ``out/index.html``, a summary page with their figures and pictures.
+    ``out/index.html``, a summary page with their figures and pictures, and ``out/view.html``, the
+    3D page of them all (:func:`egg.view.view_page`).
 
     ``out`` is a folder this command owns (:class:`egg.outputs.OutputFolder`): a folder holding
     other files is refused before the work, unless ``force`` (then written beside them); a
@@ -97,6 +99,7 @@ def run_demo(out: str | Path = "demo-out", *, force: bool = False, progress: Pro
             folder.delegate(stage.folder)
             demo.sections.append((stage.title, step(out, design_path, progress)))
             report(progress, f"demo: {stage.title.lower()}", 1, 1)
+        demo.sections.append(("3D view", {"page": folder.write(PAGE, view_page(out)).name}))
         demo.index = folder.write("index.html", summary_page(demo.sections))
     return demo
 

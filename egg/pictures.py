@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from . import distance_maps
+from .plot3d import equal_axes
 
 COLOURS = ("#1f77b4", "#d62728")
 
@@ -50,7 +51,7 @@ def surface_view(result, path: Path) -> Path:
     ax.scatter(pts[:, 0], pts[:, 1], pts[:, 2], s=6, color="orange", label=f"notched connections ({len(notched)})")
     sp = np.array([s.point for s in result.supports]).reshape(-1, 3)
     ax.scatter(sp[:, 0], sp[:, 1], sp[:, 2], s=40, marker="^", color="k", label=f"supports ({len(sp)})")
-    ax.set_box_aspect(np.ptp(surf.vertices, axis=0) + 1e-9)
+    equal_axes(ax)
     ax.set_xlabel("x (m)"), ax.set_ylabel("y (m)"), ax.set_zlabel("z (m)")
     ax.legend(loc="upper left")
     ax.set_title("Geodesic grid on the design surface")
@@ -129,7 +130,7 @@ def coverage_view(surface, patch, coverage, path: Path) -> Path:
         ax.plot(side[:, 0], side[:, 1], side[:, 2], color="k", lw=1.5)
     for r in coverage.regions:
         ax.scatter(*r.worst, color="cyan", s=60, marker="x")
-    ax.set_box_aspect(np.ptp(v, axis=0) + 1e-9)
+    equal_axes(ax)
     ax.set_title(f"Coverage by shortest geodesics: {100 * coverage.uncovered_share:.1f}% of the patch uncovered")
     return _save(fig, path)
 
@@ -145,7 +146,7 @@ def modules_view(result, path: Path) -> Path:
         for m in mod.members:
             p = m.surface
             ax.plot(p[:, 0], p[:, 1], p[:, 2], color=colours(k), lw=2.0 if m.boundary else 0.9)
-    ax.set_box_aspect(np.ptp(result.surface.vertices, axis=0) + 1e-9)
+    equal_axes(ax)
     ax.set_title(f"{n} modules on the surface")
     for k, mod in enumerate(result.modules):
         a = fig.add_subplot(1, n + 1, k + 2)

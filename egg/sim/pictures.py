@@ -10,6 +10,7 @@ from typing import Callable
 import numpy as np
 
 from ..files import write_atomic
+from ..plot3d import equal_axes
 
 #: resolution of every picture, dots per inch
 DPI = 110
@@ -56,7 +57,7 @@ def grid_picture(lines: list, values: list, path, label: str, title: str = "",
     ax.set_xlim(lo[0], hi[0])
     ax.set_ylim(lo[1], hi[1])
     ax.set_zlim(lo[2], hi[2])
-    ax.set_box_aspect(np.maximum(hi - lo, 1e-3 * np.max(hi - lo)))
+    equal_axes(ax)
     if supports is not None and len(supports):
         s = np.asarray(supports)
         ax.scatter(s[:, 0], s[:, 1], s[:, 2], c="k", marker="^", s=30, label="supports")
