@@ -143,7 +143,6 @@ def build_scene(design, surface: tuple[np.ndarray, np.ndarray] | None = None, si
     sim_nodes = {} if sim is None else sim.node_by_connection
     sim_dist = (sim_distances or {}).get("nodes", {})
     rep_nodes = {} if report is None else {n.connection: n for n in report.nodes}
-    conn_by_id = design.connection_by_id
     layers = {}
 
     if surface is not None:
@@ -223,7 +222,7 @@ def build_scene(design, surface: tuple[np.ndarray, np.ndarray] | None = None, si
     if fab is not None:
         layers["fab"] = _fab_layer(fab.raw, x_next, float(lo[1]), z0, gap)
     if report is not None:
-        layers["report"] = _report_layer(report, conn_by_id, spacing, span)
+        layers["report"] = _report_layer(report, spacing, span)
 
     every = [np.asarray(x).reshape(-1, 3) for x in _all_points(layers)]
     pts = np.concatenate(every)
@@ -248,7 +247,7 @@ def _all_points(layers: dict):
             yield layer["positions"]
         for key in ("lines", "nodes", "items", "outlines"):
             for item in layer.get(key, []):
-                for field in ("points", "point", "square", "measured", "target", "tip"):
+                for field in ("points", "point", "square", "measured", "target"):
                     if item.get(field) is not None:
                         yield item[field]
 
@@ -317,7 +316,7 @@ def _fab_layer(doc: dict, x0: float, y0: float, z: float, gap: float) -> dict:
     return {"label": "fab panels and segment windows", "kind": "outlines", "outlines": outlines}
 
 
-def _report_layer(report, conn_by_id: dict, spacing: float, span: float) -> dict:
+def _report_layer(report, spacing: float, span: float) -> dict:
     """Measured nodes (their targets when unmeasured) coloured by verdict, and push arrows from
     each measured node: the report's ``push`` vector where it has one, else target - measured;
     arrows are drawn ``arrow_scale`` times longer than true so the longest is 8% of the patch."""
