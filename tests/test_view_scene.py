@@ -108,8 +108,8 @@ def test_report_layer_colours_verdicts_and_pushes_back_to_target(project):
     for cid, (verdict, dev) in REPORT_NODES.items():
         item = items[cid]
         assert item["colour"] == VERDICT_COLOURS[verdict] and item["info"]["verdict"] == verdict
-        if verdict in ("off", "borderline", "uncertain"):
-            assert np.allclose(item["push"], -np.asarray(dev), atol=1e-6)  # target - measured
+        if verdict == "off":
+            assert np.allclose(item["push"], -np.asarray(dev), atol=1e-6)  # back onto the target
         else:
             assert item["push"] is None
         if dev is None:
@@ -190,3 +190,23 @@ def test_design_read_back_matches_scene_members(project):
     lengths = {f"member {m.id}": round(m.length * 1000, 2) for m in design.members}
     for line in scene["layers"]["members"]["lines"]:
         assert line["info"]["length (mm)"] == lengths[line["id"]]
+
+
+def test_a_report_with_push_vectors_is_drawn_as_it_says(project):
+    """A report whose nodes carry ``push`` (the deployment check's own vectors) is used as it is:
+    the arrow is that vector, and a node without one gets none; its warnings go on the page."""
+    from types import SimpleNamespace
+
+    from egg.contracts import report as report_contract
+    from egg.view.scene import build_scene
+
+    folder, design, _ = project
+    rep = report_contract.read(folder / "report" / "report.json")
+    nodes = [SimpleNamespace(**{k: getattr(n, k) for k in n.__dataclass_fields__},
+                             push=np.array([0.0, 0.003, -0.012]) if n.connection == 5 else None) for n in rep.nodes]
+    newer = SimpleNamespace(nodes=nodes, settings=rep.settings, summary=rep.summary, warnings=("one photo only",))
+    scene = build_scene(design, report=newer)
+    items = {i["connection"]: i for i in scene["layers"]["report"]["items"]}
+    assert items[5]["push"] == [0.0, 0.003, -0.012] and items[5]["info"]["push up (mm)"] == -12.0
+    assert all(items[c]["push"] is None for c in items if c != 5)
+    assert scene["notes"] == ["deployment check: one photo only"]

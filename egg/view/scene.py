@@ -226,7 +226,8 @@ def build_scene(design, surface: tuple[np.ndarray, np.ndarray] | None = None, si
 
     every = [np.asarray(x).reshape(-1, 3) for x in _all_points(layers)]
     pts = np.concatenate(every)
-    return {"title": title or "EGG project", "units": "m", "layers": layers, "notes": list(notes),
+    notes = list(notes) + [f"deployment check: {w}" for w in getattr(report, "warnings", ())]
+    return {"title": title or "EGG project", "units": "m", "layers": layers, "notes": notes,
             "bounds": {"min": flat(pts.min(axis=0)), "max": flat(pts.max(axis=0))},
             "patch": {"min": flat(lo), "max": flat(hi)}}
 
@@ -319,12 +320,15 @@ def _fab_layer(doc: dict, x0: float, y0: float, z: float, gap: float) -> dict:
 def _report_layer(report, spacing: float, span: float) -> dict:
     """Measured nodes (their targets when unmeasured) coloured by verdict, and push arrows from
     each measured node: the report's ``push`` vector where it has one, else target - measured;
-    arrows are drawn ``arrow_scale`` times longer than true so the longest is 8% of the patch."""
+    arrows are drawn ``arrow_scale`` times longer than true so the longest is 8% of the patch.
+    The report's own ``push`` (egg.deploy/1 nodes, when it has the field) is used as it is; for a
+    report without it, off nodes are pushed back onto their targets (-deviation)."""
     items, pushes = [], []
     for n in report.nodes:
-        push = getattr(n, "push", None)
-        if push is None and n.deviation is not None and n.verdict not in ("ok", "unmeasured"):
-            push = -np.asarray(n.deviation, float)
+        if hasattr(n, "push"):  # the report says which nodes to push, and where
+            push = n.push
+        else:  # a report from before push vectors: off nodes go back onto their targets
+            push = None if n.deviation is None or n.verdict != "off" else -np.asarray(n.deviation, float)
         push = None if push is None else np.asarray(push, float)
         if push is not None and n.measured is not None and np.linalg.norm(push) > 0:
             pushes.append(float(np.linalg.norm(push)))
@@ -334,7 +338,9 @@ def _report_layer(report, spacing: float, span: float) -> dict:
                 "distance (mm)": mm(n.distance), "normal deviation (mm)": mm(n.normal_deviation),
                 "uncertainty (mm)": mm(n.uncertainty), "views": n.views}
         if push is not None:
-            info["push (mm)"] = ", ".join(f"{mm(x)}" for x in push)
+            info["push (mm): x, y, z"] = ", ".join(f"{mm(x)}" for x in push)
+            info["push up (mm)"] = mm(push[2])
+            info["push sideways (mm)"] = mm(math.hypot(push[0], push[1]))
         if n.reason:
             info["reason"] = n.reason
         if n.note:
