@@ -210,3 +210,22 @@ def test_a_report_with_push_vectors_is_drawn_as_it_says(project):
     assert items[5]["push"] == [0.0, 0.003, -0.012] and items[5]["info"]["push up (mm)"] == -12.0
     assert all(items[c]["push"] is None for c in items if c != 5)
     assert scene["notes"] == ["deployment check: one photo only"]
+
+
+def test_documents_are_found_where_the_stages_put_them(tmp_path):
+    """A design file may be given itself; a stray file of a document's name found by a glob is
+    passed over with a note; a broken document at its own place is bad input."""
+    from egg.errors import EggValueError
+
+    make_project(tmp_path, n_members=4, fab_too=False, sim_too=False, report_too=True)
+    (tmp_path / "notes").mkdir()
+    (tmp_path / "notes" / "sim.json").write_text('{"schema": "something/else"}')
+    scene = project_scene(tmp_path / "design.json")
+    assert "report" in scene["layers"] and "sim" not in scene["layers"]
+    assert any(n.startswith("notes/sim.json passed over") for n in scene["notes"])
+    (tmp_path / "report" / "report.json").write_text("{not json")
+    with pytest.raises(EggFileError, match="not valid JSON"):
+        project_scene(tmp_path)
+    (tmp_path / "report" / "report.json").write_text('{"schema": "egg.sim/1"}')
+    with pytest.raises(EggValueError):
+        project_scene(tmp_path)

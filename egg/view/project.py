@@ -1,14 +1,16 @@
 """A project folder's documents, read through their contracts (egg/contracts) for the viewer.
 
-Where they are looked for (the first that exists wins), relative to the folder:
+Where they are looked for, relative to the folder (:data:`PLACES`; the first that exists wins):
 
-- design: ``design.json`` (required);
-- simulation: ``sim.json``, ``sim/sim.json``, ``*/sim.json``;
-- fabrication: ``fab/job.json``, ``job.json``, ``*/job.json`` (the first of schema egg.fab/1);
-- deployment check: ``report.json``, ``report/report.json``, ``deploy/report.json``, ``*/report.json``.
+- design: ``design.json``, then ``*/design.json`` (required);
+- simulation: ``sim.json``, ``sim/sim.json``, then ``*/sim.json``, ``**/sim.json``;
+- fabrication: ``fab/job.json``, ``job.json``, then ``*/job.json``, ``**/job.json``;
+- deployment check: ``report.json``, ``report/report.json``, ``deploy/report.json``, then
+  ``*/report.json``, ``**/report.json``.
 
-A document that is there but cannot be read is bad input (one line, exit 2); one that is not
-there leaves its layer out. The surface mesh is reloaded from the file design.json records
+A document at one of the exact places that cannot be read is bad input (one line, exit 2); a
+file found by a glob that is not such a document is passed over with a note; a document that is
+not there leaves its layer out. The surface mesh is reloaded from the file design.json records
 (:func:`egg.sim.model.design_surface`); when it cannot be found, the page has no surface layer
 and says why.
 """
@@ -26,9 +28,16 @@ from ..contracts import report as report_contract
 from ..contracts import sim as sim_contract
 from ..errors import EggError, EggFileError
 
-SIM_PLACES = ("sim.json", "sim/sim.json", "*/sim.json")
-FAB_PLACES = ("fab/job.json", "job.json", "*/job.json")
-REPORT_PLACES = ("report.json", "report/report.json", "deploy/report.json", "*/report.json")
+#: where each document is looked for: exact places first (a document there that cannot be read
+#: is bad input), then globs (a file there that is not such a document is passed over, with a note)
+PLACES = {
+    "design": (("design.json",), ("*/design.json",)),
+    "sim": (("sim.json", "sim/sim.json"), ("*/sim.json", "**/sim.json")),
+    "fab": (("fab/job.json", "job.json"), ("*/job.json", "**/job.json")),
+    "report": (("report.json", "report/report.json", "deploy/report.json"), ("*/report.json", "**/report.json")),
+}
+READERS = {"design": design_contract.read, "sim": sim_contract.read, "fab": fab_contract.read,
+           "report": report_contract.read}
 
 
 @dataclass(frozen=True)
@@ -47,40 +56,50 @@ class Project:
     notes: tuple[str, ...]
 
 
-def first(folder: Path, places, accept=lambda p: True) -> Path | None:
-    """The first existing file of ``places`` (names or globs relative to ``folder``) that
-    ``accept`` takes, in the order given (globs sorted)."""
-    for place in places:
-        for path in sorted(folder.glob(place)) if "*" in place else [folder / place]:
-            if path.is_file() and accept(path):
-                return path
-    return None
+def find_document(folder: Path, kind: str, notes: list):
+    """(document, path) of ``kind`` in ``folder`` (see :data:`PLACES`), or (None, None)."""
+    exact, globs = PLACES[kind]
+    for place in exact:
+        if (folder / place).is_file():
+            return READERS[kind](folder / place), folder / place
+    seen = set()
+    for place in globs:
+        for path in sorted(folder.glob(place)):
+            if not path.is_file() or path in seen:
+                continue
+            seen.add(path)
+            try:
+                return READERS[kind](path), path
+            except EggError as exc:  # a file of that name that is not this document
+                notes.append(f"{path.relative_to(folder)} passed over: {str(exc).split(': ', 1)[-1]}")
+    return None, None
 
 
 def load_project(folder: str | Path) -> Project:
-    """Read every document of ``folder`` that is there (see the module's docstring)."""
+    """Read every document of ``folder`` that is there (see the module's docstring). ``folder``
+    may also be a design file: its folder is the project's then."""
     folder = Path(folder)
-    if not folder.is_dir():
+    notes: list[str] = []
+    if folder.is_file():
+        design_path, folder = folder, folder.parent
+        design = design_contract.read(design_path)
+    elif folder.is_dir():
+        design, design_path = find_document(folder, "design", notes)
+        if design is None:
+            raise EggFileError(f"{folder}: there is no design.json; run `egg layout` into it or give another folder")
+    else:
         raise EggFileError(f"{folder}: no such folder; give the folder that holds design.json (e.g. a demo's --out)")
-    design_path = folder / "design.json"
-    if not design_path.is_file():
-        raise EggFileError(f"{folder}: there is no design.json; run `egg layout` into it or give another folder")
-    design = design_contract.read(design_path)
-    paths, notes = {"design": design_path}, []
-    sim_path = first(folder, SIM_PLACES)
-    fab_path = first(folder, FAB_PLACES, fab_contract.is_fab_job)
-    report_path = first(folder, REPORT_PLACES)
-    sim = sim_contract.read(sim_path) if sim_path else None
-    fab = fab_contract.read(fab_path) if fab_path else None
-    report = report_contract.read(report_path) if report_path else None
-    for kind, path, doc in (("sim", sim_path, sim), ("fab", fab_path, fab), ("report", report_path, report)):
+    paths, docs = {"design": design_path}, {}
+    for kind in ("sim", "fab", "report"):
+        docs[kind], path = find_document(folder, kind, notes)
         if path is None:
             notes.append(f"no {kind} document found")
             continue
         paths[kind] = path
-        ref = getattr(doc, "design", None)
+        ref = getattr(docs[kind], "design", None)
         if ref is not None and ref.sha256 and design.source is not None and ref.sha256 != design.source.sha256:
             notes.append(f"{path.relative_to(folder)} was made from another design.json (sha256 differs)")
+    sim, fab, report = docs["sim"], docs["fab"], docs["report"]
     try:
         from ..sim.model import design_surface
 

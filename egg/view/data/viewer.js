@@ -258,6 +258,7 @@ drawLegend();
 // -- what tests and scripts may use: the layers, the camera's projection and the selection -----
 window.eggView = {
   ready: true,
+  THREE,
   scene: data,
   camera,
   layers: () => Object.fromEntries(Object.entries(groups).map(([k, g]) => [k, { visible: g.visible, objects: g.children.length }])),
