@@ -185,3 +185,17 @@ def test_tablet_1024x768_with_touch_rotate_pinch_and_tap(browser, project):
     browser.touch("touchEnd", [])
     assert browser.wait_for("eggView.selected() && eggView.selected().id") == "connection 7"
     assert browser.errors == []
+
+
+def test_a_design_alone_without_its_mesh_still_makes_a_working_page(browser, tmp_path):
+    make_project(tmp_path, n_members=4, fab_too=False, sim_too=False, report_too=False)
+    (tmp_path / "cylinder-R0.35.ply").unlink()
+    path = run_view(tmp_path)
+    browser.errors.clear()
+    browser.open(path)
+    browser.wait_for("window.eggView && window.eggView.ready")
+    assert set(browser.eval("eggView.layers()")) == {"members", "plane", "supports"}
+    assert set(browser.eval("eggView.missing()")) == {"surface", "sim", "fab", "report"}
+    assert browser.eval("document.querySelectorAll('input[data-missing]:disabled').length") == 4
+    assert "no surface layer" in browser.eval("document.getElementById('notes').textContent")
+    assert browser.errors == []

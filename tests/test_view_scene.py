@@ -142,6 +142,7 @@ def test_a_design_alone_gives_the_layers_it_can(tmp_path):
     make_project(tmp_path, n_members=4, fab_too=False, sim_too=False, report_too=False)
     scene = project_scene(tmp_path)
     assert set(scene["layers"]) == {"surface", "members", "plane", "supports"}
+    assert set(scene["missing"]) == {"sim", "fab", "report"}
     assert scene["notes"] == ["no sim document found", "no fab document found", "no report document found"]
     (tmp_path / "cylinder-R0.35.ply").unlink()
     scene = project_scene(tmp_path)

@@ -24,6 +24,9 @@ import numpy as np
 VERDICT_COLOURS = {"ok": "#2ca02c", "off": "#d62728", "borderline": "#ff9f1c", "uncertain": "#9467bd",
                    "unmeasured": "#7f7f7f"}
 FAMILY_COLOURS = ("#1f5fbf", "#c2410c")
+#: the layers that need a document beyond design.json (or its mesh): key, label, what is missing
+MISSING = (("surface", "design surface", "surface mesh"), ("sim", "simulated grid", "sim.json"),
+           ("fab", "fab panels", "fab/job.json"), ("report", "deployment check", "report.json"))
 #: digits kept for coordinates in metres (0.01 mm)
 DIGITS = 5
 
@@ -227,7 +230,8 @@ def build_scene(design, surface: tuple[np.ndarray, np.ndarray] | None = None, si
     every = [np.asarray(x).reshape(-1, 3) for x in _all_points(layers)]
     pts = np.concatenate(every)
     notes = list(notes) + [f"deployment check: {w}" for w in getattr(report, "warnings", ())]
-    return {"title": title or "EGG project", "units": "m", "layers": layers, "notes": notes,
+    missing = {key: f"{label} (no {what})" for key, label, what in MISSING if key not in layers}
+    return {"title": title or "EGG project", "units": "m", "layers": layers, "missing": missing, "notes": notes,
             "bounds": {"min": flat(pts.min(axis=0)), "max": flat(pts.max(axis=0))},
             "patch": {"min": flat(lo), "max": flat(hi)}}
 

@@ -23,7 +23,6 @@ controls.touches = { ONE: THREE.TOUCH.ROTATE, TWO: THREE.TOUCH.DOLLY_PAN };
 const lo = new THREE.Vector3(...data.bounds.min), hi = new THREE.Vector3(...data.bounds.max);
 const span = Math.max(hi.clone().sub(lo).length(), 1e-3);
 const raycaster = new THREE.Raycaster();
-raycaster.params.Line.threshold = 0.004 * span;
 const pickables = [];
 const groups = {};
 const labels = [];
@@ -129,6 +128,13 @@ for (const [key, layer] of Object.entries(data.layers)) {
   label.firstChild.addEventListener('change', (e) => setLayer(key, e.target.checked));
   layerBox.appendChild(label);
 }
+for (const [key, why] of Object.entries(data.missing || {})) {
+  const label = document.createElement('label');
+  label.className = 'missing';
+  label.innerHTML = `<input type="checkbox" disabled data-missing="${key}"> `;
+  label.appendChild(document.createTextNode(why));
+  layerBox.appendChild(label);
+}
 document.getElementById('notes').textContent = (data.notes || []).join('; ');
 
 // -- legend ----------------------------------------------------------------------------------
@@ -208,9 +214,13 @@ function setLayer(key, on) {
 // -- picking ---------------------------------------------------------------------------------
 const infoBox = document.getElementById('info');
 let selected = null;
-function pickAt(x, y) {
+// the object under CSS pixel (x, y); a line counts within `slack` pixels (more for a finger)
+function pickAt(x, y, slack = 4) {
   const rect = renderer.domElement.getBoundingClientRect();
   const ndc = new THREE.Vector2((x - rect.left) / rect.width * 2 - 1, -((y - rect.top) / rect.height) * 2 + 1);
+  const metresPerPixel = 2 * camera.position.distanceTo(controls.target)
+    * Math.tan(THREE.MathUtils.degToRad(camera.fov) / 2) / Math.max(rect.height, 1);
+  raycaster.params.Line.threshold = slack * metresPerPixel;
   raycaster.setFromCamera(ndc, camera);
   const hits = raycaster.intersectObjects(pickables.filter((o) => o.parent.visible), false);
   // a node (a sphere) wins over a line or a surface behind or around it
@@ -234,7 +244,9 @@ function show(object) {
 let down = null;
 renderer.domElement.addEventListener('pointerdown', (e) => { down = [e.clientX, e.clientY]; });
 renderer.domElement.addEventListener('pointerup', (e) => {
-  if (down && Math.hypot(e.clientX - down[0], e.clientY - down[1]) < 6) show(pickAt(e.clientX, e.clientY));
+  if (down && Math.hypot(e.clientX - down[0], e.clientY - down[1]) < 8) {
+    show(pickAt(e.clientX, e.clientY, e.pointerType === 'touch' ? 12 : 4));
+  }
   down = null;
 });
 
@@ -261,6 +273,7 @@ window.eggView = {
   THREE,
   scene: data,
   camera,
+  missing: () => Object.keys(data.missing || {}),
   layers: () => Object.fromEntries(Object.entries(groups).map(([k, g]) => [k, { visible: g.visible, objects: g.children.length }])),
   setLayer,
   fit,
