@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
 from .units import count_arg
@@ -27,5 +28,6 @@ def cmd_view(args) -> int:
     from .view import run_view
 
     path = run_view(args.folder, args.out, max_faces=args.max_faces, force=args.force, progress=stderr_progress())
-    print(f"{path}: 3D view of {args.folder}")
+    # the page itself may be on standard output (--out -): the summary line goes to stderr then
+    print(f"{path}: 3D view of {args.folder}", file=sys.stderr if str(path) == "-" else sys.stdout)
     return 0

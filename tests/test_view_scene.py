@@ -180,6 +180,9 @@ def test_egg_view_command(project, tmp_path):
                          capture_output=True, text=True, env=env)
     assert run.returncode == 0, run.stderr
     assert (tmp_path / "v.html").is_file() and "3D view" in run.stdout
+    piped = subprocess.run([sys.executable, "-m", "egg.cli", "view", str(folder), "--out", "-"],
+                           capture_output=True, text=True, env=env)
+    assert piped.returncode == 0 and piped.stdout.startswith("<!doctype html>") and piped.stdout.rstrip().endswith("</html>")
     bad = subprocess.run([sys.executable, "-m", "egg.cli", "view", str(tmp_path / "none")],
                          capture_output=True, text=True, env=env)
     assert bad.returncode == 2 and len(bad.stderr.strip().splitlines()) == 1 and "no such folder" in bad.stderr
