@@ -270,7 +270,7 @@ def test_demo_folder_is_owned_re_run_and_guarded(tmp_path, capsys, layout_only_d
     assert main(["demo", "--out", str(out)]) == 0
     manifest = json.loads((out / ".egg-manifest.json").read_text())
     assert manifest["command"] == "egg demo"
-    assert set(manifest["files"]) == {"design.json", "index.html", "layout/surface.png", "layout/planar.png",
+    assert set(manifest["files"]) == {"design.json", "index.html", "view.html", "layout/surface.png", "layout/planar.png",
                                       "layout/distance_maps.png", "layout/criterion.png"}
     assert manifest["folders"] == ["extra"]  # handed to the stage, which owns it with its own manifest
     page = (out / "index.html").read_text()
