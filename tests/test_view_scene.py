@@ -143,7 +143,7 @@ def test_a_design_alone_gives_the_layers_it_can(tmp_path):
     scene = project_scene(tmp_path)
     assert set(scene["layers"]) == {"surface", "members", "plane", "supports"}
     assert set(scene["missing"]) == {"sim", "fab", "report"}
-    assert scene["notes"] == ["no sim document found", "no fab document found", "no report document found"]
+    assert scene["notes"] == []
     (tmp_path / "cylinder-R0.35.ply").unlink()
     scene = project_scene(tmp_path)
     assert "surface" not in scene["layers"] and scene["notes"][-1].startswith("no surface layer")
@@ -233,3 +233,37 @@ def test_documents_are_found_where_the_stages_put_them(tmp_path):
     (tmp_path / "report" / "report.json").write_text('{"schema": "egg.sim/1"}')
     with pytest.raises(EggValueError):
         project_scene(tmp_path)
+
+
+def test_a_split_patch_shows_every_module_and_its_own_simulation(tmp_path):
+    """An egg.modules/1 design.json (egg layout --split): every module's members and
+    connections, ids prefixed by the module; a sim.json made from module 1 informs module 1 only."""
+    from dataclasses import replace
+
+    from egg.contracts import modules as modules_contract
+    from egg.sim import run_simulate
+
+    a = design_contract.cylinder_grid(tmp_path / "a", n_members=4, width=0.3, radius=RADIUS, material="limewood",
+                                      thickness=0.001, mesh_n=31)
+    b = design_contract.cylinder_grid(tmp_path / "b", n_members=4, width=0.3, radius=RADIUS, material="limewood",
+                                      thickness=0.001, mesh_n=31)
+    shift = np.array([0.0, 0.32, 0.0])  # module 1 beside module 0 along the axis (same cylinder)
+    b = replace(b, members=tuple(replace(m, surface=m.surface + shift) for m in b.members),
+                connections=tuple(replace(c, point=c.point + shift) for c in b.connections),
+                supports=tuple(replace(s, point=s.point + shift) for s in b.supports), corners=b.corners + shift)
+    cov = modules_contract.CoverageSummary(0.0, (), 0)
+    doc = modules_contract.Modules(a.surface, a.corners, (), (2, 1), np.zeros((3, 2, 3)),
+                                   ("design.module-0.json", "design.module-1.json"), (a, b), (), (), cov, (cov, cov))
+    modules_contract.write(tmp_path / "design.json", doc)
+    run_simulate(tmp_path / "design.module-1.json", points=10, out=tmp_path / "sim.json")
+    scene = project_scene(tmp_path)
+    nodes = {n["id"]: n for n in scene["layers"]["members"]["nodes"]}
+    assert len(nodes) == len(a.connections) + len(b.connections)
+    assert np.allclose(nodes["module 1 connection 5"]["point"], b.connection_by_id[5].point, atol=1e-5)
+    assert nodes["module 1 connection 5"]["label"] == "1.5"
+    assert "simulated: distance to surface (mm)" in nodes["module 1 connection 5"]["info"]
+    assert "simulated: distance to surface (mm)" not in nodes["module 0 connection 5"]["info"]
+    assert scene["notes"] == []  # the sim matches module 1's file
+    planes = [np.asarray(line["points"]).reshape(-1, 3) for line in scene["layers"]["plane"]["lines"]]
+    x0 = max(p[:, 0].max() for p in planes[: len(a.members)])
+    assert all(p[:, 0].min() > x0 for p in planes[len(a.members):])  # the planar modules do not overlap

@@ -24,7 +24,7 @@ def project_scene(folder: str | Path, *, max_faces: int = 6000) -> dict:
     p = load_project(folder)
     dist = sim_distances(p.sim, p.surface) if p.sim is not None else None
     title = f"EGG: {Path(p.folder).resolve().name}"
-    return build_scene(p.design, p.surface, p.sim, dist, p.fab, p.report, title=title, notes=p.notes,
+    return build_scene(p.designs, p.surface, p.sim, dist, p.fab, p.report, title=title, notes=p.notes,
                        max_faces=max_faces)
 
 

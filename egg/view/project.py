@@ -24,9 +24,10 @@ import numpy as np
 
 from ..contracts import design as design_contract
 from ..contracts import fabjob as fab_contract
+from ..contracts import modules as modules_contract
 from ..contracts import report as report_contract
 from ..contracts import sim as sim_contract
-from ..errors import EggError, EggFileError
+from ..errors import EggError, EggFileError, EggValueError
 
 #: where each document is looked for: exact places first (a document there that cannot be read
 #: is bad input), then globs (a file there that is not such a document is passed over, with a note)
@@ -36,18 +37,35 @@ PLACES = {
     "fab": (("fab/job.json", "job.json"), ("*/job.json", "**/job.json")),
     "report": (("report.json", "report/report.json", "deploy/report.json"), ("*/report.json", "**/report.json")),
 }
-READERS = {"design": design_contract.read, "sim": sim_contract.read, "fab": fab_contract.read,
+
+
+def read_designs(path: Path) -> tuple[design_contract.Design, ...]:
+    """The design(s) of a design file: one ``egg.design/1``, or the modules of an
+    ``egg.modules/1`` (what ``egg layout --split`` writes), each read from its own module file
+    beside it where that is there (so that the documents made from it match its sha256)."""
+    try:
+        return (design_contract.read(path),)
+    except EggValueError as exc:
+        try:
+            doc = modules_contract.read(path)
+        except EggError:
+            raise exc from None
+    beside = [Path(path).parent / name for name in doc.module_files]
+    return tuple(design_contract.read(f) if f.is_file() else d for f, d in zip(beside, doc.modules))
+
+
+READERS = {"design": read_designs, "sim": sim_contract.read, "fab": fab_contract.read,
            "report": report_contract.read}
 
 
 @dataclass(frozen=True)
 class Project:
-    """The documents of one folder: ``design`` (a Design), ``surface`` (vertices (n, 3) m, faces
+    """The documents of one folder: ``designs`` (one Design, or the modules of a split patch), ``surface`` (vertices (n, 3) m, faces
     (k, 3)) or None, ``sim``, ``fab``, ``report`` or None each; ``paths`` kind -> file read;
     ``notes`` what the page should say (a missing mesh, a document made from another design)."""
 
     folder: Path
-    design: design_contract.Design
+    designs: tuple[design_contract.Design, ...]
     surface: tuple[np.ndarray, np.ndarray] | None
     sim: sim_contract.Sim | None
     fab: fab_contract.FabJob | None
@@ -82,10 +100,10 @@ def load_project(folder: str | Path) -> Project:
     notes: list[str] = []
     if folder.is_file():
         design_path, folder = folder, folder.parent
-        design = design_contract.read(design_path)
+        designs = read_designs(design_path)
     elif folder.is_dir():
-        design, design_path = find_document(folder, "design", notes)
-        if design is None:
+        designs, design_path = find_document(folder, "design", notes)
+        if designs is None:
             raise EggFileError(f"{folder}: there is no design.json; run `egg layout` into it or give another folder")
     else:
         raise EggFileError(f"{folder}: no such folder; give the folder that holds design.json (e.g. a demo's --out)")
@@ -93,21 +111,21 @@ def load_project(folder: str | Path) -> Project:
     for kind in ("sim", "fab", "report"):
         docs[kind], path = find_document(folder, kind, notes)
         if path is None:
-            notes.append(f"no {kind} document found")
-            continue
+            continue  # the page lists the layer as missing
         paths[kind] = path
         ref = getattr(docs[kind], "design", None)
-        if ref is not None and ref.sha256 and design.source is not None and ref.sha256 != design.source.sha256:
+        known = {d.source.sha256 for d in designs if d.source is not None}
+        if ref is not None and ref.sha256 and known and ref.sha256 not in known:
             notes.append(f"{path.relative_to(folder)} was made from another design.json (sha256 differs)")
     sim, fab, report = docs["sim"], docs["fab"], docs["report"]
     try:
         from ..sim.model import design_surface
 
-        surface = design_surface(design)
+        surface = design_surface(designs[0])
     except EggError as exc:
         surface = None
         notes.append(f"no surface layer: {exc}")
-    return Project(folder, design, surface, sim, fab, report, paths, tuple(notes))
+    return Project(folder, designs, surface, sim, fab, report, paths, tuple(notes))
 
 
 def sim_distances(sim: sim_contract.Sim, surface: tuple[np.ndarray, np.ndarray] | None) -> dict:

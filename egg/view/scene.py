@@ -129,51 +129,112 @@ def build_scene(design, surface: tuple[np.ndarray, np.ndarray] | None = None, si
                 notes: tuple[str, ...] = (), max_faces: int = 6000) -> dict:
     """The scene of a project as a plain dict (JSON-able).
 
-    ``design`` an :class:`egg.contracts.design.Design`; ``surface`` (vertices (n, 3) m, faces
-    (k, 3)) of its mesh or None; ``sim`` an :class:`egg.contracts.sim.Sim` or None, with
-    ``sim_distances`` {"centerlines": {member: (n,) m}, "nodes": {connection: m}}, the distances
-    of its points to the (scaled) design surface; ``fab`` an :class:`egg.contracts.fabjob.FabJob`
-    or None; ``report`` an :class:`egg.contracts.report.Report` or None. ``notes`` are shown on
+    ``design`` an :class:`egg.contracts.design.Design`, or a sequence of them (the modules of a
+    split patch, ``egg.modules/1``: ids are then prefixed ``module k``); ``surface`` (vertices
+    (n, 3) m, faces (k, 3)) of its mesh or None; ``sim`` an :class:`egg.contracts.sim.Sim` or
+    None, with ``sim_distances`` {"centerlines": {member: (n,) m}, "nodes": {connection: m}}, the
+    distances of its points to the (scaled) design surface; ``fab`` an
+    :class:`egg.contracts.fabjob.FabJob` or None; ``report`` an
+    :class:`egg.contracts.report.Report` or None. Their per-connection data go to the design
+    they were made from (its sha256; the only one for a single design). ``notes`` are shown on
     the page (documents not found or not matching). Missing optional fields are tolerated.
     """
-    members = design.members
-    patch = np.concatenate([m.surface for m in members])
+    designs = (design,) if hasattr(design, "members") else tuple(design)
+    patch = np.concatenate([m.surface for d in designs for m in d.members])
     lo, hi = patch.min(axis=0), patch.max(axis=0)
     span = float(max(hi[0] - lo[0], hi[1] - lo[1], 1e-6))
     gap, z0 = 0.15 * span, float(lo[2])
-    spacing = _spacing(design)
-    cut_members, cut_holes = fab_lookup(fab.raw) if fab is not None else ({}, {})
-    sim_nodes = {} if sim is None else sim.node_by_connection
-    sim_dist = (sim_distances or {}).get("nodes", {})
-    rep_nodes = {} if report is None else {n.connection: n for n in report.nodes}
+    spacing = _spacing(designs[0])
     layers = {}
-
     if surface is not None:
         v, f = decimate(surface[0], surface[1], max_faces)
         layers["surface"] = {"label": "design surface", "kind": "mesh", "positions": flat(v),
                              "indices": np.asarray(f, np.int64).ravel().tolist(), "colour": "#c8ccd4",
                              "info": {"mesh": f"{len(surface[1])} faces ({len(f)} shown)",
-                                      "file": design.surface.path}}
+                                      "file": designs[0].surface.path}}
+    owner = {kind: _owner(designs, doc) for kind, doc in (("sim", sim), ("fab", fab), ("report", report))}
+    members = {"label": "lamellas and connections", "kind": "grid", "lines": [], "nodes": [],
+               "node_colour": "#222222", "radius": round(0.12 * spacing, DIGITS)}
+    plane = {"label": "planar grid", "kind": "grid", "lines": [], "nodes": [], "node_colour": "#444444",
+             "radius": round(0.08 * spacing, DIGITS)}
+    supports = {"label": "supports and tangent planes", "kind": "supports", "colour": "#0b7285",
+                "radius": round(0.18 * spacing, DIGITS), "items": []}
+    x_next = float(hi[0] + gap)
+    for k, d in enumerate(designs):
+        prefix = f"module {k} " if len(designs) > 1 else ""
+        mine = {kind: doc if owner[kind] == k else None for kind, doc in (("sim", sim), ("fab", fab), ("report", report))}
+        lines, nodes = _grid_items(d, prefix, mine["sim"], sim_distances if mine["sim"] else None, mine["fab"],
+                                   mine["report"])
+        members["lines"] += lines
+        members["nodes"] += nodes
+        lines, nodes, x_next = _plane_items(d, prefix, x_next, float(lo[1]), z0)
+        plane["lines"] += lines
+        plane["nodes"] += nodes
+        x_next += gap
+        supports["items"] += _support_items(d, prefix, spacing)
+    layers["members"] = members
+    layers["plane"] = plane
+    if sim is not None:
+        layers["sim"] = _sim_layer(sim, sim_distances or {}, spacing)
+    layers["supports"] = supports
+    if fab is not None:
+        layers["fab"] = _fab_layer(fab.raw, x_next, float(lo[1]), z0, gap)
+    if report is not None:
+        layers["report"] = _report_layer(report, spacing, span)
 
+    every = [np.asarray(x).reshape(-1, 3) for x in _all_points(layers)]
+    pts = np.concatenate(every)
+    notes = list(notes) + [f"deployment check: {w}" for w in getattr(report, "warnings", ())]
+    missing = {key: f"{label} (no {what})" for key, label, what in MISSING if key not in layers}
+    return {"title": title or "EGG project", "units": "m", "layers": layers, "missing": missing, "notes": notes,
+            "bounds": {"min": flat(pts.min(axis=0)), "max": flat(pts.max(axis=0))},
+            "patch": {"min": flat(lo), "max": flat(hi)}}
+
+
+def _owner(designs, doc) -> int | None:
+    """Which of ``designs`` the document ``doc`` was made from: the one whose sha256 it records
+    (the only one for a single design; None when nothing matches or there is no document)."""
+    if doc is None:
+        return None
+    if len(designs) == 1:
+        return 0
+    ref = getattr(doc, "design", None)
+    for k, d in enumerate(designs):
+        if ref is not None and d.source is not None and ref.sha256 and ref.sha256 == d.source.sha256:
+            return k
+    return None
+
+
+def _grid_items(design, prefix: str, sim, sim_distances, fab, report) -> tuple[list, list]:
+    """The members (surface polylines) and connections (points with ids) of one design, with
+    what the simulation, the fab job and the deployment check say about each."""
+    cut_members, cut_holes = fab_lookup(fab.raw) if fab is not None else ({}, {})
+    sim_nodes = {} if sim is None else sim.node_by_connection
+    sim_dist = (sim_distances or {}).get("nodes", {})
+    rep_nodes = {} if report is None else {n.connection: n for n in report.nodes}
     notch_of = {(n.connection, n.member): n for n in design.notches}
     stress = {} if sim is None else {s.member: s for s in sim.stress}
     lines, nodes = [], []
-    for m in members:
+    for m in design.members:
         info = {"member": m.id, "family": m.family, "boundary": "yes" if m.boundary else "no",
                 "length (mm)": mm(m.length), "connections": len(m.connections)}
+        if prefix:
+            info = {"module": prefix.split()[1], **info}
         if m.id in stress:
             s = stress[m.id]
             info["peak bending stress (MPa)"] = round(s.sigma_max / 1e6, 2) if math.isfinite(s.sigma_max) else None
             info["utilisation"] = round(s.utilisation, 3) if math.isfinite(s.utilisation) else None
         if fab is not None:
             info["cut from"] = _cut_text(cut_members.get(m.id, []))
-        lines.append({"id": f"member {m.id}", "points": flat(m.surface), "colour": FAMILY_COLOURS[m.family % 2],
+        lines.append({"id": f"{prefix}member {m.id}", "points": flat(m.surface), "colour": FAMILY_COLOURS[m.family % 2],
                       "info": info})
     for c in design.connections:
         info = {"connection": c.id, "members": f"{c.members[0]} and {c.members[1]}",
                 "boundary": "yes" if c.boundary else "no",
                 "s on surface (mm)": f"{mm(c.s[0])}, {mm(c.s[1])}",
                 "s in plane (mm)": f"{mm(c.s_plane[0])}, {mm(c.s_plane[1])}"}
+        if prefix:
+            info = {"module": prefix.split()[1], **info}
         for mid in c.members:
             n = notch_of.get((c.id, mid))
             if n is not None:
@@ -190,50 +251,41 @@ def build_scene(design, surface: tuple[np.ndarray, np.ndarray] | None = None, si
             for mid in c.members:
                 panel, seg = cut_holes.get((c.id, mid), (None, None))
                 info[f"hole on member {mid}"] = "not placed" if panel is None else f"panel {panel}, segment {seg}"
-        nodes.append({"id": f"connection {c.id}", "label": str(c.id), "point": flat(c.point), "info": info})
-    layers["members"] = {"label": "lamellas and connections", "kind": "grid", "lines": lines, "nodes": nodes,
-                         "node_colour": "#222222", "radius": round(0.12 * spacing, DIGITS)}
+        label = f"{prefix.split()[1]}.{c.id}" if prefix else str(c.id)
+        nodes.append({"id": f"{prefix}connection {c.id}", "label": label, "point": flat(c.point), "info": info})
+    return lines, nodes
 
-    plane_pts = np.concatenate([m.plane for m in members])
-    p_lo, p_hi = plane_pts.min(axis=0), plane_pts.max(axis=0)
-    shift = np.array([hi[0] + gap - p_lo[0], lo[1] - p_lo[1]])
-    lift = (lambda xy: np.column_stack([np.atleast_2d(xy) + shift, np.full(len(np.atleast_2d(xy)), z0)]))  # noqa: E731
-    layers["plane"] = {
-        "label": "planar grid", "kind": "grid", "node_colour": "#444444", "radius": round(0.08 * spacing, DIGITS),
-        "lines": [{"id": f"member {m.id} (planar)", "points": flat(lift(m.plane)), "colour": FAMILY_COLOURS[m.family % 2],
-                   "info": {"member": m.id, "family": m.family, "length (mm)": mm(m.length), "state": "planar"}}
-                  for m in members],
-        "nodes": [{"id": f"connection {c.id} (planar)", "point": flat(lift(c.point_plane)[0]),
-                   "info": {"connection": c.id, "members": f"{c.members[0]} and {c.members[1]}",
-                            "s in plane (mm)": f"{mm(c.s_plane[0])}, {mm(c.s_plane[1])}", "state": "planar"}}
-                  for c in design.connections]}
-    x_next = float(p_hi[0] + shift[0] + gap)
 
-    if sim is not None:
-        layers["sim"] = _sim_layer(sim, sim_distances or {}, spacing)
+def _plane_items(design, prefix: str, x0: float, y0: float, z: float) -> tuple[list, list, float]:
+    """The planar grid of one design laid on the plane z with its lower-left corner at (x0, y0);
+    returns its members, its connections and the x where it ends."""
+    pts = np.concatenate([m.plane for m in design.members])
+    p_lo, p_hi = pts.min(axis=0), pts.max(axis=0)
+    shift = np.array([x0 - p_lo[0], y0 - p_lo[1]])
 
-    layers["supports"] = {
-        "label": "supports and tangent planes", "kind": "supports", "colour": "#0b7285",
-        "radius": round(0.18 * spacing, DIGITS),
-        "items": [{"id": f"support at connection {s.connection}", "point": flat(s.point),
-                   "square": flat(tangent_square(s.point, s.normal, 0.8 * spacing)),
-                   "info": {"support at connection": s.connection, "point (mm)": ", ".join(f"{mm(x)}" for x in s.point),
-                            "normal": ", ".join(f"{x:.3f}" for x in s.normal),
-                            "tilt (deg)": round(math.degrees(math.acos(max(-1.0, min(1.0, float(s.normal[2]))))), 2)}}
-                  for s in design.supports]}
+    def lift(xy):
+        xy = np.atleast_2d(xy) + shift
+        return np.column_stack([xy, np.full(len(xy), z)])
 
-    if fab is not None:
-        layers["fab"] = _fab_layer(fab.raw, x_next, float(lo[1]), z0, gap)
-    if report is not None:
-        layers["report"] = _report_layer(report, spacing, span)
+    lines = [{"id": f"{prefix}member {m.id} (planar)", "points": flat(lift(m.plane)),
+              "colour": FAMILY_COLOURS[m.family % 2],
+              "info": {"member": m.id, "family": m.family, "length (mm)": mm(m.length), "state": "planar"}}
+             for m in design.members]
+    nodes = [{"id": f"{prefix}connection {c.id} (planar)", "point": flat(lift(c.point_plane)[0]),
+              "info": {"connection": c.id, "members": f"{c.members[0]} and {c.members[1]}",
+                       "s in plane (mm)": f"{mm(c.s_plane[0])}, {mm(c.s_plane[1])}", "state": "planar"}}
+             for c in design.connections]
+    return lines, nodes, float(p_hi[0] + shift[0])
 
-    every = [np.asarray(x).reshape(-1, 3) for x in _all_points(layers)]
-    pts = np.concatenate(every)
-    notes = list(notes) + [f"deployment check: {w}" for w in getattr(report, "warnings", ())]
-    missing = {key: f"{label} (no {what})" for key, label, what in MISSING if key not in layers}
-    return {"title": title or "EGG project", "units": "m", "layers": layers, "missing": missing, "notes": notes,
-            "bounds": {"min": flat(pts.min(axis=0)), "max": flat(pts.max(axis=0))},
-            "patch": {"min": flat(lo), "max": flat(hi)}}
+
+def _support_items(design, prefix: str, spacing: float) -> list:
+    """Each support of one design: its point and the square of its tangent plane."""
+    return [{"id": f"{prefix}support at connection {s.connection}", "point": flat(s.point),
+             "square": flat(tangent_square(s.point, s.normal, 0.8 * spacing)),
+             "info": {"support at connection": s.connection, "point (mm)": ", ".join(f"{mm(x)}" for x in s.point),
+                      "normal": ", ".join(f"{x:.3f}" for x in s.normal),
+                      "tilt (deg)": round(math.degrees(math.acos(max(-1.0, min(1.0, float(s.normal[2]))))), 2)}}
+            for s in design.supports]
 
 
 def _spacing(design) -> float:
