@@ -166,6 +166,9 @@ def test_page_is_one_file_with_three_bundled_and_no_network(project, tmp_path):
     assert 'const t="170"' in page.asset("three.module.min.js")  # the file is three.js r170
     assert page.THREE_VERSION == "0.170.0"
     assert page.asset("LICENSE-three.txt").startswith("The MIT License")
+    for path in page.ADDONS:  # every addon is in the page, and imports only what the import map names
+        source = page.bare_imports(page.asset(path.split("/")[-1]))
+        assert page.data_url(source) in text and "from '." not in source
     # a file that is not a page of egg view is not replaced
     (tmp_path / "mine.html").write_text("<p>my notes</p>")
     with pytest.raises(EggFileError, match="not a page of `egg view`"):

@@ -1,7 +1,7 @@
 """The viewer's page: one self-contained HTML file (no network at view time).
 
 three.js (:data:`THREE_VERSION`, from the npm registry, MIT licence in data/LICENSE-three.txt)
-and its OrbitControls are bundled as package data and inlined into the page as ``data:`` URLs of
+and the addons it needs (:data:`ADDONS`: OrbitControls and the wide lines) are bundled as package data and inlined into the page as ``data:`` URLs of
 an import map; the scene (:func:`egg.view.scene.build_scene`) is inlined as JSON; the viewer's
 own code is data/viewer.js, the page's frame data/viewer.html.
 """
@@ -13,12 +13,21 @@ import html
 import json
 from importlib import resources
 
-#: the bundled three.js release (npm ``three@0.170.0``: build/three.module.min.js and
-#: examples/jsm/controls/OrbitControls.js, unchanged)
+#: the bundled three.js release (npm ``three@0.170.0``: build/three.module.min.js and the
+#: :data:`ADDONS` of examples/jsm/, unchanged)
 THREE_VERSION = "0.170.0"
 DATA = "egg.view"
+#: the three.js addons the page uses (examples/jsm/..., kept in egg/view/data/ under their file names)
+ADDONS = ("controls/OrbitControls.js", "lines/Line2.js", "lines/LineGeometry.js", "lines/LineMaterial.js",
+          "lines/LineSegments2.js", "lines/LineSegmentsGeometry.js")
 #: what every page of the viewer holds (how ``egg view`` knows a page it may replace)
 MARK = 'id="egg-scene"'
+
+
+def bare_imports(source: str) -> str:
+    """An addon's relative imports (``'../lines/X.js'``) as the import map's bare names
+    (``'three/addons/lines/X.js'``): a module in a ``data:`` URL has no base to resolve them."""
+    return source.replace("from '../", "from 'three/addons/")
 
 
 def asset(name: str) -> str:
@@ -39,7 +48,8 @@ def script_json(value) -> str:
 def page_html(scene: dict) -> str:
     """The whole page for ``scene`` (a dict from :func:`egg.view.scene.build_scene`)."""
     imports = {"imports": {"three": data_url(asset("three.module.min.js")),
-                           "three/addons/controls/OrbitControls.js": data_url(asset("OrbitControls.js"))}}
+                           **{f"three/addons/{path}": data_url(bare_imports(asset(path.split("/")[-1])))
+                              for path in ADDONS}}}
     parts = {"@TITLE@": html.escape(scene.get("title", "EGG project")), "@THREE_VERSION@": THREE_VERSION,
              "@SCENE@": script_json(scene), "@IMPORTMAP@": script_json(imports),
              "@VIEWER@": asset("viewer.js"), "@THREE_LICENSE@": asset("LICENSE-three.txt").replace("--", "- -")}

@@ -4,7 +4,7 @@ draws (pure functions, no I/O; the page's JavaScript only draws what this gives 
 Every position is in metres in the design's frame (z up). The planar grid and the fabrication
 panels are flat things; they are laid on the ground plane z = z_min of the patch, beside the
 surface along +x (planar grid first, then the panels, each ``gap`` apart). Every layer is
-``{"label", "kind", ...}``; every pickable item carries ``info``, the rows shown when it is
+``{"label", "kind", ...}`` (``width``: its lines' width in CSS pixels); every pickable item carries ``info``, the rows shown when it is
 clicked (label -> text, lengths in mm).
 
 Layers (their keys): ``surface`` (the decimated design mesh), ``members`` (both lamella families
@@ -153,9 +153,9 @@ def build_scene(design, surface: tuple[np.ndarray, np.ndarray] | None = None, si
                              "info": {"mesh": f"{len(surface[1])} faces ({len(f)} shown)",
                                       "file": designs[0].surface.path}}
     owner = {kind: _owner(designs, doc) for kind, doc in (("sim", sim), ("fab", fab), ("report", report))}
-    members = {"label": "lamellas and connections", "kind": "grid", "lines": [], "nodes": [],
+    members = {"label": "lamellas and connections", "kind": "grid", "lines": [], "nodes": [], "width": 3,
                "node_colour": "#222222", "radius": round(0.12 * spacing, DIGITS)}
-    plane = {"label": "planar grid", "kind": "grid", "lines": [], "nodes": [], "node_colour": "#444444",
+    plane = {"label": "planar grid", "kind": "grid", "lines": [], "nodes": [], "width": 2, "node_colour": "#444444",
              "radius": round(0.08 * spacing, DIGITS)}
     supports = {"label": "supports and tangent planes", "kind": "supports", "colour": "#0b7285",
                 "radius": round(0.18 * spacing, DIGITS), "items": []}
@@ -329,7 +329,7 @@ def _sim_layer(sim, distances: dict, spacing: float) -> dict:
              for n in sim.nodes]
     values = [x for line in lines for x in (line["values"] or [])] + [n["value"] for n in nodes if n["value"] is not None]
     dev = sim.deviation
-    return {"label": "simulated grid (distance to surface)", "kind": "grid", "lines": lines, "nodes": nodes,
+    return {"label": "simulated grid (distance to surface)", "kind": "grid", "lines": lines, "nodes": nodes, "width": 3,
             "radius": round(0.1 * spacing, DIGITS),
             "scale_mm": [0.0, max(values, default=0.0) or 1.0],
             "info": {"scale factor": f, "converged": sim.converged, "NRMSE (mm)": mm(dev.nrmse),

@@ -2,6 +2,9 @@
 // three.js and OrbitControls come from the page's import map (data: URLs written by egg view).
 import * as THREE from 'three';
 import { OrbitControls } from 'three/addons/controls/OrbitControls.js';
+import { Line2 } from 'three/addons/lines/Line2.js';
+import { LineGeometry } from 'three/addons/lines/LineGeometry.js';
+import { LineMaterial } from 'three/addons/lines/LineMaterial.js';
 
 const data = JSON.parse(document.getElementById('egg-scene').textContent);
 const host = document.getElementById('view');
@@ -40,19 +43,21 @@ function pickable(object, item, layer) {
   pickables.push(object);
   return object;
 }
-function polyline(points, colour, values, scale) {
-  const g = new THREE.BufferGeometry();
-  g.setAttribute('position', new THREE.Float32BufferAttribute(points, 3));
-  let material;
+// a polyline `width` CSS pixels wide (three's Line2: WebGL draws no wider plain lines)
+const lineMaterials = [];
+function polyline(points, colour, values, scale, width = 2) {
+  const g = new LineGeometry();
+  g.setPositions(points);
   if (values) {
     const c = [];
     for (const v of values) { const col = ramp((v ?? 0) / scale); c.push(col.r, col.g, col.b); }
-    g.setAttribute('color', new THREE.Float32BufferAttribute(c, 3));
-    material = new THREE.LineBasicMaterial({ vertexColors: true });
-  } else {
-    material = new THREE.LineBasicMaterial({ color: colour });
+    g.setColors(c);
   }
-  return new THREE.Line(g, material);
+  const material = new LineMaterial({ color: values ? 0xffffff : colour, linewidth: width, vertexColors: !!values });
+  lineMaterials.push(material);
+  const line = new Line2(g, material);
+  line.computeLineDistances();
+  return line;
 }
 const sphereCache = {};
 function sphere(radius, colour) {
@@ -74,7 +79,7 @@ const builders = {
   },
   grid(layer, group, key) {
     const scale = layer.scale_mm ? layer.scale_mm[1] : 1;
-    for (const line of layer.lines) group.add(pickable(polyline(line.points, line.colour, line.values, scale), line, key));
+    for (const line of layer.lines) group.add(pickable(polyline(line.points, line.colour, line.values, scale, layer.width), line, key));
     for (const node of layer.nodes) {
       const colour = node.value != null ? ramp(node.value / scale) : layer.node_colour;
       const s = sphere(layer.radius, colour);
@@ -94,18 +99,18 @@ const builders = {
       g.setIndex([0, 1, 2, 0, 2, 3]);
       group.add(pickable(new THREE.Mesh(g, new THREE.MeshBasicMaterial({ color: layer.colour, side: THREE.DoubleSide,
         transparent: true, opacity: 0.35, depthWrite: false })), item, key));
-      group.add(polyline([...q, q[0], q[1], q[2]], layer.colour));
+      group.add(polyline([...q, q[0], q[1], q[2]], layer.colour, null, 1, 1.5));
     }
   },
   outlines(layer, group, key) {
-    for (const o of layer.outlines) group.add(pickable(polyline(o.points.flat(), o.colour), o, key));
+    for (const o of layer.outlines) group.add(pickable(polyline(o.points.flat(), o.colour, null, 1, 1.5), o, key));
   },
   report(layer, group, key) {
     for (const item of layer.items) {
       const s = sphere(layer.radius, item.colour);
       s.position.copy(vec(item.point));
       group.add(pickable(s, item, key));
-      if (item.measured) group.add(polyline([...item.target, ...item.measured], '#777777'));
+      if (item.measured) group.add(polyline([...item.target, ...item.measured], '#777777', null, 1, 1.5));
       if (item.push && item.measured) {
         const d = vec(item.push), len = d.length() * layer.arrow_scale;
         const arrow = new THREE.ArrowHelper(d.normalize(), vec(item.measured), len, item.colour, 0.3 * len, 0.15 * len);
@@ -162,6 +167,7 @@ function drawLegend() {
 function resize() {
   const w = host.clientWidth, h = host.clientHeight;
   renderer.setSize(w, h);
+  for (const m of lineMaterials) m.resolution.set(w, h);
   camera.aspect = w / Math.max(h, 1);
   camera.updateProjectionMatrix();
   render();
@@ -221,6 +227,7 @@ function pickAt(x, y, slack = 4) {
   const metresPerPixel = 2 * camera.position.distanceTo(controls.target)
     * Math.tan(THREE.MathUtils.degToRad(camera.fov) / 2) / Math.max(rect.height, 1);
   raycaster.params.Line.threshold = slack * metresPerPixel;
+  raycaster.params.Line2 = { threshold: 2 * slack };  // pixels, added to the line's width
   raycaster.setFromCamera(ndc, camera);
   const hits = raycaster.intersectObjects(pickables.filter((o) => o.parent.visible), false);
   // a node (a sphere) wins over a line or a surface behind or around it
