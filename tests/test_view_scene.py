@@ -270,3 +270,21 @@ def test_a_split_patch_shows_every_module_and_its_own_simulation(tmp_path):
     planes = [np.asarray(line["points"]).reshape(-1, 3) for line in scene["layers"]["plane"]["lines"]]
     x0 = max(p[:, 0].max() for p in planes[: len(a.members)])
     assert all(p[:, 0].min() > x0 for p in planes[len(a.members):])  # the planar modules do not overlap
+
+
+def test_a_scaled_simulation_is_drawn_at_design_scale_with_built_distances(tmp_path):
+    """At scale f the simulated grid is drawn divided by f (on the design), and its colours are
+    the distances at the built scale: f |sqrt(x^2 + (z + R)^2) - R| for a drawn point (x, y, z)."""
+    from egg.sim import run_simulate
+
+    make_project(tmp_path, n_members=4, fab_too=False, sim_too=False, report_too=False)
+    f = 2.0
+    run_simulate(tmp_path / "design.json", points=10, scale=f, out=tmp_path / "sim.json")
+    sim = project_scene(tmp_path)["layers"]["sim"]
+    step = 0.75 * 0.3 * 2 / 30
+    sag = RADIUS * (1 - math.cos(step / (2 * RADIUS))) * 1000
+    for node in sim["nodes"]:
+        x, _, z = node["point"]
+        assert abs(z) < 0.1  # on the design's scale (the built grid is twice as large)
+        assert node["value"] == pytest.approx(f * abs(math.hypot(x, z + RADIUS) - RADIUS) * 1000, abs=f * sag + 0.02)
+    assert sim["info"]["scale factor"] == f
