@@ -187,6 +187,7 @@ def build_scene(design, surface: tuple[np.ndarray, np.ndarray] | None = None, si
     notes = list(notes) + [f"deployment check: {w}" for w in getattr(report, "warnings", ())]
     missing = {key: f"{label} (no {what})" for key, label, what in MISSING if key not in layers}
     return {"title": title or "EGG project", "units": "m", "layers": layers, "missing": missing, "notes": notes,
+            "family_colours": list(FAMILY_COLOURS),
             "bounds": {"min": flat(pts.min(axis=0)), "max": flat(pts.max(axis=0))},
             "patch": {"min": flat(lo), "max": flat(hi)}}
 

@@ -146,6 +146,10 @@ document.getElementById('notes').textContent = (data.notes || []).join('; ');
 const legend = document.getElementById('legend');
 function drawLegend() {
   const parts = [];
+  if (groups.members && groups.members.visible) {
+    parts.push('<div>lamellas:' + (data.family_colours || []).map((c, i) =>
+      `<span class="sw" style="background:${c}"></span>family ${i}`).join('') + '</div>');
+  }
   const sim = data.layers.sim;
   if (sim && groups.sim.visible) {
     const [a, b] = sim.scale_mm;
