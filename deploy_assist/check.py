@@ -20,10 +20,10 @@ from egg.errors import EggValueError
 from egg.progress import Progress, report
 from egg.tolerances import tol
 
-from .comparison import NodeResult, actions, bumps
+from .comparison import COMPASS, UP, NodeResult, actions, bumps
 from .detection import Detection, TagDetector
 from .reconstruction import Reconstruction, reconstruct
-from .registration import Registration, register
+from .registration import Registration, register, relative_cov
 from .targets import Target
 
 #: the photo size assumed for a nominal camera when no photo could be read (px)
@@ -55,6 +55,8 @@ class CheckResult:
     tag_size: float
     tag_offset: float
     notes: list[str] = field(default_factory=list)
+    warnings: list[str] = field(default_factory=list)
+    site_frame: dict | None = None
 
 
 def read_photo(path: str | Path) -> Photo:
@@ -79,7 +81,7 @@ def camera_for_photos(photos: list[Photo], camera: CameraModel | None) -> tuple[
     notes = []
     if camera is None:  # no calibration: a nominal phone camera, clearly flagged
         camera = camera_contract.nominal(size or NOMINAL_SIZE)
-        notes.append("no camera calibration: assumed a 69 deg field of view and no lens distortion; "
+        notes.append("No camera calibration: assumed a 69 deg field of view and no lens distortion; "
                      "deviations are approximate - calibrate the camera with `egg deploy calibrate`")
     if size is None or tuple(camera.image_size) == size:
         return camera, size, notes
@@ -167,22 +169,27 @@ def check(photos: list[Photo], target: Target, camera: CameraModel | None, *, ta
                 if ph.name == n["photo"]:
                     ph.note = n["reason"]
         if recon.mode == "single-photo":
-            notes.append("single-photo quick mode: each tag's pose comes from one view, so depth errors grow "
+            notes.append("Single photo (quick mode): each tag's pose comes from one view, so depth errors grow "
                          "with distance squared; take 6-8 photos from around the grid for mm accuracy")
+    shape_sigma = relative_sigmas(recon)
     if recon is not None and recon.mode == "bundle":
         for t, e in list(recon.tags.items()):  # one view is kept only where it is precise on its own
-            if e.views == 1 and e.sigma > single_view_max_sigma:
-                rejected.append({"tag": t, "photo": "", "reason": (
-                    f"seen in only 1 photo, and from that view alone it is only known to +-{e.sigma * 1000:.0f} mm; "
+            if e.views == 1 and shape_sigma.get(t, e.sigma) > single_view_max_sigma:
+                rejected.append({"tag": t, "photo": e.photos[0] if e.photos else "", "reason": (
+                    f"seen in only 1 photo, and from that view alone it is only known to +-{shape_sigma.get(t, e.sigma) * 1000:.0f} mm; "
                     "take another photo that shows it")})
                 del recon.tags[t]
     measured = {node_of_tag[t]: e.node for t, e in (recon.tags.items() if recon else []) if t in node_of_tag}
     target_pts = {int(c): target.points[k] for k, c in enumerate(target.ids)}
+    variances = {node_of_tag[t]: shape_sigma.get(t, e.sigma) ** 2 / 3 for t, e in (recon.tags.items() if recon else [])
+                 if t in node_of_tag}
     reg = None
     if measured:
-        reg = register(measured, target_pts, target.supports, inlier_tol=max(tolerance, tol.deploy_inlier_min), with_scale=scale)
+        reg = register(measured, target_pts, target.supports, inlier_tol=max(tolerance, tol.deploy_inlier_min),
+                       with_scale=scale, variances=variances, tolerance=tolerance)
         if reg.note:
             notes.append(reg.note)
+    reg_sigma = registered_sigmas(recon, reg, target) if reg is not None and reg.method != "none" else {}
     nodes: dict[int, NodeResult] = {}
     seen_tags = {d.tag for ph in photos for d in ph.detections}
     missing = []
@@ -194,7 +201,7 @@ def check(photos: list[Photo], target: Target, camera: CameraModel | None, *, ta
         est = recon.tags.get(t) if recon else None
         if est is not None and reg is not None and reg.method != "none":
             r.measured = reg.apply(est.node[None])[0]
-            r.uncertainty = float(np.hypot(est.sigma, reg.rms if np.isfinite(reg.rms) else 0.0))
+            r.uncertainty = reg_sigma.get(t, float(np.hypot(est.sigma * reg.scale, reg.point_sigma(target.points[k:k + 1])[0])))
             r.views = est.views
         elif t not in seen_tags:
             r.reason = "tag not seen in any photo"
@@ -219,5 +226,101 @@ def check(photos: list[Photo], target: Target, camera: CameraModel | None, *, ta
     acts = actions(nodes, target.neighbours, tolerance, groups)
     if not usable:
         notes.append("no photo gave usable tags; nothing could be measured")
+    warnings = top_warnings(target, recon, reg, nodes, notes)
+    notes = [n for n in notes if n not in warnings]
     return CheckResult(target, cam, photos, recon, reg, nodes, missing, rejected, groups, acts, tolerance,
-                       tag_size, tag_offset, notes)
+                       tag_size, tag_offset, notes, warnings, site_frame(target))
+
+
+def relative_sigmas(recon: Reconstruction | None) -> dict[int, float]:
+    """Tag id -> 1-sigma (m, sqrt(trace)) of each tag centre relative to the whole reconstruction
+    (its similarity gauge removed by a fit on all tags, :func:`registration.relative_cov`): how well
+    the photos fix the tag within the grid, whatever fixes the grid."""
+    if recon is None or recon.position_cov is None or not recon.cov_tags:
+        return {}
+    centres = np.array([recon.tags[t].centre if t in recon.tags else np.zeros(3) for t in recon.cov_tags])
+    known = np.array([t in recon.tags for t in recon.cov_tags])
+    if known.sum() < 3:
+        return {}
+    rel = relative_cov(recon.position_cov, centres, np.flatnonzero(known), np.ones(int(known.sum())), True)
+    return {t: float(np.sqrt(max(np.trace(rel[k]), 0.0))) for k, t in enumerate(recon.cov_tags) if t in recon.tags}
+
+
+def registered_sigmas(recon: Reconstruction | None, reg: Registration, target: Target) -> dict[int, float]:
+    """Tag id -> 1-sigma (m, sqrt(trace)) of the registered node: the measurement error left after
+    the registration's fit (:func:`registration.relative_cov` with the registration's points and
+    weights) plus the registration's own uncertainty at the node (the scatter of the points it
+    rests on, :meth:`Registration.point_cov`)."""
+    if recon is None or recon.position_cov is None:
+        return {}
+    col = {t: k for k, t in enumerate(recon.cov_tags)}
+    fit = [(col[target.tag_of[c]], w) for c, w in reg.weights.items() if target.tag_of.get(c) in col]
+    if len(fit) < 3:
+        return {}
+    centres = np.array([recon.tags[t].centre if t in recon.tags else np.zeros(3) for t in recon.cov_tags])
+    rel = relative_cov(recon.position_cov, centres, np.array([f[0] for f in fit]), np.array([f[1] for f in fit]),
+                       reg.cov.shape[0] == 7)
+    A = reg.scale * reg.R
+    index = target.index()
+    node_of = target.node_of_tag
+    out = {}
+    for t, k in col.items():
+        if t not in recon.tags or node_of.get(t) not in index:
+            continue
+        point = target.points[index[node_of[t]]][None]
+        cov = A @ rel[k] @ A.T + reg.point_cov(point)[0]
+        out[t] = float(np.sqrt(max(np.trace(cov), 0.0)))
+    return out
+
+
+def site_frame(target: Target) -> dict:
+    """The site frame of the crew's instructions (the target frame: x east, y north, z up) and a
+    hint that ties north to the supports: the pair of supports whose direction is closest to +y."""
+    index = target.index()
+    sup = [s for s in target.supports if s in index]
+    hint, best = "", 0.0
+    for a in sup:
+        for b in sup:
+            d = target.points[index[b]] - target.points[index[a]]
+            d = d - (d @ UP) * UP
+            if np.linalg.norm(d) > 0 and d[1] / np.linalg.norm(d) > max(best, 0.9):
+                best, hint = d[1] / np.linalg.norm(d), f"north is the direction from support {a} towards support {b}"
+    return {"east": [1.0, 0.0, 0.0], "north": [0.0, 1.0, 0.0], "up": UP.tolist(), "north_hint": hint,
+            "compass": list(COMPASS)}
+
+
+def top_warnings(target: Target, recon: Reconstruction | None, reg: Registration | None,
+                 nodes: dict[int, NodeResult], notes: list[str]) -> list[str]:
+    """What the crew must read before the actions, one sentence each: a weak registration with
+    what to photograph, a camera model that does not fit the photos or was corrected a lot, a
+    single photo, a nominal camera."""
+    out = []
+    if reg is not None and not reg.sound:
+        unseen = [s for s in target.supports if s not in set(reg.supports)]
+        sig = [r.uncertainty for r in nodes.values() if r.uncertainty is not None]
+        worst = f" nodes are only known to +-{max(sig) * 1000:.0f} mm," if sig else ""
+        if len(target.supports) < 4:
+            what = f"the design has only {len(target.supports)} supports, so the grid was placed on its design shape"
+        elif len(reg.supports) >= 4:
+            what = (f"the {len(reg.supports)} supports measured do not spread over the grid (or disagree), so the grid "
+                    "was placed on its design shape")
+        else:
+            what = (f"only {len(reg.supports)} of the {len(target.supports)} supports were measured, so the grid was "
+                    "placed on its design shape")
+        ask = (f" photograph supports {', '.join(map(str, unseen[:8]))} (each in 2 or more photos) so that at least 4 "
+               "supports around the grid are measured, then check again" if unseen else
+               " photograph every support from 2 or more directions, then check again")
+        out.append(f"Weak registration: {what};{worst} no node is called ok or off unless that is certain -{ask}.")
+    if recon is not None and recon.rms_px is not None and np.isfinite(recon.rms_px) \
+            and recon.rms_px > tol.deploy_reprojection_warn_px:
+        out.append(f"The camera model does not fit the photos (reprojection error {recon.rms_px:.2f} px, above "
+                   f"{tol.deploy_reprojection_warn_px:.1f} px): recalibrate with `egg deploy calibrate` using the "
+                   "camera and zoom of these photos; uncertainties were raised to match.")
+    cal = recon.calibration if recon is not None else None
+    if cal and cal["refined"] and (abs(cal["focal"] / cal["focal_given"] - 1) > tol.deploy_focal_warn
+                                   or abs(cal["k1"] - cal["k1_given"]) > tol.deploy_k1_warn):
+        out.append(f"The photos disagree with the calibration: focal length {cal['focal_given']:.0f} -> "
+                   f"{cal['focal']:.0f} +- {cal['focal_sigma']:.0f} px, k1 {cal['k1_given']:+.3f} -> {cal['k1']:+.3f} "
+                   f"+- {cal['k1_sigma']:.3f} (refined from the photos and used); recalibrate this camera.")
+    out += [n for n in notes if n.startswith(("Single photo", "No camera calibration"))]
+    return out

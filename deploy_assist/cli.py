@@ -173,7 +173,8 @@ def _calibrate(args) -> int:
 
 def _summary(report) -> str:
     s = report.summary
-    return f"{s['ok']} ok, {s['off']} off, {s['unmeasured']} not measured"
+    return (f"{s['ok']} ok, {s['off']} off, {s['borderline']} borderline, {s['uncertain']} uncertain, "
+            f"{s['unmeasured']} not measured")
 
 
 def _no_camera(args) -> None:
@@ -193,6 +194,8 @@ def _check(args) -> int:
                        detector=args.detector, min_views=args.min_views, rigid=args.rigid, out=args.out,
                        force=args.force, progress=stderr_progress())
     _no_camera(args)
+    for w in report.warnings:
+        print(f"WARNING: {w}", file=sys.stderr)
     for ph in report.photos:
         if ph["note"]:
             print(f"photo {ph['name']}: {ph['note']}", file=sys.stderr)
@@ -211,7 +214,9 @@ def _exit_code(report, step: str) -> int:
     if report.all_good:
         return 0
     s = report.summary
-    why = unmeasured_advice(s) if report.measured == 0 else [f"{s['off']} node(s) off, {s['unmeasured']} not measured"]
+    why = unmeasured_advice(s) if report.measured == 0 else [
+        f"{s['off']} node(s) off, {s['borderline']} borderline, {s['uncertain']} uncertain, "
+        f"{s['unmeasured']} not measured"]
     print(f"egg deploy {step}: check failed: {why[0]}", file=sys.stderr)
     return 1
 

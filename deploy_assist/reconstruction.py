@@ -16,6 +16,15 @@ detected tag centres against the design's tag centres; each tag by ``SOLVEPNP_IP
 reprojection error over all its views, or - from a single view - the one whose normal agrees
 with the design normal when both fit.
 
+Self-calibration: two more unknowns, a relative change ``a`` of the focal length (fx, fy ->
+(1 + a) fx, (1 + a) fy) and a change of k1, each with a Gaussian prior around the given camera
+(``tol.deploy_prior_focal``, ``tol.deploy_prior_k1``, 1 sigma) added as residuals
+sigma_corner * (value / sigma_prior). Views from several directions at several distances
+constrain both (the tag side fixes the scale, the multi-view geometry the focal length, tags
+all over the image k1); where they do not, the prior keeps the given value. The posterior
+sigma (from the same normal matrix) says which case it is: a parameter counts as refined when
+its posterior sigma is below half its prior. Not done in the single-photo mode.
+
 Node position: the tag sits on the lamella with its centre ``tag_offset`` in front of the node
 along the tag normal, so node = c_k - tag_offset * n_k.
 """
@@ -30,6 +39,7 @@ import scipy.sparse
 from scipy.optimize import least_squares
 
 from egg.contracts.camera import CameraModel
+from egg.tolerances import tol
 
 from .camera_model import project
 
@@ -67,7 +77,8 @@ def square_centre(corners: np.ndarray) -> np.ndarray:
 @dataclass
 class TagEstimate:
     """A reconstructed tag. ``centre``/``node`` (3,) m, ``R`` (3, 3) columns = tag axes (z = normal),
-    ``cov`` (3, 3) m^2 covariance of the node, ``views`` photos used, ``rms_px`` reprojection RMS."""
+    ``cov`` (3, 3) m^2 covariance of the node, ``views`` photos used, ``rms_px`` reprojection RMS,
+    ``photos`` the names of the photos it was measured in."""
 
     tag: int
     centre: np.ndarray
@@ -76,6 +87,7 @@ class TagEstimate:
     cov: np.ndarray
     views: int
     rms_px: float
+    photos: tuple[str, ...] = ()
 
     @property
     def normal(self) -> np.ndarray:
@@ -96,6 +108,13 @@ class Reconstruction:
     photo_notes: list[dict] = field(default_factory=list)  # {"photo", "reason"}
     rms_px: float = float("nan")
     seconds: float = 0.0
+    #: the intrinsics refined by the bundle adjustment (see the module docstring), or None:
+    #: {"focal_given", "focal", "focal_sigma" (px), "k1_given", "k1", "k1_sigma", "refined"}
+    calibration: dict | None = None
+    #: the joint covariance (3 n, 3 n) m^2 of the tag centres listed in ``cov_tags``, in the
+    #: reconstruction's frame (first camera held fixed: it includes that gauge's rigid motion)
+    position_cov: np.ndarray | None = None
+    cov_tags: tuple[int, ...] = ()
 
 
 def _pose_from_centres(obs: dict[int, np.ndarray], design_centres: dict[int, np.ndarray], camera: CameraModel):
@@ -152,6 +171,16 @@ def _score(cands, poses, observed, camera, tag_size) -> np.ndarray:
 def tag_covariances(J, nc: int, n_tags: int) -> np.ndarray:
     """(n_tags, 6, 6) blocks of (J^T J)^-1 for the tag parameters, via the Schur complement of
     the ``nc`` camera parameters; NaN where a block is singular."""
+    return schur_covariances(J, nc, n_tags)[0]
+
+
+def schur_covariances(J, nc: int, n_tags: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(tag blocks (n_tags, 6, 6), camera block (nc, nc), tag positions (3 n_tags, 3 n_tags)) of
+    (J^T J)^-1, where the first ``nc`` columns of ``J`` are the shared (camera, intrinsics)
+    parameters and the tags follow, 6 each (rotation, position): the Schur complement
+    S = A - B D^-1 B^T of the block-diagonal tag part D gives the camera block S^-1, the tag
+    blocks D^-1 + D^-1 B^T S^-1 B D^-1 and the cross terms between tags D_k^-1 B_k^T S^-1 B_l D_l^-1
+    (Triggs et al. 2000, Sec. 6)."""
     JtJ = (J.T @ J).toarray()
     D = np.array([JtJ[nc + 6 * k: nc + 6 * k + 6, nc + 6 * k: nc + 6 * k + 6] for k in range(n_tags)])
     try:
@@ -159,13 +188,20 @@ def tag_covariances(J, nc: int, n_tags: int) -> np.ndarray:
     except np.linalg.LinAlgError:
         Dinv = np.linalg.pinv(D)
     if nc == 0:
-        return Dinv
+        pos = np.zeros((3 * n_tags, 3 * n_tags))
+        for k in range(n_tags):
+            pos[3 * k: 3 * k + 3, 3 * k: 3 * k + 3] = Dinv[k, 3:, 3:]
+        return Dinv, np.zeros((0, 0)), pos
     A = JtJ[:nc, :nc]
     Bk = JtJ[:nc, nc:].reshape(nc, n_tags, 6).transpose(1, 0, 2)  # (T, nc, 6)
     BD = Bk @ Dinv  # (T, nc, 6)
     S = A - np.einsum("kni,kmi->nm", BD, Bk)
     Sinv = np.linalg.pinv(S)
-    return Dinv + np.einsum("kni,nm,kmj->kij", BD, Sinv, BD)
+    M = BD[:, :, 3:].transpose(1, 0, 2).reshape(nc, 3 * n_tags)
+    pos = M.T @ Sinv @ M
+    for k in range(n_tags):
+        pos[3 * k: 3 * k + 3, 3 * k: 3 * k + 3] += Dinv[k, 3:, 3:]
+    return Dinv + np.einsum("kni,nm,kmj->kij", BD, Sinv, BD), Sinv, pos
 
 
 def _rotvec(R: np.ndarray) -> np.ndarray:
@@ -260,12 +296,26 @@ def reconstruct(photos_obs: list[dict[int, np.ndarray]], camera: CameraModel, de
     x_cams = np.array([cam_params[cam_index[i]] for i in free]).reshape(-1, 6)
     fixed_pose = cam_params[cam_index[fixed]]
 
+    ng = 0 if single else 2  # self-calibration: focal change a, k1 change (module docstring)
+    prior = np.array([tol.deploy_prior_focal, tol.deploy_prior_k1])
+
     def unpack(x):
-        nc = len(free) * 6
-        return x[:nc].reshape(-1, 6), x[nc:].reshape(-1, 6)
+        nc = ng + len(free) * 6
+        return x[ng:nc].reshape(-1, 6), x[nc:].reshape(-1, 6)
+
+    def intrinsics(x):
+        if not ng:
+            return camera.K, camera.dist
+        K, dist = camera.K.copy(), np.array(camera.dist, float)
+        K[0, 0] *= 1 + x[0]
+        K[0, 1] *= 1 + x[0]
+        K[1, 1] *= 1 + x[0]
+        dist[0] += x[1]
+        return K, dist
 
     def residuals(x, sel):
         xc, xt = unpack(x)
+        K, dist = intrinsics(x)
         allc = np.vstack([fixed_pose[None], xc])
         ci = np.array([0 if i == fixed else 1 + ccol[i] for i in obs_cam[sel]])
         ti = np.array([tcol[t] for t in obs_tag[sel]])
@@ -273,21 +323,28 @@ def reconstruct(photos_obs: list[dict[int, np.ndarray]], camera: CameraModel, de
         Xw = xt[ti, 3:][:, None, :] + np.einsum("nij,cj->nci", Rt, L)
         Rc = rodrigues(allc[:, :3])[ci]
         Xc = np.einsum("nij,ncj->nci", Rc, Xw) + allc[ci, 3:][:, None, :]
-        uv = project(Xc.reshape(-1, 3), camera.K, camera.dist).reshape(-1, 4, 2)
-        return (uv - obs_uv[sel]).ravel()
+        uv = project(Xc.reshape(-1, 3), K, dist).reshape(-1, 4, 2)
+        r = (uv - obs_uv[sel]).ravel()
+        return np.concatenate([r, corner_sigma_px * x[:ng] / prior[:ng]]) if ng else r
 
     def sparsity(sel):
         n_obs = int(sel.sum())
-        nc = len(free) * 6
-        S = scipy.sparse.lil_matrix((8 * n_obs, nc + 6 * len(tag_ids)), dtype=np.int8)
+        nc = ng + len(free) * 6
+        S = scipy.sparse.lil_matrix((8 * n_obs + ng, nc + 6 * len(tag_ids)), dtype=np.int8)
         for r, (i, t) in enumerate(zip(obs_cam[sel], obs_tag[sel])):
             rows = slice(8 * r, 8 * r + 8)
             if i != fixed:
-                S[rows, 6 * ccol[i]: 6 * ccol[i] + 6] = 1
+                S[rows, ng + 6 * ccol[i]: ng + 6 * ccol[i] + 6] = 1
             S[rows, nc + 6 * tcol[t]: nc + 6 * tcol[t] + 6] = 1
+        S[: 8 * n_obs, :ng] = 1
+        for g in range(ng):
+            S[8 * n_obs + g, g] = 1
         return S.tocsr()
 
-    x = np.concatenate([x_cams.ravel(), x_tags.ravel()])
+    def corner_residuals(x, sel):
+        return residuals(x, sel)[: 8 * int(sel.sum())]
+
+    x = np.concatenate([np.zeros(ng), x_cams.ravel(), x_tags.ravel()])
     result = None
     for round_ in range(3):
         sel = keep.copy()
@@ -296,7 +353,7 @@ def reconstruct(photos_obs: list[dict[int, np.ndarray]], camera: CameraModel, de
         x = result.x
         if progress is not None:
             progress("bundle adjustment", round_ + 1, 3)
-        r_all = residuals(x, np.ones(len(keep), bool)).reshape(-1, 8)
+        r_all = corner_residuals(x, np.ones(len(keep), bool)).reshape(-1, 8)
         per_obs = np.sqrt(np.mean(r_all.reshape(-1, 4, 2) ** 2 * 2, axis=(1, 2)))
         med = float(np.median(per_obs[keep])) if keep.any() else 0.0
         new_keep = per_obs < max(3.0, 6.0 * med)
@@ -307,18 +364,30 @@ def reconstruct(photos_obs: list[dict[int, np.ndarray]], camera: CameraModel, de
             break
     if progress is not None:
         progress("bundle adjustment", 3, 3)
-    r_all = residuals(x, np.ones(len(keep), bool)).reshape(-1, 4, 2)
+    r_all = corner_residuals(x, np.ones(len(keep), bool)).reshape(-1, 4, 2)
     per_obs = np.sqrt(np.mean(np.sum(r_all**2, axis=2), axis=1))
     for k in np.flatnonzero(~keep):
         rejected.append({"tag": int(obs_tag[k]), "photo": names[obs_cam[k]],
                          "reason": f"corners do not fit the other views ({per_obs[k]:.1f} px off); ignored in this photo"})
 
     # covariance of the tag centres from the Gauss-Newton normal matrix J^T J (corner noise
-    # corner_sigma_px), by the Schur complement over the camera block: tags only couple
-    # through cameras, so their block of J^T J is block-diagonal (Triggs et al. 2000, Sec. 6)
+    # corner_sigma_px, or the RMS actually reached per coordinate when that is larger: a camera
+    # model that fits badly must not look precise), by the Schur complement over the camera
+    # block: tags only couple through cameras, so their block of J^T J is block-diagonal
+    # (Triggs et al. 2000, Sec. 6)
     J = result.jac if scipy.sparse.issparse(result.jac) else scipy.sparse.csr_matrix(result.jac)
-    nc = len(free) * 6
-    tag_cov = tag_covariances(J, nc, len(tag_ids)) * corner_sigma_px**2
+    nc = ng + len(free) * 6
+    rms_all = float(np.sqrt(np.mean(np.sum(r_all[keep] ** 2, axis=2)))) if keep.any() else float("nan")
+    sigma_px = max(corner_sigma_px, rms_all / np.sqrt(2)) if np.isfinite(rms_all) else corner_sigma_px
+    blocks, cam_cov, pos_cov = schur_covariances(J, nc, len(tag_ids))
+    tag_cov = blocks * sigma_px**2
+    calibration = None
+    if ng:
+        K, dist = intrinsics(x)
+        sig = np.sqrt(np.maximum(np.diag(cam_cov)[:ng], 0.0)) * sigma_px
+        calibration = {"focal_given": float(camera.K[0, 0]), "focal": float(K[0, 0]),
+                       "focal_sigma": float(sig[0] * camera.K[0, 0]), "k1_given": float(camera.dist[0]),
+                       "k1": float(dist[0]), "k1_sigma": float(sig[1]), "refined": bool(np.any(sig < 0.5 * prior))}
     xc, xt = unpack(x)
     Rts = rodrigues(xt[:, :3])
     tags: dict[int, TagEstimate] = {}
@@ -333,10 +402,11 @@ def reconstruct(photos_obs: list[dict[int, np.ndarray]], camera: CameraModel, de
         node = c - tag_offset * R[:, 2]
         block = tag_cov[k, 3:, 3:]
         rms = float(np.sqrt(np.mean(np.sum(r_all[mine] ** 2, axis=2))))
-        tags[int(t)] = TagEstimate(int(t), c, R, node, block, int(mine.sum()), rms)
+        tags[int(t)] = TagEstimate(int(t), c, R, node, block, int(mine.sum()), rms,
+                                   tuple(names[i] for i in obs_cam[mine]))
     out_cams: list = [None] * len(cams)
     for i in used_cams:
         p = fixed_pose if i == fixed else xc[ccol[i]]
         out_cams[i] = (rodrigues(p[:3])[0], p[3:].copy())
-    rms_all = float(np.sqrt(np.mean(np.sum(r_all[keep] ** 2, axis=2)))) if keep.any() else float("nan")
-    return Reconstruction(mode, tags, out_cams, rejected, notes, rms_all, time.perf_counter() - t_start)
+    return Reconstruction(mode, tags, out_cams, rejected, notes, rms_all, time.perf_counter() - t_start, calibration,
+                          pos_cov * sigma_px**2, tuple(int(t) for t in tag_ids))

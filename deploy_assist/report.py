@@ -21,35 +21,42 @@ import numpy as np
 from egg.contracts import report as report_contract
 from egg.contracts.report import VERDICTS, Report, Settings
 from egg.outputs import OutputFolder, safe_name
+from egg.tolerances import tol
 
 from .check import CheckResult
 
-OK, OFF, GREY = (60, 170, 60), (40, 40, 220), (150, 150, 150)  # BGR
+OK, OFF, GREY, AMBER = (60, 170, 60), (40, 40, 220), (150, 150, 150), (0, 160, 230)  # BGR
+#: the photo outline of each verdict
+VERDICT_COLOUR = {"ok": OK, "off": OFF, "borderline": AMBER, "uncertain": AMBER}
 
 
 def to_report(result: CheckResult) -> Report:
     """The ``egg.deploy/1`` document of a check (:class:`egg.contracts.report.Report`)."""
     t = result.target
     recon = result.reconstruction
+    reg = result.registration
+    sig = [float(reg.point_sigma(t.points).max())] if reg is not None and reg.method != "none" else [None]
     return Report(
         design=t.design_ref, target=t.target_ref, camera=result.camera,
-        settings=Settings(result.tag_size, result.tag_offset, result.tolerance),
+        settings=Settings(result.tag_size, result.tag_offset, result.tolerance,
+                          verdict_sigmas=tol.deploy_verdict_sigmas, uncertain_fraction=tol.deploy_uncertain_fraction),
         nodes=tuple(result.nodes[int(c)].record(result.tolerance) for c in t.ids),
         mode=recon.mode if recon else "none",
         reprojection_rms_px=None if recon is None or not np.isfinite(recon.rms_px) else float(recon.rms_px),
-        registration=result.registration.record() if result.registration else None,
+        registration=reg.record(sig[0]) if reg else None,
         missing=tuple(result.missing), rejected=tuple(result.rejected),
         photos=tuple({"name": p.name, "tags": len(p.detections), "used": len(p.used), "note": p.note}
                      for p in result.photos),
-        bumps=tuple(result.bumps), actions=tuple(result.actions), notes=tuple(result.notes))
+        bumps=tuple(result.bumps), actions=tuple(result.actions), notes=tuple(result.notes),
+        warnings=tuple(result.warnings), calibration=recon.calibration if recon else None,
+        site_frame=result.site_frame)
 
 
 def _colour(result: CheckResult, tag: int):
     node = result.target.node_of_tag.get(tag)
     if node is None or node not in result.nodes:
         return GREY
-    v = result.nodes[node].verdict(result.tolerance)
-    return {"ok": OK, "off": OFF}.get(v, GREY)
+    return VERDICT_COLOUR.get(result.nodes[node].verdict(result.tolerance), GREY)
 
 
 def annotate(result: CheckResult, photo, max_width: int = 2000) -> np.ndarray:
@@ -106,10 +113,12 @@ def deviation_map(result: CheckResult) -> bytes:
             ax.plot(p[0], p[1], "x", color="0.5", ms=8, zorder=2)
             continue
         xs.append(p[0]), ys.append(p[1]), cs.append(r.normal_deviation * 1000)
-        tan = r.tangential_deviation
-        if np.linalg.norm(tan) > 0.5 * result.tolerance:
-            ax.annotate("", xy=(p[0] + 5 * tan[0], p[1] + 5 * tan[1]), xytext=(p[0], p[1]),
-                        arrowprops={"arrowstyle": "->", "color": "k"}, zorder=4)
+        if r.verdict(result.tolerance) == "off":  # the push: horizontal as an arrow (x5), vertical as text
+            push = r.push
+            ax.annotate("", xy=(p[0] + 5 * push[0], p[1] + 5 * push[1]), xytext=(p[0], p[1]),
+                        arrowprops={"arrowstyle": "-|>", "color": "k", "lw": 1.5}, zorder=4)
+            ax.text(p[0], p[1], f"{'^' if push[2] > 0 else 'v'}{abs(push[2]) * 1000:.0f}\n", fontsize=7,
+                    ha="center", va="bottom", zorder=5)
     sc = ax.scatter(xs, ys, c=cs, cmap="coolwarm", vmin=-lim, vmax=lim, s=140, edgecolors="k", zorder=3)
     for c, r in result.nodes.items():
         off = r.verdict(result.tolerance) == "off"
@@ -121,10 +130,10 @@ def deviation_map(result: CheckResult) -> bytes:
             ax.plot(p[0], p[1], "s", mfc="none", mec="g", ms=16, mew=2, zorder=2)
     fig.colorbar(sc, ax=ax, label="normal deviation (mm, + = too high)")
     ax.set_aspect("equal")
-    ax.set_xlabel("x (m)")
-    ax.set_ylabel("y (m)")
-    ax.set_title(f"Deviation map (tolerance {result.tolerance * 1000:.0f} mm; arrows: sideways deviation x5; "
-                 "green squares: supports)", fontsize=9)
+    ax.set_xlabel("x (m, east)")
+    ax.set_ylabel("y (m, north)")
+    ax.set_title(f"Deviation map (tolerance {result.tolerance * 1000:.0f} mm; arrows: horizontal push of off nodes "
+                 "x5; ^12 / v12: push up / down mm, plumb; green squares: supports)", fontsize=9)
     buf = io.BytesIO()
     fig.savefig(buf, format="png", bbox_inches="tight")
     plt.close(fig)
@@ -138,8 +147,8 @@ def _html(doc: dict, photo_files: list[str]) -> str:
     for n in sorted(doc["nodes"], key=lambda n: -(n["distance"] or -1)):
         mm = (lambda v: "" if v is None else f"{v * 1000:.1f}")
         rows.append(f"<tr class='{n['verdict']}'><td>{n['connection']}</td><td>{n['verdict']}</td>"
-                    f"<td>{mm(n['distance'])}</td><td>{mm(n['normal_deviation'])}</td>"
-                    f"<td>{mm(n['uncertainty'])}</td><td>{n['views']}</td>"
+                    f"<td>{mm(n['distance'])} &plusmn; {mm(n['uncertainty'])}</td><td>{mm(n['normal_deviation'])}</td>"
+                    f"<td>{mm(n.get('push_vertical'))}</td><td>{n['views']}</td>"
                     f"<td class='why'>{e(n.get('reason', n.get('note', '')))}</td></tr>")
     acts = "".join(f"<li>{e(a['text'])}</li>" for a in doc["actions"])
     acts += "".join(f"<li>{e(t)}</li>" for t in unmeasured_advice(s))
@@ -147,8 +156,9 @@ def _html(doc: dict, photo_files: list[str]) -> str:
     probs += "".join(f"<li>tag {r['tag']} in {e(str(r['photo']))}: {e(r['reason'])}</li>" for r in doc["rejected"])
     probs += "".join(f"<li>photo {e(p['name'])}: {e(p['note'])}</li>" for p in doc["photos"] if p["note"])
     notes = "".join(f"<li>{e(n)}</li>" for n in doc["notes"])
+    warn = "".join(f"<p class='warn'>{e(w)}</p>" for w in doc["warnings"])
     imgs = "".join(f"<figure><img src='{e(f)}' alt='{e(f)}'><figcaption>{e(f)}</figcaption></figure>" for f in photo_files)
-    tol = doc["settings"]["tolerance"] * 1000
+    tol_mm = doc["settings"]["tolerance"] * 1000
     return f"""<!doctype html>
 <html lang="en"><head><meta charset="utf-8"><meta name="viewport" content="width=device-width, initial-scale=1">
 <title>Deployment check</title>
@@ -157,18 +167,21 @@ def _html(doc: dict, photo_files: list[str]) -> str:
 .ok td:nth-child(2){{color:#2a2}} .off td:nth-child(2){{color:#d22;font-weight:bold}} .unmeasured td:nth-child(2){{color:#888}}
 .scroll{{max-width:100%;overflow-x:auto}} table{{border-collapse:collapse;width:100%;font-size:16px}}
 td,th{{border-bottom:1px solid #ddd;padding:4px 6px;text-align:right;vertical-align:top}} td.why{{text-align:left}}
-img{{max-width:100%;height:auto}} figure{{margin:1em 0}} li{{margin:.3em 0}}</style></head><body>
-<h1>Deployment check</h1>
+img{{max-width:100%;height:auto}} figure{{margin:1em 0}} li{{margin:.3em 0}}
+.warn{{background:#fee;border-left:6px solid #d22;padding:.5em;font-weight:bold}}
+.borderline td:nth-child(2),.uncertain td:nth-child(2){{color:#c70}}</style></head><body>
+<h1>Deployment check</h1>{warn}
 <p class="big"><span style="color:#2a2">{s['ok']} ok</span> &middot; <span style="color:#d22">{s['off']} off</span>
-&middot; <span style="color:#888">{s['unmeasured']} not measured</span> (tolerance {tol:.0f} mm)</p>
+&middot; <span style="color:#c70">{s['borderline']} borderline &middot; {s['uncertain']} uncertain</span>
+&middot; <span style="color:#888">{s['unmeasured']} not measured</span> (tolerance {tol_mm:.0f} mm)</p>
 <h2>What to do, largest first</h2><ol>{acts}</ol>
 <h2>Deviation map</h2><img src="deviation_map.png" alt="deviation map">
 <h2>Problems</h2><ul>{probs or '<li>none</li>'}</ul>
 <h2>Notes</h2><ul>{notes or '<li>none</li>'}</ul>
 <p>Mode: {e(doc['mode'])}; reprojection RMS {doc['reprojection_rms_px'] or 0:.2f} px; registration
 {e(doc['registration']['method'] if doc['registration'] else 'none')}.</p>
-<h2>Nodes</h2><div class="scroll"><table><tr><th>node</th><th>verdict</th><th>distance mm</th>
-<th>normal mm (+ high)</th><th>&plusmn; mm</th><th>views</th><th>why</th></tr>{''.join(rows)}</table></div>
+<h2>Nodes</h2><div class="scroll"><table><tr><th>node</th><th>verdict</th><th>distance &plusmn; 1 sigma mm</th>
+<th>normal mm (+ high)</th><th>push up mm (plumb)</th><th>views</th><th>why</th></tr>{''.join(rows)}</table></div>
 <h2>Photos</h2>{imgs}
 </body></html>
 """
@@ -181,8 +194,14 @@ def unmeasured_advice(summary: dict) -> list[str]:
     if measured == 0:
         return ["nothing was measured: no photo gave usable tags; photograph the grid so that every node's tag "
                 "shows in at least two photos (see Problems and Notes)"]
+    out = []
     if summary["unmeasured"]:
-        return [f"{summary['unmeasured']} node(s) were not measured: photograph them (see the table)"]
+        out.append(f"{summary['unmeasured']} node(s) were not measured: photograph them (see the table)")
+    if summary["uncertain"] or summary["borderline"]:
+        out.append(f"{summary['uncertain']} node(s) uncertain and {summary['borderline']} borderline: the photos "
+                   "cannot tell whether they are within tolerance; take more photos of them (and of the supports)")
+    if out:
+        return out
     if summary["off"] == 0:
         return ["nothing to do: every node is within tolerance"]
     return []

@@ -72,6 +72,27 @@ class Tolerances:
     deploy_single_view_sigma: float = 0.002
     #: supports closer than this (m) to one line fix no rotation about it
     deploy_collinear: float = 1e-6
+    #: how well a support sits where the design puts it (m, 1 sigma per axis): the floor of the
+    #: support scatter in the registration's covariance
+    deploy_support_sigma: float = 0.0005
+    #: a registration is sound when it rests on >= 4 supports and places every node to within
+    #: this fraction of the tolerance (1 sigma, 3D)
+    deploy_registration_sound: float = 0.2
+    #: the deviations of a deployed grid are smooth: all its nodes tell a shape-based
+    #: registration about as much as this many independent points would
+    deploy_shape_regions: float = 8.0
+    #: a node whose 1-sigma uncertainty exceeds this fraction of the tolerance is "uncertain"
+    deploy_uncertain_fraction: float = 0.5
+    #: "ok" / "off" need the distance this many sigmas clear of the tolerance, else "borderline"
+    deploy_verdict_sigmas: float = 2.0
+    #: a bundle adjustment reprojection RMS above this (px) is a warning at the top of the report
+    deploy_reprojection_warn_px: float = 0.6
+    #: self-calibration priors (1 sigma): focal length (relative) and k1 of the given camera
+    deploy_prior_focal: float = 0.08
+    deploy_prior_k1: float = 0.2
+    #: refined intrinsics further than this from the given ones are a warning (relative focal, k1)
+    deploy_focal_warn: float = 0.02
+    deploy_k1_warn: float = 0.05
 
 
 tol = Tolerances()

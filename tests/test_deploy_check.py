@@ -72,11 +72,17 @@ def test_recovered_deviations_and_verdicts(site, tmp_path):
     # the bump of neighbours 6 and 7 (consecutive on member 1) is flagged, and comes first
     assert res.bumps and res.bumps[0]["nodes"] == [6, 7] and res.bumps[0]["direction"] == "too high"
     texts = [a["text"] for a in res.actions]
-    assert texts[0].startswith("bump in the wrong direction")
+    assert texts[0].startswith("region of nodes 6, 7 bulged up the wrong way: press down here first, at node 7")
+    # the bump's nodes get no pushes of their own; the others: plumb and horizontal parts in the
+    # site frame (x east, y north, z up), largest first, which applied bring the node back
     node_actions = [a for a in res.actions if a["kind"] == "node"]
-    assert [a["connection"] for a in node_actions] == [7, 6, 13]
-    assert node_actions[0]["text"] == "node 7: 30 mm too high, push down"
-    assert "sideways" in node_actions[2]["text"]
+    assert [a["connection"] for a in node_actions] == [13]
+    assert node_actions[0]["text"].startswith("node 13: push 20 mm south")
+    for a in res.actions:
+        after = disp.get(a["connection"], np.zeros(3)) + np.array(a["push"])
+        assert np.linalg.norm(after) < 0.003
+    up = float(-disp[7] @ [0, 0, 1])
+    assert f"push down {abs(up) * 1000:.0f} mm (plumb)" in texts[0]
     # the report follows the contract and reads back through it unchanged
     rep = write_report(res, tmp_path / "report")
     path = tmp_path / "report" / "report.json"
@@ -97,7 +103,7 @@ def test_single_photo_quick_mode_states_lower_accuracy(site):
     design, disp, scene, cam, images = site
     res = _run(site, images[:1])
     assert res.reconstruction.mode == "single-photo"
-    assert any("single-photo" in n for n in res.notes)
+    assert any(w.startswith("Single photo") for w in res.warnings)
     measured = [r for r in res.nodes.values() if r.measured is not None]
     assert len(measured) == len(res.photos[0].used) >= 8
     err = [np.linalg.norm(r.deviation - disp.get(r.connection, np.zeros(3))) for r in measured]

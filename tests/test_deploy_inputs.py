@@ -106,7 +106,7 @@ def test_cli_without_calibration_still_reports_and_bad_design_exits_2(site, tmp_
     doc = json.loads((out / "report.json").read_text())
     assert doc["schema"] == "egg.deploy/1" and doc["camera"]["nominal"] is True
     assert doc["summary"]["ok"] + doc["summary"]["off"] >= 10
-    assert any("no camera calibration" in n for n in doc["notes"])
+    assert any("No camera calibration" in n for n in doc["warnings"])
     # a camera file named on the command line that is not there is an error, and nothing is written
     rc = main(["deploy", "check", *paths, "--design", str(tmp_path / "design.json"), "--camera",
                str(tmp_path / "none.json"), "--tag-size", "50mm", "--out", str(tmp_path / "rep1")])

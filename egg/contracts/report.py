@@ -5,8 +5,16 @@ figures (docs/deploy.md, docs/formats.md).
 All lengths in metres, in the target's frame (the design's, or sim.json's). Per node:
 ``deviation = measured - target``; ``normal_deviation`` its part along the target surface
 normal (positive = too high); ``tangential_deviation`` the length of the rest; ``distance`` its
-length; ``uncertainty`` the 1-sigma position uncertainty; ``verdict`` one of :data:`VERDICTS`
-(``off`` when ``distance`` > ``settings.tolerance``).
+length; ``uncertainty`` the 1-sigma position uncertainty (measurement and registration);
+``verdict`` one of :data:`VERDICTS`: ``ok`` / ``off`` when ``distance`` is more than
+``settings.verdict_sigmas`` uncertainties below / above ``settings.tolerance``, ``borderline`` in
+between, ``uncertain`` when the uncertainty exceeds ``settings.uncertain_fraction`` x tolerance
+(the registration or the views cannot tell), ``unmeasured`` without a measurement. ``push``
+(off nodes) is the move that brings the node onto its target, ``-deviation``, in the site frame
+(the target's frame: x east, y north, z up, plumb); ``push_vertical`` its z part (+ = up) and
+``push_horizontal`` the length of its x-y part. ``warnings`` (report level) are what the crew
+must read first: a weak registration (one sentence with what to photograph), a camera model that
+does not fit the photos, a single photo, a nominal camera.
 
 Use::
 
@@ -57,6 +65,7 @@ class NodeRecord:
     views: int = 0
     reason: str = ""
     note: str = ""
+    push: np.ndarray | None = None
 
     def to_dict(self) -> dict:
         vec = (lambda v: None if v is None else np.asarray(v, float).tolist())  # noqa: E731
@@ -66,6 +75,9 @@ class NodeRecord:
                "normal_deviation": num(self.normal_deviation),
                "tangential_deviation": num(self.tangential_deviation), "uncertainty": num(self.uncertainty),
                "views": int(self.views), "verdict": self.verdict}
+        if self.push is not None:
+            p = np.asarray(self.push, float)
+            doc.update(push=p.tolist(), push_vertical=float(p[2]), push_horizontal=float(np.hypot(p[0], p[1])))
         if self.reason:
             doc["reason"] = self.reason
         if self.note:
@@ -76,7 +88,9 @@ class NodeRecord:
 @dataclass(frozen=True)
 class RegistrationRecord:
     """``measured -> target``: x_t = scale * rotation @ x_m + translation. ``rotation`` (3, 3);
-    ``translation`` (3,) m; ``rms`` m on the connections ``used``; ``outliers`` supports left out."""
+    ``translation`` (3,) m; ``rms`` m on the connections ``used``; ``outliers`` supports left out;
+    ``sound`` True when it rests on >= 4 well-spread supports (docs/deploy.md); ``sigma_max`` m the
+    largest 1-sigma uncertainty it adds to a node; ``supports`` the supports that were measured."""
 
     method: str
     rotation: np.ndarray
@@ -86,27 +100,37 @@ class RegistrationRecord:
     used: tuple[int, ...]
     outliers: tuple[int, ...] = ()
     note: str = ""
+    sound: bool = False
+    sigma_max: float | None = None
+    supports: tuple[int, ...] = ()
 
     def to_dict(self) -> dict:
         return {"method": self.method, "rotation": np.asarray(self.rotation, float).tolist(),
                 "translation": np.asarray(self.translation, float).tolist(), "scale": float(self.scale),
                 "rms": None if self.rms is None else float(self.rms), "used": [int(u) for u in self.used],
-                "outliers": [int(u) for u in self.outliers], "note": self.note}
+                "outliers": [int(u) for u in self.outliers], "note": self.note, "sound": bool(self.sound),
+                "sigma_max": None if self.sigma_max is None else float(self.sigma_max),
+                "supports": [int(u) for u in self.supports]}
 
 
 @dataclass(frozen=True)
 class Settings:
     """What the check was run with: ``tag_size`` (black-square side), ``tag_offset`` (tag centre
-    to node along the tag normal) and ``tolerance`` in metres; the tag family's name."""
+    to node along the tag normal) and ``tolerance`` in metres; the tag family's name; the verdict
+    rule: ``verdict_sigmas`` (ok/off need the distance this many uncertainties clear of the
+    tolerance) and ``uncertain_fraction`` (uncertainty / tolerance above which a node is uncertain)."""
 
     tag_size: float
     tag_offset: float
     tolerance: float
     tag_family: str = DEFAULT_FAMILY.name
+    verdict_sigmas: float = 2.0
+    uncertain_fraction: float = 0.5
 
     def to_dict(self) -> dict:
         return {"tag_size": float(self.tag_size), "tag_offset": float(self.tag_offset),
-                "tolerance": float(self.tolerance), "tag_family": self.tag_family}
+                "tolerance": float(self.tolerance), "tag_family": self.tag_family,
+                "verdict_sigmas": float(self.verdict_sigmas), "uncertain_fraction": float(self.uncertain_fraction)}
 
 
 @dataclass(frozen=True)
@@ -115,7 +139,11 @@ class Report:
     the design itself without a simulation); ``mode`` "bundle", "single-photo" or "none";
     ``reprojection_rms_px`` pixels; ``missing``/``rejected`` tag entries with their reasons;
     ``photos`` per photo ``{"name", "tags", "used", "note"}``; ``actions`` the crew's list,
-    largest deviation first (``{"kind", "connection", "distance" (m), "text"}``)."""
+    largest deviation first (``{"kind", "connection", "distance" (m), "text"}``, node actions also
+    ``push`` (3,) m in the site frame); ``warnings`` what the crew must read first;
+    ``calibration`` the intrinsics refined by the bundle adjustment (``{"focal_given",
+    "focal", "focal_sigma"`` px, ``"k1_given", "k1", "k1_sigma", "refined"}``) or None;
+    ``site_frame`` ``{"east", "north", "up"}`` unit vectors (target frame) and ``"north_hint"``."""
 
     design: FileRef | None
     target: FileRef | None
@@ -131,6 +159,9 @@ class Report:
     bumps: tuple[dict, ...] = ()
     actions: tuple[dict, ...] = ()
     notes: tuple[str, ...] = ()
+    warnings: tuple[str, ...] = ()
+    calibration: dict | None = None
+    site_frame: dict | None = None
     toolkit: str = TOOLKIT
     extra: dict = field(default_factory=dict)
 
@@ -163,12 +194,14 @@ class Report:
             "summary": self.summary, "nodes": [n.to_dict() for n in self.nodes],
             "missing": list(self.missing), "rejected": list(self.rejected), "photos": list(self.photos),
             "bumps": list(self.bumps), "actions": list(self.actions), "notes": list(self.notes),
+            "warnings": list(self.warnings), "calibration": self.calibration, "site_frame": self.site_frame,
         }
         return {**doc, **self.extra}
 
 
 FIELDS = ("schema", "toolkit", "version", "design", "target", "camera", "settings", "mode", "reprojection_rms_px",
-          "registration", "summary", "nodes", "missing", "rejected", "photos", "bumps", "actions", "notes")
+          "registration", "summary", "nodes", "missing", "rejected", "photos", "bumps", "actions", "notes",
+          "warnings", "calibration", "site_frame")
 
 
 def from_dict(doc: dict, where: str = "report.json") -> Report:
@@ -185,7 +218,9 @@ def from_dict(doc: dict, where: str = "report.json") -> Report:
     settings = Settings(a.number(s.get("tag_size"), "settings.tag_size", positive=True),
                         a.number(s.get("tag_offset", 0.0), "settings.tag_offset"),
                         a.number(s.get("tolerance"), "settings.tolerance", positive=True),
-                        a.text(s.get("tag_family", DEFAULT_FAMILY.name), "settings.tag_family"))
+                        a.text(s.get("tag_family", DEFAULT_FAMILY.name), "settings.tag_family"),
+                        a.number(s.get("verdict_sigmas", 2.0), "settings.verdict_sigmas", nonnegative=True),
+                        a.number(s.get("uncertain_fraction", 0.5), "settings.uncertain_fraction", positive=True))
     a.require(settings.tag_family in FAMILIES, f"settings.tag_family {settings.tag_family!r} is unknown")
     nodes = tuple(_node(n, i, a) for i, n in enumerate(a.listing(doc["nodes"], "nodes")))
     ids = [n.connection for n in nodes]
@@ -199,10 +234,14 @@ def from_dict(doc: dict, where: str = "report.json") -> Report:
     for i, act in enumerate(lists["actions"]):
         a.require(isinstance(act, dict) and isinstance(act.get("text"), str), f"actions[{i}] has no text")
     notes = tuple(a.text(n, f"notes[{i}]") for i, n in enumerate(a.listing(doc.get("notes", []), "notes")))
+    warnings = tuple(a.text(n, f"warnings[{i}]") for i, n in enumerate(a.listing(doc.get("warnings", []), "warnings")))
+    calibration = None if doc.get("calibration") is None else a.mapping(doc["calibration"], "calibration")
+    site_frame = None if doc.get("site_frame") is None else a.mapping(doc["site_frame"], "site_frame")
     refs = {k: None if doc.get(k) is None else FileRef.from_dict(doc[k], k, a) for k in ("design", "target")}
     a.raise_if_any()
     return Report(refs["design"], refs["target"], cam, settings, nodes, a.text(doc.get("mode", "none"), "mode"),
-                  rms, registration, notes=notes, toolkit=str(doc.get("toolkit", doc.get("version", ""))),
+                  rms, registration, notes=notes, warnings=warnings, calibration=calibration,
+                  site_frame=site_frame, toolkit=str(doc.get("toolkit", doc.get("version", ""))),
                   extra={k: v for k, v in doc.items() if k not in FIELDS}, **lists)
 
 
@@ -222,7 +261,7 @@ def _node(n, i: int, a: Audit) -> NodeRecord:
         deviation=vec("deviation"), distance=num("distance", nonnegative=True),
         normal_deviation=num("normal_deviation"), tangential_deviation=num("tangential_deviation", nonnegative=True),
         uncertainty=num("uncertainty", nonnegative=True), views=a.integer(n.get("views", 0), f"{name}.views"),
-        reason=str(n.get("reason", "")), note=str(n.get("note", "")))
+        reason=str(n.get("reason", "")), note=str(n.get("note", "")), push=vec("push"))
 
 
 def _registration(r: dict, a: Audit) -> RegistrationRecord:
@@ -234,7 +273,9 @@ def _registration(r: dict, a: Audit) -> RegistrationRecord:
         None if rms is None else a.number(rms, "registration.rms", nonnegative=True),
         tuple(a.integer(u, "registration.used") for u in a.listing(r.get("used", []), "registration.used")),
         tuple(a.integer(u, "registration.outliers") for u in a.listing(r.get("outliers", []), "registration.outliers")),
-        str(r.get("note", "")))
+        str(r.get("note", "")), bool(r.get("sound", False)),
+        None if r.get("sigma_max") is None else a.number(r["sigma_max"], "registration.sigma_max", nonnegative=True),
+        tuple(a.integer(u, "registration.supports") for u in a.listing(r.get("supports", []), "registration.supports")))
 
 
 def read(path: str | Path) -> Report:
