@@ -320,7 +320,7 @@ def top_warnings(target: Target, recon: Reconstruction | None, reg: Registration
     if cal and cal["refined"] and (abs(cal["focal"] / cal["focal_given"] - 1) > tol.deploy_focal_warn
                                    or abs(cal["k1"] - cal["k1_given"]) > tol.deploy_k1_warn):
         out.append(f"The photos disagree with the calibration: focal length {cal['focal_given']:.0f} -> "
-                   f"{cal['focal']:.0f} +- {cal['focal_sigma']:.0f} px, k1 {cal['k1_given']:+.3f} -> {cal['k1']:+.3f} "
+                   f"{cal['focal']:.0f} +- {cal['focal_sigma']:.1f} px, k1 {cal['k1_given']:+.3f} -> {cal['k1']:+.3f} "
                    f"+- {cal['k1_sigma']:.3f} (refined from the photos and used); recalibrate this camera.")
     out += [n for n in notes if n.startswith(("Single photo", "No camera calibration"))]
     return out

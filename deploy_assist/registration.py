@@ -154,7 +154,7 @@ def register(measured: dict[int, np.ndarray], target: dict[int, np.ndarray], sup
         return Registration("none", np.eye(3), np.zeros(3), 1.0, float("nan"), [], supports=common,
                             note="fewer than 3 nodes measured; cannot place the measurement in the target frame")
     all_pts = np.array([target[i] for i in ids])
-    held, out = common, []
+    held, out, var = common, [], 0.0
     if len(common) >= 3:
         src = np.array([measured[s] for s in common])
         dst = np.array([target[s] for s in common])
@@ -184,47 +184,57 @@ def register(measured: dict[int, np.ndarray], target: dict[int, np.ndarray], sup
             reg.note = "; ".join(notes)
             if reg.sound:
                 return reg
-    return register_on_shape(measured, target, held, variances, outliers=out)
+    return register_on_shape(measured, target, held, variances, outliers=out, support_var=var, inlier_tol=inlier_tol)
 
 
 def register_on_shape(measured: dict[int, np.ndarray], target: dict[int, np.ndarray], supports: list[int],
                       variances: dict[int, float] | None = None, *, outliers: list[int] | None = None,
+                      support_var: float = 0.0, inlier_tol: float = 2 * tol.deploy_node,
                       iterations: int = 30) -> Registration:
     """Rigid registration on the design shape (all measured nodes, robust), the measured
-    ``supports`` held with the support sigma; see the module docstring. Lengths in m."""
+    ``supports`` held with the support sigma (or ``support_var``, m^2 per axis, the scatter a fit
+    on the supports found, when larger); see the module docstring. The shape alone is fitted
+    first; a support further than ``inlier_tol`` from it is left out. Lengths in m."""
     variances = variances or {}
     ids = [i for i in measured if i in target]
     src = np.array([measured[i] for i in ids])
     dst = np.array([target[i] for i in ids])
-    is_support = np.array([i in set(supports) for i in ids])
+    support_ids = set(supports)
+    is_support = np.array([i in support_ids for i in ids])
     meas_var = np.array([variances.get(i, 0.0) for i in ids])
-    sup_var = np.maximum(tol.deploy_support_sigma**2, meas_var)
+    sup_var = np.maximum(max(tol.deploy_support_sigma**2, support_var), meas_var)
     regions = tol.deploy_shape_regions / max(int((~is_support).sum()), 1)
-    w = np.ones(len(ids))
+    outliers = list(outliers or [])
     R, t, s = _pose(src, dst, False)
-    sigma = np.inf
-    for _ in range(iterations):
-        r = np.linalg.norm(src @ R.T + t - dst, axis=1)
-        free = r[~is_support] if (~is_support).any() else r
-        sigma = max(float(np.median(free)) / MEDIAN_NORM_3D, tol.deploy_support_sigma)
-        u = r / (TUKEY_C * sigma)
-        tukey = np.where(u < 1, (1 - u**2) ** 2, 0.0)
-        new = np.where(is_support, 1 / sup_var, tukey * regions / (sigma**2 + meas_var))
-        if new.sum() <= 0:
-            break
-        R, t, s = _pose(src, dst, False, weights=new)
-        if np.allclose(new, w, rtol=1e-6, atol=0):
-            break
-        w = new
+    held = np.zeros(len(ids), bool)
+    for stage in range(2):  # the shape alone, then the shape with the supports that agree with it
+        w = np.ones(len(ids))
+        for _ in range(iterations):
+            r = np.linalg.norm(src @ R.T + t - dst, axis=1)
+            free = r[~held]
+            sigma = max(float(np.median(free)) / MEDIAN_NORM_3D, tol.deploy_support_sigma)
+            u = r / (TUKEY_C * sigma)
+            tukey = np.where(u < 1, (1 - u**2) ** 2, 0.0)
+            new = np.where(held, 1 / sup_var, tukey * regions / (sigma**2 + meas_var))
+            if new.sum() <= 0:
+                break
+            R, t, s = _pose(src, dst, False, weights=new)
+            if np.allclose(new, w, rtol=1e-6, atol=0):
+                break
+            w = new
+        if stage == 0:
+            r = np.linalg.norm(src @ R.T + t - dst, axis=1)
+            held = is_support & (r < inlier_tol)
+            outliers += [ids[k] for k in np.flatnonzero(is_support & ~held)]
     cov, centre = pose_covariance(dst, w, False)
     keep = w > 0
     used = [ids[k] for k in np.flatnonzero(keep)]
-    n_sup = int(is_support.sum())
+    n_sup = int(held.sum())
     note = (f"only {n_sup} well-placed support(s) measured; the grid was registered on its design shape "
             f"(robust fit of {len(used)} nodes, scatter {sigma * 1000:.1f} mm), which hides part of the "
             "deformation")
     return Registration("design-shape-robust", R, t, 1.0, _rms(R, t, 1.0, src[keep], dst[keep]), used,
-                        list(outliers or []), note, cov=cov, centre=centre, sound=False, supports=list(supports),
+                        sorted(set(outliers)), note, cov=cov, centre=centre, sound=False, supports=list(supports),
                         weights={ids[k]: float(w[k]) for k in np.flatnonzero(keep)})
 
 
