@@ -184,3 +184,21 @@ def test_target_from_sim_json_replaces_the_design_points(site, tmp_path):
     sim_contract.write(tmp_path / "sim2.json", dataclasses.replace(sim, nodes=sim.nodes[:-1]))
     with pytest.raises(EggValueError, match="sim.json has no nodes for connections \\[24\\]"):
         load_target(tmp_path / "design.json", tmp_path / "sim2.json")
+
+
+def test_issue15_sound_registration_with_a_wrong_calibration_refines_it(site):
+    """A calibration 5 % off in focal length and 0.15 off in k1: the bundle adjustment refines
+    both from the photos, says so at the top, and the nodes stay within 2 mm."""
+    design, disp, scene, cam, images = site
+    wrong = dataclasses.replace(cam, K=cam.K * np.array([[0.95, 1, 1], [1, 0.95, 1], [1, 1, 1]]),
+                                dist=np.asarray(cam.dist) + [-0.15, 0, 0, 0, 0])
+    photos = [Photo(f"p{i}.jpg", im) for i, im in enumerate(images)]
+    res = check(photos, target_from_design(design), wrong, tag_size=TAG, tag_offset=OFFSET, tolerance=TOL)
+    assert res.registration.sound
+    assert res.reconstruction.calibration["focal"] == pytest.approx(cam.K[0, 0], rel=0.01)
+    assert any("disagree with the calibration" in w for w in res.warnings)
+    errs = [r.deviation - disp.get(c, np.zeros(3)) for c, r in res.nodes.items()]
+    assert np.sqrt(np.mean(np.sum(np.square(errs), axis=1))) < 0.002
+    for c, r in res.nodes.items():
+        truth = np.linalg.norm(disp.get(c, np.zeros(3)))
+        assert r.verdict(TOL) in (("off", "borderline") if truth > TOL else ("ok", "borderline"))
