@@ -93,7 +93,11 @@ def load_target(design_path: str | Path, sim_path: str | Path | None = None,
     """Read design.json (+ sim.json, + the tag id map written by `egg deploy tags`)."""
     design = design_contract.read(design_path)
     sim = sim_contract.read(sim_path) if sim_path else None
-    tag_map = tags_contract.read(tag_map_path).tags if tag_map_path else None
-    target = target_from_design(design, sim, tag_map)
+    tags = tags_contract.read(tag_map_path) if tag_map_path else None
+    if tags is not None and tags.design is not None and design.source is not None \
+            and tags.design.sha256 and design.source.sha256 and tags.design.sha256 != design.source.sha256:
+        raise EggValueError(f"{tag_map_path}: this tag map was made for another design ({tags.design.path}); pass "
+                            f"the tag map written for {design_path} by `egg deploy tags {design_path}`")
+    target = target_from_design(design, sim, tags.tags if tags is not None else None)
     target.target_ref = sim.source if sim is not None else target.design_ref
     return target

@@ -13,6 +13,7 @@ from deploy_assist.calibration import calibrate
 from deploy_assist.detection import TagDetector
 from deploy_assist.render import Patch, look_at, render
 from deploy_assist.tags import recommend_tag_size, tag_pixels, write_tag_sheets
+from deploy_assist.targets import load_target
 from egg.contracts import camera as camera_contract
 from egg.contracts import design as design_contract
 from egg.contracts import tags as tags_contract
@@ -31,6 +32,13 @@ def test_tag_sheets_print_at_true_scale(tmp_path):
     assert tag_map == written
     assert tag_map.tags == {i: i for i in range(9)} and tag_map.tag_size == 0.04
     assert tag_map.design.sha256 == design.source.sha256 and tag_map.family == "tag36h11"
+    # issue 15: the tag map of another design is an error, naming the fix
+    other = tmp_path / "other"
+    other.mkdir()
+    design_contract.write(other / "design.json", cylinder_grid(other, n_members=3, radius=4.0))
+    with pytest.raises(EggValueError, match="made for another design.*egg deploy tags"):
+        load_target(other / "design.json", tag_map_path=tmp_path / "tags.json")
+    assert load_target(tmp_path / "design.json", tag_map_path=tmp_path / "tags.json").tag_of == tag_map.tags
     png = cv2.imread(str(tmp_path / "tags_p1.png"), cv2.IMREAD_GRAYSCALE)
     dets = TagDetector("opencv").detect(png)
     assert sorted(d.tag for d in dets) == list(range(6))  # 2 x 3 tags of 60 mm cells per A4 page
@@ -69,7 +77,9 @@ def test_board_and_calibration_recover_the_camera(tmp_path):
         a = 2 * math.pi * k / 8
         eye = np.array([0.12 * math.cos(a), 0.1 * math.sin(a), 0.0]) + np.array([0, 0, 0.32 + 0.04 * (k % 3)])
         eye = eye + np.array([0.15 * math.cos(a), 0.12 * math.sin(a), 0])
-        R, t = look_at(eye, rng.normal(0, 0.02, 3), up=(0, 1, 0))
+        # the board towards each corner of the image in turn (coverage), at changing tilts
+        aim = np.array([0.1 * (1 if k % 2 else -1), 0.075 * (1 if k % 4 > 1 else -1), 0.0])
+        R, t = look_at(eye, aim + rng.normal(0, 0.02, 3), up=(0, 1, 0))
         board = Patch(tex, (w_m, h_m), np.zeros(3), np.eye(3))
         images.append((f"b{k}", render([board], truth, R, t, supersample=2, blur_sigma=0.6, rng=rng)))
     cam, notes = calibrate(images, spec)
@@ -106,3 +116,39 @@ def test_calibration_refuses_a_large_reprojection_error():
         images.append((f"b{k}", cv2.remap(img, mapx, mapy, cv2.INTER_LINEAR)))
     with pytest.raises(EggValueError, match="refusing this calibration"):
         calibrate(images, spec, max_rms_px=0.5)
+
+
+def _board_photos(spec, aims, tilt=0.2, straight=False):
+    tex = board_image(spec).astype(np.float32) / 255
+    tex = cv2.copyMakeBorder(tex, 60, 60, 60, 60, cv2.BORDER_CONSTANT, value=1.0)
+    truth = CameraModel(np.array([[820.0, 0, 399.5], [0, 820.0, 299.5], [0, 0, 1]]), [0, 0, 0, 0, 0], (800, 600))
+    rng = np.random.default_rng(5)
+    out = []
+    for k, aim in enumerate(aims):
+        a = 2 * math.pi * k / len(aims)
+        if straight:  # the camera moved sideways, never turned: every view parallel to the board
+            R, t = look_at([-aim[0], -aim[1], 0.4], [-aim[0], -aim[1], 0.0], up=(0, 1, 0))
+        else:
+            R, t = look_at([tilt * math.cos(a), 0.75 * tilt * math.sin(a), 0.4], aim, up=(0, 1, 0))
+        board = Patch(tex, ((spec.squares_x + 1) * spec.square, (spec.squares_y + 1) * spec.square), np.zeros(3),
+                      np.eye(3))
+        out.append((f"b{k}", render([board], truth, R, t, supersample=2, rng=rng)))
+    return out
+
+
+def test_issue15_calibration_checks_coverage_spread_and_the_board_file():
+    spec = BoardSpec()
+    # the board only in the middle of the image: the corners would be guessed -> refused, named
+    middle = _board_photos(spec, [[0, 0, 0]] * 6)
+    with pytest.raises(EggValueError, match="never reached the top-left, top-right, bottom-left, bottom-right corner"):
+        calibrate(middle, spec)
+    # photos of another board than the board file describes: an error, not a fall-back
+    other = tags_contract.board_from_dict({"squares_x": 5, "squares_y": 4, "square": 0.05, "marker": 0.04,
+                                           "dictionary": "DICT_4X4_50"}, "b")
+    with pytest.raises(EggValueError, match="show board markers but not the 5 x 4 board"):
+        calibrate(middle, other)
+    # every view straight on (no tilt): refused, with what to do
+    corners = [[0.1 * (1 if k % 2 else -1), 0.075 * (1 if k % 4 > 1 else -1), 0.0] for k in range(6)]
+    flat = _board_photos(spec, corners, straight=True)
+    with pytest.raises(EggValueError, match="same way in every photo.*tilt it"):
+        calibrate(flat, spec)
