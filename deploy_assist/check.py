@@ -57,6 +57,7 @@ class CheckResult:
     notes: list[str] = field(default_factory=list)
     warnings: list[str] = field(default_factory=list)
     site_frame: dict | None = None
+    pushes: bool = True  # False: the report gives no push (watch, before the registration is sound)
 
 
 def read_photo(path: str | Path) -> Photo:
@@ -70,6 +71,21 @@ def read_photo(path: str | Path) -> Photo:
     if image is None:
         return Photo(path.name, None, note="cannot read this image (not a JPEG/PNG/TIFF, or damaged); re-export it")
     return Photo(path.name, image)
+
+
+def unique_name(path: Path, taken: set[str]) -> str:
+    """The photo's file name, or - when another photo has it already - its name with its
+    folder (``site2/a.jpg``), then numbered; added to ``taken``."""
+    path = Path(path)
+    name = path.name
+    if name in taken:
+        name = f"{path.parent.name}/{path.name}" if path.parent.name else name
+    base, k = name, 1
+    while name in taken:
+        k += 1
+        name = f"{base} ({k})"
+    taken.add(name)
+    return name
 
 
 def camera_for_photos(photos: list[Photo], camera: CameraModel | None) -> tuple[CameraModel, tuple | None, list[str]]:

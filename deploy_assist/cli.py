@@ -97,12 +97,18 @@ def register(subparsers) -> None:
             p.add_argument("photos", nargs="+", help="site photos, or a folder of them")
         else:
             p.add_argument("--camera", dest="source", default="0",
-                           help="camera device index N or stream URL, or a folder of images to replay (default 0)")
+                           help="camera device index N or stream URL, or a folder that photos are copied into "
+                                "(followed as they arrive; default 0)")
             p.add_argument("--every", type=count_arg(1, 10_000, "--every"),
                            help="search every N-th frame (default 5 for a camera, 1 for a folder)")
             p.add_argument("--window", type=count_arg(1, 100, "--window"), default=8,
                            help="frames kept for the reconstruction (default 8)")
             p.add_argument("--max-frames", type=count_arg(1, None, "--max-frames"), help="stop after this many frames")
+            p.add_argument("--idle", type=number_arg(0, 86400, kind="--idle"), default=0.0,
+                           help="a folder: stop when no new photo arrived for this many seconds (default 0: once "
+                                "the photos there are read)")
+            p.add_argument("--poll", type=number_arg(0.05, 60, kind="--poll"), default=0.5,
+                           help="a folder: look for new photos every this many seconds (default 0.5)")
         p.add_argument("--design", required=True, help="design.json")
         p.add_argument("--target", metavar="SIM_JSON", help="sim.json (default: the design surface points)")
         p.add_argument("--camera" if name == "check" else "--calibration", dest="calibration", metavar="CAMERA_JSON",
@@ -227,15 +233,18 @@ def _watch(args) -> int:
     def show(report, k):
         if k == 1:
             _no_camera(args)
-        print(f"update {k}: {_summary(report)}", flush=True)
+        held = [w for w in report.warnings if w.startswith("No pushes yet")]
+        print(f"update {k}: {_summary(report)}; {(held or list(report.notes[:1]) or [''])[0]}", flush=True)
 
     report = run_watch(args.design, source=args.source, camera=args.calibration, sim=args.target,
                        tag_map=args.tag_map, tag_size=args.tag_size, tolerance=args.tolerance,
                        tag_offset=args.tag_offset, detector=args.detector, rigid=args.rigid, every=args.every,
-                       window=args.window, max_frames=args.max_frames, out=args.out, force=args.force,
+                       window=args.window, max_frames=args.max_frames, idle=args.idle, poll=args.poll,
+                       out=args.out, force=args.force,
                        on_update=show)
     if report is None:
-        print("egg deploy watch: check failed: no frame showed at least 4 known tags; point the camera at the grid",
+        print("egg deploy watch: check failed: no frame or photo showed at least 4 known tags; point the camera at "
+              "the grid",
               file=sys.stderr)
         return 1
     print(f"wrote {args.out}/report.json: {_summary(report)}")

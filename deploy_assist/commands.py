@@ -75,7 +75,7 @@ def run_check(design: str | Path, photos: str | Path | Iterable[str | Path], *, 
     Returns the ``egg.deploy/1`` report (:class:`egg.contracts.report.Report`); its ``all_good``
     is what the command's exit code 0 means.
     """
-    from .check import camera_for_photos, check, read_photo
+    from .check import camera_for_photos, check, read_photo, unique_name
     from .detection import TagDetector
     from .report import to_report, write_report
     from .targets import load_target
@@ -86,6 +86,9 @@ def run_check(design: str | Path, photos: str | Path | Iterable[str | Path], *, 
     detect = TagDetector(detector)
     paths = photo_paths(photos)
     images = [read_photo(p) for p in paths]
+    taken: set[str] = set()
+    for ph, p in zip(images, paths):  # two a.jpg from two folders stay apart: site2/a.jpg
+        ph.name = unique_name(p, taken)
     camera_for_photos(images, cam)  # a calibration that does not fit the photos: refused before any work
 
     def run():
@@ -104,27 +107,34 @@ def run_watch(design: str | Path, *, source: str | int = 0, camera: str | Path |
               sim: str | Path | None = None, tag_map: str | Path | None = None, tag_size: float,
               tolerance: float = tol.deploy_node, tag_offset: float | None = None, detector: str = "opencv",
               rigid: bool = False, every: int | None = None, window: int = 8, max_frames: int | None = None,
-              out: str | Path = "report", force: bool = False,
+              idle: float = 0.0, poll: float = 0.5, out: str | Path = "report", force: bool = False,
               on_update: Callable[[Report, int], None] | None = None) -> Report | None:
-    """Live check: frames of ``source`` (a device index, a stream URL, or a folder of images to
-    replay) keep rewriting the report folder ``out`` (owned as in :func:`run_check`). Every ``every``-th frame is searched
-    (default 5 for a camera, 1 for a folder); ``window`` distinct views are kept. Lengths in m,
-    the other arguments as :func:`run_check`. ``on_update(report, k)`` is called after each
-    rewrite. Returns the last report, or None when no frame showed enough tags."""
-    from machines.camera import OpenCVCamera, ReplayCamera
+    """Live check: frames of ``source`` (a device index or a stream URL), or the photos arriving
+    in ``source`` when it is a folder, keep rewriting the report folder ``out`` (owned as in
+    :func:`run_check`). A camera: every ``every``-th frame is searched (default 5), ``window``
+    distinct views are kept. A folder: it is polled every ``poll`` s, a photo is taken once it is
+    completely copied, every photo is kept and searched once, and following stops when nothing new
+    arrived for ``idle`` s (0: once the photos there are read). No push before the registration is
+    sound (:func:`deploy_assist.watch.hold_pushes`). Lengths in m, the other arguments as
+    :func:`run_check`. ``on_update(report, k)`` is called after each rewrite. Returns the last
+    report, or None when no frame or photo showed enough tags."""
+    from machines.camera import OpenCVCamera
 
     from .detection import TagDetector
     from .targets import load_target
-    from .watch import watch
+    from .watch import follow, watch
 
     _check_lengths(tag_size=tag_size, tolerance=tolerance)
     target = load_target(design, sim, tag_map)
     cam_model = camera_contract.read(camera) if camera is not None else None
-    folder = Path(str(source)).is_dir()
-    stream = ReplayCamera(str(source)) if folder else OpenCVCamera(int(source) if str(source).isdigit() else source)
+    if Path(str(source)).is_dir():
+        return follow(source, target, cam_model, out, tag_size=tag_size, tag_offset=tag_offset, tolerance=tolerance,
+                      poll=poll, idle=idle, detector=TagDetector(detector), on_update=on_update, scale=not rigid,
+                      force=force)
+    stream = OpenCVCamera(int(source) if str(source).isdigit() else source)
     try:
         return watch(stream, target, cam_model, out, tag_size=tag_size, tag_offset=tag_offset, tolerance=tolerance,
-                     window=window, every=every or (1 if folder else 5), max_frames=max_frames,
+                     window=window, every=every or 5, max_frames=max_frames,
                      detector=TagDetector(detector), on_update=on_update, scale=not rigid, force=force)
     finally:
         stream.close()

@@ -94,9 +94,9 @@ class NodeResult:
     def verdict(self, tolerance: float) -> str:
         return classify(self.distance, self.uncertainty, tolerance)
 
-    def record(self, tolerance: float) -> NodeRecord:
+    def record(self, tolerance: float, with_push: bool = True) -> NodeRecord:
         """The report's entry for this node (:class:`egg.contracts.report.NodeRecord`); off nodes
-        carry their push."""
+        carry their push (unless ``with_push`` is False)."""
         tan = self.tangential_deviation
         measured = self.measured is not None
         verdict = self.verdict(tolerance)
@@ -104,7 +104,7 @@ class NodeResult:
                           self.deviation, self.distance, self.normal_deviation,
                           None if tan is None else float(np.linalg.norm(tan)), self.uncertainty, int(self.views),
                           reason="" if measured else self.reason, note=self.reason if measured else "",
-                          push=self.push if verdict == "off" else None)
+                          push=self.push if verdict == "off" and with_push else None)
 
 
 def bumps(nodes: dict[int, NodeResult], neighbours: dict[int, set[int]], tolerance: float) -> list[dict]:

@@ -40,7 +40,7 @@ def to_report(result: CheckResult) -> Report:
         design=t.design_ref, target=t.target_ref, camera=result.camera,
         settings=Settings(result.tag_size, result.tag_offset, result.tolerance,
                           verdict_sigmas=tol.deploy_verdict_sigmas, uncertain_fraction=tol.deploy_uncertain_fraction),
-        nodes=tuple(result.nodes[int(c)].record(result.tolerance) for c in t.ids),
+        nodes=tuple(result.nodes[int(c)].record(result.tolerance, result.pushes) for c in t.ids),
         mode=recon.mode if recon else "none",
         reprojection_rms_px=None if recon is None or not np.isfinite(recon.rms_px) else float(recon.rms_px),
         registration=reg.record(sig[0]) if reg else None,
@@ -113,7 +113,7 @@ def deviation_map(result: CheckResult) -> bytes:
             ax.plot(p[0], p[1], "x", color="0.5", ms=8, zorder=2)
             continue
         xs.append(p[0]), ys.append(p[1]), cs.append(r.normal_deviation * 1000)
-        if r.verdict(result.tolerance) == "off":  # the push: horizontal as an arrow (x5), vertical as text
+        if r.verdict(result.tolerance) == "off" and result.pushes:  # the push: horizontal as an arrow (x5), vertical as text
             push = r.push
             ax.annotate("", xy=(p[0] + 5 * push[0], p[1] + 5 * push[1]), xytext=(p[0], p[1]),
                         arrowprops={"arrowstyle": "-|>", "color": "k", "lw": 1.5}, zorder=4)
@@ -226,7 +226,7 @@ def write_report(result: CheckResult, out: str | Path | OutputFolder, *, photos:
                 continue
             ok, buf = cv2.imencode(".jpg", annotate(result, ph), [cv2.IMWRITE_JPEG_QUALITY, 85])
             if ok:
-                stem = base = safe_name(Path(ph.name).stem, "photo")
+                stem = base = safe_name(str(Path(ph.name).with_suffix("")), "photo")
                 k = 1
                 while stem in taken:  # a.jpg and a.png, or names that map to the same safe name
                     k += 1

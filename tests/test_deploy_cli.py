@@ -209,12 +209,27 @@ def test_watch_replays_a_folder_and_exits_like_check(site, tmp_path, capsys):
             "--tag-size", "50mm"]
     assert main(base + ["--camera", str(site / "pushed"), "--out", str(tmp_path / "live")]) == 1
     out = capsys.readouterr()
-    assert out.out.count("update ") == 3 and "1 node(s) off" in out.err
+    # the folder's photos are all there at the first look: one update with all of them
+    assert out.out.count("update ") == 1 and "3 photo(s) so far" in out.out and "1 node(s) off" in out.err
     assert json.loads((tmp_path / "live" / MANIFEST).read_text())["command"] == "egg deploy watch"
     assert main(base + ["--camera", str(site / "blank"), "--out", str(tmp_path / "none")]) == 1
-    _one_line(capsys, "no frame showed at least 4 known tags")
+    _one_line(capsys, "no frame or photo showed at least 4 known tags")
     assert not (tmp_path / "none").exists()
     # the check's folder is not the watch's to rewrite
     assert _check(site, "good", tmp_path / "checked") == 0
     assert main(base + ["--camera", str(site / "good"), "--out", str(tmp_path / "checked")]) == 2
     _one_line(capsys, "egg deploy check", "--force")
+
+
+def test_issue15_same_photo_names_from_two_folders_stay_apart(site, tmp_path):
+    """good/p0.png and pushed/p0.png: two photos in the report and two files in photos/; a tag
+    rejected as seen in one photo only names that photo."""
+    import deploy_assist
+
+    rep = deploy_assist.run_check(site / "design.json", [site / "good" / "p0.png", site / "good" / "p1.png",
+                                                         site / "pushed" / "p0.png"],
+                                  camera=site / "camera.json", tag_size=TAG, out=tmp_path / "r")
+    names = [p["name"] for p in rep.photos]
+    assert names == ["p0.png", "p1.png", "pushed/p0.png"]
+    assert sorted(p.name for p in (tmp_path / "r" / "photos").iterdir()) == ["p0.jpg", "p1.jpg", "pushed_p0.jpg"]
+    assert all(r["photo"] for r in rep.rejected)
