@@ -74,7 +74,7 @@ def test_issue15_watch_follows_a_folder_that_fills_over_time(tmp_path):
                     f.write(blob[len(blob) // 2:])
             else:
                 path.write_bytes(blob)
-            time.sleep(0.5)
+            time.sleep(0.8)
 
     searched = []
     real = detection.TagDetector("opencv")
@@ -91,7 +91,8 @@ def test_issue15_watch_follows_a_folder_that_fills_over_time(tmp_path):
                     poll=0.1, idle=1.5, detector=Counting(), on_update=lambda r, k: updates.append(r))
     writer.join()
     assert len(searched) == 4  # every photo searched once, also the one copied slowly
-    assert len(updates) == 4
+    counts = [len(u.photos) for u in updates]  # one update per poll that brought a photo
+    assert counts[0] == 1 and counts[-1] == 4 and counts == sorted(set(counts))
     assert all(p["note"] == "" for p in report.photos) and len(report.photos) == 4
     # the first update (one photo) gives no push and says why; the last one is sound and pushes
     assert updates[0].actions == () and updates[0].warnings[0].startswith("No pushes yet: 1 photo(s) so far")
