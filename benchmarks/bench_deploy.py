@@ -10,7 +10,14 @@ Figures printed:
   with 40 mm tags: RMS node deviation error (target <= 2 mm) and verdicts of the nodes whose true
   deviation is clear of the tolerance by more than 2 mm.
 
-Run: python benchmarks/bench_deploy.py [--views 8 6] [--save DIR] [--pavilion DIR]
+- issue 15 (``--issue15``): the same site with 2, 3, 4, 8 or all supports visible (the other
+  supports' tags dropped from the detections), 3 or 8 views, 40 mm tags from 2.6 m and 25 mm
+  tags from 1.9 m, and a camera.json that is exact, 5 % off in focal length, 0.15 off in k1, or
+  both: RMS node error, whether the registration is sound, verdicts against the truth (wrong =
+  "ok" with a true deviation over the tolerance or "off" under it), verdict counts, and whether
+  the pushes of the off nodes bring them within tolerance.
+
+Run: python benchmarks/bench_deploy.py [--views 8 6] [--save DIR] [--pavilion DIR] [--issue15]
 """
 
 from __future__ import annotations
@@ -83,6 +90,62 @@ def pavilion(out: Path) -> None:
           f"{len(errs)}/{len(res.nodes)} measured; first action: {res.actions[0]['text'] if res.actions else '-'}")
 
 
+def issue15(views=(3, 8)) -> None:
+    """The issue-15 matrix (module docstring); one line per case."""
+    import dataclasses
+
+    design, disp, scene = make_site()
+    truth_cam = S.phone_camera()
+    supports = [s.connection for s in design.supports]
+    target = target_from_design(design)
+    det = TagDetector("opencv")
+    cams = {"exact": truth_cam,
+            "f+5%": dataclasses.replace(truth_cam, K=truth_cam.K * [[1.05, 1, 1], [1, 1.05, 1], [1, 1, 1]]),
+            "k1-0.15": dataclasses.replace(truth_cam, dist=np.asarray(truth_cam.dist) + [-0.15, 0, 0, 0, 0])}
+    cams["both"] = dataclasses.replace(cams["f+5%"], dist=cams["k1-0.15"].dist)
+    for tag, distance in ((0.04, 2.6), (0.025, 1.9)):
+        design, disp, scene = make_site()
+        scene = S.deployed_scene(design, disp, tag_size=tag, tag_offset=0.004, tilt_sigma=0.03,
+                                 rng=np.random.default_rng(7))
+        poses = S.viewpoints(max(views), scene.nodes.mean(axis=0), distance, elevation_deg=55)
+        t = time.perf_counter()
+        images = S.photos(scene, truth_cam, poses, blur_sigma=0.9, noise_sigma=0.015)
+        dets = [det.detect(im) for im in images]
+        print(f"issue 15: {tag * 1000:.0f} mm tags from {distance} m, {len(images)} photos rendered and searched in "
+              f"{time.perf_counter() - t:.0f} s")
+        for nv in views:
+            for n_sup in (2, 3, 4, 8, len(supports)):
+                keep = set(supports[:: max(1, len(supports) // n_sup)][:n_sup])
+                hide = set(supports) - keep
+                for name, cam in cams.items():
+                    photos = [Photo(f"site{i}", images[i], [d for d in dets[i] if d.tag not in hide])
+                              for i in range(nv)]
+                    t = time.perf_counter()
+                    res = check(photos, target, cam, tag_size=tag, tag_offset=0.004, tolerance=TOL, detector=det)
+                    dt = time.perf_counter() - t
+                    errs, wrong, pushed, counts = [], 0, [0, 0], {}
+                    for c, r in res.nodes.items():
+                        v = r.verdict(TOL)
+                        counts[v] = counts.get(v, 0) + 1
+                        if r.measured is None:
+                            continue
+                        truth = np.asarray(disp.get(c, np.zeros(3)))
+                        errs.append(np.linalg.norm(r.deviation - truth))
+                        d = np.linalg.norm(truth)
+                        wrong += (v == "ok" and d > TOL) or (v == "off" and d < TOL)
+                        if v == "off":
+                            pushed[0] += np.linalg.norm(truth + r.push) < TOL
+                            pushed[1] += 1
+                    reg = res.registration
+                    cal = res.reconstruction.calibration or {}
+                    print(f"  {nv} views, {n_sup:2d} supports, camera {name:<8}: RMS {np.sqrt(np.mean(np.square(errs))) * 1000:5.2f} mm, "
+                          f"{'sound' if reg.sound else 'WEAK '}, wrong verdicts {wrong}, "
+                          + ", ".join(f"{k} {v}" for k, v in sorted(counts.items()))
+                          + f"; pushes fix {pushed[0]}/{pushed[1]}; reproj {res.reconstruction.rms_px:.2f} px; "
+                          f"focal {cal.get('focal', 0) / truth_cam.K[0, 0] - 1:+.2%}, k1 {cal.get('k1', 0):+.3f}; "
+                          f"{dt:.1f} s; top: {(res.warnings or ['-'])[0][:60]}")
+
+
 def main() -> int:
     ap = argparse.ArgumentParser()
     ap.add_argument("--views", type=int, nargs="+", default=[8, 6])
@@ -94,7 +157,11 @@ def main() -> int:
     ap.add_argument("--backends", nargs="+", default=["opencv", "pupil"])
     ap.add_argument("--pavilion", type=Path, metavar="DIR",
                     help="also run the real pavilion layout (egg layout example:pavilion) in DIR")
+    ap.add_argument("--issue15", action="store_true", help="only the issue-15 matrix (few supports, wrong camera)")
     args = ap.parse_args()
+    if args.issue15:
+        issue15()
+        return 0
     if args.pavilion:
         pavilion(args.pavilion)
     print("corner bias (rendered tags, mean inward px / RMS px / found of 24):")
