@@ -157,7 +157,7 @@ def _towards(node: NodeResult, move: np.ndarray, nodes: dict[int, NodeResult],
 
 
 def push_text(node: NodeResult, nodes: dict[int, NodeResult], neighbours: dict[int, set[int]],
-              min_part: float = 0.0005) -> str:
+              min_part: float = 0.001) -> str:
     """"push up 26 mm (plumb); push 11 mm north-east, towards node 12": the vertical and the
     horizontal part of the push in the site frame, larger first; parts under ``min_part`` (m) left out."""
     p = node.push
