@@ -8,7 +8,7 @@ import pytest
 
 from deploy_assist import synthetic as S
 from deploy_assist.check import Photo, check
-from deploy_assist.report import to_report
+from deploy_assist.report import to_report, write_report
 from deploy_assist.targets import target_from_design
 from egg.contracts.camera import CameraModel
 from egg.contracts.design import cylinder_grid
@@ -38,7 +38,7 @@ def site(tmp_path_factory):
     return design, disp, visible, supports, cam, wrong, images
 
 
-def test_few_supports_and_a_wrong_calibration(site):
+def test_few_supports_and_a_wrong_calibration(site, tmp_path):
     design, disp, visible, supports, cam, wrong, images = site
     res = check([Photo(f"p{i}.jpg", im) for i, im in enumerate(images)], target_from_design(design), wrong,
                 tag_size=TAG, tag_offset=0.0015, tolerance=TOL)
@@ -71,3 +71,7 @@ def test_few_supports_and_a_wrong_calibration(site):
     assert doc["registration"]["sigma_max"] > 0 and doc["calibration"]["refined"]
     assert not rep.all_good  # exit 1
     assert any(a["kind"] == "bump" and "lift here first" in a["text"] for a in doc["actions"])
+    # the page says it first, above the crew's list
+    write_report(res, tmp_path / "r", photos=False)
+    page = (tmp_path / "r" / "index.html").read_text()
+    assert page.index("Weak registration") < page.index("What to do")
