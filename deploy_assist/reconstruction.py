@@ -16,12 +16,13 @@ detected tag centres against the design's tag centres; each tag by ``SOLVEPNP_IP
 reprojection error over all its views, or - from a single view - the one whose normal agrees
 with the design normal when both fit.
 
-Self-calibration: two more unknowns, a relative change ``a`` of the focal length (fx, fy ->
-(1 + a) fx, (1 + a) fy) and a change of k1, each with a Gaussian prior around the given camera
-(``tol.deploy_prior_focal``, ``tol.deploy_prior_k1``, 1 sigma) added as residuals
+Self-calibration: five more unknowns, a relative change ``a`` of the focal length (fx, fy ->
+(1 + a) fx, (1 + a) fy), changes of k1 and k2 and a shift of the principal point (in image
+widths), each with a Gaussian prior around the given camera (``tol.deploy_prior_focal``,
+``deploy_prior_k1``, ``deploy_prior_k2``, ``deploy_prior_centre``, 1 sigma) added as residuals
 sigma_corner * (value / sigma_prior). Views from several directions at several distances
 constrain both (the tag side fixes the scale, the multi-view geometry the focal length, tags
-all over the image k1); where they do not, the prior keeps the given value. The posterior
+all over the image k1 and k2); where they do not, the prior keeps the given value. The posterior
 sigma (from the same normal matrix) says which case it is: a parameter counts as refined when
 its posterior sigma is below half its prior. Not done in the single-photo mode.
 
@@ -109,7 +110,8 @@ class Reconstruction:
     rms_px: float = float("nan")
     seconds: float = 0.0
     #: the intrinsics refined by the bundle adjustment (see the module docstring), or None:
-    #: {"focal_given", "focal", "focal_sigma" (px), "k1_given", "k1", "k1_sigma", "refined"}
+    #: {"focal_given", "focal", "focal_sigma" (px), "k1_given", "k1", "k1_sigma", "k2_given", "k2",
+    #: "k2_sigma", "centre_given", "centre", "centre_sigma" ([x, y] px), "refined"}
     calibration: dict | None = None
     #: the joint covariance (3 n, 3 n) m^2 of the tag centres listed in ``cov_tags``, in the
     #: reconstruction's frame (first camera held fixed: it includes that gauge's rigid motion)
@@ -296,8 +298,9 @@ def reconstruct(photos_obs: list[dict[int, np.ndarray]], camera: CameraModel, de
     x_cams = np.array([cam_params[cam_index[i]] for i in free]).reshape(-1, 6)
     fixed_pose = cam_params[cam_index[fixed]]
 
-    ng = 0 if single else 2  # self-calibration: focal change a, k1 change (module docstring)
-    prior = np.array([tol.deploy_prior_focal, tol.deploy_prior_k1])
+    ng = 0 if single else 5  # self-calibration: focal change a, k1, k2, principal point (module docstring)
+    prior = np.array([tol.deploy_prior_focal, tol.deploy_prior_k1, tol.deploy_prior_k2,
+                      tol.deploy_prior_centre, tol.deploy_prior_centre])
 
     def unpack(x):
         nc = ng + len(free) * 6
@@ -311,6 +314,9 @@ def reconstruct(photos_obs: list[dict[int, np.ndarray]], camera: CameraModel, de
         K[0, 1] *= 1 + x[0]
         K[1, 1] *= 1 + x[0]
         dist[0] += x[1]
+        dist[1] += x[2]
+        K[0, 2] += x[3] * camera.image_size[0]
+        K[1, 2] += x[4] * camera.image_size[0]
         return K, dist
 
     def residuals(x, sel):
@@ -387,7 +393,12 @@ def reconstruct(photos_obs: list[dict[int, np.ndarray]], camera: CameraModel, de
         sig = np.sqrt(np.maximum(np.diag(cam_cov)[:ng], 0.0)) * sigma_px
         calibration = {"focal_given": float(camera.K[0, 0]), "focal": float(K[0, 0]),
                        "focal_sigma": float(sig[0] * camera.K[0, 0]), "k1_given": float(camera.dist[0]),
-                       "k1": float(dist[0]), "k1_sigma": float(sig[1]), "refined": bool(np.any(sig < 0.5 * prior))}
+                       "k1": float(dist[0]), "k1_sigma": float(sig[1]), "k2_given": float(camera.dist[1]),
+                       "k2": float(dist[1]), "k2_sigma": float(sig[2]),
+                       "centre_given": [float(camera.K[0, 2]), float(camera.K[1, 2])],
+                       "centre": [float(K[0, 2]), float(K[1, 2])],
+                       "centre_sigma": [float(sig[3] * camera.image_size[0]), float(sig[4] * camera.image_size[0])],
+                       "refined": bool(np.any(sig < 0.5 * prior))}
     xc, xt = unpack(x)
     Rts = rodrigues(xt[:, :3])
     tags: dict[int, TagEstimate] = {}

@@ -90,6 +90,9 @@ class Tolerances:
     #: self-calibration priors (1 sigma): focal length (relative) and k1 of the given camera
     deploy_prior_focal: float = 0.08
     deploy_prior_k1: float = 0.2
+    deploy_prior_k2: float = 0.2
+    #: ... and of the principal point (relative to the image width)
+    deploy_prior_centre: float = 0.01
     #: refined intrinsics further than this from the given ones are a warning (relative focal, k1)
     deploy_focal_warn: float = 0.02
     deploy_k1_warn: float = 0.05

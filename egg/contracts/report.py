@@ -142,7 +142,8 @@ class Report:
     largest deviation first (``{"kind", "connection", "distance" (m), "text"}``, node actions also
     ``push`` (3,) m in the site frame); ``warnings`` what the crew must read first;
     ``calibration`` the intrinsics refined by the bundle adjustment (``{"focal_given",
-    "focal", "focal_sigma"`` px, ``"k1_given", "k1", "k1_sigma", "refined"}``) or None;
+    "focal", "focal_sigma"`` px, ``"k1_given", "k1", "k1_sigma"``, the same for k2,
+    ``"centre_given", "centre", "centre_sigma"`` [x, y] px, ``"refined"}``) or None;
     ``site_frame`` ``{"east", "north", "up"}`` unit vectors (target frame) and ``"north_hint"``."""
 
     design: FileRef | None
