@@ -351,11 +351,18 @@ def reconstruct(photos_obs: list[dict[int, np.ndarray]], camera: CameraModel, de
         return residuals(x, sel)[: 8 * int(sel.sum())]
 
     x = np.concatenate([np.zeros(ng), x_cams.ravel(), x_tags.ravel()])
+    # a start far off (a wrong calibration: corners tens of px off) is first brought in with the
+    # robust loss's scale at the typical residual - with 1 px the soft-L1 loss acts like L1 there
+    # and the trust region crawls - then refined at 1 px
+    start = np.median(np.abs(corner_residuals(x, keep)))
+    if start > 2.0:
+        x = least_squares(residuals, x, jac_sparsity=sparsity(keep), method="trf", loss="soft_l1",
+                          f_scale=float(3 * start), x_scale="jac", max_nfev=30, ftol=1e-4, args=(keep,)).x
     result = None
     for round_ in range(3):
         sel = keep.copy()
         result = least_squares(residuals, x, jac_sparsity=sparsity(sel), method="trf", loss="soft_l1",
-                               f_scale=1.0, x_scale="jac", max_nfev=60, args=(sel,))
+                               f_scale=1.0, x_scale="jac", max_nfev=60, ftol=1e-6, args=(sel,))
         x = result.x
         if progress is not None:
             progress("bundle adjustment", round_ + 1, 3)
