@@ -21,6 +21,7 @@ the actions are held back and the first warning says what is missing.
 
 from __future__ import annotations
 
+import stat
 import time
 from collections import deque
 from pathlib import Path
@@ -87,9 +88,13 @@ class FolderFollower:
         """(photos that have arrived since the last poll, sorted by name; files still arriving)."""
         now: dict[Path, tuple[int, int]] = {}
         for p in self.folder.iterdir():
-            if p.suffix.lower() in self.suffixes and p not in self.done and p.is_file():
-                st = p.stat()
-                now[p] = (st.st_size, st.st_mtime_ns)
+            if p.suffix.lower() in self.suffixes and p not in self.done:
+                try:
+                    st = p.stat()
+                except OSError:  # removed or renamed while we looked
+                    continue
+                if stat.S_ISREG(st.st_mode):
+                    now[p] = (st.st_size, st.st_mtime_ns)
         ready = sorted(p for p, sig in now.items() if self.last.get(p) == sig and sig[0] > 0 and _complete(p))
         self.done.update(ready)
         self.last = {p: sig for p, sig in now.items() if p not in self.done}
