@@ -203,7 +203,7 @@ def register_on_shape(measured: dict[int, np.ndarray], target: dict[int, np.ndar
     is_support = np.array([i in support_ids for i in ids])
     meas_var = np.array([variances.get(i, 0.0) for i in ids])
     sup_var = np.maximum(max(tol.deploy_support_sigma**2, support_var), meas_var)
-    regions = tol.deploy_shape_regions / max(int((~is_support).sum()), 1)
+    regions = min(1.0, tol.deploy_shape_regions / max(int((~is_support).sum()), 1))
     outliers = list(outliers or [])
     R, t, s = _pose(src, dst, False)
     held = np.zeros(len(ids), bool)
