@@ -201,7 +201,8 @@ def _check(args) -> int:
                        force=args.force, progress=stderr_progress())
     _no_camera(args)
     for w in report.warnings:
-        print(f"WARNING: {w}", file=sys.stderr)
+        if not w.startswith("No camera calibration"):  # said above
+            print(f"WARNING: {w}", file=sys.stderr)
     for ph in report.photos:
         if ph["note"]:
             print(f"photo {ph['name']}: {ph['note']}", file=sys.stderr)
