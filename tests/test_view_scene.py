@@ -202,16 +202,15 @@ def test_design_read_back_matches_scene_members(project):
 def test_a_report_with_push_vectors_is_drawn_as_it_says(project):
     """A report whose nodes carry ``push`` (the deployment check's own vectors) is used as it is:
     the arrow is that vector, and a node without one gets none; its warnings go on the page."""
-    from types import SimpleNamespace
+    from dataclasses import replace
 
     from egg.contracts import report as report_contract
     from egg.view.scene import build_scene
 
     folder, design, _ = project
     rep = report_contract.read(folder / "report" / "report.json")
-    nodes = [SimpleNamespace(**{k: getattr(n, k) for k in n.__dataclass_fields__},
-                             push=np.array([0.0, 0.003, -0.012]) if n.connection == 5 else None) for n in rep.nodes]
-    newer = SimpleNamespace(nodes=nodes, settings=rep.settings, summary=rep.summary, warnings=("one photo only",))
+    nodes = tuple(replace(n, push=np.array([0.0, 0.003, -0.012]) if n.connection == 5 else None) for n in rep.nodes)
+    newer = replace(rep, nodes=nodes, warnings=("one photo only",))
     scene = build_scene(design, report=newer)
     items = {i["connection"]: i for i in scene["layers"]["report"]["items"]}
     assert items[5]["push"] == [0.0, 0.003, -0.012] and items[5]["info"]["push up (mm)"] == -12.0

@@ -31,7 +31,8 @@ def write_report(folder: Path, design: design_contract.Design) -> Path:
             connection=cid, tag=cid, target=target, verdict=verdict, measured=measured,
             deviation=None if dev is None else np.asarray(dev), distance=None if dev is None else float(np.linalg.norm(dev)),
             uncertainty=None if verdict != "borderline" else 0.002, views=0 if dev is None else 3,
-            reason="tag not seen" if dev is None else ""))
+            reason="tag not seen" if dev is None else "",
+            push=-np.asarray(dev) if verdict == "off" else None))  # egg deploy check pushes off nodes back
     cam = camera_contract.CameraModel(np.array([[1000.0, 0, 320], [0, 1000.0, 240], [0, 0, 1]]), np.zeros(5), (640, 480))
     rep = report_contract.Report(None, None, cam, report_contract.Settings(0.02, 0.0, 0.005), tuple(nodes), mode="bundle")
     path = folder / "report" / "report.json"

@@ -375,17 +375,13 @@ def _fab_layer(doc: dict, x0: float, y0: float, z: float, gap: float) -> dict:
 
 
 def _report_layer(report, spacing: float, span: float) -> dict:
-    """Measured nodes (their targets when unmeasured) coloured by verdict, and push arrows from
-    each measured node: the report's ``push`` vector where it has one, else target - measured;
-    arrows are drawn ``arrow_scale`` times longer than true so the longest is 8% of the patch.
-    The report's own ``push`` (egg.deploy/1 nodes, when it has the field) is used as it is; for a
-    report without it, off nodes are pushed back onto their targets (-deviation)."""
+    """Measured nodes (their targets when unmeasured) coloured by verdict, and the report's push
+    arrows (egg.deploy/1 ``nodes[].push``: what the crew is told, none where the report holds its
+    instructions back) from each measured node; arrows are drawn ``arrow_scale`` times longer than
+    true so the longest is 8% of the patch."""
     items, pushes = [], []
     for n in report.nodes:
-        if hasattr(n, "push"):  # the report says which nodes to push, and where
-            push = n.push
-        else:  # a report from before push vectors: off nodes go back onto their targets
-            push = None if n.deviation is None or n.verdict != "off" else -np.asarray(n.deviation, float)
+        push = n.push
         push = None if push is None else np.asarray(push, float)
         if push is not None and n.measured is not None and np.linalg.norm(push) > 0:
             pushes.append(float(np.linalg.norm(push)))
