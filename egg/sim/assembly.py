@@ -2,7 +2,10 @@
 
 Every energy term works on small local stencils (an edge, a vertex with its two edges, a
 connection) and returns, per stencil, the global degree-of-freedom ids, the local gradient and
-the local Hessian block. This module adds them up (scipy.sparse COO, duplicates summed).
+the local Hessian block. This module adds the gradients up and keeps the Hessian blocks as they
+are: :class:`egg.sim.linear.HessianPattern` scatters them into a fixed sparse pattern, and
+:meth:`Terms.hessian` builds a scipy.sparse matrix (COO, duplicates summed) for checks. A DOF
+id of -1 marks a stencil slot that is not a DOF (its gradient and Hessian entries are zero).
 """
 
 from __future__ import annotations
@@ -15,14 +18,13 @@ import scipy.sparse as sp
 
 @dataclass
 class Terms:
-    """Accumulator of energy (J), gradient (J per DOF unit) and Hessian triplets."""
+    """Accumulator of energy (J), gradient (J per DOF unit) and Hessian blocks
+    ``(name, idx (k, m), h_loc (k, m, m))``."""
 
     ndof: int
     energy: float = 0.0
     grad: np.ndarray = None  # type: ignore[assignment]
-    rows: list = field(default_factory=list)
-    cols: list = field(default_factory=list)
-    vals: list = field(default_factory=list)
+    blocks: list = field(default_factory=list)
     parts: dict = field(default_factory=dict)
     want_hessian: bool = True
 
@@ -32,26 +34,32 @@ class Terms:
 
     def add(self, name: str, energy: float, idx: np.ndarray | None = None,
             g_loc: np.ndarray | None = None, h_loc: np.ndarray | None = None) -> None:
-        """Add a term: idx (k, m) DOF ids, g_loc (k, m), h_loc (k, m, m)."""
+        """Add a term: idx (k, m) DOF ids (-1: no DOF), g_loc (k, m), h_loc (k, m, m)."""
         self.energy += float(energy)
         self.parts[name] = self.parts.get(name, 0.0) + float(energy)
         if idx is None or idx.size == 0:
             return
-        np.add.at(self.grad, idx.ravel(), g_loc.ravel())
+        flat = idx.ravel()
+        ok = flat >= 0
+        np.add.at(self.grad, flat[ok], g_loc.ravel()[ok])
         if h_loc is not None and self.want_hessian:
-            m = idx.shape[1]
-            self.rows.append(np.repeat(idx, m, axis=1).ravel())
-            self.cols.append(np.tile(idx, (1, m)).ravel())
-            self.vals.append(h_loc.ravel())
+            self.blocks.append((name, idx, h_loc))
 
     def hessian(self) -> sp.csr_matrix:
         """The assembled symmetric Hessian (ndof, ndof) as CSR."""
-        if not self.rows:
+        rows, cols, vals = [], [], []
+        for _, idx, h in self.blocks:
+            m = idx.shape[1]
+            r = np.repeat(idx, m, axis=1).ravel()
+            c = np.tile(idx, (1, m)).ravel()
+            ok = (r >= 0) & (c >= 0)
+            rows.append(r[ok])
+            cols.append(c[ok])
+            vals.append(h.ravel()[ok])
+        if not rows:
             return sp.csr_matrix((self.ndof, self.ndof))
-        rows = np.concatenate(self.rows)
-        cols = np.concatenate(self.cols)
-        vals = np.concatenate(self.vals)
-        return sp.coo_matrix((vals, (rows, cols)), shape=(self.ndof, self.ndof)).tocsr()
+        return sp.coo_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+                             shape=(self.ndof, self.ndof)).tocsr()
 
 
 def gauss_newton(jac: np.ndarray, weights: np.ndarray) -> np.ndarray:

@@ -30,15 +30,14 @@ def end_kinematics(system, z: np.ndarray, frame: dict, end_ids: np.ndarray) -> d
     an end passes a vertex (the re-projection onto the neighbouring edge) or mid-edge. At the
     rod's ends the missing edge is replaced by the last one. Returns q (k, 3), m (k, 3),
     idx (k, 22) global DOF ids [x of the 3 edges' end vertices (18), theta of the 3 edges, u],
-    Jq and Jm (k, 3, 22). Ends that do not slide get a zero u column.
+    Jq and Jm (k, 3, 22). Ends that do not slide get a zero u column and the DOF id -1 there.
     """
     ends = system.ends
     u_dof = ends["u_dof"][end_ids]
     u = np.where(u_dof >= 0, z[np.maximum(u_dof, 0)], ends["u0"][end_ids])
     n_edges = ends["n_edges"][end_ids]
     j, beta = edge_and_beta(u, n_edges)
-    first = ends["first_edge"][end_ids]
-    edge3 = first[:, None] + np.clip(j[:, None] + np.array([-1, 0, 1]), 0, (n_edges - 1)[:, None])
+    edge3 = _edges_around(system, end_ids, j)
     W = np.stack([(1 - beta) ** 2 / 2, (1 + 2 * beta - 2 * beta**2) / 2, beta**2 / 2], 1)
     dW = np.stack([-(1 - beta), 1 - 2 * beta, beta], 1)
     x = z[: 3 * system.n_vertices].reshape(-1, 3)
@@ -69,10 +68,53 @@ def end_kinematics(system, z: np.ndarray, frame: dict, end_ids: np.ndarray) -> d
         Jm[:, :, 6 * sl + 3: 6 * sl + 6] = dm_de
         Jm[:, :, 18 + sl] = W[:, sl, None] * m2[ed]
     Jm[:, :, 21] = np.where(slide, np.einsum("ks,ksi->ki", dW, m1[edge3]), 0.0)
-    vx = system.edges[edge3]  # (k, 3, 2) vertex ids
-    idx = np.concatenate([(3 * vx.reshape(k, 6)[:, :, None] + np.arange(3)).reshape(k, 18),
-                          system.theta_offset + edge3, np.maximum(u_dof, 0)[:, None]], 1)
-    return {"q": q, "m": m, "idx": idx, "Jq": Jq, "Jm": Jm, "edge": first + j, "beta": beta, "u": u}
+    idx = _stencil(system, edge3, u_dof)
+    return {"q": q, "m": m, "idx": idx, "Jq": Jq, "Jm": Jm, "edge": ends["first_edge"][end_ids] + j, "beta": beta, "u": u}
+
+
+def _edges_around(system, end_ids: np.ndarray, j: np.ndarray) -> np.ndarray:
+    """Global ids (k, 3) of the edges j-1, j, j+1 of each end's rod (the last one repeated at
+    the rod's ends)."""
+    first = system.ends["first_edge"][end_ids]
+    n_edges = system.ends["n_edges"][end_ids]
+    return first[:, None] + np.clip(j[:, None] + np.array([-1, 0, 1]), 0, (n_edges - 1)[:, None])
+
+
+def _stencil(system, edge3: np.ndarray, u_dof: np.ndarray) -> np.ndarray:
+    """DOF ids (k, 22) of ends on the edges edge3: x of the edges' end vertices (18), theta of
+    the edges (3), u (-1 for an end that does not slide)."""
+    k = len(edge3)
+    vx = system.edges[edge3].reshape(k, 6)
+    return np.concatenate([(3 * vx[:, :, None] + np.arange(3)).reshape(k, 18),
+                           system.theta_offset + edge3, u_dof[:, None]], 1)
+
+
+def connection_stencils(system) -> list[np.ndarray]:
+    """The DOF ids (k, 44) of every connection for every pair of edges its two ends can reach
+    within their notches (a fixed end: its own edge): the couplings E_q can ever have, so that
+    the Hessian's sparsity pattern is known before the first step."""
+    con = system.connections
+    ends = system.ends
+    if len(con["ends"]) == 0:
+        return []
+    reach = []
+    for col in range(2):
+        e = con["ends"][:, col]
+        slide = ends["u_dof"][e] >= 0
+        lo = np.where(slide, ends["lo"][e], ends["u0"][e])
+        hi = np.where(slide, ends["hi"][e], ends["u0"][e])
+        j_lo, _ = edge_and_beta(lo, ends["n_edges"][e])
+        j_hi, _ = edge_and_beta(hi, ends["n_edges"][e])
+        reach.append((e, j_lo, j_hi - j_lo))
+    out = []
+    (ea, ja, na), (eb, jb, nb) = reach
+    for da in range(int(na.max()) + 1):
+        for db in range(int(nb.max()) + 1):
+            k = (na >= da) & (nb >= db)
+            sa = _stencil(system, _edges_around(system, ea[k], ja[k] + da), ends["u_dof"][ea[k]])
+            sb = _stencil(system, _edges_around(system, eb[k], jb[k] + db), ends["u_dof"][eb[k]])
+            out.append(np.concatenate([sa, sb], 1))
+    return out
 
 
 def connection_terms(terms, system, z: np.ndarray, frame: dict) -> None:

@@ -22,11 +22,12 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-import scipy.sparse as sp
-import scipy.sparse.linalg as spla
 
+from ..errors import EggValueError
 from ..tolerances import tol
+from .connections import connection_stencils
 from .energy import FrameState, evaluate, initial_frames
+from .linear import FACTORIZATIONS, HessianPattern, cholmod_available, newton_direction, superlu_direction
 
 
 @dataclass(frozen=True)
@@ -39,7 +40,8 @@ class SolverOptions:
     armijo: float = 1e-4
     min_step: float = 1e-10
     damping0: float = 0.0
-    project_stretch: bool = False
+    project_stretch: bool = True  # drop the negative geometric stiffness of compressed edges
+    factorization: str = "cholmod"  # or "superlu", the previous solver (see egg.sim.linear)
 
 
 @dataclass
@@ -83,38 +85,6 @@ def tolerance(system, opts: SolverOptions) -> float:
     return max(opts.gtol * system.force_scale(), floor)
 
 
-def _sparse_solve(A, b):
-    """Solve A x = b (A sparse symmetric) with SuperLU; None if singular.
-
-    First in SuperLU's symmetric mode (diagonal pivots, COLAMD on A^T + A: about twice as fast
-    and sparser for our Hessians), checked by its residual; otherwise with partial pivoting.
-    """
-    nb = np.linalg.norm(b)
-    for kw in ({"diag_pivot_thresh": 0.0, "options": {"SymmetricMode": True}}, {}):
-        try:
-            x = spla.splu(A, permc_spec="COLAMD", **kw).solve(b)
-        except RuntimeError:
-            continue
-        if np.all(np.isfinite(x)) and np.linalg.norm(A @ x - b) <= 1e-8 * max(nb, 1e-300):
-            return x
-    return None
-
-
-def _direction(H, g, free, damping):
-    A = H[free][:, free].tocsc()
-    diag = np.abs(A.diagonal())
-    dscale = np.where(diag > 0, diag, max(float(diag.max()) if diag.size else 1.0, 1e-30) * 1e-12)
-    while True:
-        M = A + sp.diags(damping * dscale) if damping > 0 else A
-        d = _sparse_solve(M.tocsc(), -g[free])
-        ok = d is not None and float(g[free] @ d) < -1e-14 * np.linalg.norm(g[free]) * np.linalg.norm(d)
-        if ok:
-            return d, damping
-        damping = max(1e-8, damping * 10.0)
-        if damping > 1e12:
-            return -g[free] / dscale, damping
-
-
 def _step_cap(system, fr, z, dz, opts) -> float:
     """Largest alpha <= 1 keeping edge turns, twist and sliding steps moderate."""
     n = system.n_vertices
@@ -133,20 +103,37 @@ def _step_cap(system, fr, z, dz, opts) -> float:
     return cap
 
 
+def hessian_pattern(system) -> HessianPattern:
+    """The :class:`~egg.sim.linear.HessianPattern` of ``system``, made by its first solve and
+    kept on it (``system.linear``): every stage of a continuation shares one symbolic analysis."""
+    if system.linear is None:
+        system.linear = HessianPattern(system, connection_stencils(system))
+    return system.linear
+
+
 def solve(system, z0: np.ndarray | None = None, frames: FrameState | None = None,
           options: SolverOptions = SolverOptions(), load: float = 1.0,
           targets: dict | None = None, callback=None) -> Result:
-    """Find a static equilibrium of ``system`` starting from z0 (default: its initial state).
+    """Find a static equilibrium of ``system`` starting from z0 (default: its initial state)
+    with reference frames ``frames`` (default: the initial ones; pass a previous
+    :class:`Result`'s ``z`` and ``frames`` to warm-start from it).
 
     ``callback(iteration, energy, residual)`` is called after every accepted step.
     """
     opts = options
+    if opts.factorization not in FACTORIZATIONS:
+        raise EggValueError(f"factorization {opts.factorization!r} is not one of {', '.join(FACTORIZATIONS)}")
+    cholmod = opts.factorization == "cholmod" and cholmod_available()
+    pattern = hessian_pattern(system) if cholmod else None
     z = system.z0() if z0 is None else z0.copy()
     state = initial_frames(system) if frames is None else frames
     free = ~system.fixed
     tol = tolerance(system, opts)
-    terms, fr, state = evaluate(system, z, state, load=load, targets=targets,
-                                project_stretch=opts.project_stretch)
+
+    def at(zz):
+        return evaluate(system, zz, state, load=load, targets=targets, project_stretch=opts.project_stretch)
+
+    terms, fr, state = at(z)
     energy = terms.energy
     energies = [energy]
     damping = opts.damping0
@@ -159,27 +146,29 @@ def solve(system, z0: np.ndarray | None = None, frames: FrameState | None = None
             converged, status, it = True, "converged", it - 1
             break
         g = terms.grad
-        H = terms.hessian()
-        d_free, damping = _direction(H, g, free, damping)
+        if cholmod:
+            d_free, damping = newton_direction(pattern, pattern.values(terms.blocks), g[free], damping)
+        else:
+            d_free, damping = superlu_direction(terms.hessian(), g, free, damping)
         dz = np.zeros(system.ndof)
         dz[free] = d_free
         slope = float(g @ dz)
         alpha = _step_cap(system, fr, z, dz, opts)
         accepted = False
-        if -slope <= 1e-13 * max(abs(energy), 1e-300):
+        roundoff = 1e-13 * max(abs(energy), 1e-300)
+        if -slope <= roundoff:
             # the predicted decrease is below the round-off of the energy: the energy cannot
-            # judge the step, so accept the full step if it lowers the residual force
+            # judge the step, so accept the full step if it lowers the residual force and the
+            # energy does not rise beyond its round-off
             z_try = z + alpha * dz
-            t_terms, t_fr, t_state = evaluate(system, z_try, state, load=load, targets=targets,
-                                              project_stretch=opts.project_stretch)
+            t_terms, t_fr, t_state = at(z_try)
             e_try = t_terms.energy
-            if np.isfinite(e_try) and residual_force(system, t_terms.grad) < res:
+            if e_try <= energy + roundoff and residual_force(system, t_terms.grad) < res:
                 accepted = True
                 alpha = opts.min_step / 2  # skip the energy line search below
         while not accepted and alpha >= opts.min_step:
             z_try = z + alpha * dz
-            t_terms, t_fr, t_state = evaluate(system, z_try, state, load=load, targets=targets,
-                                              project_stretch=opts.project_stretch)
+            t_terms, t_fr, t_state = at(z_try)
             e_try = t_terms.energy
             if np.isfinite(e_try) and e_try <= energy + opts.armijo * alpha * slope:
                 accepted = True

@@ -74,6 +74,7 @@ class System:
     u_offset: int
     loads: np.ndarray = None    # (n, 3) external vertex forces, N
     theta0: np.ndarray = None   # (m,) initial twist angles, radians
+    linear: object = field(default=None, repr=False, compare=False)  # egg.sim.linear.HessianPattern, made by solve
 
     @property
     def n_vertices(self) -> int:
