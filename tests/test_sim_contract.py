@@ -95,7 +95,29 @@ def test_a_failed_case_is_written_as_null_and_read_as_nan(tmp_path):
     assert '"nrmse": null' in text
     assert [c.converged for c in back.cases] == [True, False, False]
     assert math.isnan(back.cases[2].nrmse)
-    assert back.material("limewood").collapse_factor == 1.0  # the gravity run did not converge
+    # a gravity run that did not converge is a failure of the solver, not a collapse (issue 13)
+    assert back.material("limewood").collapse_factor is None
+    assert back.material("limewood").unconverged == (1.0, 2.0)
     assert back.failed == back.cases[1:]
     assert back.csv().splitlines()[0] == ",".join(scaling_contract.COLUMNS)
     assert math.isfinite(back.cases[0].nrmse)
+
+
+def test_collapse_is_a_converged_state_far_from_the_design_or_off_a_support(tmp_path):
+    from dataclasses import replace
+
+    design = cylinder_grid(tmp_path, n_members=3, points=21)
+    ng = run_case(design, "limewood", 1.0, False, points=12)
+    g = run_case(design, "limewood", 1.0, True, points=12)
+    assert ng.converged and g.converged and not g.lost_support
+    assert 0 <= g.support_gap < 1e-3  # the supports hold: far below a lamella thickness
+    rows = [ng, g]
+    for f, nrmse, lost in ((2.0, g.nrmse, True), (3.0, 4 * ng.nrmse, False)):
+        rows += [replace(ng, scale=f), replace(g, scale=f, nrmse=nrmse, lost_support=lost)]
+    rows += [replace(ng, scale=4.0), replace(g, scale=4.0, converged=False, status="iteration limit reached")]
+    study = summarise(rows, compare_at=1.0)
+    m = study.material("limewood")
+    assert m.collapse_factor == 2.0  # off a support at f = 2, far from the design at f = 3
+    assert m.unconverged == (4.0,)
+    assert scaling_contract.read(scaling_contract.write(tmp_path / "s.json", study)).to_dict() == study.to_dict()
+    assert summarise(rows[:2] + rows[4:6], compare_at=1.0).material("limewood").collapse_factor == 3.0

@@ -20,7 +20,7 @@ SCHEMA = "egg.scaling/1"
 FIX = "re-run `egg scale` on the design"
 #: the columns of scaling.csv, in order (the fields of :class:`Case`)
 COLUMNS = ("material", "scale", "gravity", "converged", "iterations", "nrmse", "mean", "max", "sigma_max",
-           "breaking", "status", "seconds")
+           "breaking", "status", "seconds", "support_gap", "lost_support")
 
 
 @dataclass(frozen=True)
@@ -28,7 +28,9 @@ class Case:
     """One simulation of the study: ``material`` id, ``scale`` factor f, with or without
     ``gravity``; ``converged``; Newton ``iterations``; deviation ``nrmse``, ``mean``, ``max`` in m;
     ``sigma_max`` the peak bending stress in Pa; ``breaking`` how many lamellas exceed their
-    strength; ``status`` in words; ``seconds`` of wall time."""
+    strength; ``status`` in words; ``seconds`` of wall time; ``support_gap`` m the largest
+    distance of a supported point from its support, ``lost_support`` whether it exceeds one
+    lamella thickness (a lost support contact, see :attr:`egg.contracts.sim.Sim.support_gap`)."""
 
     material: str
     scale: float
@@ -42,6 +44,8 @@ class Case:
     breaking: int
     status: str
     seconds: float
+    support_gap: float = float("nan")
+    lost_support: bool = False
 
     @property
     def failed(self) -> bool:
@@ -57,9 +61,11 @@ class Case:
 class MaterialSummary:
     """A material in the study: ``E`` and ``bending_strength`` Pa, ``density`` kg/m^3,
     ``specific_modulus`` E / rho m^2/s^2; ``collapse_factor`` the first factor whose gravity run
-    failed or whose NRMSE jumped above ``collapse_ratio`` times the run without gravity (None:
-    no collapse in the factors studied); NRMSE (m) per factor with and without gravity, and at
-    the comparison factor (None when that run failed)."""
+    converged to a collapsed state: its NRMSE above ``collapse_ratio`` times the run without
+    gravity, or a lost support contact (None: no collapse in the factors studied);
+    ``unconverged`` the factors whose gravity run did not converge (no verdict on the structure:
+    the solver failed, see the cases' status); NRMSE (m) per factor with and without gravity,
+    and at the comparison factor (None when that run failed)."""
 
     material: str
     E: float
@@ -70,6 +76,7 @@ class MaterialSummary:
     nrmse_gravity: dict[float, float]
     nrmse_no_gravity: dict[float, float]
     nrmse_at_compare: float | None
+    unconverged: tuple[float, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -109,6 +116,7 @@ class Scaling:
             "materials": {m.material: {
                 "E": m.E, "density": m.density, "specific_modulus": m.specific_modulus,
                 "bending_strength": m.bending_strength, "collapse_factor": m.collapse_factor,
+                "unconverged_factors": list(m.unconverged),
                 "nrmse_gravity": {f"{f:g}": json_float(v) for f, v in m.nrmse_gravity.items()},
                 "nrmse_no_gravity": {f"{f:g}": json_float(v) for f, v in m.nrmse_no_gravity.items()},
                 "nrmse_at_compare": json_float(m.nrmse_at_compare), key: json_float(m.nrmse_at_compare),
@@ -175,7 +183,9 @@ def from_dict(doc: dict, where: str = "scaling.json") -> Scaling:
             None if col is None else a.number(col, f"{name}.collapse_factor"),
             _curve(m.get("nrmse_gravity"), f"{name}.nrmse_gravity", a),
             _curve(m.get("nrmse_no_gravity"), f"{name}.nrmse_no_gravity", a),
-            None if at is None else a.number(at, f"{name}.nrmse_at_compare")))
+            None if at is None else a.number(at, f"{name}.nrmse_at_compare"),
+            tuple(a.number(f, f"{name}.unconverged_factors[{i}]", positive=True)
+                  for i, f in enumerate(a.listing(m.get("unconverged_factors") or [], f"{name}.unconverged_factors")))))
     ranking = tuple(a.text(r, "summary.ranking_at_compare")
                     for r in a.listing(summary.get("ranking_at_compare") or [], "summary.ranking_at_compare"))
     out = Scaling(design, factors, cases, tuple(materials),
@@ -197,7 +207,9 @@ def _case(r, i: int, a: Audit) -> Case:
                 optional_number(a, r.get("nrmse"), f"{name}.nrmse"), optional_number(a, r.get("mean"), f"{name}.mean"),
                 optional_number(a, r.get("max"), f"{name}.max"), optional_number(a, r.get("sigma_max"), f"{name}.sigma_max"),
                 a.integer(r.get("breaking", 0), f"{name}.breaking", 0), a.text(r.get("status", ""), f"{name}.status"),
-                optional_number(a, r.get("seconds", 0.0), f"{name}.seconds"))
+                optional_number(a, r.get("seconds", 0.0), f"{name}.seconds"),
+                optional_number(a, r.get("support_gap"), f"{name}.support_gap"),
+                a.flag(r.get("lost_support", False), f"{name}.lost_support"))
 
 
 def _curve(value, name: str, a: Audit) -> dict[float, float]:

@@ -29,7 +29,7 @@ FIX = "re-run `egg simulate` on the design"
 FIELDS = ("schema", "toolkit", "version", "design", "converged", "continuation_complete", "iterations",
           "energy", "energy_parts", "residual_force", "tolerance", "status", "stages", "seconds", "settings",
           "nodes", "centerlines", "deviation", "deviation_midsurface", "stress", "breaking", "sliding",
-          "pictures")
+          "support_gap", "pictures")
 REQUIRED = ("schema", "design", "converged", "iterations", "energy", "settings", "nodes", "centerlines",
             "deviation", "stress")
 
@@ -167,6 +167,8 @@ class Sim:
     ``status`` the outcome in words; ``seconds`` wall time; ``centerlines`` member id -> (n, 3) m;
     ``deviation`` of the centrelines and ``deviation_midsurface`` of the grid's mid-surface;
     ``stress`` per member; ``breaking`` ids of members whose stress exceeds the strength;
+    ``support_gap`` m, the largest distance of a supported point from its support (the
+    supports hold by stiff springs: a gap beyond a lamella thickness is a lost support contact);
     ``pictures`` name -> file; ``extra`` fields beyond the contract, written back unchanged."""
 
     design: FileRef | None
@@ -188,6 +190,7 @@ class Sim:
     deviation_midsurface: Deviation | None = None
     breaking: tuple[int, ...] = ()
     sliding: tuple[Sliding, ...] = ()
+    support_gap: float = math.nan
     pictures: dict[str, str] = field(default_factory=dict)
     toolkit: str = TOOLKIT
     extra: dict = field(default_factory=dict)
@@ -238,7 +241,7 @@ class Sim:
             "deviation": self.deviation.to_dict(),
             "deviation_midsurface": None if self.deviation_midsurface is None else self.deviation_midsurface.to_dict(),
             "stress": [s.to_dict() for s in self.stress], "breaking": list(self.breaking),
-            "sliding": [s.to_dict() for s in self.sliding],
+            "sliding": [s.to_dict() for s in self.sliding], "support_gap": json_float(self.support_gap),
         }
         if self.pictures:
             doc["pictures"] = dict(self.pictures)
@@ -295,7 +298,7 @@ def from_dict(doc: dict, where: str = "sim.json") -> Sim:
         deviation_midsurface=None if mid is None else _deviation(mid, "deviation_midsurface", a),
         breaking=tuple(a.integer(b, f"breaking[{i}]") for i, b in
                        enumerate(a.listing(doc.get("breaking") or [], "breaking"))),
-        sliding=sliding,
+        sliding=sliding, support_gap=optional_number(a, doc.get("support_gap"), "support_gap"),
         pictures={str(k): str(v) for k, v in a.mapping(doc.get("pictures") or {}, "pictures").items()},
         toolkit=str(doc.get("toolkit", doc.get("version", ""))),
         extra={k: v for k, v in doc.items() if k not in FIELDS})

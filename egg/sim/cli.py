@@ -121,13 +121,16 @@ def scale_command(args) -> int:
     for m in study.materials:
         col = m.collapse_factor
         print(f"{m.material:>16}: E/rho = {m.specific_modulus / 1e6:5.1f}e6 m^2/s^2, "
-              f"collapse at f = {col if col is not None else f'> {max(factors):g}'}")
+              f"collapsed at f = {f'{col:g}' if col is not None else f'none up to {max(factors):g}'}"
+              + (f"; did NOT converge at f = {', '.join(f'{f:g}' for f in m.unconverged)}" if m.unconverged else ""))
     print(f"ranking at f = {study.compare_at:g}: {', '.join(study.ranking)}")
     print(f"wrote {args.out}/scaling.json, scaling.csv, {', '.join(study.pictures.values())}")
     bad = study.failed
     collapsed = [m.material for m in study.materials if m.collapse_factor is not None]
     if bad:
-        print(f"{len(bad)} of {len(study.cases)} simulations did not converge (see scaling.csv)")
+        print(f"{len(bad)} of {len(study.cases)} simulations did not converge (a solver failure, not a collapse; "
+              "see the status column of scaling.csv)")
     if collapsed:
-        print(f"collapsed within the factors studied: {', '.join(collapsed)}")
+        print(f"collapsed (converged far from the design or off a support) within the factors studied: "
+              f"{', '.join(collapsed)}")
     return 1 if bad or collapsed else 0

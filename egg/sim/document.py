@@ -50,6 +50,17 @@ def midsurface_points(system, fr: dict, model) -> np.ndarray:
     return x
 
 
+def support_gap(system, z: np.ndarray, fr: dict) -> float:
+    """The largest distance (m) of a supported rod point from its support point (0 without
+    supports that hold a point)."""
+    anc = system.anchors
+    held = anc["has_point"]
+    if not np.any(held):
+        return 0.0
+    q = end_kinematics(system, z, fr, anc["end"][held])["q"]
+    return float(np.max(np.linalg.norm(q - anc["point"][held], axis=1)))
+
+
 def sim_document(out, design: FileRef | None = None, init: str = "surface", max_iter: int | None = None) -> Sim:
     """The :class:`~egg.contracts.sim.Sim` of an :class:`~egg.sim.simulate.Outcome`; ``design``
     is the design file simulated (its :class:`FileRef`), ``init``/``max_iter`` as run."""
@@ -98,4 +109,5 @@ def sim_document(out, design: FileRef | None = None, init: str = "surface", max_
         energy_parts={k: float(v) for k, v in res.parts.items()}, residual_force=float(res.residual),
         tolerance=float(res.tolerance), status=status_of(out), stages=tuple(out.stages), seconds=out.seconds,
         deviation_midsurface=Deviation(**deviation_stats(dist_mid, model.scale, model.section.width)),
-        breaking=tuple(s.member for s in stress if s.breaks), sliding=tuple(sliding))
+        breaking=tuple(s.member for s in stress if s.breaks), sliding=tuple(sliding),
+        support_gap=support_gap(system, res.z, fr))

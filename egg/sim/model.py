@@ -148,7 +148,7 @@ def from_design(design: Design, scale: float = 1.0, gravity: bool = False, mater
         rod_of[m.id] = st.add_rod(pts, section, normal=nrm, n=counts[m.id], name=f"member {m.id}", length=L)
         member_ids.append(m.id)
     notches = {(n.connection, n.member): n for n in design.notches}
-    slack = design.notch_tolerance * f + tol.sim_on_rod
+    slack = (design.notch_tolerance + tol.sim_on_rod) * f  # scaled with f: the same notch at every f
     con_index, plane_s = {}, {}
     for c in sorted(design.connections, key=lambda c: c.id):
         g, hm = c.members
@@ -195,7 +195,7 @@ def _initial_centreline(m: Member, conns: dict[int, Connection], f: float):
     is what the screws hold; +z without normals."""
     pts = m.surface * f
     seg = np.linalg.norm(np.diff(pts, axis=0), axis=1)
-    pts = pts[np.concatenate([[True], seg > tol.sim_duplicate_point])]
+    pts = pts[np.concatenate([[True], seg > tol.sim_duplicate_point * f])]
     if len(pts) < 2:
         raise EggValueError(f"member {m.id}: its surface polyline has fewer than 2 distinct points; "
                             "regenerate the design with `egg layout`")

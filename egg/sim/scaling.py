@@ -6,8 +6,10 @@ cores (concurrent.futures.ProcessPoolExecutor) or, given a scheduler address, on
 distributed cluster (``distributed.Client``), where the design and its surface are scattered
 once to all workers.
 
-Collapse: the first factor at which the gravity run fails to converge or its NRMSE exceeds
-``collapse_ratio`` times the NRMSE without gravity (the jump of the paper's Figure 7).
+Collapse: the first factor at which the gravity run converges to a collapsed state: its NRMSE
+exceeds ``collapse_ratio`` times the NRMSE without gravity (the jump of the paper's Figure 7)
+or a support point left its support by more than a lamella thickness. A run that does not
+converge is not a collapse: it is listed apart (``unconverged``), as a failure of the solver.
 :func:`run_scale` is ``egg scale`` as a library call; it returns an ``egg.scaling/1``
 document (:mod:`egg.contracts.scaling`).
 """
@@ -82,7 +84,7 @@ def run_case(design: Design, material: str, scale: float, gravity: bool, frictio
         sim = sim_document(out)
         return Case(material, float(scale), bool(gravity), sim.converged, sim.iterations, sim.deviation.nrmse,
                     sim.deviation.mean, sim.deviation.max, sim.peak_stress, len(sim.breaking), sim.status,
-                    time.perf_counter() - t0)
+                    time.perf_counter() - t0, sim.support_gap, bool(sim.support_gap > sim.settings.thickness))
     except Exception as exc:  # noqa: BLE001 - a failed case is a row of the table, not the end of the study
         return Case(material, float(scale), bool(gravity), False, 0, math.nan, math.nan, math.nan, math.nan, 0,
                     f"failed: {type(exc).__name__}: {exc}", time.perf_counter() - t0)
@@ -197,21 +199,23 @@ def summarise(rows: list[Case], collapse_ratio: float = 3.0, compare_at: float |
         for r in rows:
             if r.material == m:
                 curve.setdefault(r.scale, {})["gravity" if r.gravity else "no_gravity"] = r
-        collapse = None
+        collapse, unconverged = None, []
         for f in factors:
             g, ng = curve.get(f, {}).get("gravity"), curve.get(f, {}).get("no_gravity")
             if g is None:
                 continue
+            if not g.converged:
+                unconverged.append(f)
+                continue
             ref = ng.nrmse if ng and ng.converged else None
-            if not g.converged or (ref and g.nrmse > collapse_ratio * ref):
+            if collapse is None and (g.lost_support or (ref and g.nrmse > collapse_ratio * ref)):
                 collapse = f
-                break
         at = curve.get(compare_at, {}).get("gravity")
         summaries.append(MaterialSummary(
             m, mt.E, mt.density, mt.specific_modulus, mt.bending_strength, collapse,
             {f: c["gravity"].nrmse for f, c in sorted(curve.items()) if "gravity" in c},
             {f: c["no_gravity"].nrmse for f, c in sorted(curve.items()) if "no_gravity" in c},
-            at.nrmse if at is not None and math.isfinite(at.nrmse) else None))
+            at.nrmse if at is not None and at.converged and math.isfinite(at.nrmse) else None, tuple(unconverged)))
     ranking = tuple(m.material for m in sorted((s for s in summaries if s.nrmse_at_compare is not None),
                                                key=lambda s: s.nrmse_at_compare))
     return Scaling(design, tuple(factors), tuple(rows), tuple(summaries), collapse_ratio, compare_at, ranking)
