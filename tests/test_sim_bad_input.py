@@ -315,3 +315,45 @@ def test_scale_without_dask_names_the_extra(design_file, tmp_path, capsys, monke
     one_line_error(capsys, ["scale", design_file, "--scheduler", "tcp://127.0.0.1:8786",
                             "--out", tmp_path / "study"], "pip install 'egg-toolkit[cluster]'")
     assert not (tmp_path / "study").exists()
+
+
+# -- library calls on designs made in memory (issue 13): one-line errors, no traceback --------
+
+def _edited(grid, what):
+    from dataclasses import replace
+
+    import numpy as np
+
+    ms, cs = list(grid.members), list(grid.connections)
+    if what == "missing member":
+        return replace(grid, connections=tuple([replace(cs[0], members=(cs[0].members[0], 99))] + cs[1:]))
+    if what == "no surface":
+        return replace(grid, members=tuple([replace(ms[0], surface=None)] + ms[1:]))
+    pts = ms[0].surface.copy()
+    pts[2, 1] = np.nan
+    return replace(grid, members=tuple([replace(ms[0], surface=pts)] + ms[1:]))
+
+
+@pytest.mark.parametrize("what, words", [
+    ("missing member", "connection 0 names member 99"), ("no surface", "member 0 has no surface polyline"),
+    ("nan", "member 0's surface polyline has a NaN"),
+])
+def test_library_refuses_broken_designs_in_memory(what, words, grid):
+    from egg.sim import run_simulate
+    from egg.sim.scaling import run_scale
+
+    for call in (lambda d: run_simulate(d, points=12), lambda d: run_scale(d, factors=[1.0], materials=["limewood"])):
+        with pytest.raises(EggValueError, match="regenerate it with `egg layout`") as err:
+            call(_edited(grid, what))
+        assert words in str(err.value) and "\n" not in str(err.value)
+
+
+@pytest.mark.parametrize("kw, words", [
+    ({"scale": float("inf")}, "not a positive finite number"), ({"scale": float("nan")}, "not a positive finite"),
+    ({"friction": -0.1}, "must be a number from 0 to 10"),
+])
+def test_library_refuses_bad_settings(kw, words, grid):
+    from egg.sim.simulate import simulate
+
+    with pytest.raises(EggValueError, match=words):
+        simulate(grid, points=12, **kw)

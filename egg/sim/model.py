@@ -106,6 +106,47 @@ def vertex_counts(design: Design, points: int) -> dict[int, int]:
             for m in design.members}
 
 
+def check_design(design: Design) -> None:
+    """Refuse a design (read from a file or made in memory) that cannot be simulated, in one line
+    naming every problem: a member without a finite surface polyline of at least 2 points or
+    without a positive finite length, a connection, notch or support naming a member or
+    connection that is not in the design, non-finite connection or support geometry."""
+    problems = []
+    members = {m.id: m for m in design.members}
+    if not members:
+        problems.append("it has no members")
+    for m in design.members:
+        pts = None if m.surface is None else np.asarray(m.surface, float)
+        if pts is None or pts.ndim != 2 or pts.shape[1:] != (3,) or len(pts) < 2:
+            problems.append(f"member {m.id} has no surface polyline of at least 2 points (k, 3)")
+        elif not np.all(np.isfinite(pts)):
+            problems.append(f"member {m.id}'s surface polyline has a NaN or infinite coordinate")
+        if not (isinstance(m.length, (int, float)) and math.isfinite(m.length) and m.length > 0):
+            problems.append(f"member {m.id} has length {m.length!r}, not a positive finite number")
+    conns = design.connection_by_id
+    for c in design.connections:
+        for mid in c.members:
+            if mid not in members:
+                problems.append(f"connection {c.id} names member {mid}, which is not in the design")
+        for name in ("point", "s", "s_plane"):
+            v = getattr(c, name)
+            if v is None or not np.all(np.isfinite(np.asarray(v, float))):
+                problems.append(f"connection {c.id} has a non-finite {name}")
+    for n in design.notches:
+        if n.connection not in conns or n.member not in members:
+            problems.append(f"the notch of member {n.member} at connection {n.connection} names what is not in the design")
+    for sup in design.supports:
+        if sup.connection not in conns:
+            problems.append(f"a support names connection {sup.connection}, which is not in the design")
+        elif not (np.all(np.isfinite(np.asarray(sup.point, float))) and np.all(np.isfinite(np.asarray(sup.normal, float)))
+                  and np.linalg.norm(sup.normal) > 0):
+            problems.append(f"the support at connection {sup.connection} has a non-finite point or no normal")
+    if problems:
+        more = f" (and {len(problems) - 3} more)" if len(problems) > 3 else ""
+        raise EggValueError(f"design cannot be simulated: {'; '.join(problems[:3])}{more}; "
+                            "regenerate it with `egg layout`")
+
+
 def check_size(design: Design, points: int) -> int:
     """Refuse a model too large to be meant (more than :data:`MAX_VERTICES` rod vertices);
     returns the number of vertices."""
@@ -129,6 +170,7 @@ def from_design(design: Design, scale: float = 1.0, gravity: bool = False, mater
         raise TypeError("from_design takes an egg.contracts.design.Design; read design.json with "
                         "egg.contracts.design.read")
     mu = check_settings(scale, points, friction, material)
+    check_design(design)
     check_size(design, points)
     f = float(scale)
     lam = design.lamella
