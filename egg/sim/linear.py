@@ -54,6 +54,7 @@ class HessianPattern:
         d = np.arange(self.n, dtype=np.int64)
         self.keys = d * self.n + d          # column-major keys col * n + row, sorted
         self._positions_cache: dict = {}
+        self._scatter = None
         self.symbolic = None
         self.matrix = None
         self.analyses = 0
@@ -95,7 +96,7 @@ class HessianPattern:
         self._index_diagonal()
         for name, (idx, pos) in self._positions_cache.items():
             self._positions_cache[name] = (idx, np.where(pos >= 0, moved[np.maximum(pos, 0)], pos))
-        self.symbolic = self.matrix = None
+        self._scatter = self.symbolic = self.matrix = None
 
     def _block_positions(self, name: str, idx: np.ndarray) -> np.ndarray:
         prev = self._positions_cache.get(name)
@@ -118,11 +119,14 @@ class HessianPattern:
             self._grow(np.concatenate(missing))
             positions = [self._block_positions(name, idx) for name, idx, _ in blocks]
         nnz = len(self.keys)
-        vals = np.zeros(nnz + 1)
-        for (name, idx, h), pos in zip(blocks, positions):
+        for (name, idx, _), pos in zip(blocks, positions):
             self._positions_cache[name] = (idx, pos)
-            vals += np.bincount(np.where(pos >= 0, pos, nnz).ravel(), weights=h.ravel(), minlength=nnz + 1)
-        return vals[:nnz]
+        if self._scatter is None or len(self._scatter[0]) != len(positions) or any(
+                a is not b for a, b in zip(self._scatter[0], positions)):
+            # one bin per pattern entry, and one more for the dropped entries
+            self._scatter = (positions, np.concatenate([np.where(p >= 0, p, nnz).ravel() for p in positions]))
+        weights = np.concatenate([h.ravel() for _, _, h in blocks])
+        return np.bincount(self._scatter[1], weights=weights, minlength=nnz + 1)[:nnz]
 
     def csc(self, vals: np.ndarray) -> sp.csc_matrix:
         """The full symmetric matrix (scipy CSC) of pattern values ``vals``."""
