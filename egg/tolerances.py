@@ -42,9 +42,13 @@ class Tolerances:
     # -- simulation (egg/sim) ------------------------------------------------------------------
     #: residual force at equilibrium, relative to the structure's force scale max(weight, B1/L^2)
     sim_force_rel: float = 1e-8
-    #: points of a member's polyline closer than this (m) are one point
+    #: residual force of the intermediate stages of a continuation (deployment from flat, gravity
+    #: below full load), relative to the same force scale: the path, not yet the equilibrium
+    sim_path_force_rel: float = 1e-3
+    #: points of a member's polyline closer than this (m at f = 1, scaled with f) are one point
     sim_duplicate_point: float = 1e-12
-    #: an arc-length position within this (m) of a rod's end still lies on the rod
+    #: an arc-length position within this (m; notch padding: m at f = 1, scaled with f) of a
+    #: rod's end still lies on the rod
     sim_on_rod: float = 1e-9
     #: below this |t1 x t2| two edge tangents count as parallel (transport = identity)
     sim_parallel: float = 1e-14

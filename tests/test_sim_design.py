@@ -162,6 +162,26 @@ def test_deploying_from_the_flat_grid_reaches_the_surface_started_equilibrium(tm
     surf = simulate(d, init="surface", points=16)
     assert flat.converged and flat.continuation_complete
     assert [s.stage for s in flat.stages][:2] == ["flat grid, supports at their start",
-                                                  "deploying: supports 12% of the way"]
+                                                  "deploying: supports 25% of the way"]
     assert flat.result.energy == pytest.approx(surf.result.energy, rel=1e-8)
     assert np.allclose(flat.result.positions(), surf.result.positions(), atol=1e-5)
+
+
+def test_default_start_deploys_from_flat_above_the_papers_friction_and_records_the_path(tmp_path):
+    from egg.sim.document import sim_document
+    from egg.sim.simulate import start_of
+
+    d = cylinder_grid(tmp_path, n_members=4, points=21, radius=0.6, notch_slack=0.01)
+    assert start_of("auto", 0.1, d) == "surface" and start_of("auto", 0.2, d) == "flat"
+    assert start_of("surface", 1.0, d) == "surface"
+    free = {init: simulate(d, init=init, points=16, friction=0.0) for init in ("surface", "flat")}
+    stuck = simulate(d, points=16, friction="stuck")  # the default start: auto
+    assert stuck.init == "flat" and stuck.converged
+    sim = sim_document(stuck)
+    assert sim.settings.init == "flat"
+    assert [s.stage for s in sim.stages][0] == "flat grid, supports at their start"
+    assert sim.stages[-1].stage == "anchored, no gravity" and sim.stages[-1].converged
+    # without friction the path does not matter: the deployed state is the surface-started one
+    a, b = free["surface"], free["flat"]
+    assert a.converged and b.converged and a.init == "surface" and b.init == "flat"
+    assert np.max(np.linalg.norm(a.result.positions() - b.result.positions(), axis=1)) < 1e-4

@@ -42,8 +42,9 @@ def register(subparsers) -> None:
     p.add_argument("--scale", type=number_arg(0.0, MAX_SCALE, lo_open=True, kind="--scale"), default=1.0, help="scale factor f of geometry and cross-section, 0 < f <= 100 "
                    "(a plain number; default 1)")
     p.add_argument("--material", default=None, help="material id of egg/data/materials.toml (default: the design's)")
-    p.add_argument("--init", choices=("surface", "flat"), default="surface",
-                   help="start on the design surface (default) or from the flat grid pulled onto the supports")
+    p.add_argument("--init", choices=("auto", "surface", "flat"), default="auto",
+                   help="start on the design surface, or deploy from the flat grid pulled onto the supports; "
+                   "auto (default): from flat when --friction is above the paper's 0.1, else on the surface")
     p.add_argument("--out", type=Path, required=True,
                    help="sim.json to write ('-' for standard output); an existing file must be an egg.sim/1 "
                    "document (else --force)")

@@ -61,9 +61,11 @@ def support_gap(system, z: np.ndarray, fr: dict) -> float:
     return float(np.max(np.linalg.norm(q - anc["point"][held], axis=1)))
 
 
-def sim_document(out, design: FileRef | None = None, init: str = "surface", max_iter: int | None = None) -> Sim:
+def sim_document(out, design: FileRef | None = None, init: str | None = None, max_iter: int | None = None) -> Sim:
     """The :class:`~egg.contracts.sim.Sim` of an :class:`~egg.sim.simulate.Outcome`; ``design``
-    is the design file simulated (its :class:`FileRef`), ``init``/``max_iter`` as run."""
+    is the design file simulated (its :class:`FileRef`), ``init`` (default: the outcome's start)
+    and ``max_iter`` as run."""
+    init = out.init if init is None else init
     model, system, res = out.model, out.system, out.result
     fr = frame_at(system, res.z, res.frames)
     con = system.connections

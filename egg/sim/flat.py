@@ -8,10 +8,14 @@ Section 3: "pre-bend the grid, fix it to the supports, then deploy").
 2. The grid is pre-bent: every vertex is moved a fraction ``prebend`` of the way to its
    position on the design surface, which decides the buckling direction.
 3. The supports are pulled from there to their design point and tangent plane in ``steps``
-   steps; each step is an equilibrium (no gravity); a failed step is halved (down to 1/64).
+   steps; each step is an equilibrium (no gravity) to the path tolerance
+   (``tol.sim_path_force_rel``; the anchored solve that follows is exact); a failed step is
+   halved (down to 1/64).
 """
 
 from __future__ import annotations
+
+from dataclasses import replace
 
 import numpy as np
 
@@ -96,6 +100,7 @@ def flat_continuation(model, system, options, steps: int = 8, stages=None, progr
                 "normal": n / np.maximum(np.linalg.norm(n, axis=1), 1e-12)[:, None]}
 
     done, step = 0.0, 1.0 / max(steps, 1)
+    options = replace(options, gtol=max(options.gtol, tol.sim_path_force_rel))  # the final solve is exact
     res = solve(system, z0=z, frames=frames, options=options, load=0.0, targets=targets(0.0))
     stages.append(stage_of("flat grid, supports at their start", res, 0.0))
     if not res.converged:

@@ -2,10 +2,16 @@
 
 Continuation (TOG 2020, Section 5, "brings the flat grid to the anchored state"):
 
-1. ``init="surface"`` (default) starts every lamella on its geodesic of the design surface and
-   solves the anchored grid without gravity; ``init="flat"`` starts from the planar (flat)
-   layout placed over the supports and pulls the supports from there to their design position
-   and tangent plane in ``flat_steps`` steps (each an equilibrium), pre-bent towards the design.
+1. ``init="surface"`` starts every lamella on its geodesic of the design surface and solves the
+   anchored grid without gravity; ``init="flat"`` starts from the planar (flat) layout placed
+   over the supports and pulls the supports from there to their design position and tangent
+   plane in ``flat_steps`` steps (each an equilibrium), pre-bent towards the design (the
+   deployment, :mod:`egg.sim.flat`). ``init="auto"`` (default) deploys from flat when the
+   pseudo-friction mu is above :data:`FLAT_ABOVE_MU` (the paper's 0.1) and the design has at
+   least 3 supports, and starts on the surface otherwise: at mu <= 0.1 both starts reach the
+   same state (measured on the pavilion: 1e-5 mm apart at mu = 0 and 0.1), above it the
+   state depends on the path (21 mm apart at mu = 1) and the deployment is the physical one.
+   sim.json records the start used (``settings.init``) and every stage of the path (``stages``).
 2. Gravity is then applied in load steps 0 -> 1; a step that fails is halved (down to 1/64),
    each step starting from the last equilibrium.
 
@@ -16,7 +22,7 @@ The outcome says honestly whether every stage converged (residual force and iter
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -32,19 +38,34 @@ from .document import sim_document, stage_of
 from .model import GridModel, check_settings, from_design
 from .solver import Result, SolverOptions, solve
 
-INITS = ("surface", "flat")
+INITS = ("auto", "surface", "flat")
+#: above this pseudo-friction mu the default start (``init="auto"``) is the deployment from flat
+FLAT_ABOVE_MU = 0.1
+
+
+def start_of(init: str, mu: float, design: Design) -> str:
+    """The start a simulation uses: ``init`` itself, or for "auto" "flat" when mu is above
+    :data:`FLAT_ABOVE_MU` and the design has at least 3 supports (to place the flat grid),
+    else "surface"."""
+    if init not in INITS:
+        raise EggValueError(f"init {init!r} is not one of {', '.join(INITS)}; use --init auto")
+    if init != "auto":
+        return init
+    return "flat" if mu > FLAT_ABOVE_MU and len(design.supports) >= 3 else "surface"
 
 
 @dataclass
 class Outcome:
     """A simulation as run: the model, its compiled system, the final solver result, the
-    continuation ``stages`` (:class:`egg.contracts.sim.Stage`) and the wall time in seconds."""
+    continuation ``stages`` (:class:`egg.contracts.sim.Stage`), the wall time in seconds and
+    the start used ("surface" or "flat", see :func:`start_of`)."""
 
     model: GridModel
     system: object
     result: Result
     stages: list = field(default_factory=list)
     seconds: float = 0.0
+    init: str = "surface"
 
     @property
     def converged(self) -> bool:
@@ -73,9 +94,11 @@ def equilibrium(system, options=SolverOptions(), gravity: bool = True, progress=
         return res, stages
     load, step = 0.0, 1.0
     last = res
+    path = replace(options, gtol=max(options.gtol, tol.sim_path_force_rel))  # below full load
     while load < 1.0 - tol.sim_continuation_done:
         target = min(1.0, load + step)
-        trial = solve(system, z0=last.z, frames=last.frames, options=options, load=target)
+        final = target >= 1.0 - tol.sim_continuation_done
+        trial = solve(system, z0=last.z, frames=last.frames, options=options if final else path, load=target)
         if trial.converged:
             stages.append(stage_of("gravity", trial, target))
             last, load = trial, target
@@ -92,17 +115,17 @@ def equilibrium(system, options=SolverOptions(), gravity: bool = True, progress=
 
 def simulate(design: Design, scale: float = 1.0, gravity: bool = False, material: str | None = None,
              friction="paper", points: int = 50, options: SolverOptions = SolverOptions(),
-             init: str = "surface", flat_steps: int = 8, progress=None,
+             init: str = "auto", flat_steps: int = 4, progress=None,
              surface: tuple[np.ndarray, np.ndarray] | None = None, model: GridModel | None = None) -> Outcome:
     """Simulate the deployed grid of ``design`` and return the outcome (see the module doc).
     ``model``: the design's :func:`~egg.sim.model.from_design` with these settings, if built."""
-    if init not in INITS:
-        raise EggValueError(f"init {init!r} is neither 'surface' nor 'flat'; use --init surface")
+    start_of(init, 0.0, design)
     t0 = time.perf_counter()
     report(progress, "simulate: model", 0, 1)
     if model is None:
         model = from_design(design, scale=scale, gravity=gravity, material=material,
                             friction=friction, points=points, surface=surface)
+    init = start_of(init, model.friction_mu, design)
     system = model.structure.build()
     report(progress, "simulate: model", 1, 1)
     stages: list = []
@@ -112,7 +135,7 @@ def simulate(design: Design, scale: float = 1.0, gravity: bool = False, material
 
         z0, frames = flat_continuation(model, system, options, flat_steps, stages, progress)
     res, stages = equilibrium(system, options, gravity, progress, z0=z0, frames=frames, stages=stages)
-    return Outcome(model, system, res, stages, time.perf_counter() - t0)
+    return Outcome(model, system, res, stages, time.perf_counter() - t0, init)
 
 
 def as_design(design: str | Path | Design) -> Design:
@@ -137,7 +160,7 @@ def relative_to_document(path: str | Path, document: str | Path | None) -> str:
 
 def run_simulate(design: str | Path | Design, *, gravity: bool = False, scale: float = 1.0,
                  material: str | None = None, friction: str | float = "paper", points: int = 50,
-                 init: str = "surface", max_iter: int = 300, out: str | Path | None = None,
+                 init: str = "auto", max_iter: int = 300, out: str | Path | None = None,
                  pictures: str | Path | None = None, force: bool = False, progress=None) -> Sim:
     """``egg simulate``: the static equilibrium of the deployed grid of ``design``.
 
@@ -146,7 +169,8 @@ def run_simulate(design: str | Path | Design, *, gravity: bool = False, scale: f
     (0 < f <= 100); ``material``: an id of egg/data/materials.toml (None: the design's);
     ``friction``: pseudo-friction mu (0..10) or a preset name (see
     :data:`egg.sim.sliding.FRICTION_PRESETS`); ``points``: vertices on the longest member
-    (6..2000); ``init``: "surface" or "flat"; ``max_iter``: Newton iterations per stage.
+    (6..2000); ``init``: "auto", "surface" or "flat" (see :func:`start_of`); ``max_iter``: Newton
+    iterations per stage.
 
     ``out``: sim.json to write (None: nothing written; ``-``: standard output; an existing file
     must be an egg.sim/1 document unless ``force``). ``pictures``: a folder for deviation.png and
@@ -162,9 +186,8 @@ def run_simulate(design: str | Path | Design, *, gravity: bool = False, scale: f
     from ..outputs import OutputFolder, write_output_json
 
     check_settings(scale, points, friction, material, max_iter)
-    if init not in INITS:
-        raise EggValueError(f"init {init!r} is neither 'surface' nor 'flat'; use --init surface")
     d = as_design(design)
+    start_of(init, 0.0, d)
     if out is not None:
         check_output(out, SCHEMA, force)
     t0 = time.perf_counter()
@@ -175,7 +198,7 @@ def run_simulate(design: str | Path | Design, *, gravity: bool = False, scale: f
         outcome = simulate(d, scale=scale, gravity=gravity, material=material, friction=friction, points=points,
                            options=SolverOptions(max_iter=max_iter), init=init, progress=progress, model=model)
         outcome.seconds = time.perf_counter() - t0
-        sim = sim_document(outcome, d.source, init=init, max_iter=max_iter)
+        sim = sim_document(outcome, d.source, init=outcome.init, max_iter=max_iter)
         inside = out is not None and pictures is not None and Path(out).parent.resolve() == Path(pictures).resolve()
         if pictures is not None:
             from .pictures import simulation_pictures
