@@ -1,9 +1,20 @@
 """Benchmark of the simulation (run as ``python benchmarks/bench_sim.py``; not a test).
 
-1. The pavilion grid (egg layout example:pavilion, 12 + 12 members, 50 points on the longest
-   member): time to equilibrium without and with gravity (target: under 10 s).
-2. How the time grows with the number of members (k + k members, k = 4 ... 16).
-3. The scaling study on the pavilion: serial against the process pool on all cores.
+Every timing runs in a fresh process (``bench_sim.py --one ...``), against a reference measured
+in the same run:
+
+1. The equilibrium of the pavilion grid (egg layout example:pavilion --members k k, 50 points
+   on the longest member, no gravity) for k = 8, 12, 20, 32 with the solver's defaults
+   (CHOLMOD, fixed Hessian pattern, projected stretching) against the previous solver
+   (``SolverOptions(factorization="superlu", project_stretch=False)``: SuperLU with COLAMD,
+   COO -> CSR every step): seconds, iterations, the ratio, and the difference of the NRMSE
+   (targets: 20 + 20 under 2.5 s, 32 + 32 under 10 s, the same NRMSE to 1e-6).
+2. Heavy gravity: birch plywood at f = 5 with gravity on 12 + 12 (the previous solver needed
+   862 iterations and 911 s, or --max-iter 1500).
+3. Friction that follows the deployment: 12 + 12 at --friction stuck, deployed from flat
+   against the surface start (target: within 3x), and at --friction 0 the two states.
+4. ``egg simulate`` as a user runs it (fresh process, no pictures) on 20 + 20, against
+   ``egg --version`` (start-up alone).
 Prints its figures; writes nothing outside benchmarks/out/.
 """
 
@@ -11,15 +22,15 @@ from __future__ import annotations
 
 import json
 import os
+import subprocess
 import sys
 import time
 from pathlib import Path
 
-import numpy as np
-
 ROOT = Path(__file__).resolve().parent
 OUT = ROOT / "out" / "bench_sim"
 sys.path.insert(0, str(ROOT.parent))
+PREVIOUS = {"factorization": "superlu", "project_stretch": False}
 
 
 def layout(k: int) -> Path:
@@ -33,67 +44,91 @@ def layout(k: int) -> Path:
     return path
 
 
-def timed_simulation(design, gravity: bool, points: int = 50):
-    from egg.sim.model import from_design
-    from egg.sim.simulate import equilibrium
+def one(args: dict) -> dict:
+    """One measurement in this process: the equilibrium of a design (see :func:`main`)."""
+    import numpy as np
 
+    from egg.contracts.design import read
+    from egg.sim.document import sim_document
+    from egg.sim.model import from_design
+    from egg.sim.simulate import simulate
+    from egg.sim.solver import SolverOptions
+
+    design = read(args["design"])
+    kw = dict(scale=args.get("scale", 1.0), gravity=args.get("gravity", False), material=args.get("material"),
+              friction=args.get("friction", "paper"))
+    model = from_design(design, **kw)  # the model (and the surface it reloads) outside the timing
     t0 = time.perf_counter()
-    model = from_design(design, gravity=gravity, points=points)
-    system = model.structure.build()
-    t1 = time.perf_counter()
-    res, stages = equilibrium(system, gravity=gravity)
-    t2 = time.perf_counter()
-    return {"build_s": t1 - t0, "solve_s": t2 - t1, "ndof": system.ndof,
-            "iterations": sum(s.iterations for s in stages),
-            "converged": all(s.converged for s in stages), "residual": res.residual}
+    out = simulate(design, **kw, init=args.get("init", "surface"), model=model,
+                   options=SolverOptions(**args.get("options", {})))
+    seconds = time.perf_counter() - t0
+    sim = sim_document(out)
+    return {"seconds": seconds, "iterations": out.iterations, "converged": out.converged, "ndof": out.system.ndof,
+            "nrmse": sim.deviation.nrmse, "points": np.asarray(sim.node_points).tolist(),
+            "status": sim.status}
+
+
+def run_one(args: dict) -> dict:
+    done = subprocess.run([sys.executable, __file__, "--one", json.dumps(args)], capture_output=True, text=True)
+    if done.returncode != 0:
+        raise SystemExit(f"measurement {args} failed: {done.stderr.strip().splitlines()[-1:]}")
+    return json.loads(done.stdout.strip().splitlines()[-1])
 
 
 def main() -> None:
+    import numpy as np
+
     OUT.mkdir(parents=True, exist_ok=True)
-    from egg.contracts.design import read as read_design
+    print(f"machine: {os.cpu_count()} cores, load average {os.getloadavg()[0]:.1f}")
+    results = {}
+    print("\n1. equilibrium of the pavilion k + k, 50 points, no gravity: defaults against the previous solver")
+    for k in (8, 12, 20, 32):
+        path = str(layout(k))
+        new = run_one({"design": path})
+        old = run_one({"design": path, "options": PREVIOUS})
+        dn = abs(new["nrmse"] - old["nrmse"])
+        dp = float(np.max(np.linalg.norm(np.array(new["points"]) - np.array(old["points"]), axis=1)))
+        results[f"{k}+{k}"] = {"new": {k_: v for k_, v in new.items() if k_ != "points"},
+                               "previous": {k_: v for k_, v in old.items() if k_ != "points"}}
+        print(f"   {k:2d}+{k:<2d} {new['ndof']:6d} DOFs: {new['seconds']:6.2f} s in {new['iterations']:3d} iterations "
+              f"(previous {old['seconds']:6.2f} s in {old['iterations']:3d}): {old['seconds'] / new['seconds']:5.1f}x; "
+              f"NRMSE {1e3 * new['nrmse']:.6f} mm, difference {dn:.1e} m, nodes within {dp:.1e} m; "
+              f"converged {new['converged']}/{old['converged']}", flush=True)
 
-    print(f"machine: {os.cpu_count()} cores")
-    print("\n1. pavilion 12 + 12 members, 50 points per member")
-    design = read_design(layout(12))
-    for gravity in (False, True):
-        r = timed_simulation(design, gravity)
-        print(f"   gravity={gravity!s:5}: {r['ndof']} DOFs, model {r['build_s']:.2f} s, equilibrium "
-              f"{r['solve_s']:.2f} s in {r['iterations']} Newton iterations, converged={r['converged']}, "
-              f"residual {r['residual']:.1e} N")
+    print("\n2. heavy gravity: birch plywood, f = 5, with gravity, 12 + 12")
+    r = run_one({"design": str(layout(12)), "scale": 5.0, "gravity": True, "material": "birch-plywood"})
+    results["birch f=5 gravity"] = {k_: v for k_, v in r.items() if k_ != "points"}
+    print(f"   {r['seconds']:.2f} s in {r['iterations']} iterations, converged {r['converged']}, "
+          f"NRMSE {1e3 * r['nrmse']:.3f} mm", flush=True)
 
-    print("\n2. growth with the number of members (no gravity, 50 points on the longest member)")
-    rows = []
-    for k in (4, 6, 8, 12, 16):
-        r = timed_simulation(read_design(layout(k)), gravity=False)
-        rows.append((2 * k, r))
-        print(f"   {2 * k:3d} members: {r['ndof']:6d} DOFs, {r['iterations']:3d} iterations, "
-              f"{r['solve_s']:6.2f} s ({1e3 * r['solve_s'] / max(r['iterations'], 1):6.1f} ms/iteration), "
-              f"converged={r['converged']}")
-    n = np.array([m for m, _ in rows], float)
-    t = np.array([r["solve_s"] / max(r["iterations"], 1) for _, r in rows])
-    slope = np.polyfit(np.log(n), np.log(t), 1)[0]
-    print(f"   time per iteration grows like (members)^{slope:.2f}")
+    print("\n3. deployment from flat against the surface start, 12 + 12")
+    for friction in ("stuck", 0.0):
+        surf = run_one({"design": str(layout(12)), "friction": friction, "init": "surface"})
+        flat = run_one({"design": str(layout(12)), "friction": friction, "init": "flat"})
+        dp = float(np.max(np.linalg.norm(np.array(surf["points"]) - np.array(flat["points"]), axis=1)))
+        results[f"flat vs surface, friction {friction}"] = {"surface": surf["seconds"], "flat": flat["seconds"],
+                                                            "nodes_apart_m": dp}
+        print(f"   friction {friction!s:5}: flat {flat['seconds']:.2f} s ({flat['iterations']} iterations), surface "
+              f"{surf['seconds']:.2f} s ({surf['iterations']}): {flat['seconds'] / surf['seconds']:.1f}x; NRMSE "
+              f"{1e3 * flat['nrmse']:.3f} / {1e3 * surf['nrmse']:.3f} mm, nodes up to {1e3 * dp:.4f} mm apart",
+              flush=True)
 
-    print("\n3. scaling study on the pavilion: f = 1, 3, 5, two materials, with and without gravity")
-    from egg.sim.scaling import run_study, summarise
-
-    study = dict(factors=[1.0, 3.0, 5.0], materials=["poplar-plywood", "birch-plywood"], points=30)
-    t0 = time.perf_counter()
-    serial = run_study(design, workers=1, **study)
-    t1 = time.perf_counter()
-    par = run_study(design, **study)
-    t2 = time.perf_counter()
-    print(f"   {len(serial)} simulations: serial {t1 - t0:.1f} s, process pool ({os.cpu_count()} cores) {t2 - t1:.1f} s")
-    same = all(abs(a.nrmse - b.nrmse) <= 1e-12 * abs(a.nrmse) for a, b in zip(serial, par))
-    print(f"   identical results: {same}")
-    for r in par:
-        print(f"   {r.material:>15} f={r.scale:.0f} gravity={r.gravity!s:5} NRMSE {1e3 * r.nrmse:.3f} mm "
-              f"converged={r.converged}")
-    s = summarise(par, compare_at=5.0)
-    print(f"   ranking at f = 5: {', '.join(s.ranking)}")
-    (OUT / "results.json").write_text(json.dumps({"growth": [(m, r) for m, r in rows],
-                                                  "study": [c.to_dict() for c in par]}, indent=1))
+    print("\n4. `egg simulate` from a fresh process (no pictures), 20 + 20")
+    egg = [str(Path(sys.executable).parent / "egg")]
+    times = {}
+    for name, cmd in (("egg --version", egg + ["--version"]),
+                      ("egg simulate", egg + ["simulate", str(layout(20)), "--no-pictures",
+                                              "--out", str(OUT / "sim_20x20.json")])):
+        t0 = time.perf_counter()
+        subprocess.run(cmd, capture_output=True, check=False, env={**os.environ, "PYTHONPATH": str(ROOT.parent)})
+        times[name] = time.perf_counter() - t0
+        print(f"   {name:<14} {times[name]:6.2f} s", flush=True)
+    results["commands"] = times
+    (OUT / "results.json").write_text(json.dumps(results, indent=1))
 
 
 if __name__ == "__main__":
-    main()
+    if len(sys.argv) == 3 and sys.argv[1] == "--one":
+        print(json.dumps(one(json.loads(sys.argv[2]))))
+    else:
+        main()

@@ -202,3 +202,28 @@ def test_lateral_torsional_buckling_of_a_lamella_loaded_on_edge_at_michells_load
         lateral[ratio] = abs(res.rod_points(r)[-1, 1]) / L
     assert lateral[0.9] < 0.005      # below: stays in its plane
     assert lateral[1.15] > 0.1       # above: has buckled sideways
+
+
+def test_clamp_acts_at_the_midpoint_of_the_clamped_edge_second_order_measured_so():
+    # docs/sim.md "The clamp convention": clamp() holds the first two vertices and the first
+    # edge's twist, so the built-in end is the midpoint of that edge. Measured from there the
+    # tip deflection under P converges to PL^3/3EI at second order; measured from vertex 0
+    # (the same rod read the other way) it seems first-order.
+    L, P = 0.2, 1e-3
+    expected = P * L**3 / (3 * LIME.B1)
+    errors = {True: [], False: []}
+    ns = (11, 21, 41)
+    for n in ns:
+        for midpoint in (True, False):
+            h = L / (n - 1.5) if midpoint else L / (n - 1)
+            s = Structure()
+            r = s.add_rod([[-h / 2 if midpoint else 0.0, 0, 0], [L, 0, 0]], LIME, normal=(0, 0, 1), n=n)
+            s.clamp(r, 0)
+            s.add_load(r, -1, (0.0, 0.0, -P))
+            res = solve(s.build())
+            assert res.converged
+            errors[midpoint].append(abs(-res.rod_points(r)[-1, 2] - expected) / expected)
+    order = {k: np.polyfit(np.log([1 / (n - 1) for n in ns]), np.log(v), 1)[0] for k, v in errors.items()}
+    assert order[True] == pytest.approx(2.0, abs=0.1)
+    assert order[False] == pytest.approx(1.0, abs=0.1)
+    assert errors[True][-1] < 2e-4 < errors[False][-1]

@@ -1,14 +1,17 @@
 """Static equilibrium by a damped Newton method with a line search (TOG 2020, Section 5).
 
-Each iteration solves (H + lambda D) d = -g on the free DOFs with a sparse direct solver
-(scipy.sparse.linalg.splu: SuperLU, COLAMD ordering), where H is the sparse Hessian (exact for
-stretching, Gauss-Newton for bending, twisting, connections and supports, exact for the sliding
-terms), D its diagonal and lambda a Levenberg-Marquardt damping raised whenever the step is not
-a descent direction or the factorisation fails, and lowered after full steps. A backtracking
-Armijo line search on the energy follows; steps that would turn an edge by more than
-``max_turn`` radians are shortened first. Every accepted step lowers the energy, except at the
-very end, where the predicted decrease is below the round-off of the energy (1e-13 |E|): there
-a full step is accepted if it lowers the residual force (the energy cannot judge it).
+Each iteration solves (H + lambda D) d = -g on the free DOFs (:mod:`egg.sim.linear`): H is the
+sparse Hessian (stretching exact, with the negative geometric stiffness of compressed edges
+dropped by default, ``project_stretch``, which tames the stiff axial terms far from
+equilibrium; Gauss-Newton for bending, twisting, connections and supports; exact for the
+sliding terms), scattered into a fixed pattern and factorised by CHOLMOD's supernodal Cholesky;
+D is its diagonal and lambda a Levenberg-Marquardt shift, raised tenfold whenever the
+factorisation finds H + lambda D not positive definite (the inertia fallback) and lowered after
+full steps. A backtracking Armijo line search on the energy follows; steps that would turn an
+edge by more than ``max_turn`` radians are shortened first. The energy never rises: every
+accepted step lowers it by the Armijo amount, except at the very end, where the predicted
+decrease is below the round-off of the energy (1e-13 |E|): there a full step is accepted if it
+lowers the residual force and the energy does not rise beyond that round-off.
 
 Convergence is declared only when the largest residual force (gradient entries; twist and
 sliding entries divided by the mean edge length to make them forces) is below
@@ -27,7 +30,7 @@ from ..errors import EggValueError
 from ..tolerances import tol
 from .connections import connection_stencils
 from .energy import FrameState, evaluate, initial_frames
-from .linear import FACTORIZATIONS, HessianPattern, cholmod_available, cholmod_solve, newton_direction, superlu_direction
+from .linear import FACTORIZATIONS, HessianPattern, cholmod_available, newton_direction, superlu_direction
 
 
 @dataclass(frozen=True)
@@ -42,8 +45,6 @@ class SolverOptions:
     damping0: float = 0.0
     project_stretch: bool = True  # drop the negative geometric stiffness of compressed edges
     factorization: str = "cholmod"  # or "superlu", the previous solver (see egg.sim.linear)
-    reuse_ratio: float = 0.8    # keep the last factorisation while full steps cut the residual by this
-    max_reuse: int = 10         # ... for at most this many steps in a row
 
 
 @dataclass
@@ -143,20 +144,13 @@ def solve(system, z0: np.ndarray | None = None, frames: FrameState | None = None
     converged = False
     it = 0
     res = residual_force(system, terms.grad)
-    factor, age, last_full, last_res = None, 0, False, np.inf
     for it in range(1, opts.max_iter + 1):
         if res <= tol:
             converged, status, it = True, "converged", it - 1
             break
         g = terms.grad
-        reuse = (cholmod and factor is not None and last_full and age < opts.max_reuse
-                 and res <= opts.reuse_ratio * last_res)
-        d_free = cholmod_solve(factor, -g[free]) if reuse else None
-        if reuse and float(g[free] @ d_free) < 0:
-            age += 1
-        elif cholmod:
+        if cholmod:
             d_free, damping = newton_direction(pattern, pattern.values(terms.blocks), g[free], damping)
-            factor, age = pattern.symbolic, 0
         else:
             d_free, damping = superlu_direction(terms.hessian(), g, free, damping)
         dz = np.zeros(system.ndof)
@@ -184,7 +178,6 @@ def solve(system, z0: np.ndarray | None = None, frames: FrameState | None = None
                 break
             alpha *= 0.5
         if not accepted:
-            last_full = False  # factorise afresh
             status = "line search failed (no energy decrease along the Newton direction)"
             if damping < 1e10:
                 damping = max(1e-6, damping * 100.0)
@@ -192,7 +185,6 @@ def solve(system, z0: np.ndarray | None = None, frames: FrameState | None = None
             break
         z, terms, fr, state, energy = z_try, t_terms, t_fr, t_state, e_try
         energies.append(energy)
-        last_full, last_res = alpha >= 1.0 or alpha < opts.min_step, res
         damping = damping * 0.1 if alpha >= 1.0 or alpha < opts.min_step else damping
         if damping < 1e-12:
             damping = 0.0
