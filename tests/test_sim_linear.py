@@ -107,7 +107,8 @@ def test_csc_of_the_pattern_is_the_symmetric_matrix():
     p = HessianPattern(Tiny())
     idx = np.array([[0, 2]])
     h = np.array([[[4.0, 1.0], [1.0, 3.0]]])
-    vals = p.values([("t", idx, h)])
+    empty = ("none", np.zeros((0, 2), int), np.zeros((0, 2, 2)))  # a term with no stencil
+    vals = p.values([("t", idx, h), empty])
     dense = np.zeros((3, 3))
     dense[np.ix_([0, 2], [0, 2])] = h[0]
     assert np.array_equal(p.csc(vals).toarray(), dense)

@@ -72,7 +72,7 @@ class HessianPattern:
         f = np.where(idx >= 0, self.free_index[np.maximum(idx, 0)], -1)
         r, c = f[:, :, None], f[:, None, :]
         keep = (r >= 0) & (c >= 0) & (r >= c)
-        return np.where(keep, c * self.n + r, -1).reshape(len(idx), -1)
+        return np.where(keep, c * self.n + r, -1).reshape(len(idx), idx.shape[1] ** 2)
 
     def _locate(self, keys: np.ndarray) -> np.ndarray:
         """Positions of keys in the pattern; -1 for dropped entries, -2 for keys not in it."""
