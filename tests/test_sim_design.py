@@ -185,3 +185,20 @@ def test_default_start_deploys_from_flat_above_the_papers_friction_and_records_t
     a, b = free["surface"], free["flat"]
     assert a.converged and b.converged and a.init == "surface" and b.init == "flat"
     assert np.max(np.linalg.norm(a.result.positions() - b.result.positions(), axis=1)) < 1e-4
+
+
+def test_a_warm_start_from_an_earlier_state_reaches_the_same_equilibrium_in_fewer_iterations(tmp_path):
+    from egg.errors import EggValueError
+
+    d = cylinder_grid(tmp_path, n_members=4, points=21, radius=0.6)
+    cold = simulate(d, points=16, gravity=True)
+    assert cold.converged
+    # the same design a little changed (a stiffer material): warm-started from the first state
+    fresh = simulate(d, points=16, gravity=True, material="birch-plywood")
+    warm = simulate(d, points=16, gravity=True, material="birch-plywood", initial=cold.result)
+    assert warm.converged and warm.init == "warm" and warm.stages[0].stage == "gravity, from the warm start"
+    assert warm.iterations < fresh.iterations
+    assert np.max(np.abs(warm.result.positions() - fresh.result.positions())) < 1e-6
+    other = cylinder_grid(tmp_path / "other", n_members=3, points=21)
+    with pytest.raises(EggValueError, match="warm start has"):
+        simulate(other, points=16, initial=cold.result)

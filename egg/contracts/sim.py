@@ -130,7 +130,8 @@ class Settings:
     ``friction_mu``, ``friction_eps`` (dimensionless) and the ``friction_preset`` named;
     ``points_per_member`` (vertices on the longest member); ``anchored_connections`` ids;
     penalty weights ``connection_stiffness``/``support_stiffness`` (multiples of the rods'
-    stiffness); ``init`` "surface" or "flat"; ``max_iter`` Newton iterations per stage."""
+    stiffness); ``init`` the start used: "surface", "flat" or "warm" (an earlier state); ``max_iter``
+    Newton iterations per stage."""
 
     gravity: np.ndarray
     scale: float

@@ -84,9 +84,16 @@ class Outcome:
 
 
 def equilibrium(system, options=SolverOptions(), gravity: bool = True, progress=None,
-                z0=None, frames=None, stages=None) -> tuple[Result, list]:
-    """Solve without gravity, then ramp gravity in adaptive load steps. Returns (result, stages)."""
+                z0=None, frames=None, stages=None, warm: bool = False) -> tuple[Result, list]:
+    """Solve without gravity, then ramp gravity in adaptive load steps. Returns (result, stages).
+    ``warm``: z0 is an equilibrium of a similar model; with gravity it is first solved at full
+    load directly (one stage when that converges)."""
     stages = [] if stages is None else stages
+    if warm and gravity and np.any(system.gravity):
+        res = solve(system, z0=z0, frames=frames, options=options, load=1.0)
+        if res.converged:
+            stages.append(stage_of("gravity, from the warm start", res, 1.0))
+            return res, stages
     res = solve(system, z0=z0, frames=frames, options=options, load=0.0)
     stages.append(stage_of("anchored, no gravity", res, 0.0))
     report(progress, "simulate: equilibrium", 1, 3 if gravity else 1)
@@ -116,9 +123,15 @@ def equilibrium(system, options=SolverOptions(), gravity: bool = True, progress=
 def simulate(design: Design, scale: float = 1.0, gravity: bool = False, material: str | None = None,
              friction="paper", points: int = 50, options: SolverOptions = SolverOptions(),
              init: str = "auto", flat_steps: int = 4, progress=None,
-             surface: tuple[np.ndarray, np.ndarray] | None = None, model: GridModel | None = None) -> Outcome:
+             surface: tuple[np.ndarray, np.ndarray] | None = None, model: GridModel | None = None,
+             initial: Result | None = None) -> Outcome:
     """Simulate the deployed grid of ``design`` and return the outcome (see the module doc).
-    ``model``: the design's :func:`~egg.sim.model.from_design` with these settings, if built."""
+    ``model``: the design's :func:`~egg.sim.model.from_design` with these settings, if built.
+    ``initial``: a warm start, the :class:`~egg.sim.solver.Result` of an earlier simulation of a
+    model with the same DOFs (``outcome.result``; same members, vertex counts, connections and
+    notches, e.g. a slightly changed design): its state and reference frames replace the start
+    (``init`` is then ignored and recorded as "warm"), and the anchored solve and gravity ramp
+    run from there."""
     start_of(init, 0.0, design)
     t0 = time.perf_counter()
     report(progress, "simulate: model", 0, 1)
@@ -130,11 +143,17 @@ def simulate(design: Design, scale: float = 1.0, gravity: bool = False, material
     report(progress, "simulate: model", 1, 1)
     stages: list = []
     z0 = frames = None
-    if init == "flat":
+    if initial is not None:
+        if np.shape(initial.z) != (system.ndof,):
+            raise EggValueError(f"the warm start has {np.size(initial.z)} DOFs, this model {system.ndof}; start "
+                                "without initial= (the designs differ in members, points or notches)")
+        z0, frames, init = initial.z, initial.frames, "warm"
+    elif init == "flat":
         from .flat import flat_continuation
 
         z0, frames = flat_continuation(model, system, options, flat_steps, stages, progress)
-    res, stages = equilibrium(system, options, gravity, progress, z0=z0, frames=frames, stages=stages)
+    res, stages = equilibrium(system, options, gravity, progress, z0=z0, frames=frames, stages=stages,
+                              warm=initial is not None)
     return Outcome(model, system, res, stages, time.perf_counter() - t0, init)
 
 
