@@ -100,7 +100,9 @@ def simulate_command(args) -> int:
                        out=args.out, pictures=pictures, force=args.force, progress=stderr_progress())
     d = sim.deviation
     verdict = "converged" if sim.converged else f"NOT converged ({sim.status})"
-    print(f"{args.out}: {verdict} after {sim.iterations} iterations in {sim.seconds:.1f} s, "
+    start = {"flat": "deployed from the flat grid", "surface": "started on the surface"}.get(sim.settings.init,
+                                                                                           sim.settings.init)
+    print(f"{args.out}: {verdict} after {sim.iterations} iterations in {sim.seconds:.1f} s ({start}), "
           f"residual force {sim.residual_force:.2e} N; deviation mean {d.mean * 1e3:.2f} mm, "
           f"max {d.max * 1e3:.2f} mm, NRMSE {d.nrmse * 1e3:.3f} mm; "
           f"breaking lamellas: {', '.join(map(str, sim.breaking)) or 'none'}"
