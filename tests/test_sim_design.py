@@ -96,7 +96,7 @@ def test_bending_stress_matches_E_kappa_h_over_2_on_the_cylinder(design):
 
 def test_without_gravity_scaling_leaves_nrmse_unchanged(design):
     a, b = _nrmse(design, scale=1.0), _nrmse(design, scale=4.0)
-    assert b == pytest.approx(a, rel=1e-5)
+    assert b == pytest.approx(a, rel=1e-9)
 
 
 def test_with_gravity_nrmse_grows_with_scale(design):

@@ -70,7 +70,7 @@ def test_cli_scale_writes_table_and_plots(path, tmp_path, capsys):
     assert study.pictures == {"nrmse_vs_scale": "nrmse_vs_scale.png", "materials": "materials.png"}
     # without gravity the shape is exactly similar: NRMSE independent of f (SCF 2020, Section 5)
     ng = study.material("poplar-plywood").nrmse_no_gravity
-    assert ng[3.0] == pytest.approx(ng[1.0], rel=1e-5)
+    assert ng[3.0] == pytest.approx(ng[1.0], rel=1e-9)
     assert (tmp_path / "study" / "nrmse_vs_scale.png").is_file()
     assert (tmp_path / "study" / "materials.png").is_file()
     assert (tmp_path / "study" / "scaling.csv").read_text().startswith("material,")
