@@ -7,8 +7,9 @@ Section 3: "pre-bend the grid, fix it to the supports, then deploy").
    hole (``from``, the planar position of the connection).
 2. The grid is pre-bent: every vertex is moved a fraction ``prebend`` of the way to its
    position on the design surface, which decides the buckling direction.
-3. The supports are pulled from there to their design point and tangent plane in ``steps``
-   steps; each step is an equilibrium (no gravity) to the path tolerance
+3. The supports are pulled from there (the pre-bent grid itself, not an equilibrium of it) to
+   their design point and tangent plane in ``steps`` steps; each step is an equilibrium (no
+   gravity) to the path tolerance
    (``tol.sim_path_force_rel``; the anchored solve that follows is exact); a failed step is
    halved (down to 1/64).
 """
@@ -101,15 +102,13 @@ def flat_continuation(model, system, options, steps: int = 8, stages=None, progr
 
     done, step = 0.0, 1.0 / max(steps, 1)
     options = replace(options, gtol=max(options.gtol, tol.sim_path_force_rel))  # the final solve is exact
-    res = solve(system, z0=z, frames=frames, options=options, load=0.0, targets=targets(0.0))
-    stages.append(stage_of("flat grid, supports at their start", res, 0.0))
-    if not res.converged:
-        return res.z, res.frames
+    # the deployment starts at the pre-bent flat grid itself: equilibrating it with the supports
+    # at their start first cost as many iterations as the surface start, for the same final state
     while done < 1.0 - tol.sim_continuation_done:
         s = min(1.0, done + step)
-        trial = solve(system, z0=res.z, frames=res.frames, options=options, load=0.0, targets=targets(s))
+        trial = solve(system, z0=z, frames=frames, options=options, load=0.0, targets=targets(s))
         if trial.converged:
-            res, done = trial, s
+            z, frames, done = trial.z, trial.frames, s
             stages.append(stage_of(f"deploying: supports {100 * s:.0f}% of the way", trial, 0.0))
             report(progress, "simulate: deploying from flat", int(round(100 * s)), 100)
         else:
@@ -117,7 +116,7 @@ def flat_continuation(model, system, options, steps: int = 8, stages=None, progr
             if step < 1.0 / 64:
                 stages.append(stage_of(f"deploying: supports {100 * s:.0f}% of the way", trial, 0.0))
                 return trial.z, trial.frames
-    return res.z, res.frames
+    return z, frames
 
 
 def _members_of(model, cid, con, i):
