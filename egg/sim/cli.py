@@ -124,7 +124,7 @@ def scale_command(args) -> int:
     for m in study.materials:
         col = m.collapse_factor
         print(f"{m.material:>16}: E/rho = {m.specific_modulus / 1e6:5.1f}e6 m^2/s^2, "
-              f"collapsed at f = {f'{col:g}' if col is not None else f'none up to {max(factors):g}'}"
+              + (f"collapsed at f = {col:g}" if col is not None else f"no collapse up to f = {max(factors):g}")
               + (f"; did NOT converge at f = {', '.join(f'{f:g}' for f in m.unconverged)}" if m.unconverged else ""))
     print(f"ranking at f = {study.compare_at:g}: {', '.join(study.ranking)}")
     print(f"wrote {args.out}/scaling.json, scaling.csv, {', '.join(study.pictures.values())}")
