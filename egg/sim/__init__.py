@@ -4,7 +4,8 @@ TOG 2020 Section 5 and SCF 2020 Section 5. Build a structure by hand (:class:`St
 find its static equilibrium with :func:`solve`, or simulate a design: :func:`run_simulate`
 (``egg simulate``, returns an :class:`egg.contracts.sim.Sim`) and :func:`run_scale` (``egg scale``,
 returns an :class:`egg.contracts.scaling.Scaling`). Modules: frames, rods, connections, sliding,
-anchors, gravity (energy terms), energy (their sum), solver (Newton), model (a design as a
+anchors, gravity (energy terms), energy (their sum), solver (Newton), linear (its sparse
+Cholesky on a fixed Hessian pattern), model (a design as a
 structure), simulate (continuation, :func:`run_simulate`), document (the sim.json of an outcome),
 flat (deployment from the flat grid), deviation, stress, scaling (:func:`run_scale`), cluster
 (Dask, optional), pictures, cli.

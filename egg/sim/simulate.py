@@ -58,7 +58,7 @@ def start_of(init: str, mu: float, design: Design) -> str:
 class Outcome:
     """A simulation as run: the model, its compiled system, the final solver result, the
     continuation ``stages`` (:class:`egg.contracts.sim.Stage`), the wall time in seconds and
-    the start used ("surface" or "flat", see :func:`start_of`)."""
+    the start used ("surface" or "flat", see :func:`start_of`, or "warm": an earlier state)."""
 
     model: GridModel
     system: object
