@@ -162,7 +162,7 @@ def test_deploying_from_the_flat_grid_reaches_the_surface_started_equilibrium(tm
     surf = simulate(d, init="surface", points=16)
     assert flat.converged and flat.continuation_complete
     assert [s.stage for s in flat.stages][:2] == ["deploying: supports 25% of the way",
-                                                  "deploying: supports 50% of the way"]
+                                                  "deploying: supports 75% of the way"]  # doubled
     assert flat.result.energy == pytest.approx(surf.result.energy, rel=1e-8)
     assert np.allclose(flat.result.positions(), surf.result.positions(), atol=1e-5)
 

@@ -10,8 +10,8 @@ Section 3: "pre-bend the grid, fix it to the supports, then deploy").
 3. The supports are pulled from there (the pre-bent grid itself, not an equilibrium of it) to
    their design point and tangent plane in ``steps`` steps; each step is an equilibrium (no
    gravity) to the path tolerance
-   (``tol.sim_path_force_rel``; the anchored solve that follows is exact); a failed step is
-   halved (down to 1/64).
+   (``tol.sim_path_force_rel``; the anchored solve that follows is exact); a step that went
+   through is doubled, a failed one halved (down to 1/64), as the gravity ramp.
 """
 
 from __future__ import annotations
@@ -109,6 +109,7 @@ def flat_continuation(model, system, options, steps: int = 8, stages=None, progr
         trial = solve(system, z0=z, frames=frames, options=options, load=0.0, targets=targets(s))
         if trial.converged:
             z, frames, done = trial.z, trial.frames, s
+            step = 2 * step  # as the gravity ramp: a step that went through is doubled
             stages.append(stage_of(f"deploying: supports {100 * s:.0f}% of the way", trial, 0.0))
             report(progress, "simulate: deploying from flat", int(round(100 * s)), 100)
         else:
