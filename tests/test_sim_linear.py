@@ -113,3 +113,12 @@ def test_csc_of_the_pattern_is_the_symmetric_matrix():
     dense[np.ix_([0, 2], [0, 2])] = h[0]
     assert np.array_equal(p.csc(vals).toarray(), dense)
     assert isinstance(p.csc(vals), sp.csc_matrix)
+
+
+def test_a_solved_system_pickles_and_solves_again(system):
+    import pickle
+
+    res = solve(system, load=0.0)
+    back = pickle.loads(pickle.dumps(system))
+    again = solve(back, z0=res.z, frames=res.frames, load=0.0)
+    assert again.converged and again.iterations == 0

@@ -62,6 +62,10 @@ class HessianPattern:
         if len(stencils):
             self._grow(np.concatenate([self._lower_keys(s).ravel() for s in stencils]))
 
+    def __getstate__(self):
+        """Pickled without the CHOLMOD objects (not picklable): they are made again when needed."""
+        return {**self.__dict__, "symbolic": None, "matrix": None}
+
     def _index_diagonal(self):
         d = np.arange(self.n, dtype=np.int64)
         self.diag_pos = np.searchsorted(self.keys, d * self.n + d)
