@@ -42,8 +42,9 @@ def register(subparsers) -> None:
     p.add_argument("--scale", type=number_arg(0.0, MAX_SCALE, lo_open=True, kind="--scale"), default=1.0, help="scale factor f of geometry and cross-section, 0 < f <= 100 "
                    "(a plain number; default 1)")
     p.add_argument("--material", default=None, help="material id of egg/data/materials.toml (default: the design's)")
-    p.add_argument("--init", choices=("surface", "flat"), default="surface",
-                   help="start on the design surface (default) or from the flat grid pulled onto the supports")
+    p.add_argument("--init", choices=("auto", "surface", "flat"), default="auto",
+                   help="start on the design surface, or deploy from the flat grid pulled onto the supports; "
+                   "auto (default): from flat when --friction is above the paper's 0.1, else on the surface")
     p.add_argument("--out", type=Path, required=True,
                    help="sim.json to write ('-' for standard output); an existing file must be an egg.sim/1 "
                    "document (else --force)")
@@ -99,7 +100,9 @@ def simulate_command(args) -> int:
                        out=args.out, pictures=pictures, force=args.force, progress=stderr_progress())
     d = sim.deviation
     verdict = "converged" if sim.converged else f"NOT converged ({sim.status})"
-    print(f"{args.out}: {verdict} after {sim.iterations} iterations in {sim.seconds:.1f} s, "
+    start = {"flat": "deployed from the flat grid", "surface": "started on the surface"}.get(sim.settings.init,
+                                                                                           sim.settings.init)
+    print(f"{args.out}: {verdict} after {sim.iterations} iterations in {sim.seconds:.1f} s ({start}), "
           f"residual force {sim.residual_force:.2e} N; deviation mean {d.mean * 1e3:.2f} mm, "
           f"max {d.max * 1e3:.2f} mm, NRMSE {d.nrmse * 1e3:.3f} mm; "
           f"breaking lamellas: {', '.join(map(str, sim.breaking)) or 'none'}"
@@ -121,13 +124,16 @@ def scale_command(args) -> int:
     for m in study.materials:
         col = m.collapse_factor
         print(f"{m.material:>16}: E/rho = {m.specific_modulus / 1e6:5.1f}e6 m^2/s^2, "
-              f"collapse at f = {col if col is not None else f'> {max(factors):g}'}")
+              + (f"collapsed at f = {col:g}" if col is not None else f"no collapse up to f = {max(factors):g}")
+              + (f"; did NOT converge at f = {', '.join(f'{f:g}' for f in m.unconverged)}" if m.unconverged else ""))
     print(f"ranking at f = {study.compare_at:g}: {', '.join(study.ranking)}")
     print(f"wrote {args.out}/scaling.json, scaling.csv, {', '.join(study.pictures.values())}")
     bad = study.failed
     collapsed = [m.material for m in study.materials if m.collapse_factor is not None]
     if bad:
-        print(f"{len(bad)} of {len(study.cases)} simulations did not converge (see scaling.csv)")
+        print(f"{len(bad)} of {len(study.cases)} simulations did not converge (a solver failure, not a collapse; "
+              "see the status column of scaling.csv)")
     if collapsed:
-        print(f"collapsed within the factors studied: {', '.join(collapsed)}")
+        print(f"collapsed (converged far from the design or off a support) within the factors studied: "
+              f"{', '.join(collapsed)}")
     return 1 if bad or collapsed else 0
