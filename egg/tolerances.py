@@ -60,6 +60,9 @@ class Tolerances:
     # -- fabrication (fab/) --------------------------------------------------------------------
 
     # -- machines (machines/) ------------------------------------------------------------------
+    #: mm: a machine position or work offset this close to the journal's is where the job stopped
+    #: (status reports give 3 decimals; a held-then-reset GRBL keeps its position exactly)
+    machine_position: float = 0.01
 
     # -- deployment checks (deploy_assist/) ----------------------------------------------------
     #: allowed deviation of a deployed node from its target (m): `egg deploy check --tolerance`

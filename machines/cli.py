@@ -35,6 +35,10 @@ def register(subparsers) -> None:
         q.add_argument("--gcode-dir", help=out_help)
         q.add_argument("--force", action="store_true", help="write into an output folder that holds other files (beside them)")
 
+    def lock_args(q):
+        q.add_argument("--unlock", action="store_true", help="clear an alarm lock ($X) first, on the same connection")
+        q.add_argument("--home", action="store_true", help="run the homing cycle ($H) first, on the same connection")
+
     def port_args(q):
         q.add_argument("--port", required=True, help="serial URL: /dev/ttyUSB0, socket://HOST:PORT, rfc2217://..., loop://")
         q.add_argument("--baud", type=count_arg(50, 4_000_000, kind="baud"), default=115200, help="baud rate (default 115200)")
@@ -58,14 +62,24 @@ def register(subparsers) -> None:
                    help="for controllers that do not answer $$: skip the laser-mode and $30 check (warns)")
     s.add_argument("--set", action="append", default=[], metavar="N=V",
                    help="write setting $N=V before the job (send-response), e.g. --set 32=1 for laser mode")
+    s.add_argument("--start-line", type=count_arg(1, None, kind="line"), metavar="N",
+                   help="start at line N of the G-code file (1-based) with the modal state rebuilt, beam off to its start")
+    lock_args(s)
     s.set_defaults(func=_stream)
 
-    st = sub.add_parser("status", help="connect, report banner, buffers, state and settings check")
+    st = sub.add_parser("status", help="connect, report banner, buffers, state, offsets and settings check")
     port_args(st)
     st.add_argument("--set", action="append", default=[], metavar="N=V", help="write setting $N=V (send-response)")
-    st.add_argument("--unlock", action="store_true", help="clear an alarm lock ($X)")
-    st.add_argument("--home", action="store_true", help="run the homing cycle ($H)")
+    lock_args(st)
     st.set_defaults(func=_status)
+
+    for action, text in (("reset", "soft reset (0x18) confirmed by the banner, sent again if GRBL discarded it; "
+                                   "says what the controller is in"),
+                         ("unlock", "clear the alarm lock ($X) after checking the head position"),
+                         ("home", "run the homing cycle ($H) and report the state after it")):
+        r = sub.add_parser(action, help=text)
+        port_args(r)
+        r.set_defaults(func=_recover, action=action)
 
     f = sub.add_parser("frame", help="trace the job's bounding box with the beam off")
     common_job(f)
@@ -197,7 +211,7 @@ def _stream(args) -> int:
                          settings=_settings(args.set), check_settings=not args.no_settings_check,
                          gcode_dir=args.gcode_dir, force=args.force, wait=None if args.yes else _operator(state),
                          progress=_progress_printer(ref), control=control, observer=lambda s: ref.__setitem__("s", s),
-                         warn=_warn)
+                         warn=_warn, unlock=args.unlock, home=args.home, start_line=args.start_line)
     if is_terminal(sys.stderr):
         sys.stderr.write("\n")
     for key, value in _settings(args.set):
@@ -262,21 +276,31 @@ def _status(args) -> int:
 
     doc = run_status(args.port, baud=args.baud, wake_s=args.wake, settings=_settings(args.set), unlock=args.unlock,
                      home=args.home)
-    print(f"controller: {doc['banner'] or 'no banner seen'} (version {doc['version']}), RX buffer {doc['rx_buffer']} "
-          f"bytes, planner {doc['planner_blocks']} blocks")
-    for key in ("unlock", "home"):
-        if key in doc:
-            print(f"{key} ({'$X' if key == 'unlock' else '$H'}):", doc[key])
+    _print_controller(doc)
     for key, value in _settings(args.set):
         print(f"set ${key}={value:g}")
     values = doc["settings"]
-    print(f"state: {doc['state']}, position {doc['position_mm']}")
+    print(f"work offset {doc['system']} + G92: {doc['work_offset_mm']} mm; modal {doc['modal']}")
     print(f"laser mode $32={values.get(32, 0):g}, full power $30={values.get(30, 0):g}, "
-          f"max rate $110={values.get(110, 0):g} mm/min, accel $120={values.get(120, 0):g} mm/s^2")
-    if not doc["ok"]:
+          f"max rate $110={values.get(110, 0):g} mm/min, accel $120={values.get(120, 0):g} mm/s^2, "
+          f"travel $130={values.get(130, 0):g} x $131={values.get(131, 0):g} mm, soft limits $20={values.get(20, 0):g}")
+    if int(values.get(32, 0)) != 1:
         print("WARNING: laser mode is off; enable it with --set 32=1 before any laser job")
-        return 1
-    return 0
+    return 0 if doc["ok"] else 1
+
+
+def _print_controller(doc) -> None:
+    print(f"controller: {doc['banner'] or 'no banner seen'} (version {doc['version']}), RX buffer {doc['rx_buffer']} "
+          f"bytes, planner {doc['planner_blocks']} blocks")
+    print(f"state: {doc['controller']}")
+
+
+def _recover(args) -> int:
+    from .commands import run_recover
+
+    doc = run_recover(args.port, args.action, baud=args.baud, wake_s=args.wake)
+    _print_controller(doc)
+    return 0 if doc["ok"] else 1
 
 
 def _frame(args) -> int:

@@ -31,7 +31,7 @@ from egg.contracts.fabjob import is_fab_job
 from egg.errors import EggError, EggValueError
 from egg.outputs import OutputFolder, is_special, safe_name, write_output
 
-from . import gcode, jobs, presets, program, session
+from . import gcode, jobs, preflight, presets, program, recovery, session
 from .stream import StreamOptions
 from .timing import program_time
 
@@ -135,7 +135,8 @@ def run_stream(source: str | Path, port, *, segment: str | None = None, machine=
                check: bool = False, settings: tuple = (), check_settings: bool = True,
                gcode_dir: str | Path | None = None, force: bool = False,
                wait: Callable[[str], bool] | None = None, progress=None, control=None, observer=None,
-               warn: Callable[[str], None] | None = None) -> dict:
+               warn: Callable[[str], None] | None = None, unlock: bool = False, home: bool = False,
+               start_line: int | None = None) -> dict:
     """``egg machine stream``: stream ``source`` (G-code, a vector job or fab/job.json) to the GRBL
     controller at ``port`` (a pyserial URL or an open port object), segment after segment.
 
@@ -144,7 +145,9 @@ def run_stream(source: str | Path, port, *, segment: str | None = None, machine=
     (send-response). ``resume``: continue from the journals: with several segments the finished ones
     are skipped, the interrupted one resumes at its path boundary, later ones start at their first
     line (one program alone must have a journal that is not finished). ``check``: GRBL check
-    mode, nothing moves. Returns ``{"ok", "segments": [{key, gcode, journal, status, message,
+    mode, nothing moves. ``home``/``unlock``: ``$H``/``$X`` on the same connection first (a board
+    that resets when the port opens relocks on every connection). ``start_line``: start at that
+    file line (1-based) with the modal state rebuilt (one program only). Returns ``{"ok", "segments": [{key, gcode, journal, status, message,
     last_acked_line, last_executed_line, resume_index, elapsed_s}]}``; it stops at the first
     segment that does not finish.
     """
@@ -155,9 +158,12 @@ def run_stream(source: str | Path, port, *, segment: str | None = None, machine=
     if journal_path is not None and len(progs) != 1:
         raise EggValueError(f"--journal names one journal but {source} has {len(progs)} segments; pick one with "
                             "--segment or leave the journals at their default place")
+    if start_line is not None and (len(progs) != 1 or resume):
+        raise EggValueError("--start-line applies to one G-code program without --resume; pick one with --segment")
     link = session.connect(port, baud=baud, wake_s=wake_s)
     results = []
     try:
+        _recover(link, home=home, unlock=unlock)
         for key, value in settings:
             link.write_setting(int(key), float(value))
         streamed = False
@@ -183,11 +189,13 @@ def run_stream(source: str | Path, port, *, segment: str | None = None, machine=
                 res = session.dry_run(link, prep.program, progress=progress, check_settings=check_settings)
             else:
                 res, _ = session.stream(link, prep.program, opts, resume=resume_this, observer=observer, progress=progress,
-                                        control=control, check_settings=check_settings)
+                                        control=control, check_settings=check_settings, start_line=start_line,
+                                        warn=warn or session.warn)
             results.append({"key": prep.key, "gcode": str(prep.path), "journal": None if check else str(jpath),
                             "status": res.status, "message": res.message, "ok": res.ok,
                             "last_acked_line": res.last_acked_line, "last_executed_line": res.last_executed_line,
-                            "resume_index": res.resume_index, "elapsed_s": round(res.elapsed_s, 3)})
+                            "resume_index": res.resume_index, "elapsed_s": round(res.elapsed_s, 3),
+                            "skipped_lines": [x["line"] for x in res.skipped], "controller": res.controller})
             if not res.ok:
                 break
     finally:
@@ -223,28 +231,63 @@ def run_frame(source: str | Path, port, *, segment: str | None = None, machine=N
     return {"ok": len(results) == len(progs) and all(r["ok"] for r in results), "segments": results}
 
 
+def _recover(link, *, home: bool = False, unlock: bool = False):
+    """Home or unlock on ``link`` as asked (homing unlocks too); the state after, or None."""
+    state = None
+    if home:
+        state = recovery.home(link)
+        if state.locked:
+            raise EggError(f"homing failed: {state.describe()}")
+    elif unlock:
+        state = recovery.unlock(link)
+    return state
+
+
+def _state_doc(link, state) -> dict:
+    info = link.info
+    st = state.status
+    return {"banner": info.banner, "version": info.version, "rx_buffer": info.rx_buffer,
+            "planner_blocks": info.planner_blocks, "state": state.state,
+            "position_mm": list(st.position) if st is not None and st.position is not None else None,
+            "alarm": state.alarm, "controller": state.describe(), "homed": link.homed}
+
+
 def run_status(port, *, baud: int = 115200, wake_s: float = 2.0, settings: tuple = (), unlock: bool = False,
                home: bool = False) -> dict:
-    """``egg machine status``: connect, optionally unlock ($X), home ($H) and write settings, then
-    report banner, buffers, state, position (mm) and the laser settings. ``ok`` is False when laser
-    mode is off."""
+    """``egg machine status``: connect, optionally home ($H) or unlock ($X) and write settings, then
+    report banner, buffers, state (``controller``: what it is in, the alarm explained), position
+    (mm), work offset and the laser settings. ``ok`` is False when laser mode is off or the
+    controller is in Alarm (locked)."""
     link = session.connect(port, baud=baud, wake_s=wake_s)
     try:
-        info = link.info
-        doc = {"banner": info.banner, "version": info.version, "rx_buffer": info.rx_buffer,
-               "planner_blocks": info.planner_blocks}
-        if unlock:
-            doc["unlock"] = link.command("$X")[0]
-        if home:
-            doc["home"] = link.command("$H", timeout=120.0)[0]
+        _recover(link, home=home, unlock=unlock)
         for key, value in settings:
             link.write_setting(int(key), float(value))
-        st = link.status()
+        state = recovery.query(link)
         values = link.settings()
+        setup = preflight.read_setup(link, values)
+        doc = _state_doc(link, state)
     finally:
         link.close()
-    doc.update({"state": st.state, "position_mm": st.position, "settings": values,
-                "ok": int(values.get(32, 0)) == 1})
+    doc.update({"settings": values, **setup.to_dict(),
+                "ok": int(values.get(32, 0)) == 1 and not state.locked})
+    return doc
+
+
+def run_recover(port, action: str, *, baud: int = 115200, wake_s: float = 2.0) -> dict:
+    """``egg machine reset|unlock|home``: a confirmed soft reset (banner waited for, sent again
+    within a bound), ``$X`` or ``$H`` on the controller at ``port``; returns the state after it
+    (``controller`` says exactly what it is in) and ``ok`` = not locked and not moving."""
+    if action not in ("reset", "unlock", "home"):
+        raise EggValueError(f"action must be reset, unlock or home, not {action!r}")
+    link = session.connect(port, baud=baud, wake_s=wake_s, reset=action == "reset")
+    try:
+        state = (recovery.home(link) if action == "home" else recovery.unlock(link) if action == "unlock"
+                 else recovery.query(link))
+        doc = _state_doc(link, state)
+    finally:
+        link.close()
+    doc.update({"action": action, "ok": state.state == "Idle"})
     return doc
 
 
@@ -301,7 +344,12 @@ def run_simulate(source: str | Path, *, segment: str | None = None, machine=None
     prep = progs[0]
     bed = prep.segment.job.bed_mm if prep.segment is not None else None
     if bed is None and machine in (None, "auto"):
-        machine = "grbl-laser"  # a G-code file names no bed: the generic profile
+        # a G-code file has no bed: the machine its header names (our files), else the generic profile
+        known = {key for key, m in presets.machines().items() if m.kind == "grbl"}
+        machine = prep.program.machine if prep.program.machine in known else "grbl-laser"
+        if prep.program.machine and prep.program.machine not in known and warn is not None:
+            warn(f"{source.name} names machine {prep.program.machine!r}, which is not in the machine table; "
+                 "simulating on grbl-laser (pass --machine)")
     prof = presets.resolve_machine(machine, bed or (0.0, 0.0), "grbl", s_max)
     return simulate(prep.program, faults=faults, png=png, report=report, report_buffer=buffer_report, title=prep.key,
                     settings=prof.grbl_settings(), rx_size=prof.rx_buffer or 128, planner_blocks=prof.planner_blocks or 15)

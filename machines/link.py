@@ -34,7 +34,7 @@ class ControllerInfo:
     rx_buffer: int = 128
     planner_blocks: int = 15
     options: str = ""
-    messages: list = field(default_factory=list)
+    messages: list = field(default_factory=list)  # the [MSG:...] lines since the last banner
 
 
 class Link:
@@ -49,6 +49,9 @@ class Link:
         self._timeout = None
         self.info = ControllerInfo()
         self.log = collections.deque(maxlen=2000)  # the last lines received, for diagnostics
+        self.last_alarm: int | None = None  # N of the last ALARM:N received (cleared by a good $X/$H)
+        self.halted = False  # "[MSG:Reset to continue]" seen and no banner since: deaf until a reset
+        self.homed = False  # a homing cycle ($H) succeeded on this link
 
     # raw I/O ---------------------------------------------------------------
     def write(self, data: bytes) -> None:
@@ -79,7 +82,19 @@ class Link:
             if text:
                 out.append(text)
                 self.log.append(text)
+                if text[0] in "AG[":
+                    self._note(text)
         return out
+
+    def _note(self, text: str) -> None:
+        if text.startswith("ALARM:"):
+            self.last_alarm = protocol.code(text)
+        elif text.startswith("[MSG:"):
+            self.halted = self.halted or text == "[MSG:Reset to continue]"
+            self.info.messages.append(text)
+        elif protocol.kind(text) == "banner":
+            self.halted = False
+            self.info.messages = []
 
     def flush_input(self) -> None:
         try:
@@ -131,7 +146,12 @@ class Link:
             if line.startswith("[VER:"):
                 self.info.version = self.info.version or line[5:].split(":")[0]
         if status == "timeout" and not self.info.banner:
-            raise EggError("no reply from the controller to $I; check the port URL, baud rate and that it runs GRBL")
+            if self.halted or self.last_alarm:
+                raise EggError(f"the controller is halted after ALARM:{self.last_alarm or '?'} and answers nothing until it "
+                               "is reset: run `egg machine reset --port URL`")
+            raise EggError("no reply from the controller to $I: it may be halted after a limit alarm (GRBL then answers "
+                           "nothing until reset: try `egg machine reset --port URL`), or check the port URL, baud rate "
+                           "and that it runs GRBL")
         return self.info
 
     def command(self, line: str, timeout: float = 5.0) -> tuple[str, list[str]]:

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import hashlib
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import NamedTuple
 
@@ -21,6 +21,8 @@ _COMMENT = re.compile(r"\([^)]*\)|;.*$")
 _WORD = re.compile(r"([A-Z])\s*([-+]?(?:\d+\.?\d*|\.\d+))")
 #: header comment our generator writes: the S value of full power the file was made for
 _SMAX = re.compile(r"egg\s+s_max\s*=\s*([0-9.]+)", re.I)
+#: header comment our generator writes: the machine profile the file was made for
+_MACHINE = re.compile(r"egg machine gcode:.*\bmachine\s+([A-Za-z0-9_.-]+)")
 
 
 def clean(line: str) -> str:
@@ -75,6 +77,21 @@ class Program:
     sha256: str
     s_max: float | None = None
     path: str | None = None
+    machine: str | None = None  # the machine profile id named in the header (our files), else None
+    _prefix: tuple = field(default=(0, None), init=False, repr=False, compare=False)  # (n, hasher of lines[:n])
+
+    def prefix_sha256(self, n: int) -> str:
+        """sha256 of the clean lines ``lines[:n]``, each followed by a newline: the checksum of what
+        ran before a resume point (edits after it do not change it; comments and blank lines never
+        count). Extending the previous n costs only the new lines."""
+        n = max(0, min(n, len(self.lines)))
+        done, hasher = self._prefix
+        if hasher is None or n < done:
+            done, hasher = 0, hashlib.sha256()
+        for line in self.lines[done:n]:
+            hasher.update(line.text.encode() + b"\n")
+        self._prefix = (n, hasher)
+        return hasher.copy().hexdigest()
 
     @property
     def max_s(self) -> float:
@@ -96,17 +113,31 @@ class Program:
                 best = b
         return best
 
+    def index_of_line(self, source: int) -> int:
+        """The program index of the first clean line at or after file line ``source`` (1-based)."""
+        for i, line in enumerate(self.lines):
+            if line.source >= source:
+                return i
+        raise EggValueError(f"the file has no G-code line at or after line {source} (its last is line "
+                            f"{self.lines[-1].source if self.lines else 0}); give a smaller --start-line")
+
     def resume_lines(self, start: int) -> list[tuple[str, int | None, int | None]]:
         """(text, source line, program index) to send to resume at ``start``: modal preamble, then lines.
 
         The preamble restores units and distance mode, the laser mode with S0 (beam stays off) and the
-        air assist;
-        feed and power are put on the first cutting move (never a bare S line).
+        air assist; when ``start`` is not a travel (a start in the middle of a path) a ``G0`` with the
+        beam off first goes to where that line begins. Feed and power are put on the first cutting
+        move (never a bare S line).
         """
         if start <= 0:
             return [(l.text, l.source, i) for i, l in enumerate(self.lines)]
         m = self.lines[start - 1].modal
-        pre = [f"{m.units}{m.distance}", f"{m.spindle}S0" if m.spindle in ("M3", "M4") else "M5"]
+        pre = []
+        first = self.lines[start] if start < len(self.lines) else None
+        if first is not None and not (first.motion and first.modal.motion == 0):
+            x, y, z = first.start
+            pre += ["M5S0", "G21G90", f"G0X{x:.4f}Y{y:.4f}" + (f"Z{z:.4f}" if z else "")]
+        pre += [f"{m.units}{m.distance}", f"{m.spindle}S0" if m.spindle in ("M3", "M4") else "M5"]
         if m.coolant != "M9":
             pre.append(m.coolant)  # the air assist back on before the first cut
         out = [(t, None, None) for t in pre]
@@ -114,6 +145,8 @@ class Program:
         for i in range(start, len(self.lines)):
             line = self.lines[i]
             text = line.text
+            if i == start and line.motion and not any(k == "G" and v in (0, 1, 2, 3) for k, v in words(text)):
+                text = f"G{line.modal.motion}{text}"  # the preamble's G0 changed the motion mode
             if not injected and line.motion and line.modal.motion in (1, 2, 3):
                 letters = {k for k, _ in words(text)}
                 if "F" not in letters and m.feed is not None:
@@ -131,10 +164,12 @@ def parse(text: str, path: str | None = None) -> Program:
     snapshot = modal.copy()  # shared by the lines after which the modal state is the same
     pos = (0.0, 0.0, 0.0)
     lines, boundaries = [], []
-    s_max = None
+    s_max = machine = None
     for n, raw in enumerate(text.splitlines(), start=1):
         if s_max is None and (m := _SMAX.search(raw)):
             s_max = float(m.group(1))
+        if machine is None and n <= 5 and (m := _MACHINE.search(raw)):
+            machine = m.group(1)
         c = clean(raw)
         if not c or c.startswith("%"):
             continue
@@ -188,7 +223,7 @@ def parse(text: str, path: str | None = None) -> Program:
             snapshot = modal.copy()
         lines.append(Line(c, n, motion, start, pos, beam, snapshot))
     digest = hashlib.sha256(text.encode()).hexdigest()
-    return Program(lines=lines, boundaries=boundaries, sha256=digest, s_max=s_max, path=path)
+    return Program(lines=lines, boundaries=boundaries, sha256=digest, s_max=s_max, path=path, machine=machine)
 
 
 def read(path: str | Path) -> Program:

@@ -7,50 +7,66 @@ This is what ``egg machine stream|status|frame`` call. ``port`` may be a URL for
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
 from egg.contracts import journal as journal_mod
-from egg.errors import EggError
+from egg.errors import EggError, EggValueError
+from egg.tolerances import tol
 
+from . import preflight, recovery
 from . import program as program_mod
 from .link import Link, open_port
-from .link import check_settings as settings_problems
 from .stream import Streamer, StreamOptions, StreamResult
 from .timing import program_time
 
 
-def connect(port, baud: int = 115200, wake_s: float = 2.0) -> Link:
-    """Open (if a URL) and wake the controller; ``link.info`` holds banner, version and buffer sizes."""
+def connect(port, baud: int = 115200, wake_s: float = 2.0, reset: bool = False) -> Link:
+    """Open (if a URL) and wake the controller; ``link.info`` holds banner, version and buffer sizes.
+
+    ``reset``: send a confirmed soft reset first (:func:`machines.recovery.reset`), for a controller
+    halted after a limit alarm, which answers nothing else."""
     if isinstance(port, str):
         port = open_port(port, baud=baud)
     link = Link(port)
+    if reset:
+        try:
+            recovery.reset(link)
+        except BaseException:
+            link.close()
+            raise
     link.wake(wait_s=wake_s)
     return link
 
 
-def prepare(link: Link, program: program_mod.Program, allow_alarm: bool = False, check: bool = True) -> dict:
-    """Refuse to start on a locked controller or with unsafe settings; returns the settings.
+def warn(text: str) -> None:
+    print(f"egg machine: warning: {text}", file=sys.stderr)
+
+
+def prepare(link: Link, program: program_mod.Program, allow_alarm: bool = False, check: bool = True,
+            warn=warn) -> preflight.ControllerSetup:
+    """Refuse to start on a locked or busy controller, with unsafe settings, or with a job that does
+    not fit the machine or would be read differently (:mod:`machines.preflight`); returns the setup.
 
     ``check=False`` (``--no-settings-check``) is for controllers that do not answer ``$$``: the
-    sender then cannot verify laser mode and power range, and says so on stderr."""
-    st = link.status()
-    if st.base_state == "Alarm" and not allow_alarm:
-        raise EggError("the controller is in alarm (locked): home it with `egg machine status --port URL --home` "
-                       "or unlock with --unlock after checking the head position")
-    if st.base_state not in ("Idle", "Alarm"):
-        raise EggError(f"the controller is busy (state {st.state}): wait until it is idle, or stop it "
-                       "(reset) before starting a job")
+    sender then cannot verify laser mode, power range and extent, and says so through ``warn``."""
+    state = recovery.query(link)
+    if state.locked and not allow_alarm:
+        raise EggError(f"{state.describe()}; then stream again (or pass --home / --unlock to the stream)")
+    if state.state.split(":")[0] not in ("Idle", "Alarm"):
+        raise EggError(f"the controller is busy (state {state.state}): wait until it is idle, or stop it "
+                       "(`egg machine reset --port URL`) before starting a job")
     if not check:
-        import sys
-
-        print("egg machine: warning: settings not checked (--no-settings-check): make sure laser mode ($32=1) is on "
-              "and $30 matches the file's S range", file=sys.stderr)
-        return {}
-    settings = link.settings()
-    problems = settings_problems(settings, program.max_s, program.s_max)
+        warn("settings not checked (--no-settings-check): make sure laser mode ($32=1) is on, $30 matches the "
+             "file's S range and the job fits the machine's travel")
+        return preflight.ControllerSetup()
+    setup = preflight.read_setup(link, link.settings())
+    problems = preflight.problems(program, setup)
     if problems:
         raise EggError("; ".join(problems))
-    return settings
+    for note in preflight.notes(setup):
+        warn(note)
+    return setup
 
 
 def estimate(program: program_mod.Program, settings: dict | None, planner_blocks: int) -> list[float]:
@@ -58,21 +74,77 @@ def estimate(program: program_mod.Program, settings: dict | None, planner_blocks
     return program_time(program, settings, planner_blocks)[1]
 
 
+def resume_start(link: Link, program: program_mod.Program, journal_path, setup: preflight.ControllerSetup,
+                 warn=warn) -> int:
+    """The program index to resume at from the journal, after checking that the head is where the
+    journal left it; raises (nothing has moved) when it cannot be trusted:
+
+    - the lines before the resume point must be those that ran (``prefix_sha256``; a file edited
+      only after the resume point is fine, with a warning);
+    - the work offset (WCO) must be the one the job ran with;
+    - a job that ran homed resumes on a controller homed on this link, or one whose machine
+      position is still where the job stopped (a soft reset keeps it); a job that ran unhomed
+      resumes only where the machine position is still the recorded one (a board that reset
+      loses its position: home both runs, or restart the job)."""
+    if not journal_path or not Path(journal_path).is_file():
+        raise EggError(f"no journal at {journal_path}: nothing to resume; stream the job without --resume")
+    rec = journal_mod.read(journal_path)
+    if rec.state == "done":
+        raise EggError(f"{journal_path}: the job already finished; stream it without --resume to run it again")
+    start = rec.resume_index
+    if rec.sha256 != program.sha256:
+        if not rec.prefix_sha256 or start > len(program.lines) or program.prefix_sha256(start) != rec.prefix_sha256:
+            raise EggError(f"{journal_path}: the journal belongs to a different version of {rec.program}: the lines "
+                           f"before the resume point (file line {rec.last_executed_line}) changed; restore them, or "
+                           "stream the job from the start (--start-line N starts at a chosen line)")
+        warn(f"{rec.program} changed after the resume point; resuming with the edited lines")
+    if not setup.settings:
+        warn("resuming without the position check (--no-settings-check): make sure the head is where the job stopped")
+        return start
+    here = recovery.query(link).status
+    problems = []
+    if rec.work_offset_mm is not None:
+        wco = setup.work_offset
+        if max(abs(a - b) for a, b in zip(wco, rec.work_offset_mm)) > tol.machine_position:
+            problems.append(f"the work offset is now {_xyz(wco)} mm but the job ran with {_xyz(rec.work_offset_mm)} mm "
+                            "(a reset clears G92): restore it (G10 L2 P1 X.. Y.. or G92) before resuming")
+    mpos = here.mpos if here is not None else None
+    same_place = (rec.machine_position_mm is not None and mpos is not None
+                  and max(abs(a - b) for a, b in zip(mpos, rec.machine_position_mm)) <= tol.machine_position)
+    if not same_place and not (rec.homed and link.homed):
+        where = _xyz(mpos) if mpos else "unknown"
+        was = _xyz(rec.machine_position_mm) if rec.machine_position_mm else "not recorded"
+        problems.append(f"the machine position is {where} mm but the job stopped at {was} mm and "
+                        + ("this controller was not homed on this link: stream with --home --resume"
+                           if rec.homed else "the job did not run homed, so positions cannot be matched: restart "
+                           "the job from its first line, or home before every run (--home)"))
+    if problems:
+        raise EggError("refusing to resume (nothing moved): " + "; ".join(problems))
+    return start
+
+
+def _xyz(p) -> str:
+    return "(" + ", ".join(f"{v:.3f}" for v in p) + ")"
+
+
 def stream(link: Link, program: program_mod.Program, options: StreamOptions = StreamOptions(), resume: bool = False,
            progress=None, control=None, with_estimate: bool = True,
-           observer=None, check_settings: bool = True) -> tuple[StreamResult, Streamer]:
-    """Check the controller and stream ``program``; with ``resume``, start from the journal's path boundary."""
-    settings = prepare(link, program, check=check_settings)
+           observer=None, check_settings: bool = True, start_line: int | None = None,
+           warn=warn) -> tuple[StreamResult, Streamer]:
+    """Check the controller and stream ``program``; with ``resume``, start from the journal's path
+    boundary once :func:`resume_start` trusts the head's position; with ``start_line`` (a file line,
+    1-based), start there with the modal state rebuilt (:meth:`machines.program.Program.resume_lines`)."""
+    setup = prepare(link, program, check=check_settings, warn=warn)
     start = 0
+    if resume and start_line is not None:
+        raise EggValueError("--resume and --start-line exclude each other: the journal gives the resume point")
     if resume:
-        if not options.journal or not Path(options.journal).is_file():
-            raise EggError(f"no journal at {options.journal}: nothing to resume; stream the job without --resume")
-        rec = journal_mod.read(options.journal, sha256=program.sha256)
-        if rec.state == "done":
-            raise EggError(f"{options.journal}: the job already finished; stream it without --resume to run it again")
-        start = rec.resume_index
-    est = estimate(program, settings, link.info.planner_blocks) if with_estimate else None
-    streamer = Streamer(link, program, options, start=start, progress=progress, control=control, estimate=est)
+        start = resume_start(link, program, options.journal, setup, warn=warn)
+    elif start_line is not None:
+        start = program.index_of_line(start_line)
+    est = estimate(program, setup.settings, link.info.planner_blocks) if with_estimate else None
+    streamer = Streamer(link, program, options, start=start, progress=progress, control=control, estimate=est,
+                        setup=setup)
     if observer:
         observer(streamer)
     return streamer.run(), streamer
@@ -80,8 +152,8 @@ def stream(link: Link, program: program_mod.Program, options: StreamOptions = St
 
 def dry_run(link: Link, program: program_mod.Program, progress=None, check_settings: bool = True) -> StreamResult:
     """Validate the job in GRBL's check mode (``$C``): parsed and answered, nothing moves."""
-    prepare(link, program, check=check_settings)
-    return Streamer(link, program, StreamOptions(check_mode=True), progress=progress).run()
+    setup = prepare(link, program, check=check_settings)
+    return Streamer(link, program, StreamOptions(check_mode=True), progress=progress, setup=setup).run()
 
 
 def frame(link: Link, bounds_mm: tuple, feed_mm_min: float = 3000.0, marks_mm=()) -> StreamResult:
@@ -90,5 +162,5 @@ def frame(link: Link, bounds_mm: tuple, feed_mm_min: float = 3000.0, marks_mm=()
     from .gcode import frame as frame_gcode
 
     prog = program_mod.parse(frame_gcode(bounds_mm, feed_mm_min, marks_mm))
-    prepare(link, prog)
-    return Streamer(link, prog, StreamOptions()).run()
+    setup = prepare(link, prog)
+    return Streamer(link, prog, StreamOptions(), setup=setup).run()

@@ -11,7 +11,14 @@ oldest line in flight. Faults:
   queued), report, explain ``$X``/``$H``;
 - a banner mid-job: the controller reset by itself: stop, say so;
 - a lost connection: report the last acknowledged and the last executed line;
+- a frozen controller (the progress watchdog): state ``Run`` but the position has not changed for
+  longer than the longest line of the job needs (:func:`machines.timing.longest_step_s`, plus a
+  margin): feed hold, soft reset, report; a controller silent for ``stall_timeout_s`` gets the
+  hold and reset bytes too before the link is given up;
 - abort (a user request): feed hold, wait until stopped, soft reset.
+
+Every reset is confirmed by the banner and followed by a status query
+(:func:`machines.recovery.reset`), and the result says what the controller is in afterwards.
 
 The last *executed* line is worked out from status reports: ``Bf:`` (free planner blocks) when the
 controller reports it, else the machine position matched against the moves in flight, else the
@@ -29,9 +36,11 @@ from dataclasses import dataclass, field
 from egg.contracts import journal as journal_mod
 from egg.errors import EggValueError
 
-from . import protocol
+from . import protocol, recovery
 from .link import STATUS_INTERVAL_S, Link, LinkLost
+from .preflight import ControllerSetup
 from .program import Program
+from .timing import longest_step_s
 
 SYNC_LINE = "G4P0"
 
@@ -41,7 +50,8 @@ class StreamOptions:
     on_error: str = "stop"  # stop | skip
     poll_hz: float = 5.0
     check_mode: bool = False
-    stall_timeout_s: float = 30.0
+    stall_timeout_s: float = 10.0
+    watchdog_s: float | None = None  # None: from the job (longest line * 1.5 + 2 s)
     journal: str | None = None
     journal_interval_s: float = 1.0
     port_name: str = ""
@@ -64,10 +74,12 @@ class StreamResult:
     skipped: list = field(default_factory=list)
     elapsed_s: float = 0.0
     beam_off: bool = True
+    controller: str = ""  # what the controller is in after the stream (recovery.ControllerState.describe)
 
     @property
     def ok(self) -> bool:
-        return self.status in ("done", "checked") and not (self.status == "checked" and self.skipped)
+        """Finished with every line run (a skipped line is a problem: exit code 1)."""
+        return self.status in ("done", "checked") and not self.skipped
 
 
 class _Stop(Exception):
@@ -90,8 +102,14 @@ class Streamer:
     """
 
     def __init__(self, link: Link, program: Program, options: StreamOptions = StreamOptions(), start: int = 0,
-                 progress=None, control=None, estimate: list[float] | None = None):
+                 progress=None, control=None, estimate: list[float] | None = None,
+                 setup: ControllerSetup | None = None):
         self.link, self.program, self.opt = link, program, options
+        self.setup = setup or ControllerSetup()
+        self.watchdog_s = (options.watchdog_s if options.watchdog_s is not None
+                           else 1.5 * longest_step_s(program, self.setup.settings) + 2.0)
+        self._still = (None, 0.0)  # (position, since when) while Run
+        self.after: recovery.ControllerState | None = None
         self.entries = program.resume_lines(start) + [(SYNC_LINE, None, None)]
         self.start_index = start
         self.restarts = 0
@@ -111,7 +129,7 @@ class Streamer:
         self.skipped: list[dict] = []
         self.outcome: StreamResult | None = None
         self.stopping = False
-        self._wco = (0.0, 0.0, 0.0)  # work coordinate offset: program positions are WPos = MPos - WCO
+        self._wco = self.setup.work_offset  # work coordinate offset: program positions are WPos = MPos - WCO
         self.frozen = False  # after a reset or alarm the planner is flushed, not executed: stop estimating
         self.expect_banner = False
         self.all_acked = False
@@ -175,7 +193,16 @@ class Streamer:
                             last_executed_index=self.executed_index,
                             resume_index=(len(self.program.lines) if status in ("done",) else
                                           self.program.resume_point(self.executed_index)),
-                            skipped=list(self.skipped), **kw)
+                            skipped=list(self.skipped), controller=self.after.describe() if self.after else "", **kw)
+
+    def _machine_position(self) -> tuple | None:
+        """The last machine position reported (mm): MPos, or WPos + WCO."""
+        st = self.after.status if self.after is not None and self.after.status is not None else self.status
+        if st is None:
+            return None
+        if st.mpos is not None:
+            return st.mpos
+        return tuple(w + o for w, o in zip(st.wpos, self._wco)) if st.wpos is not None else None
 
     def _journal(self, force: bool = False, state: str = "running", message: str = "") -> None:
         if not self.opt.journal:
@@ -184,13 +211,15 @@ class Streamer:
         if not force and now - self._last_journal < self.opt.journal_interval_s:
             return
         self._last_journal = now
+        resume = len(self.program.lines) if state == "done" else self.program.resume_point(self.executed_index)
         rec = journal_mod.JournalRecord(
             program=self.program.path or "", sha256=self.program.sha256, lines=len(self.program.lines),
             port=self.opt.port_name, state=state, last_acked_index=self.last_acked_index,
             last_executed_index=self.executed_index, last_acked_line=self.last_acked_line,
-            last_executed_line=self._line_of(self.executed_index),
-            resume_index=len(self.program.lines) if state == "done" else self.program.resume_point(self.executed_index),
-            message=message)
+            last_executed_line=self._line_of(self.executed_index), resume_index=resume, message=message,
+            machine_position_mm=self._machine_position(), work_offset_mm=tuple(self._wco),
+            modal=" ".join(self.setup.modal), homed=self.link.homed, prefix_sha256=self.program.prefix_sha256(resume),
+            skipped_lines=tuple(s["line"] for s in self.skipped if s["line"] is not None))
         journal_mod.write(self.opt.journal, rec)
 
     def _report_progress(self, force: bool = False) -> None:
@@ -234,7 +263,8 @@ class Streamer:
                 return
             self._safe_stop()
             msg = (f"error:{code} on line {info['line']} ({info['text']}): {info['meaning']}; the job was stopped with the "
-                   "beam off (feed hold + reset); fix the line, or stream with --on-error skip, then --resume")
+                   f"beam off (feed hold + reset); {self.after.describe()}; fix the line (an edit after the resume "
+                   "point keeps the journal) and --resume, or stream with --on-error skip")
             self._finish_stop("error", msg, error=info)
         elif k == "alarm":
             code = protocol.code(line)
@@ -243,7 +273,8 @@ class Streamer:
             self.stopping = self.frozen = True
             self._reset_and_wait()
             msg = (f"ALARM:{code}: {protocol.alarm_text(code)}; the controller stopped and switched the beam off; "
-                   f"last executed line {self._line_of(self.executed_index)}, resume with --resume after $H or $X")
+                   f"{self.after.describe()}; last executed line {self._line_of(self.executed_index)}: resume with "
+                   "--resume after --home (or --unlock)")
             self._finish_stop("alarm", msg, alarm=code)
         elif k == "banner":
             if self.expect_banner:
@@ -262,13 +293,35 @@ class Streamer:
         elif k == "status":
             self.status = protocol.parse_status(line)
             self._update_executed(self.status)
+            self._watch(self.status)
             if self.all_acked and self.status.base_state in ("Idle", "Check") and not self.stopping:
                 self.executed_index = self.last_acked_index
                 what = "checked" if self.opt.check_mode else "done"
                 n_err = len(self.skipped)
                 msg = (f"{len(self.program.lines)} lines {'checked' if self.opt.check_mode else 'streamed'}"
                        + (f", {n_err} error(s)" if n_err else ""))
+                if n_err and not self.opt.check_mode:
+                    msg += ("; skipped (not run): " + "; ".join(f"line {s['line']} ({s['text']}): error:{s['code']} "
+                                                               f"{s['meaning']}" for s in self.skipped[:10])
+                            + (f"; and {n_err - 10} more" if n_err > 10 else ""))
                 self.outcome = self._result(what, msg)
+
+    def _watch(self, st: protocol.Status) -> None:
+        """The progress watchdog: Run without a position change for longer than ``watchdog_s``."""
+        if st.base_state != "Run" or st.position is None or self.stopping:
+            self._still = (None, 0.0)
+            return
+        now = self.link.clock()
+        if st.position != self._still[0]:
+            self._still = (st.position, now)
+            return
+        if now - self._still[1] > self.watchdog_s:
+            still = now - self._still[1]
+            self._safe_stop(hold_s=2.0)
+            self._finish_stop("stalled", f"the controller reports Run but the head has not moved for {still:.1f} s (no line "
+                              f"of this job needs more than {self.watchdog_s:.1f} s): held and reset, beam off; "
+                              f"{self.after.describe()}; last executed line {self._line_of(self.executed_index)}; "
+                              "check the machine (motor power, a jammed axis), then --resume")
 
     def _finish_stop(self, status: str, message: str, **kw) -> None:
         if self.outcome is None:
@@ -328,26 +381,36 @@ class Streamer:
         return ok
 
     def _reset_and_wait(self) -> None:
-        """Soft reset (flushes planner and RX buffer, beam off), wait for the banner, then confirm M5."""
+        """Soft reset (flushes planner and RX buffer, beam off) confirmed by the banner
+        (:func:`machines.recovery.reset`: sent again if the firmware discarded it); ``after`` is the
+        controller's state then. A reset that never took is reported as such (beam maybe on)."""
         self.frozen = True
-        self.link.write(b"\x18")
-        self._drain(5.0, lambda l: protocol.kind(l) == "banner")
+        self.expect_banner = True
+        try:
+            self.after = recovery.reset(self.link)
+        except recovery.ResetFailed as exc:
+            self.sent.clear()
+            self.inflight = 0
+            self.outcome = self._result("lost", f"{exc}; last executed line {self._line_of(self.executed_index)}",
+                                        beam_off=False)
+            raise _Stop() from None
+        self.expect_banner = False
         self.sent.clear()
         self.inflight = 0
-        # belt and braces: spindle/laser off in the parser state too (answered error:9 when alarm-locked)
-        self.link.command("M5", timeout=2.0)
+        if not self.after.locked:  # belt and braces: spindle/laser off in the parser state too
+            self.link.command("M5", timeout=2.0)
 
-    def _safe_stop(self) -> None:
-        """Feed hold, wait for the stop (decelerating keeps the position), then soft reset."""
+    def _safe_stop(self, hold_s: float = 10.0) -> None:
+        """Feed hold, wait (up to ``hold_s``) for the stop (decelerating keeps the position), then soft reset."""
         self.stopping = True
         self.link.write(b"!")
-        self._drain(10.0, lambda l: protocol.kind(l) == "status" and protocol.parse_status(l).state in ("Hold:0", "Idle", "Alarm", "Check"))
+        self._drain(hold_s, lambda l: protocol.kind(l) == "status" and protocol.parse_status(l).state in ("Hold:0", "Idle", "Alarm", "Check"))
         self._reset_and_wait()
 
     def abort(self) -> None:
         self._safe_stop()
-        self._finish_stop("aborted", f"aborted by the operator: held, then reset (beam off); last executed line "
-                          f"{self._line_of(self.executed_index)}; continue later with --resume")
+        self._finish_stop("aborted", f"aborted by the operator: held, then reset (beam off); {self.after.describe()}; "
+                          f"last executed line {self._line_of(self.executed_index)}; continue later with --resume")
 
     # ------------------------------------------------------------- main loop
     def run(self) -> StreamResult:
@@ -390,7 +453,11 @@ class Streamer:
                     if self.outcome is not None:
                         break
                 if self.link.clock() - last_heard > self.opt.stall_timeout_s:
-                    raise LinkLost(f"no reply from the controller for {self.opt.stall_timeout_s:g} s")
+                    self.link.write(b"!")  # it may still listen: hold, then reset, beam off
+                    self.link.wait(0.5)
+                    self.link.write(b"\x18")
+                    raise LinkLost(f"no reply from the controller for {self.opt.stall_timeout_s:g} s (hold and reset "
+                                   "sent blindly)")
                 self._report_progress()
                 self._journal()
         except _Stop:

@@ -103,7 +103,7 @@ def test_machines_imports_no_geometry():
 
     import machines
 
-    allowed = {"egg.errors", "egg.files", "egg.progress", "egg.outputs", "egg.units", "egg.contracts",
+    allowed = {"egg.errors", "egg.files", "egg.progress", "egg.outputs", "egg.units", "egg.tolerances", "egg.contracts",
                "egg.contracts.vectorjob", "egg.contracts.fabjob", "egg.contracts.journal", "egg.contracts.document"}
     for path in Path(machines.__file__).parent.glob("*.py"):
         if path.name == "camera.py":

@@ -66,17 +66,17 @@ def test_vector_paths_stay_inside_the_job_folder_issue11(tmp_path, capsys, vecto
 def test_resume_works_after_egg_fab_ran_again_issue11(tmp_path, capsys):
     """The journal lives in machine/ beside the fab folder: replacing the fab folder keeps it."""
     job = fab_job(tmp_path / "proj" / "fab", n_segments=1, n_parts=2)
-    sim = GrblSim(faults=[Fault("disconnect", time_s=150.0)])  # about half way through
-    with SimServer(sim, time_scale=300.0) as server:
-        assert main(["machine", "stream", str(job), "--port", server.url, "--wake", "0.2"]) == 1
+    sim = GrblSim(faults=[Fault("disconnect", time_s=150.0)], settings={22: 1})  # about half way through
+    with SimServer(sim, time_scale=100.0) as server:
+        assert main(["machine", "stream", str(job), "--port", server.url, "--wake", "0.2", "--home"]) == 1
     jpath = tmp_path / "proj" / "machine" / "panel-0-segment-00.gcode.journal.json"
     first = json.loads(jpath.read_text())
     assert first["state"] == "lost" and first["resume_index"] > 0
     shutil.rmtree(tmp_path / "proj" / "fab")  # `egg fab` again: its folder is written anew
     job = fab_job(tmp_path / "proj" / "fab", n_segments=1, n_parts=2)
-    sim2 = GrblSim()
+    sim2 = GrblSim(settings={22: 1})
     with SimServer(sim2, time_scale=300.0) as server:
-        assert main(["machine", "stream", str(job), "--port", server.url, "--wake", "0.2", "--resume"]) == 0
+        assert main(["machine", "stream", str(job), "--port", server.url, "--wake", "0.2", "--resume", "--home"]) == 0
     assert json.loads(jpath.read_text())["state"] == "done"
     with server.lock:
         got = [line for line in sim2.received if not line.startswith("$")]
@@ -210,14 +210,16 @@ def test_resume_a_job_of_several_segments(tmp_path):
     import machines
 
     job = fab_job(tmp_path / "fab", n_segments=2, n_parts=2)
-    first = machines.run_stream(job, SimSerial(GrblSim(faults=[Fault("disconnect", line=367)])))  # in segment 1
+    first = machines.run_stream(job, SimSerial(GrblSim(faults=[Fault("disconnect", line=367)], settings={22: 1})),
+                                home=True)  # lost in segment 1
     assert not first["ok"] and [seg["status"] for seg in first["segments"]] == ["done", "lost"]
     folder = tmp_path / "machine"
     rec = json.loads((folder / "panel-0-segment-01.gcode.journal.json").read_text())
     assert rec["state"] == "lost" and rec["resume_index"] > 0
     asked = []
-    sim = GrblSim()
-    again = machines.run_stream(job, SimSerial(sim), resume=True, wait=lambda prompt: asked.append(prompt) or True)
+    sim = GrblSim(settings={22: 1})
+    again = machines.run_stream(job, SimSerial(sim), resume=True, home=True,
+                                wait=lambda prompt: asked.append(prompt) or True)
     assert again["ok"] and again["segments"][0]["message"] == "panel-0-segment-00: already done (its journal says so), skipped"
     assert asked == []  # nothing ran before segment 1 in this run: no push-through prompt
     got = [line for line in sim.received if not line.startswith("$")]

@@ -6,7 +6,7 @@ from machines_testjobs import vector_job
 
 from egg.contracts import journal, vectorjob
 from egg.errors import EggError
-from machines import gcode, presets, program, session
+from machines import gcode, presets, program, recovery, session
 from machines.grbl_sim import Fault, GrblSim, ideal_time
 from machines.sim_link import SimSerial
 from machines.stream import SYNC_LINE, StreamOptions
@@ -19,9 +19,11 @@ def prog():
     return program.parse(text, path="job.gcode")
 
 
-def _run(prog, faults=(), options=None, report_buffer=None, control=None, sim=None, resume=False):
-    sim = sim or GrblSim(faults=faults, report_buffer=report_buffer)
+def _run(prog, faults=(), options=None, report_buffer=None, control=None, sim=None, resume=False, home=False):
+    sim = sim or GrblSim(faults=faults, report_buffer=report_buffer, settings={22: 1} if home else None)
     link = session.connect(SimSerial(sim))
+    if home:
+        assert recovery.home(link).state == "Idle"
     res, streamer = session.stream(link, prog, options or StreamOptions(), control=control, resume=resume)
     return sim, res, streamer
 
@@ -33,6 +35,11 @@ def _gcode_received(sim):
 def _line_index_of_gcode_count(prog, n):
     """Program index of the n-th G-code line sent (1-based), for a run from the start."""
     return [i for i, l in enumerate(prog.lines) if not l.text.startswith("$")][n - 1]
+
+
+def _first_program_line(sim, prog):
+    """The simulator's line number (1-based, every line taken) of the program's first line."""
+    return sim.received.index(prog.lines[0].text) + 1
 
 
 def test_stream_delivers_every_line_in_order(prog):
@@ -92,12 +99,13 @@ def test_lost_connection_reports_acked_and_executed(prog):
 @pytest.mark.parametrize("report_buffer", [False, True])
 def test_executed_estimate_is_conservative(prog, report_buffer):
     sim, res, _ = _run(prog, [Fault("disconnect", line=70)], report_buffer=report_buffer)
-    # the simulator numbers lines from the wake-up's $I (1) and the settings' $$ (2): program index i is line i + 3
+    # the simulator numbers every line it takes from 1, the sender's $I, $$, $G, $# included
+    off = _first_program_line(sim, prog)
     ran = max(m.line for m in sim.toolpath if m.t_end <= sim.status_times[-1] and m.end != m.start)
-    assert sim.received[2:4] == [prog.lines[0].text, prog.lines[1].text]
-    assert 0 < res.last_executed_index + 3 <= ran
+    assert sim.received[off - 1:off + 1] == [prog.lines[0].text, prog.lines[1].text]
+    assert 0 < res.last_executed_index + off <= ran
     if report_buffer:  # with Bf: the count is exact up to the moves that ended since the last report
-        assert ran - (res.last_executed_index + 3) <= 16
+        assert ran - (res.last_executed_index + off) <= 16
 
 
 @pytest.mark.parametrize("report_buffer", [False, True])
@@ -107,7 +115,7 @@ def test_executed_estimate_after_a_stop_never_runs_ahead(prog, fault, report_buf
     sim, res, _ = _run(prog, [fault], report_buffer=report_buffer)
     assert res.status in ("error", "alarm", "reset")
     ran = max(m.line for m in sim.toolpath if m.end != m.start)
-    assert res.last_executed_index + 3 <= ran  # flushed moves are not counted as executed
+    assert res.last_executed_index + _first_program_line(sim, prog) <= ran  # flushed moves are not counted as executed
     assert res.resume_index <= res.last_executed_index + 1
 
 
@@ -152,13 +160,20 @@ def test_abort_is_hold_then_reset(prog):
 def test_journal_and_resume_from_a_path_boundary(prog, tmp_path):
     jpath = tmp_path / "job.gcode.journal.json"
     opts = StreamOptions(journal=str(jpath))
-    sim1, res1, _ = _run(prog, [Fault("disconnect", line=80)], opts)
+    sim1, res1, _ = _run(prog, [Fault("disconnect", line=80)], opts, home=True)
     assert res1.status == "lost"
     rec = journal.read(jpath, sha256=prog.sha256)
     assert rec.state == "lost" and rec.resume_index in prog.boundaries
     assert rec.resume_index <= rec.last_executed_index + 1
+    assert rec.homed and rec.work_offset_mm == (0.0, 0.0, 0.0) and "G21" in rec.modal.split()
+    assert rec.machine_position_mm is not None and rec.machine_position_mm != (0.0, 0.0, 0.0)
     b = rec.resume_index
-    sim2, res2, _ = _run(prog, (), opts, resume=True)
+    # a fresh controller at position 0 that was not homed: refused before anything moves
+    fresh = GrblSim()
+    with pytest.raises(EggError, match="refusing to resume .*not homed on this link: stream with --home"):
+        _run(prog, (), opts, resume=True, sim=fresh)
+    assert not [line for line in fresh.received if not line.startswith("$")]
+    sim2, res2, _ = _run(prog, (), opts, resume=True, home=True)
     assert res2.status == "done"
     got = _gcode_received(sim2)
     m = prog.lines[b - 1].modal
@@ -174,7 +189,7 @@ def test_journal_and_resume_from_a_path_boundary(prog, tmp_path):
     assert rounded(want) <= rounded(ran)
     assert journal.read(jpath).state == "done"
     with pytest.raises(EggError, match="already finished"):
-        _run(prog, (), opts, resume=True)
+        _run(prog, (), opts, resume=True, home=True)
 
 
 def test_resume_refuses_another_program(prog, tmp_path):
@@ -203,7 +218,7 @@ def test_settings_are_checked_before_streaming(prog):
 
 def test_locked_controller_is_refused(prog):
     link = session.connect(SimSerial(GrblSim(settings={22: 1})))
-    with pytest.raises(EggError, match="alarm"):
+    with pytest.raises(EggError, match=r"Alarm \(locked\).*homing is enabled \(\$22=1\)"):
         session.stream(link, prog)
 
 

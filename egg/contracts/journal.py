@@ -6,6 +6,14 @@ last complete record; read back by ``--resume``. ``resume_index`` is the index (
 clean lines, comments and blank lines dropped) of the last path boundary before which every line is
 known to have run -- not the last ``ok``: an ``ok`` means queued in the planner, which runs ahead
 of the machine. Line numbers (``*_line``) are 1-based lines of the G-code file.
+
+Where the head is, so a resume can be checked against the controller before anything moves:
+``machine_position_mm`` the last machine position reported (MPos, mm), ``work_offset_mm`` the work
+coordinate offset in force (WCO = G54..G59 + G92 + TLO, mm), ``modal`` the controller's ``$G``
+words at the start, ``homed`` whether the sender homed the controller ($H) on the link that ran
+the job. ``prefix_sha256`` is the checksum of the clean lines before ``resume_index`` (joined by
+newlines): a file edited only after the resume point still resumes; ``sha256`` is the whole
+file's. ``skipped_lines`` the file lines skipped with ``--on-error skip``.
 """
 
 from __future__ import annotations
@@ -22,7 +30,7 @@ from .document import TOOLKIT, load
 SCHEMA = "egg.streamjournal/1"
 FIX = "delete it and stream the job from the start"
 #: the states a journal records: running, then the stream's outcome
-STATES = ("running", "done", "checked", "error", "alarm", "reset", "lost", "aborted")
+STATES = ("running", "done", "checked", "error", "alarm", "reset", "lost", "aborted", "stalled")
 
 
 @dataclass(frozen=True)
@@ -42,6 +50,12 @@ class JournalRecord:
     resume_index: int = 0
     message: str = ""
     updated: str = ""
+    machine_position_mm: tuple | None = None
+    work_offset_mm: tuple | None = None
+    modal: str = ""
+    homed: bool = False
+    prefix_sha256: str = ""
+    skipped_lines: tuple = ()
 
     def to_dict(self) -> dict:
         return {"schema": SCHEMA, "toolkit": TOOLKIT, **asdict(self)}
@@ -67,6 +81,21 @@ def from_dict(doc: dict, where: str = "journal") -> JournalRecord:
         value = doc.get(key)
         return None if value is None else a.integer(value, key)
 
+    def optional_point(key):
+        value = doc.get(key)
+        if value is None:
+            return None
+        ok = isinstance(value, list) and len(value) == 3 and all(
+            isinstance(v, (int, float)) and not isinstance(v, bool) for v in value)
+        a.require(ok, f"{key} must be a list of 3 numbers (mm), not {value!r}")
+        return tuple(float(v) for v in value) if ok else None
+
+    skipped = doc.get("skipped_lines", [])
+    skipped_ok = isinstance(skipped, list) and all(isinstance(v, int) and not isinstance(v, bool) for v in skipped)
+    a.require(skipped_ok, f"skipped_lines must be a list of line numbers, not {skipped!r}")
+    homed = doc.get("homed", False)
+    a.require(isinstance(homed, bool), f"homed must be true or false, not {homed!r}")
+
     rec = JournalRecord(
         program=a.text(doc.get("program"), "program"), sha256=a.text(doc.get("sha256"), "sha256"),
         lines=a.integer(doc.get("lines"), "lines"), port=a.text(doc.get("port", ""), "port"),
@@ -75,7 +104,11 @@ def from_dict(doc: dict, where: str = "journal") -> JournalRecord:
         last_executed_index=a.integer(doc.get("last_executed_index", -1), "last_executed_index"),
         last_acked_line=optional_line("last_acked_line"), last_executed_line=optional_line("last_executed_line"),
         resume_index=a.integer(doc.get("resume_index", 0), "resume_index"),
-        message=a.text(doc.get("message", ""), "message"), updated=a.text(doc.get("updated", ""), "updated"))
+        message=a.text(doc.get("message", ""), "message"), updated=a.text(doc.get("updated", ""), "updated"),
+        machine_position_mm=optional_point("machine_position_mm"), work_offset_mm=optional_point("work_offset_mm"),
+        modal=a.text(doc.get("modal", ""), "modal"), homed=homed is True,
+        prefix_sha256=a.text(doc.get("prefix_sha256", ""), "prefix_sha256"),
+        skipped_lines=tuple(skipped) if skipped_ok else ())
     a.require(rec.state in STATES, f"state is {rec.state!r}, not one of {', '.join(STATES)}")
     if isinstance(doc.get("lines"), int):
         a.require(rec.lines >= 0, f"lines is {rec.lines}, must not be negative")
