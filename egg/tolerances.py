@@ -63,6 +63,9 @@ class Tolerances:
     #: mm: a machine position or work offset this close to the journal's is where the job stopped
     #: (status reports give 3 decimals; a held-then-reset GRBL keeps its position exactly)
     machine_position: float = 0.01
+    #: mm: a stopped head this close to a straight move lies on it (3-decimal status positions round
+    #: by at most 0.0005 mm per axis)
+    machine_on_line: float = 0.002
 
     # -- deployment checks (deploy_assist/) ----------------------------------------------------
     #: allowed deviation of a deployed node from its target (m): `egg deploy check --tolerance`

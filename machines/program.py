@@ -2,8 +2,10 @@
 
 Any G-code file can be read, not only ours. Comments (``;...`` and ``(...)``) and blank lines are
 dropped before sending: GRBL acknowledges them, other firmwares do not, and they cost buffer bytes.
-A *path boundary* is a ``G0`` travel: the beam is off there (laser mode), so a job can be resumed
-from it once the modal state (units, distance mode, laser mode, feed, power) is restored.
+A *path boundary* is a ``G0`` travel. A job resumes at the first line not known to have run to its
+end, anywhere in a path: the modal state (units, distance mode, laser mode, feed, power) is
+restored and a ``G0`` with the beam off goes to where the line begins -- or to where the head
+stopped on it, so the rest of a line cut short by a feed hold is cut once, not twice.
 Coordinates in mm (``G20`` inches are converted for positions only).
 """
 
@@ -106,12 +108,22 @@ class Program:
         return (min(xs), min(ys), max(xs), max(ys))
 
     def resume_point(self, executed_index: int) -> int:
-        """The last path boundary b with every line before b executed (``executed_index`` = last done line)."""
-        best = 0
-        for b in self.boundaries:
-            if b <= executed_index + 1:
-                best = b
-        return best
+        """The first line not known to have run (``executed_index`` = the last line run to its end)."""
+        return max(0, min(executed_index + 1, len(self.lines)))
+
+    def stop_on(self, index: int, at: tuple | None, tol_mm: float) -> bool:
+        """True when the work position ``at`` (mm) lies on the straight move ``lines[index]``: the
+        head stopped part way along it."""
+        if at is None or not 0 <= index < len(self.lines):
+            return False
+        line = self.lines[index]
+        if not line.motion or line.modal.motion not in (0, 1) or line.modal.distance != "G90":
+            return False  # an arc or an incremental move must start where it began
+        a, b = line.start, line.end
+        d = [q - p for p, q in zip(a, b)]
+        dd = sum(v * v for v in d)
+        t = 0.0 if dd == 0 else max(0.0, min(1.0, sum((x - p) * v for x, p, v in zip(at, a, d)) / dd))
+        return sum((x - p - t * v) ** 2 for x, p, v in zip(at, a, d)) ** 0.5 <= tol_mm
 
     def index_of_line(self, source: int) -> int:
         """The program index of the first clean line at or after file line ``source`` (1-based)."""
@@ -121,13 +133,14 @@ class Program:
         raise EggValueError(f"the file has no G-code line at or after line {source} (its last is line "
                             f"{self.lines[-1].source if self.lines else 0}); give a smaller --start-line")
 
-    def resume_lines(self, start: int) -> list[tuple[str, int | None, int | None]]:
+    def resume_lines(self, start: int, at: tuple | None = None) -> list[tuple[str, int | None, int | None]]:
         """(text, source line, program index) to send to resume at ``start``: modal preamble, then lines.
 
         The preamble restores units and distance mode, the laser mode with S0 (beam stays off) and the
         air assist; when ``start`` is not a travel (a start in the middle of a path) a ``G0`` with the
-        beam off first goes to where that line begins. Feed and power are put on the first cutting
-        move (never a bare S line).
+        beam off first goes to where that line begins, or to ``at`` (work position, mm) when the
+        head stopped part way along that straight line (see :meth:`stop_on`). Feed and power are
+        put on the first cutting move (never a bare S line).
         """
         if start <= 0:
             return [(l.text, l.source, i) for i, l in enumerate(self.lines)]
@@ -135,8 +148,8 @@ class Program:
         pre = []
         first = self.lines[start] if start < len(self.lines) else None
         if first is not None and not (first.motion and first.modal.motion == 0):
-            x, y, z = first.start
-            pre += ["M5S0", "G21G90", f"G0X{x:.4f}Y{y:.4f}" + (f"Z{z:.4f}" if z else "")]
+            x, y, z = at if at is not None else first.start
+            pre += ["M5S0", "G21G90", f"G0X{x:.4f}Y{y:.4f}" + (f"Z{z:.4f}" if z or first.start[2] else "")]
         pre += [f"{m.units}{m.distance}", f"{m.spindle}S0" if m.spindle in ("M3", "M4") else "M5"]
         if m.coolant != "M9":
             pre.append(m.coolant)  # the air assist back on before the first cut

@@ -75,17 +75,20 @@ def estimate(program: program_mod.Program, settings: dict | None, planner_blocks
 
 
 def resume_start(link: Link, program: program_mod.Program, journal_path, setup: preflight.ControllerSetup,
-                 warn=warn) -> int:
-    """The program index to resume at from the journal, after checking that the head is where the
-    journal left it; raises (nothing has moved) when it cannot be trusted:
+                 warn=warn) -> tuple[int, tuple | None]:
+    """Where to resume from the journal: (program index, work position the head stopped at on that
+    line or None), after checking that the head is where the journal says; raises (nothing has
+    moved) when it cannot be trusted:
 
     - the lines before the resume point must be those that ran (``prefix_sha256``; a file edited
       only after the resume point is fine, with a warning);
     - the work offset (WCO) must be the one the job ran with;
-    - a job that ran homed resumes on a controller homed on this link, or one whose machine
-      position is still where the job stopped (a soft reset keeps it); a job that ran unhomed
-      resumes only where the machine position is still the recorded one (a board that reset
-      loses its position: home both runs, or restart the job)."""
+    - the position: an idle controller standing at the end of a line it was sent after the last
+      one known to have run (a link lost while it went on) resumes after that line; one still
+      where the job stopped (a feed hold and reset keep the position) resumes there, finishing a
+      line cut short; a job that ran homed also resumes on a controller homed on this link (from
+      the last line known to have run). Otherwise (a board that reset and was not homed) the
+      position is unknown: refused."""
     if not journal_path or not Path(journal_path).is_file():
         raise EggError(f"no journal at {journal_path}: nothing to resume; stream the job without --resume")
     rec = journal_mod.read(journal_path)
@@ -100,27 +103,51 @@ def resume_start(link: Link, program: program_mod.Program, journal_path, setup: 
         warn(f"{rec.program} changed after the resume point; resuming with the edited lines")
     if not setup.settings:
         warn("resuming without the position check (--no-settings-check): make sure the head is where the job stopped")
-        return start
-    here = recovery.query(link).status
+        return start, None
+    state = recovery.query(link)
+    mpos = state.status.mpos if state.status is not None else None
+    wco = setup.work_offset
     problems = []
-    if rec.work_offset_mm is not None:
-        wco = setup.work_offset
-        if max(abs(a - b) for a, b in zip(wco, rec.work_offset_mm)) > tol.machine_position:
-            problems.append(f"the work offset is now {_xyz(wco)} mm but the job ran with {_xyz(rec.work_offset_mm)} mm "
-                            "(a reset clears G92): restore it (G10 L2 P1 X.. Y.. or G92) before resuming")
-    mpos = here.mpos if here is not None else None
-    same_place = (rec.machine_position_mm is not None and mpos is not None
-                  and max(abs(a - b) for a, b in zip(mpos, rec.machine_position_mm)) <= tol.machine_position)
-    if not same_place and not (rec.homed and link.homed):
+    if rec.work_offset_mm is not None and _far(wco, rec.work_offset_mm):
+        problems.append(f"the work offset is now {_xyz(wco)} mm but the job ran with {_xyz(rec.work_offset_mm)} mm "
+                        "(a reset clears G92): restore it (G10 L2 P1 X.. Y.. or G92) before resuming")
+    elif mpos is not None:
+        here = tuple(m - w for m, w in zip(mpos, wco))
+        if state.state == "Idle":
+            last = min(rec.last_sent_index, len(program.lines) - 1)
+            for j in range(last, rec.last_executed_index, -1):
+                line = program.lines[j]
+                if line.motion and not _far(here, line.end):
+                    return j + 1, None  # it ran on to the end of line j after the link was lost
+        if rec.machine_position_mm is not None and not _far(mpos, rec.machine_position_mm):
+            return _stopped_on(program, start, rec.last_sent_index, here)
+    if not problems:
+        if rec.homed and link.homed:
+            return start, None
         where = _xyz(mpos) if mpos else "unknown"
         was = _xyz(rec.machine_position_mm) if rec.machine_position_mm else "not recorded"
         problems.append(f"the machine position is {where} mm but the job stopped at {was} mm and "
                         + ("this controller was not homed on this link: stream with --home --resume"
                            if rec.homed else "the job did not run homed, so positions cannot be matched: restart "
                            "the job from its first line, or home before every run (--home)"))
-    if problems:
-        raise EggError("refusing to resume (nothing moved): " + "; ".join(problems))
-    return start
+    raise EggError("refusing to resume (nothing moved): " + "; ".join(problems))
+
+
+def _stopped_on(program: program_mod.Program, start: int, last_sent: int, here: tuple) -> tuple[int, tuple | None]:
+    """(line to resume at, where on it the head stands): the first straight move from ``start`` on
+    (status reports lag the motion, so the head may be a line or two further) that the head at
+    ``here`` (work mm) lies on; at its very end the next line starts there."""
+    for j in range(start, min(last_sent, len(program.lines) - 1) + 1):
+        if program.stop_on(j, here, tol.machine_on_line):
+            end = program.lines[j].end
+            if max(abs(x - y) for x, y in zip(here, end)) <= tol.machine_on_line:
+                return j + 1, None
+            return j, here
+    return start, None
+
+
+def _far(a, b) -> bool:
+    return max(abs(x - y) for x, y in zip(a, b)) > tol.machine_position
 
 
 def _xyz(p) -> str:
@@ -135,16 +162,16 @@ def stream(link: Link, program: program_mod.Program, options: StreamOptions = St
     boundary once :func:`resume_start` trusts the head's position; with ``start_line`` (a file line,
     1-based), start there with the modal state rebuilt (:meth:`machines.program.Program.resume_lines`)."""
     setup = prepare(link, program, check=check_settings, warn=warn)
-    start = 0
+    start, at = 0, None
     if resume and start_line is not None:
         raise EggValueError("--resume and --start-line exclude each other: the journal gives the resume point")
     if resume:
-        start = resume_start(link, program, options.journal, setup, warn=warn)
+        start, at = resume_start(link, program, options.journal, setup, warn=warn)
     elif start_line is not None:
         start = program.index_of_line(start_line)
     est = estimate(program, setup.settings, link.info.planner_blocks) if with_estimate else None
     streamer = Streamer(link, program, options, start=start, progress=progress, control=control, estimate=est,
-                        setup=setup)
+                        setup=setup, at=at)
     if observer:
         observer(streamer)
     return streamer.run(), streamer

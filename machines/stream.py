@@ -96,21 +96,22 @@ def _seg_dist(p, a, b) -> float:
 class Streamer:
     """Stream ``program`` (from program index ``start``) over ``link``; see the module docstring.
 
-    ``control()`` is polled every loop and may return "hold", "resume" or "abort".
+    ``control()`` is polled every loop and may return "hold", "resume" or "abort". ``at``: the work
+    position (mm) where the head stopped on line ``start`` (see :meth:`Program.resume_lines`).
     ``progress(step, done, total)`` is an :mod:`egg.progress` callback; ``eta_s`` holds the
     remaining time from ``estimate`` (completion time in s of each program line, planner-ideal).
     """
 
     def __init__(self, link: Link, program: Program, options: StreamOptions = StreamOptions(), start: int = 0,
                  progress=None, control=None, estimate: list[float] | None = None,
-                 setup: ControllerSetup | None = None):
+                 setup: ControllerSetup | None = None, at: tuple | None = None):
         self.link, self.program, self.opt = link, program, options
         self.setup = setup or ControllerSetup()
         self.watchdog_s = (options.watchdog_s if options.watchdog_s is not None
                            else 1.5 * longest_step_s(program, self.setup.settings) + 2.0)
         self._still = (None, 0.0)  # (position, since when) while Run
         self.after: recovery.ControllerState | None = None
-        self.entries = program.resume_lines(start) + [(SYNC_LINE, None, None)]
+        self.entries = program.resume_lines(start, at) + [(SYNC_LINE, None, None)]
         self.start_index = start
         self.restarts = 0
         # the RX ring buffer stores one byte less than its size: count against size - 1 to stay safe on
@@ -123,7 +124,7 @@ class Streamer:
         self.next = 0
         self.acked = 0
         self.acked_motion: list[int] = []
-        self.last_acked_index = start - 1
+        self.last_acked_index = self.last_sent_index = start - 1
         self.last_acked_line = None
         self.executed_index = start - 1
         self.skipped: list[dict] = []
@@ -215,7 +216,8 @@ class Streamer:
         rec = journal_mod.JournalRecord(
             program=self.program.path or "", sha256=self.program.sha256, lines=len(self.program.lines),
             port=self.opt.port_name, state=state, last_acked_index=self.last_acked_index,
-            last_executed_index=self.executed_index, last_acked_line=self.last_acked_line,
+            last_executed_index=self.executed_index, last_sent_index=self.last_sent_index,
+            last_acked_line=self.last_acked_line,
             last_executed_line=self._line_of(self.executed_index), resume_index=resume, message=message,
             machine_position_mm=self._machine_position(), work_offset_mm=tuple(self._wco),
             modal=" ".join(self.setup.modal), homed=self.link.homed, prefix_sha256=self.program.prefix_sha256(resume),
@@ -437,6 +439,8 @@ class Streamer:
                     if self.inflight + n > self.rx:
                         break
                     chunk += self.entries[self.next][0].encode() + b"\n"
+                    if self.entries[self.next][2] is not None:
+                        self.last_sent_index = self.entries[self.next][2]
                     self.sent.append((n, self.next))
                     self.inflight += n
                     self.next += 1

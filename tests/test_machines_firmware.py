@@ -42,15 +42,21 @@ def firmware(tmp_path_factory):
 
 
 @contextmanager
-def controller(folder: Path):
-    """The firmware on the master side of a pseudo-terminal; yields the terminal's path."""
+def controller(folder: Path, eeprom: Path | None = None, strict: bool = False):
+    """The firmware on the master side of a pseudo-terminal; yields the terminal's path. Each call
+    boots a fresh controller (position 0, G92 cleared), like a board that resets when the port
+    opens; ``eeprom`` is the folder keeping its EEPROM.DAT (settings, G54) across boots (default: a
+    fresh one). ``strict``: the variant that drops RX overflow as the chip does."""
     import tty
 
     master, slave = os.openpty()
-    run = folder / "run"  # the firmware keeps its EEPROM.DAT in its working folder: a fresh one per test
-    shutil.rmtree(run, ignore_errors=True)
-    run.mkdir()
-    proc = subprocess.Popen([str(folder / "grbl_sim.exe"), "-n", "-t", "1", "-s", "/dev/null", "-b", "/dev/null"],
+    run = eeprom
+    if run is None:  # the firmware keeps its EEPROM.DAT in its working folder: a fresh one per test
+        run = folder / "run"
+        shutil.rmtree(run, ignore_errors=True)
+    run.mkdir(exist_ok=True)
+    exe = "grbl_sim_strict.exe" if strict else "grbl_sim.exe"
+    proc = subprocess.Popen([str(folder / exe), "-n", "-t", "1", "-s", "/dev/null", "-b", "/dev/null"],
                             stdin=master, stdout=master, stderr=subprocess.DEVNULL, cwd=run)
     os.close(master)
     tty.setraw(slave)

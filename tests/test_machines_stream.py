@@ -1,5 +1,6 @@
 """Streaming to the simulated GRBL controller, including every fault (machines.stream, machines.session)."""
 
+import math
 
 import pytest
 from machines_testjobs import vector_job
@@ -157,39 +158,89 @@ def test_abort_is_hold_then_reset(prog):
     assert len(sim.toolpath) == n
 
 
-def test_journal_and_resume_from_a_path_boundary(prog, tmp_path):
+def _cut_length(moves) -> float:
+    return sum(math.dist(m.start[:2], m.end[:2]) for m in moves if m.beam)
+
+
+@pytest.mark.parametrize("fault", [Fault("error", line=80, code=33), Fault("disconnect", line=80)])
+def test_resume_runs_every_cut_exactly_once(prog, tmp_path, fault):
+    """A stop mid-job, then --resume on the same controller (it kept its position: held and reset
+    after an error; or it ran on to the end of its buffer while the link was down): every cut of
+    the program is made, none twice -- the cut length over both runs is the program's, exactly."""
     jpath = tmp_path / "job.gcode.journal.json"
     opts = StreamOptions(journal=str(jpath))
-    sim1, res1, _ = _run(prog, [Fault("disconnect", line=80)], opts, home=True)
-    assert res1.status == "lost"
+    sim = GrblSim(faults=[Fault(fault.kind, line=fault.line, code=fault.code)])
+    _, res1, _ = _run(prog, options=opts, sim=sim)
+    assert res1.status == ("error" if fault.kind == "error" else "lost")
     rec = journal.read(jpath, sha256=prog.sha256)
-    assert rec.state == "lost" and rec.resume_index in prog.boundaries
-    assert rec.resume_index <= rec.last_executed_index + 1
-    assert rec.homed and rec.work_offset_mm == (0.0, 0.0, 0.0) and "G21" in rec.modal.split()
-    assert rec.machine_position_mm is not None and rec.machine_position_mm != (0.0, 0.0, 0.0)
-    b = rec.resume_index
-    # a fresh controller at position 0 that was not homed: refused before anything moves
+    assert rec.resume_index == rec.last_executed_index + 1 and rec.last_sent_index >= rec.last_acked_index
+    assert rec.machine_position_mm is not None and rec.work_offset_mm == (0.0, 0.0, 0.0) and not rec.homed
+    if fault.kind == "disconnect":  # the controller goes on with what it has, then the cable is back
+        sim.run_until_idle()
+        sim.disconnected = False
+        assert sim.position != rec.machine_position_mm
+    _, res2, _ = _run(prog, options=opts, sim=sim, resume=True)
+    assert res2.status == "done" and journal.read(jpath).state == "done"
+    want = sum(math.dist(l.start[:2], l.end[:2]) for l in prog.lines if l.beam)
+    assert _cut_length(sim.toolpath) == pytest.approx(want, abs=1e-6)
+    resumed = sim.received[sim.received.index("$I", 1):]
+    first_cut = next(t for t in resumed if t.startswith("G1"))
+    assert "F" in first_cut and "S" in first_cut  # feed and power restored on the first cut
+
+
+def test_resume_refuses_an_unknown_head_position(prog, tmp_path):
+    """The issue's case: the link is lost, the board resets (position 0, not homed): refused before
+    anything moves; a job run homed resumes once the controller is homed again."""
+    jpath = tmp_path / "job.gcode.journal.json"
+    opts = StreamOptions(journal=str(jpath))
+    _, res1, _ = _run(prog, [Fault("disconnect", line=80)], opts, home=True)
+    rec = journal.read(jpath, sha256=prog.sha256)
+    assert res1.status == "lost" and rec.homed and "G21" in rec.modal.split()
     fresh = GrblSim()
     with pytest.raises(EggError, match="refusing to resume .*not homed on this link: stream with --home"):
         _run(prog, (), opts, resume=True, sim=fresh)
     assert not [line for line in fresh.received if not line.startswith("$")]
+    unhomed = journal.JournalRecord(**{**rec.__dict__, "homed": False})
+    journal.write(jpath, unhomed)
+    with pytest.raises(EggError, match="did not run homed, so positions cannot be matched"):
+        _run(prog, (), opts, resume=True, sim=GrblSim(settings={22: 1}), home=True)
+    journal.write(jpath, rec)
     sim2, res2, _ = _run(prog, (), opts, resume=True, home=True)
     assert res2.status == "done"
     got = _gcode_received(sim2)
+    b = rec.resume_index
     m = prog.lines[b - 1].modal
-    pre = [f"{m.units}{m.distance}", f"{m.spindle}S0"] + ([m.coolant] if m.coolant != "M9" else [])
-    assert got[:len(pre)] == pre  # units, laser mode with the beam off, air assist as it was
-    assert got[len(pre)] == prog.lines[b].text  # the G0 of the boundary
-    first_cut = next(t for t in got[len(pre):] if t.startswith("G1"))
-    assert "F" in first_cut and "S" in first_cut
-    # every beam-on move of the program ran in one of the two runs
-    want = {(l.start[:2], l.end[:2]) for l in prog.lines if l.beam}
-    ran = {(m.start[:2], m.end[:2]) for s in (sim1, sim2) for m in s.toolpath if m.beam}
-    rounded = lambda S: {tuple(round(c, 3) for p in e for c in p) for e in S}
-    assert rounded(want) <= rounded(ran)
-    assert journal.read(jpath).state == "done"
+    k = next(i for i, t in enumerate(got) if t.startswith(prog.lines[b].text))
+    assert f"{m.spindle}S0" in got[:k] and k <= 7  # the modal state first, the beam off
+    x, y, _ = prog.lines[b].start
+    assert prog.lines[b].modal.motion == 0 or f"G0X{x:.4f}Y{y:.4f}" in got[:k]  # then to where line b begins
     with pytest.raises(EggError, match="already finished"):
         _run(prog, (), opts, resume=True, home=True)
+
+
+def test_resume_accepts_an_edit_after_the_resume_point(prog, tmp_path):
+    """error:N on a line, the line fixed in the file, --resume: the journal's prefix checksum still
+    matches (the advice after error:N works); an edit before the resume point is refused."""
+    jpath = tmp_path / "job.gcode.journal.json"
+    opts = StreamOptions(journal=str(jpath))
+    sim = GrblSim(faults=[Fault("error", line=60, code=20)])
+    _, res1, _ = _run(prog, options=opts, sim=sim)
+    assert res1.status == "error" and "an edit after the resume point keeps the journal" in res1.message
+    rec = journal.read(jpath)
+    bad = res1.error["line"]
+    text = "\n".join(l.text for l in prog.lines)
+    lines = text.splitlines()
+    k = next(i for i, l in enumerate(prog.lines) if l.source == bad)
+    assert k >= rec.resume_index
+    edited = program.parse("\n".join(lines[:k] + ["G4P0"] + lines[k + 1:]))  # the bad line replaced
+    assert edited.sha256 != prog.sha256
+    kept = jpath.read_text()
+    _, res2, _ = _run(edited, options=opts, sim=sim, resume=True)
+    assert res2.status == "done"
+    jpath.write_text(kept)
+    before = program.parse("\n".join(["G4P0"] + lines))
+    with pytest.raises(EggError, match="lines before the resume point .* changed"):
+        _run(before, options=opts, sim=GrblSim(), resume=True)
 
 
 def test_resume_refuses_another_program(prog, tmp_path):

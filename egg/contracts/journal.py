@@ -3,9 +3,10 @@ file, so an interrupted job resumes from a path boundary (docs/machines.md, "Jou
 
 Written atomically by the sender at most once a second and at every event, so a crash leaves the
 last complete record; read back by ``--resume``. ``resume_index`` is the index (in the program's
-clean lines, comments and blank lines dropped) of the last path boundary before which every line is
-known to have run -- not the last ``ok``: an ``ok`` means queued in the planner, which runs ahead
-of the machine. Line numbers (``*_line``) are 1-based lines of the G-code file.
+clean lines, comments and blank lines dropped) of the first line not known to have run to its end
+-- not the line after the last ``ok``: an ``ok`` means queued in the planner, which runs ahead of
+the machine. ``last_sent_index`` is the last line written to the port (the controller may have
+run up to it when the link was lost). Line numbers (``*_line``) are 1-based lines of the G-code file.
 
 Where the head is, so a resume can be checked against the controller before anything moves:
 ``machine_position_mm`` the last machine position reported (MPos, mm), ``work_offset_mm`` the work
@@ -45,6 +46,7 @@ class JournalRecord:
     state: str = "running"
     last_acked_index: int = -1
     last_executed_index: int = -1
+    last_sent_index: int = -1
     last_acked_line: int | None = None
     last_executed_line: int | None = None
     resume_index: int = 0
@@ -102,6 +104,7 @@ def from_dict(doc: dict, where: str = "journal") -> JournalRecord:
         state=a.text(doc.get("state", "running"), "state"),
         last_acked_index=a.integer(doc.get("last_acked_index", -1), "last_acked_index"),
         last_executed_index=a.integer(doc.get("last_executed_index", -1), "last_executed_index"),
+        last_sent_index=a.integer(doc.get("last_sent_index", -1), "last_sent_index"),
         last_acked_line=optional_line("last_acked_line"), last_executed_line=optional_line("last_executed_line"),
         resume_index=a.integer(doc.get("resume_index", 0), "resume_index"),
         message=a.text(doc.get("message", ""), "message"), updated=a.text(doc.get("updated", ""), "updated"),
