@@ -111,7 +111,7 @@ def register(subparsers) -> None:
     sm.add_argument("--png", help="draw the executed toolpath to this PNG")
     sm.add_argument("--report", help="write the simulation report (JSON) here (a special file such as /dev/null is written into)")
     sm.add_argument("--fault", action="append", default=[], metavar="KIND@LINE[:CODE]",
-                    help="inject error@N:CODE, alarm@N:CODE, reset@N or disconnect@N (N = G-code line count)")
+                    help="inject error@N:CODE, alarm@N:CODE, reset@N, disconnect@N or freeze@N (N = G-code line count)")
     sm.add_argument("--buffer-report", action="store_true", help="the simulator reports Bf: in status ($10=3)")
     sm.add_argument("--serve", type=count_arg(0, 65535, kind="port"), metavar="PORT",
                     help="serve the simulator on socket://127.0.0.1:PORT (0 = any)")
@@ -348,11 +348,11 @@ def _parse_fault(text: str):
     try:
         kind, rest = text.split("@", 1)
         line, _, code = rest.partition(":")
-        if kind not in ("error", "alarm", "reset", "disconnect") or int(line) < 1 or (code and int(code) < 0):
+        if kind not in ("error", "alarm", "reset", "disconnect", "freeze") or int(line) < 1 or (code and int(code) < 0):
             raise ValueError
         return Fault(kind, line=int(line), code=int(code) if code else 0)
     except ValueError:
-        raise EggValueError(f"--fault {text!r}: write KIND@LINE[:CODE] with KIND error, alarm, reset or disconnect, "
+        raise EggValueError(f"--fault {text!r}: write KIND@LINE[:CODE] with KIND error, alarm, reset, disconnect or freeze, "
                             "LINE from 1, e.g. error@120:22") from None
 
 

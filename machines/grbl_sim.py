@@ -43,7 +43,8 @@ NO_REPLY = object()
 
 @dataclass
 class Fault:
-    """A fault to inject: ``kind`` in error, alarm, reset, disconnect; on the ``line``-th G-code line
+    """A fault to inject: ``kind`` in error, alarm, reset, disconnect, freeze (the steppers stop while
+    the controller still reports Run and answers; a reset clears it); on the ``line``-th G-code line
     received (1-based, counted over the simulator's life) or at simulated time ``time_s``."""
 
     kind: str
@@ -51,6 +52,7 @@ class Fault:
     time_s: float | None = None
     code: int = 0
     fired: bool = False
+    fired_s: float | None = None  # the simulated time it fired
 
 
 @dataclass
@@ -110,6 +112,8 @@ class GrblSim:
         self.lines_taken = 0  # non-empty lines taken from the RX buffer
         self.gcode_lines = 0  # of which G-code (not $) lines, for faults
         self.disconnected = False
+        self.stepper_frozen = False
+        self.ran_dry = 0  # times the planner ran empty at the end of a move (starved, or a sync, or the end)
         self.toolpath: list[Move] = []
         self.dropped = 0
         self.max_rx = 0
@@ -243,7 +247,7 @@ class GrblSim:
     def _line_faults(self) -> bool:
         for f in self.faults:
             if not f.fired and f.line is not None and f.line == self.gcode_lines:
-                f.fired = True
+                f.fired, f.fired_s = True, self.t
                 if f.kind == "error":
                     self.pending = ("\x00ERR", f.code or 20)
                 elif f.kind == "alarm":
@@ -256,6 +260,8 @@ class GrblSim:
                     return False
                 elif f.kind == "disconnect":
                     self.disconnected = True
+                elif f.kind == "freeze":
+                    self.stepper_frozen = True
         return True
 
     def _process_input(self) -> None:
@@ -443,6 +449,7 @@ class GrblSim:
         self.line_buf.clear()
         self.wait_reset = False
         self.check = False
+        self.stepper_frozen = False
         self.modal = _Modal()
         self.resets += 1
         if moving or homing:
@@ -468,7 +475,7 @@ class GrblSim:
         ev = math.inf
         if self.busy_until is not None:
             ev = max(0.0, self.busy_until - self.t)
-        if self.planner.blocks and self.hold != "done" and not self.wait_reset:
+        if self.planner.blocks and self.hold != "done" and not self.wait_reset and not self.stepper_frozen:
             b = self.planner.blocks[0]
             rem = max(0.0, b.length - self.s_done)
             if self.hold == "decel":
@@ -487,16 +494,18 @@ class GrblSim:
     def _time_faults(self) -> None:
         for f in self.faults:
             if not f.fired and f.time_s is not None and self.t >= f.time_s - 1e-12:
-                f.fired = True
+                f.fired, f.fired_s = True, self.t
                 if f.kind == "alarm":
                     self.trigger_alarm(f.code or 1)
                 elif f.kind == "reset":
                     self.hard_reset()
                 elif f.kind == "disconnect":
                     self.disconnected = True
+                elif f.kind == "freeze":
+                    self.stepper_frozen = True
 
     def _move(self, dt: float) -> None:
-        if self.planner.blocks and self.hold != "done" and not self.wait_reset:
+        if self.planner.blocks and self.hold != "done" and not self.wait_reset and not self.stepper_frozen:
             b = self.planner.blocks[0]
             rem = b.length - self.s_done
             if self.hold == "decel":
@@ -522,6 +531,7 @@ class GrblSim:
                 self.s_done = 0.0
                 if not self.planner.blocks:
                     self.v = 0.0
+                    self.ran_dry += 1
                 self._replan()
         self.t += dt
 

@@ -52,6 +52,8 @@ class Link:
         self.last_alarm: int | None = None  # N of the last ALARM:N received (cleared by a good $X/$H)
         self.halted = False  # "[MSG:Reset to continue]" seen and no banner since: deaf until a reset
         self.homed = False  # a homing cycle ($H) succeeded on this link
+        self._unanswered = 0  # status queries sent and not answered yet
+        self._last_report = ""  # the last status report received
 
     # raw I/O ---------------------------------------------------------------
     def write(self, data: bytes) -> None:
@@ -82,7 +84,10 @@ class Link:
             if text:
                 out.append(text)
                 self.log.append(text)
-                if text[0] in "AG[":
+                if text[0] == "<":
+                    self._unanswered = max(0, self._unanswered - 1)
+                    self._last_report = text
+                elif text[0] in "AG[":
                     self._note(text)
         return out
 
@@ -95,6 +100,7 @@ class Link:
         elif protocol.kind(text) == "banner":
             self.halted = False
             self.info.messages = []
+            self._unanswered = 0  # queries sent before a reset are never answered
 
     def flush_input(self) -> None:
         try:
@@ -178,21 +184,27 @@ class Link:
             return False
         self._last_query = now
         self.write(b"?")
+        self._unanswered += 1
         return True
 
     def status(self, timeout: float = 2.0) -> protocol.Status:
-        """Ask ``?`` (respecting the 5 Hz limit) and return the next status report."""
-        pending = []
+        """Ask ``?`` (respecting the 5 Hz limit) and return the answer to it: the report that comes
+        when every query sent so far is answered (an earlier query's reply still on the way is not
+        taken for the state now). The query is repeated every half second within ``timeout`` (one
+        sent while the controller resets is lost)."""
         while not self.poll():
-            pending += self.read_lines(0.02)
-        for r in pending:
-            if protocol.kind(r) == "status":
-                return protocol.parse_status(r)
+            self.read_lines(0.02)
         end = self.clock() + timeout
         while self.clock() < end:
-            for r in self.read_lines(0.02):
-                if protocol.kind(r) == "status":
-                    return protocol.parse_status(r)
+            self.read_lines(0.02)
+            if self._unanswered == 0:
+                return protocol.parse_status(self._last_report)
+            if self.clock() - self._last_query >= 0.5:
+                self._unanswered = 0  # taken as lost
+                self.poll()
+        if self.halted:
+            raise EggError("the controller is halted after an alarm and answers nothing until it is reset: "
+                           "`egg machine reset --port URL`")
         raise EggError("the controller sent no status report; check the connection")
 
     def settings(self) -> dict[int, float]:

@@ -117,12 +117,13 @@ def extent_problems(program: Program, setup: ControllerSetup) -> list[str]:
         return []
     s = setup.settings
     wco = setup.work_offset
-    axes = [0, 1] + ([2] if any(p[2] != 0.0 for line in moves for p in (line.start, line.end)) else [])
+    ends = [line.end for line in moves]  # the first move starts wherever the head is: ends only
+    axes = [0, 1] + ([2] if any(p[2] != 0.0 for p in ends) else [])
     problems = []
     for ax in axes:
         name = "XYZ"[ax]
-        lo = min(min(line.start[ax], line.end[ax]) for line in moves)
-        hi = max(max(line.start[ax], line.end[ax]) for line in moves)
+        lo = min(p[ax] for p in ends)
+        hi = max(p[ax] for p in ends)
         travel = s.get(130 + ax)
         if travel is not None and hi - lo > travel + 1e-6:
             problems.append(f"the job spans {hi - lo:.1f} mm along {name} but the machine travels ${130 + ax}={travel:g} mm")

@@ -155,6 +155,8 @@ def home(link: Link, timeout_s: float = 120.0) -> ControllerState:
         link.homed = True
         return query(link)
     if status.startswith("ALARM:"):
+        # a failed homing cycle resets the firmware: its ok and banner follow the alarm
+        _collect(link, 5.0, lambda line: protocol.kind(line) == "banner")
         _settle(link)
         return query(link)
     if status == "timeout":

@@ -83,8 +83,8 @@ def resume_start(link: Link, program: program_mod.Program, journal_path, setup: 
     - the lines before the resume point must be those that ran (``prefix_sha256``; a file edited
       only after the resume point is fine, with a warning);
     - the work offset (WCO) must be the one the job ran with;
-    - the position: an idle controller standing at the end of a line it was sent after the last
-      one known to have run (a link lost while it went on) resumes after that line; one still
+    - the position: after a lost link, an idle controller standing at the end of a line it was
+      sent after the last one known to have run (it went on alone) resumes after that line; one still
       where the job stopped (a feed hold and reset keep the position) resumes there, finishing a
       line cut short; a job that ran homed also resumes on a controller homed on this link (from
       the last line known to have run). Otherwise (a board that reset and was not homed) the
@@ -113,7 +113,7 @@ def resume_start(link: Link, program: program_mod.Program, journal_path, setup: 
                         "(a reset clears G92): restore it (G10 L2 P1 X.. Y.. or G92) before resuming")
     elif mpos is not None:
         here = tuple(m - w for m, w in zip(mpos, wco))
-        if state.state == "Idle":
+        if state.state == "Idle" and rec.state == "lost":  # no confirmed stop: it may have run on
             last = min(rec.last_sent_index, len(program.lines) - 1)
             for j in range(last, rec.last_executed_index, -1):
                 line = program.lines[j]

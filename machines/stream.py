@@ -11,10 +11,11 @@ oldest line in flight. Faults:
   queued), report, explain ``$X``/``$H``;
 - a banner mid-job: the controller reset by itself: stop, say so;
 - a lost connection: report the last acknowledged and the last executed line;
-- a frozen controller (the progress watchdog): state ``Run`` but the position has not changed for
-  longer than the longest line of the job needs (:func:`machines.timing.longest_step_s`, plus a
-  margin): feed hold, soft reset, report; a controller silent for ``stall_timeout_s`` gets the
-  hold and reset bytes too before the link is given up;
+- a frozen controller (the progress watchdog): state ``Run`` but the reported position has not
+  changed for longer than any line of the job keeps the head still (its longest dwell,
+  :func:`machines.timing.longest_still_s`) plus WATCHDOG_MARGIN_S: feed hold, soft reset, report;
+  a controller silent for ``stall_timeout_s`` gets the hold and reset bytes too before the link
+  is given up;
 - abort (a user request): feed hold, wait until stopped, soft reset.
 
 Every reset is confirmed by the banner and followed by a status query
@@ -40,9 +41,11 @@ from . import protocol, recovery
 from .link import STATUS_INTERVAL_S, Link, LinkLost
 from .preflight import ControllerSetup
 from .program import Program
-from .timing import longest_step_s
+from .timing import longest_still_s
 
 SYNC_LINE = "G4P0"
+#: the progress watchdog fires when the head stands still in Run this long beyond the job's longest dwell (s)
+WATCHDOG_MARGIN_S = 3.0
 
 
 @dataclass
@@ -51,7 +54,7 @@ class StreamOptions:
     poll_hz: float = 5.0
     check_mode: bool = False
     stall_timeout_s: float = 10.0
-    watchdog_s: float | None = None  # None: from the job (longest line * 1.5 + 2 s)
+    watchdog_s: float | None = None  # None: the job's longest dwell + WATCHDOG_MARGIN_S
     journal: str | None = None
     journal_interval_s: float = 1.0
     port_name: str = ""
@@ -108,7 +111,7 @@ class Streamer:
         self.link, self.program, self.opt = link, program, options
         self.setup = setup or ControllerSetup()
         self.watchdog_s = (options.watchdog_s if options.watchdog_s is not None
-                           else 1.5 * longest_step_s(program, self.setup.settings) + 2.0)
+                           else longest_still_s(program) + WATCHDOG_MARGIN_S)
         self._still = (None, 0.0)  # (position, since when) while Run
         self.after: recovery.ControllerState | None = None
         self.entries = program.resume_lines(start, at) + [(SYNC_LINE, None, None)]
@@ -319,9 +322,9 @@ class Streamer:
             return
         if now - self._still[1] > self.watchdog_s:
             still = now - self._still[1]
-            self._safe_stop(hold_s=2.0)
+            self._safe_stop(hold_s=0.3)  # a frozen stepper never ends its hold: reset after one poll
             self._finish_stop("stalled", f"the controller reports Run but the head has not moved for {still:.1f} s (no line "
-                              f"of this job needs more than {self.watchdog_s:.1f} s): held and reset, beam off; "
+                              f"of this job keeps it still that long): held and reset, beam off; "
                               f"{self.after.describe()}; last executed line {self._line_of(self.executed_index)}; "
                               "check the machine (motor power, a jammed axis), then --resume")
 

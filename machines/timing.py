@@ -65,27 +65,12 @@ def program_time(program: Program, settings: dict | None = None, planner_blocks:
                     max_rate=float(min(s[110], s[111])) / 60.0, deviation=float(s[11]), size=planner_blocks)
 
 
-def longest_step_s(program: Program, settings: dict | None = None) -> float:
-    """An upper bound (s) on the time any single line of ``program`` keeps the head on one move or
-    dwell: ``d / v + v / a`` for a move of length d at its feed v (capped at $110/$111) from rest to
-    rest with the acceleration a ($120/$121), or the ``G4`` dwell, or a rapid travel across the job's
-    extent (a resume's first travel starts wherever the head is). The progress watchdog's measure."""
-    s = {**_DEFAULTS, **{k: v for k, v in (settings or {}).items() if k in KINEMATIC_SETTINGS}}
-    rate = float(min(s[110], s[111])) / 60.0
-    accel = float(min(s[120], s[121]))
-    longest, pos = 0.0, (0.0, 0.0, 0.0)
-    lo, hi = [0.0] * 3, [0.0] * 3
-    for target, feed, _sync, dwell in program_steps(program, laser_mode=bool(s[32])):
-        longest = max(longest, dwell)
-        if target is None:
-            continue
-        v = min(feed / 60.0, rate) if feed else rate
-        d = sum((a - b) ** 2 for a, b in zip(target, pos)) ** 0.5
-        longest = max(longest, d / v + v / accel)
-        lo, hi = [min(a, b) for a, b in zip(lo, target)], [max(a, b) for a, b in zip(hi, target)]
-        pos = target
-    span = sum((b - a) ** 2 for a, b in zip(lo, hi)) ** 0.5
-    return max(longest, span / rate + rate / accel)
+def longest_still_s(program: Program) -> float:
+    """The longest time (s) any line of ``program`` keeps the head standing still while GRBL reports
+    Run: its longest ``G4`` dwell (0 if none). A move changes the reported position within a status
+    poll even at 10 % feed override (0.001 mm resolution), so a still head beyond this is frozen:
+    the progress watchdog's measure."""
+    return max((dwell for _target, _feed, _sync, dwell in program_steps(program)), default=0.0)
 
 
 def estimate_seconds(job: VectorJob, machine: presets.MachineProfile | str | None = None,

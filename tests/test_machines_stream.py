@@ -9,7 +9,7 @@ from egg.contracts import journal, vectorjob
 from egg.errors import EggError
 from machines import gcode, presets, program, recovery, session
 from machines.grbl_sim import Fault, GrblSim, ideal_time
-from machines.sim_link import SimSerial
+from machines.sim_link import SimSerial, SimServer
 from machines.stream import SYNC_LINE, StreamOptions
 
 
@@ -118,6 +118,19 @@ def test_executed_estimate_after_a_stop_never_runs_ahead(prog, fault, report_buf
     ran = max(m.line for m in sim.toolpath if m.end != m.start)
     assert res.last_executed_index + _first_program_line(sim, prog) <= ran  # flushed moves are not counted as executed
     assert res.resume_index <= res.last_executed_index + 1
+
+
+def test_watchdog_stops_a_frozen_controller(prog):
+    """The steppers stop while GRBL still says Run and answers every ``?`` (the 30 s silence timeout
+    never fires): after the longest line's time the sender holds, resets and reports; beam off."""
+    fault = Fault("freeze", line=40)
+    sim, res, streamer = _run(prog, [fault])
+    assert res.status == "stalled" and "has not moved" in res.message
+    assert not sim.laser_on and not sim.planner.blocks
+    assert streamer.watchdog_s == 3.0  # the job has no dwell: 3 s of a still head in Run is a fault
+    # caught within the watchdog time plus a status poll or two after the freeze, then one poll of hold
+    assert sim.t - fault.fired_s <= streamer.watchdog_s + 2 * 0.22 + 0.3 + 0.1
+    assert "the controller is in Alarm (locked)" in res.message and "ALARM:3" in res.message  # reset while "moving"
 
 
 def test_hold_and_resume(prog):
@@ -355,3 +368,48 @@ def test_controller_without_settings_listing(prog, capsys):
     assert res.status == "done"
     assert "settings not checked" in capsys.readouterr().err
     assert "$$" not in sim.received
+
+
+def test_start_line_rebuilds_the_modal_state_and_cuts_the_rest_once(prog):
+    """--start-line N in the middle of a path: beam off to where line N begins, the modal state of
+    the line before (units, distance, laser mode, air), feed and power on line N, then the rest."""
+    k = next(i for i, l in enumerate(prog.lines) if l.beam and prog.lines[i - 1].beam and i > 40)
+    n = prog.lines[k].source
+    sim = GrblSim()
+    link = session.connect(SimSerial(sim))
+    res, _ = session.stream(link, prog, StreamOptions(), start_line=n)
+    assert res.status == "done" and res.ok
+    got = _gcode_received(sim)
+    x, y, _ = prog.lines[k].start
+    m = prog.lines[k - 1].modal
+    assert got[:3] == ["M5S0", "G21G90", f"G0X{x:.4f}Y{y:.4f}"]
+    assert got[3:6] == [f"{m.units}{m.distance}", f"{m.spindle}S0", m.coolant]
+    assert got[6].startswith(prog.lines[k].text) and f"F{m.feed:g}" in got[6] and f"S{prog.lines[k].modal.s:g}" in got[6]
+    want = sum(math.dist(l.start[:2], l.end[:2]) for l in prog.lines[k:] if l.beam)
+    assert _cut_length(sim.toolpath) == pytest.approx(want, abs=1e-6)
+    with pytest.raises(EggError, match="no G-code line at or after line"):
+        session.stream(session.connect(SimSerial(GrblSim())), prog, StreamOptions(), start_line=10 ** 6)
+
+
+def test_preflight_refuses_a_modal_state_the_program_does_not_set(prog):
+    """The controller was left in inches (G20) and the file moves without setting units: refused;
+    our generated files set G21 G90 G94 first and run."""
+    bare = program.parse("M4S0\nG0X10Y10\nG1X20Y10F600S200\nM5\n")
+    link = session.connect(SimSerial(GrblSim()))
+    assert link.command("G20")[0] == "ok"
+    with pytest.raises(EggError, match=r"inches \(G20\) and the program does not set it before its first move"):
+        session.stream(link, bare)
+    res, _ = session.stream(link, prog)
+    assert res.status == "done"
+
+
+def test_status_exits_1_on_alarm_and_explains_it(capsys):
+    """`egg machine status` on a locked controller: exit 1, the state and the reason on stdout."""
+    from egg.cli import main
+
+    with SimServer(GrblSim(settings={22: 1}), time_scale=50.0) as server:
+        assert main(["machine", "status", "--port", server.url, "--wake", "0.2"]) == 1
+        out = capsys.readouterr().out
+        assert "Alarm (locked)" in out and "--home" in out and "--unlock" in out
+        assert main(["machine", "unlock", "--port", server.url, "--wake", "0.2"]) == 0
+        assert "the controller is Idle" in capsys.readouterr().out
