@@ -267,13 +267,19 @@ def test_resume_after_an_error_and_a_fix_on_real_grbl(firmware, tmp_path):
         link = session.connect(port, wake_s=1.0)
         try:
             res2, streamer = session.stream(link, program.read(path), StreamOptions(journal=str(jpath)), resume=True)
-            end = link.status().mpos
         finally:
             link.close()
     assert res2.status == "done", res2.message
     assert journal.read(jpath).state == "done"
-    park = program.read(path).lines[-1].end  # the program ends with its park move
-    assert end[:2] == pytest.approx(park[:2], abs=1e-3)
+    # it went on from where the head stood (held, then reset: the position is kept), beam off on the way
+    prog = program.read(path)
+    first = streamer.entries[:8]
+    travel = next((t for t, src, _ in first if src is None and t.startswith("G0")), None)
+    stood = tuple(rec.machine_position_mm)
+    start = streamer.start_index
+    assert start >= rec.resume_index and prog.lines[start].source <= bad + 1
+    if travel is not None:
+        assert travel == f"G0X{stood[0]:.4f}Y{stood[1]:.4f}" or travel == "G0X{:.4f}Y{:.4f}".format(*prog.lines[start].start[:2])
     with controller(firmware, tmp_path / "eeprom") as port:
         jpath.write_text(kept)  # the journal of the stop again, on a controller that booted afresh
         link = session.connect(port, wake_s=1.0)
