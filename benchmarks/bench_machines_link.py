@@ -259,7 +259,7 @@ def main(n_paths: int = 40):
         proc.wait(timeout=10)
     ratio = times["textbook"] / times["egg"]
     worst = min(worst, ratio)
-    print(f"  planner stand-in (real time, F6000 short segments): textbook {times['textbook']:.2f} s, planner ran dry "
+    print(f"  planner stand-in (GRBL simulator in real time, same job): textbook {times['textbook']:.2f} s, planner ran dry "
           f"{dry['textbook']}x; egg {times['egg']:.2f} s, ran dry {dry['egg']}x: throughput {ratio:.3f}")
     print(f"worst throughput {worst:.3f} of the textbook client (target >= 0.97)")
     return worst

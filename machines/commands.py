@@ -352,4 +352,5 @@ def run_simulate(source: str | Path, *, segment: str | None = None, machine=None
                  "simulating on grbl-laser (pass --machine)")
     prof = presets.resolve_machine(machine, bed or (0.0, 0.0), "grbl", s_max)
     return simulate(prep.program, faults=faults, png=png, report=report, report_buffer=buffer_report, title=prep.key,
-                    settings=prof.grbl_settings(), rx_size=prof.rx_buffer or 128, planner_blocks=prof.planner_blocks or 15)
+                    settings=prof.grbl_settings(), rx_size=prof.rx_buffer or 128, planner_blocks=prof.planner_blocks or 15,
+                    machine=prof.id)

@@ -21,9 +21,10 @@ from .timing import program_time
 
 def simulate(program: Program, faults=(), png: str | None = None, report: str | None = None,
              report_buffer: bool = False, title: str = "", settings: dict | None = None, rx_size: int = 128,
-             planner_blocks: int = 15) -> dict:
+             planner_blocks: int = 15, machine: str = "") -> dict:
     """Stream ``program`` into a simulated controller with GRBL ``settings``, an RX buffer of
-    ``rx_size`` bytes and ``planner_blocks`` blocks; returns the report dict (times s, lengths mm)."""
+    ``rx_size`` bytes and ``planner_blocks`` blocks; returns the report dict (times s, lengths mm;
+    ``machine`` the profile id the settings came from)."""
     sim = GrblSim(rx_size=rx_size, planner_blocks=planner_blocks, faults=faults, report_buffer=report_buffer or None,
                   settings=settings)
     link = session.connect(SimSerial(sim))
@@ -36,7 +37,7 @@ def simulate(program: Program, faults=(), png: str | None = None, report: str | 
     bbox = [min(p[0] for p in pts), min(p[1] for p in pts), max(p[0] for p in pts), max(p[1] for p in pts)] if pts else None
     gaps = [b - a for a, b in zip(sim.status_times, sim.status_times[1:])]
     rep = {
-        "status": res.status, "message": res.message, "lines": len(program.lines),
+        "status": res.status, "message": res.message, "machine": machine, "lines": len(program.lines),
         "job_time_s": round(res.elapsed_s, 3), "planner_ideal_s": round(ideal, 3),
         "throughput": round(ideal / res.elapsed_s, 4) if res.status == "done" and res.elapsed_s > 0 else None,
         "sim_time_s": round(sim.t - t_start, 3),

@@ -228,3 +228,21 @@ def test_resume_a_job_of_several_segments(tmp_path):
     assert len(got) == len(seg1.resume_lines(rec["resume_index"])) + 1  # the preamble, the rest of segment 1, G4 P0
     assert len(got) < len(seg1.lines)
     assert json.loads((folder / "panel-0-segment-01.gcode.journal.json").read_text())["state"] == "done"
+
+
+def test_simulate_gcode_uses_the_machine_its_header_names(tmp_path):
+    """A .gcode made for the 1000 x 500 mm profile simulates on that profile (its bed and speeds),
+    not on the generic one; a file that names no known machine falls back to grbl-laser."""
+    import machines
+
+    vj = tmp_path / "seg.json"
+    vj.write_text(json.dumps(vector_job(n_parts=1, bed=(1000.0, 500.0))))
+    out = tmp_path / "big.gcode"
+    machines.run_gcode(vj, out, machine="grbl-laser-1000x500")
+    rep = machines.run_simulate(out)
+    assert rep["machine"] == "grbl-laser-1000x500" and rep["status"] == "done"
+    other = tmp_path / "other.gcode"
+    other.write_text("; egg machine gcode: job x, material y, machine nowhere-9000\nG21G90\nG0X1Y1\n")
+    warned = []
+    assert machines.run_simulate(other, warn=warned.append)["machine"] == "grbl-laser"
+    assert warned and "nowhere-9000" in warned[0]
