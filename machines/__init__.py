@@ -6,7 +6,7 @@ names: ``feed_mm_min``, ``bed_mm``.
 
 The commands as library calls (:mod:`machines.commands`; imported on first use)::
 
-    run_gcode, run_stream, run_simulate, run_spool, run_frame, run_status, run_recover
+    run_gcode, run_stream, run_simulate, run_spool, run_frame, run_status, run_recover, run_console
 
     commands   -> one function per `egg machine` command (plain values in, the document out)
     jobs       -> what a command is given: fab/job.json, a vector job or G-code; segment selection
@@ -22,6 +22,7 @@ The commands as library calls (:mod:`machines.commands`; imported on first use):
     link       -> opening a port, wake-up, banner, $I, settings check, send-response
     recovery   -> confirmed reset (banner, retries), unlock, home; what the controller is in
     preflight  -> extent vs travel and soft limits, $G modal state, $# offsets, laser settings
+    console    -> the technician's chores: port listing, jog, set-zero, override bytes
     stream     -> character-counting streaming with faults, hold/resume/abort, check mode
     session    -> one job on one controller: connect, check, stream, resume, frame
     simulate   -> the report of a job streamed into the simulator
@@ -33,7 +34,7 @@ The commands as library calls (:mod:`machines.commands`; imported on first use):
 The stream journal is the contract :mod:`egg.contracts.journal` (``egg.streamjournal/1``).
 """
 
-_COMMANDS = ("run_gcode", "run_stream", "run_simulate", "run_spool", "run_frame", "run_status", "run_recover")
+_COMMANDS = ("run_gcode", "run_stream", "run_simulate", "run_spool", "run_frame", "run_status", "run_recover", "run_console")
 __all__ = list(_COMMANDS)
 
 

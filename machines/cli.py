@@ -10,7 +10,7 @@ from __future__ import annotations
 import sys
 
 from egg.progress import is_terminal
-from egg.units import FEED_HELP, count_arg, feed_arg, number_arg
+from egg.units import FEED_HELP, LENGTH_HELP, count_arg, feed_arg, length_arg, number_arg
 
 #: mm/min per (metre per second)
 _MM_MIN_PER_M_S = 60000.0
@@ -86,7 +86,21 @@ def register(subparsers) -> None:
     port_args(f)
     f.add_argument("--feed", type=feed_arg(), default=3000.0, help=f"framing feed, {FEED_HELP} (default 3000)")
     f.add_argument("--marks", action="store_true", help="then stop 2 s over each registration mark of the segment")
+    f.add_argument("--power", type=number_arg(0.0, 5.0, kind="framing power (%)"), default=0.0, metavar="PCT",
+                   help="trace the box at PCT %% of full power (M3, at most 5 %%) for diode lasers without a pointer")
     f.set_defaults(func=_frame)
+
+    c = sub.add_parser("console", help="technician's chores: list ports, reset/unlock/home, jog, set the work zero")
+    c.add_argument("--port", help="serial URL (not needed for --list-ports)")
+    c.add_argument("--baud", type=count_arg(50, 4_000_000, kind="baud"), default=115200, help="baud rate (default 115200)")
+    c.add_argument("--wake", type=number_arg(0.0, 60.0, kind="wake (s)"), default=2.0, help="seconds to wait for the banner")
+    c.add_argument("--list-ports", action="store_true", help="list this computer's serial ports")
+    c.add_argument("--reset", action="store_true", help="confirmed soft reset first")
+    lock_args(c)
+    c.add_argument("--jog", nargs=2, type=length_arg(), metavar=("DX", "DY"), help=f"jog the head by DX DY, beam off ({LENGTH_HELP})")
+    c.add_argument("--jog-feed", type=feed_arg(), default=1000.0, help=f"jog feed, {FEED_HELP} (default 1000)")
+    c.add_argument("--set-zero", metavar="AXES", help="make the head's position the work zero (G54) on AXES, e.g. XY")
+    c.set_defaults(func=_console)
 
     sp = sub.add_parser("spool", help="write Trotec-style job folders and place them in a queue folder, in order")
     sp.add_argument("input", help="fab/job.json or a segment vector job")
@@ -230,7 +244,8 @@ class _ctrl_c_aborts:
     """While streaming: Ctrl-C aborts (feed hold, then soft reset) instead of killing the sender, and on a
     terminal the operator may type ``h`` (hold), ``r`` (resume) or ``a`` (abort) followed by Enter."""
 
-    KEYS = {"h": "hold", "hold": "hold", "r": "resume", "resume": "resume", "a": "abort", "abort": "abort"}
+    KEYS = {"h": "hold", "hold": "hold", "r": "resume", "resume": "resume", "a": "abort", "abort": "abort",
+            "f+": "feed+10", "f-": "feed-10", "f0": "feed-reset", "p+": "power+10", "p-": "power-10", "p0": "power-reset"}
 
     def __enter__(self):
         import signal
@@ -242,7 +257,8 @@ class _ctrl_c_aborts:
             self.old = None
         self.tty = is_terminal(sys.stdin)
         if self.tty:
-            sys.stderr.write("keys: h Enter = feed hold, r Enter = resume, a Enter or Ctrl-C = abort\n")
+            sys.stderr.write("keys: h Enter = feed hold, r Enter = resume, a Enter or Ctrl-C = abort; f+ f- f0 = feed "
+                             "override +10 % -10 % 100 %, p+ p- p0 = laser power override\n")
         return self.control if self.old is not None else None
 
     def on_interrupt(self, signum, frame):
@@ -295,6 +311,23 @@ def _print_controller(doc) -> None:
     print(f"state: {doc['controller']}")
 
 
+def _console(args) -> int:
+    from .commands import run_console
+
+    jog = tuple(v * 1000.0 for v in args.jog) if args.jog else None  # length_arg gives metres
+    doc = run_console(args.port, baud=args.baud, wake_s=args.wake, list_ports=args.list_ports, jog_mm=jog,
+                      jog_feed_mm_min=args.jog_feed, set_zero=args.set_zero, reset=args.reset, unlock=args.unlock,
+                      home=args.home)
+    for p in doc.get("ports", []):
+        print(f"{p['device']}\t{p['description']}\t{p['hwid']}")
+    if "ports" in doc and not doc["ports"]:
+        print("no serial ports found")
+    if "controller" in doc:
+        _print_controller(doc)
+        print(f"work offset {doc['work_offset_mm']} mm")
+    return 0 if doc["ok"] else 1
+
+
 def _recover(args) -> int:
     from .commands import run_recover
 
@@ -308,7 +341,7 @@ def _frame(args) -> int:
 
     doc = run_frame(args.input, args.port, segment=args.segment, machine=_machine(args), material=args.material,
                     feed_mm_min=args.feed, marks=args.marks, baud=args.baud, wake_s=args.wake,
-                    gcode_dir=args.gcode_dir, force=args.force, announce=print)
+                    gcode_dir=args.gcode_dir, force=args.force, announce=print, power_pct=args.power)
     for seg in doc["segments"]:
         print(seg["message"])
     return 0 if doc["ok"] else 1

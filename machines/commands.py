@@ -35,6 +35,9 @@ from . import gcode, jobs, preflight, presets, program, recovery, session
 from .stream import StreamOptions
 from .timing import program_time
 
+#: framing at low power marks nothing: at most this share of full power (%)
+FRAME_POWER_MAX_PCT = 5.0
+
 #: the owner recorded in the machine stage's output folders
 OWNER = "egg machine"
 
@@ -206,11 +209,17 @@ def run_stream(source: str | Path, port, *, segment: str | None = None, machine=
 
 def run_frame(source: str | Path, port, *, segment: str | None = None, machine=None, material=None,
               feed_mm_min: float = 3000.0, marks: bool = False, baud: int = 115200, wake_s: float = 2.0,
-              gcode_dir: str | Path | None = None, force: bool = False, announce: Callable[[str], None] | None = None) -> dict:
-    """``egg machine frame``: trace each selected segment's bounding box with the beam off, then (with
-    ``marks``) stop over its registration marks. ``feed_mm_min`` the framing feed."""
+              gcode_dir: str | Path | None = None, force: bool = False, announce: Callable[[str], None] | None = None,
+              power_pct: float = 0.0) -> dict:
+    """``egg machine frame``: trace each selected segment's bounding box with the beam off, or at
+    ``power_pct`` % of full power (at most FRAME_POWER_MAX_PCT, constant M3: a visible dot on diode
+    lasers without a pointer), then (with ``marks``) stop over its registration marks, beam off.
+    ``feed_mm_min`` the framing feed."""
     if not feed_mm_min > 0:
         raise EggValueError(f"framing feed {feed_mm_min:g} mm/min must be positive")
+    if not 0.0 <= power_pct <= FRAME_POWER_MAX_PCT:
+        raise EggValueError(f"framing power {power_pct:g} % is out of range; give 0..{FRAME_POWER_MAX_PCT:g} % "
+                            "(it must mark nothing)")
     progs = prepare_programs(source, segment=segment, machine=machine, material=material, out_dir=gcode_dir, force=force)
     link = session.connect(port, baud=baud, wake_s=wake_s)
     results = []
@@ -219,9 +228,10 @@ def run_frame(source: str | Path, port, *, segment: str | None = None, machine=N
             b = prep.program.bounds()
             pts = prep.segment.job.align_marks_mm if (marks and prep.segment is not None) else ()
             if announce:
-                announce(f"framing {prep.key}: x {b[0]:.1f}..{b[2]:.1f} mm, y {b[1]:.1f}..{b[3]:.1f} mm, beam off"
+                announce(f"framing {prep.key}: x {b[0]:.1f}..{b[2]:.1f} mm, y {b[1]:.1f}..{b[3]:.1f} mm, "
+                         + (f"at {power_pct:g} % power" if power_pct else "beam off")
                          + (f", then {len(pts)} registration marks" if pts else ""))
-            res = session.frame(link, b, feed_mm_min=feed_mm_min, marks_mm=pts)
+            res = session.frame(link, b, feed_mm_min=feed_mm_min, marks_mm=pts, power=power_pct / 100.0)
             results.append({"key": prep.key, "bounds_mm": list(b), "status": res.status, "message": res.message,
                             "ok": res.ok})
             if not res.ok:
@@ -288,6 +298,41 @@ def run_recover(port, action: str, *, baud: int = 115200, wake_s: float = 2.0) -
     finally:
         link.close()
     doc.update({"action": action, "ok": state.state == "Idle"})
+    return doc
+
+
+def run_console(port=None, *, baud: int = 115200, wake_s: float = 2.0, list_ports: bool = False,
+                jog_mm: tuple | None = None, jog_feed_mm_min: float = 1000.0, set_zero: str | None = None,
+                reset: bool = False, unlock: bool = False, home: bool = False) -> dict:
+    """``egg machine console``: the technician's chores through the same safe link, in this order:
+    ``list_ports`` (no port needed), a confirmed ``reset``, ``home`` or ``unlock``, a jog by
+    ``jog_mm`` = (dx, dy) mm at ``jog_feed_mm_min`` (beam off), ``set_zero`` on those axes (e.g.
+    "XY": the head's position becomes G54's work zero). Returns what was done, the state after it
+    (``controller``), the position and the work offset (mm)."""
+    from . import console
+
+    doc: dict = {}
+    if list_ports:
+        doc["ports"] = console.list_ports()
+    if port is None:
+        if jog_mm or set_zero or reset or unlock or home:
+            raise EggValueError("give --port for the controller to act on")
+        return {**doc, "ok": True}
+    link = session.connect(port, baud=baud, wake_s=wake_s, reset=reset)
+    try:
+        _recover(link, home=home, unlock=unlock)
+        if jog_mm:
+            console.jog(link, jog_mm[0], jog_mm[1], jog_feed_mm_min)
+            doc["jog_mm"] = list(jog_mm)
+        if set_zero:
+            doc["set_zero"] = set_zero
+        setup = preflight.read_setup(link, {})
+        wco = console.set_zero(link, set_zero) if set_zero else setup.work_offset
+        state = recovery.query(link)
+        doc.update(_state_doc(link, state))
+    finally:
+        link.close()
+    doc.update({"work_offset_mm": list(wco), "ok": state.state == "Idle"})
     return doc
 
 

@@ -121,14 +121,20 @@ def generate(job: VectorJob, material: MaterialPreset, machine: MachineProfile,
 
 
 def frame(bounds_mm: tuple[float, float, float, float], feed_mm_min: float = 3000.0, marks_mm=(),
-          dwell_s: float = 2.0) -> str:
+          dwell_s: float = 2.0, power_s: float = 0.0) -> str:
     """G-code that traces the bounding box (xmin, ymin, xmax, ymax) in mm with the beam off (M5, S0),
-    then stops ``dwell_s`` over each registration mark in ``marks_mm`` so the operator can align the panel."""
+    then stops ``dwell_s`` over each registration mark in ``marks_mm`` so the operator can align the
+    panel. ``power_s`` > 0: the box is traced at that S with constant power (M3), a visible dot for
+    diode lasers without a red pointer; the stops over the marks stay beam off."""
     x0, y0, x1, y1 = bounds_mm
     f = _fmt(feed_mm_min, 1)
     pts = [(x0, y0), (x1, y0), (x1, y1), (x0, y1), (x0, y0)]
-    out = ["; egg machine frame: beam off (M5, S0)", "G21 G90 G94", "M5", f"G0 X{_fmt(x0, 3)} Y{_fmt(y0, 3)}"]
-    out += [f"G1 X{_fmt(x, 3)} Y{_fmt(y, 3)} F{f} S0" for x, y in pts[1:]]
+    s = _fmt(power_s, 1) if power_s > 0 else "0"
+    out = ["; egg machine frame: " + (f"low power M3 S{s}" if power_s > 0 else "beam off (M5, S0)"), "G21 G90 G94",
+           "M5", f"G0 X{_fmt(x0, 3)} Y{_fmt(y0, 3)} S0"] + (["M3 S0"] if power_s > 0 else [])
+    out += [f"G1 X{_fmt(x, 3)} Y{_fmt(y, 3)} F{f} S{s}" for x, y in pts[1:]]
+    if power_s > 0:
+        out.append("M5")
     for k, (x, y) in enumerate(marks_mm):
         out += [f"; registration mark {k + 1}", f"G1 X{_fmt(x, 3)} Y{_fmt(y, 3)} F{f} S0", f"G4 P{_fmt(dwell_s, 2)}"]
     out.append("M5")

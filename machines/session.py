@@ -183,11 +183,13 @@ def dry_run(link: Link, program: program_mod.Program, progress=None, check_setti
     return Streamer(link, program, StreamOptions(check_mode=True), progress=progress, setup=setup).run()
 
 
-def frame(link: Link, bounds_mm: tuple, feed_mm_min: float = 3000.0, marks_mm=()) -> StreamResult:
-    """Trace the bounding box (xmin, ymin, xmax, ymax, mm) with the beam off (M5 and S0), then
-    visit the registration marks ``marks_mm`` (a 2 s stop over each)."""
+def frame(link: Link, bounds_mm: tuple, feed_mm_min: float = 3000.0, marks_mm=(), power: float = 0.0) -> StreamResult:
+    """Trace the bounding box (xmin, ymin, xmax, ymax, mm) with the beam off (M5 and S0), or at
+    the share ``power`` of the controller's full power $30 (constant M3), then visit the
+    registration marks ``marks_mm`` (a 2 s stop over each, beam off)."""
     from .gcode import frame as frame_gcode
 
-    prog = program_mod.parse(frame_gcode(bounds_mm, feed_mm_min, marks_mm))
+    s_full = link.settings().get(30, 1000.0) if power > 0 else 0.0
+    prog = program_mod.parse(frame_gcode(bounds_mm, feed_mm_min, marks_mm, power_s=power * s_full))
     setup = prepare(link, prog)
     return Streamer(link, prog, StreamOptions(), setup=setup).run()

@@ -38,6 +38,7 @@ from egg.contracts import journal as journal_mod
 from egg.errors import EggValueError
 
 from . import protocol, recovery
+from .console import OVERRIDES
 from .link import STATUS_INTERVAL_S, Link, LinkLost
 from .preflight import ControllerSetup
 from .program import Program
@@ -99,7 +100,8 @@ def _seg_dist(p, a, b) -> float:
 class Streamer:
     """Stream ``program`` (from program index ``start``) over ``link``; see the module docstring.
 
-    ``control()`` is polled every loop and may return "hold", "resume" or "abort". ``at``: the work
+    ``control()`` is polled every loop and may return "hold", "resume", "abort" or an override of
+    :data:`machines.console.OVERRIDES` ("feed+10", "power-10", "feed-reset", ...). ``at``: the work
     position (mm) where the head stopped on line ``start`` (see :meth:`Program.resume_lines`).
     ``progress(step, done, total)`` is an :mod:`egg.progress` callback; ``eta_s`` holds the
     remaining time from ``estimate`` (completion time in s of each program line, planner-ideal).
@@ -436,6 +438,8 @@ class Streamer:
                         self.link.write(b"~")
                     elif cmd == "abort":
                         self.abort()
+                    elif cmd in OVERRIDES:  # feed / laser power overrides, realtime bytes
+                        self.link.write(bytes([OVERRIDES[cmd]]))
                 chunk = bytearray()
                 while self.next < len(self.entries):
                     n = len(self.entries[self.next][0]) + 1

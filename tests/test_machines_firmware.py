@@ -289,3 +289,31 @@ def test_resume_after_an_error_and_a_fix_on_real_grbl(firmware, tmp_path):
             assert link.status().mpos == (0.0, 0.0, 0.0)
         finally:
             link.close()
+
+
+def test_console_jog_set_zero_and_overrides_on_real_grbl(firmware, tmp_path, capsys):
+    """The technician's chores through the same link: a jog moves the head (beam off) and set-zero
+    makes that the work zero (WCO = the position); a feed override key during a stream reaches the
+    firmware (its status reports show Ov:90)."""
+    _configure(firmware, tmp_path / "eeprom", {**FAST, 32: 1})
+    path = _write_job(tmp_path, [_square(10, 10, 30), _square(50, 10, 30)])
+    with controller(firmware, tmp_path / "eeprom") as port:
+        rc, out = _cli(capsys, "console", "--port", port, "--wake", "1", "--jog", "10", "5", "--jog-feed", "3000",
+                       "--set-zero", "XY")
+        assert rc == 0, out
+        assert "machine position 10.000, 5.000, 0.000 mm" in out and "work offset [10.0, 5.0, 0.0] mm" in out
+        link = session.connect(port, wake_s=1.0)
+        try:
+            asked = []
+
+            def control():
+                if not asked:
+                    asked.append(1)
+                    return "feed-10"
+                return None
+
+            res, _ = session.stream(link, program.read(path), StreamOptions(), control=control)
+            assert res.status == "done", res.message
+            assert any("Ov:90,100,100" in line for line in link.log)
+        finally:
+            link.close()

@@ -413,3 +413,20 @@ def test_status_exits_1_on_alarm_and_explains_it(capsys):
         assert "Alarm (locked)" in out and "--home" in out and "--unlock" in out
         assert main(["machine", "unlock", "--port", server.url, "--wake", "0.2"]) == 0
         assert "the controller is Idle" in capsys.readouterr().out
+
+
+def test_framing_at_low_power_for_a_diode_laser():
+    """frame --power 1: the box is traced with constant power M3 at 1 % of $30 (a visible dot),
+    nothing above it, beam off at the end; more than 5 % is refused."""
+    sim = GrblSim()
+    link = session.connect(SimSerial(sim))
+    res = session.frame(link, (10.0, 10.0, 50.0, 40.0), feed_mm_min=3000.0, power=0.01)
+    assert res.status == "done"
+    lit = [m for m in sim.toolpath if m.beam]
+    assert lit and all(m.s == pytest.approx(10.0) for m in lit)  # 1 % of $30=1000
+    assert _cut_length(lit) == pytest.approx(2 * (40.0 + 30.0))
+    assert not sim.laser_on and sim.modal.spindle == 5
+    import machines
+
+    with pytest.raises(EggError, match=r"framing power 20 % is out of range"):
+        machines.run_frame("x.gcode", SimSerial(GrblSim()), power_pct=20.0)

@@ -1,0 +1,63 @@
+"""What a technician does around a job (the LaserGRBL/bCNC/UGS chores), through the same link.
+
+GRBL 1.1 (gnea/grbl wiki "Grbl v1.1 Jogging", "Interface"): a jog is ``$J=G91 G21 X.. Y.. F..``
+(incremental, its own motion state: the job's modal state is untouched; refused with ``error:15``
+beyond soft limits); ``0x85`` cancels it. Set-zero is ``G10 L20 P1 X0 Y0`` (the current position
+becomes G54's work zero, an EEPROM write: send-response). Feed and laser power overrides are
+realtime bytes, taken while a job runs. Ports: pyserial's ``list_ports``.
+"""
+
+from __future__ import annotations
+
+from egg.errors import EggError
+
+from . import protocol, recovery
+from .link import Link
+
+#: realtime override bytes (GRBL 1.1 config.h CMD_*_OVR_*)
+OVERRIDES = {"feed-reset": 0x90, "feed+10": 0x91, "feed-10": 0x92, "feed+1": 0x93, "feed-1": 0x94,
+             "power-reset": 0x99, "power+10": 0x9A, "power-10": 0x9B, "power+1": 0x9C, "power-1": 0x9D}
+JOG_CANCEL = 0x85
+
+
+def list_ports() -> list[dict]:
+    """The serial ports of this computer: [{device, description, hwid}] (USB boards show their VID:PID)."""
+    from serial.tools import list_ports as lp
+
+    return [{"device": p.device, "description": p.description, "hwid": p.hwid} for p in lp.comports()]
+
+
+def jog(link: Link, dx_mm: float = 0.0, dy_mm: float = 0.0, feed_mm_min: float = 1000.0,
+        timeout_s: float = 120.0) -> recovery.ControllerState:
+    """Move the head by (dx, dy) mm at ``feed_mm_min`` with a GRBL jog, beam off, and wait until it
+    stands still; returns the state then. Refused on a locked or busy controller."""
+    state = recovery.query(link)
+    if state.state != "Idle":
+        raise EggError(f"cannot jog: {state.describe()}")
+    status, _ = link.command(f"$J=G91G21X{dx_mm:.3f}Y{dy_mm:.3f}F{feed_mm_min:g}", timeout=5.0)
+    if status != "ok":
+        code = protocol.code(status)
+        raise EggError(f"the controller refused the jog ({status}: {protocol.error_text(code)})")
+    end = link.clock() + timeout_s
+    while link.clock() < end:
+        st = link.status()
+        if st.base_state == "Idle":
+            return recovery.query(link)
+        if st.base_state not in ("Jog", "Run"):
+            break
+    link.write(bytes([JOG_CANCEL]))
+    raise EggError(f"the jog did not end within {timeout_s:g} s or was stopped; cancelled (0x85)")
+
+
+def set_zero(link: Link, axes: str = "XY") -> tuple:
+    """Make the head's position the work zero of G54 on ``axes`` (``G10 L20 P1``, send-response);
+    returns the new work offset (mm) from ``$#``."""
+    words = "".join(f"{a}0" for a in axes.upper() if a in "XYZ")
+    if not words:
+        raise EggError(f"set-zero axes {axes!r}: give some of X, Y, Z")
+    status, _ = link.command(f"G10L20P1{words}", timeout=5.0)
+    if status != "ok":
+        raise EggError(f"the controller refused set-zero ({status}); it must be idle and unlocked")
+    from .preflight import read_setup
+
+    return read_setup(link, {}).work_offset
