@@ -3,7 +3,10 @@
 Trotec's job software maps hairline stroke colours to processes through the material template; by
 default black (and greys) engrave and red cuts, from a table of 16 driver colours (NOTES.md). We
 use red for outlines, a second cut colour for holes so they run before outlines (the template
-processes colours in its list order), black for engraving and blue for registration marks. The
+processes colours in its list order), blue for registration marks and a third vector colour for
+the engraved labels: labels are strokes, so they are *vector* engraved (a cut-type process at the
+engrave power and speed). Black would make them a raster engraving, which sweeps the whole
+bounding box of everything black line by line (hours for a few strokes across a panel). The
 vector files are drawn in millimetres with the page's top edge at the back of the bed (the
 machine's home corner is back-left): page y = bed depth - bed y.
 """
@@ -30,10 +33,14 @@ DRIVER_COLOURS = ("#000000", "#FF0000", "#0000FF", "#996633", "#00FFFF", "#33669
 HAIRLINE_MM = 0.01
 
 
+#: vector engraving of the labels (not black: black is raster engraving in the default templates)
+VECTOR_ENGRAVE_COLOUR = "#336699"
+
+
 def layer_colour(name: str, process: str) -> str:
-    """Driver colour of a layer: CUT red, HOLES/inner cuts orange, ENGRAVE black, MARKS blue."""
+    """Driver colour of a layer: CUT red, HOLES/inner cuts orange, ENGRAVE (vector) steel blue, MARKS blue."""
     if process == "engrave":
-        return "#000000"
+        return VECTOR_ENGRAVE_COLOUR
     if process == "mark":
         return "#0000FF"
     return "#FF6600" if layer_rank(name, process) == 1 else "#FF0000"
@@ -121,8 +128,12 @@ def operator_steps(job: VectorJob, material: MaterialPreset, seg: SegmentInfo, t
                   f"part comes in through the back flap; it is then {seg.feed_offset_mm:.1f} mm from its first "
                   "position.", align,
                   "Check that no cut part of the previous segment hangs loose (parts stay held by their tabs)."]
-    steps += [f"Open job '{job.name}' from the queue and choose the material template '{template}'.",
-              "Check the colour table against ticket.json (colours run in the listed order: holes before outlines).",
+    steps += [f"Trotec Ruby: import the job's PDF (or SVG) from the queue folder and choose the material "
+              f"'{template}'; JobControl: open the PDF and print it to the Trotec driver with the material "
+              f"'{template}' (JobControl takes jobs from the driver, not from a folder).",
+              "In the material, every colour of ticket.json is a vector process ('cut' effect) with the power, speed, "
+              "frequency and passes listed there, in the listed order (labels and marks, holes, then outlines); "
+              "set none of them to raster engraving.",
               f"Start the job (segment {seg.index + 1} of {seg.count}); stay at the machine with the lid closed."]
     if material.warning:
         steps.insert(0, "WARNING: " + material.warning + ".")
@@ -145,7 +156,7 @@ def job_files(job: VectorJob, material: MaterialPreset, machine: MachineProfile,
         proc = material.process(layer.process)
         colours.append({
             "order": order + 1, "colour": layer_colour(layer.name, layer.process), "layer": layer.name,
-            "process": "engrave" if layer.process == "engrave" else "cut",
+            "process": layer.process, "mode": "vector",  # every colour is a vector (cut-type) process: no raster
             "power_pct": proc.power_pct, "speed_mm_min": proc.speed_mm_min,
             "speed_pct": round(min(100.0, 100.0 * proc.speed_mm_min / machine.max_feed_mm_min), 3),
             "frequency_hz": proc.frequency_hz, "passes": proc.passes, "air": proc.air, "focus_mm": proc.focus_mm,

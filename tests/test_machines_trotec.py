@@ -28,7 +28,11 @@ def test_svg_hairlines_in_driver_colours_with_flipped_y(tmp_path):
     assert root.get("width") == "400mm" and root.get("viewBox") == "0 0 400 400"
     groups = {g.get("id"): g for g in root.findall("s:g", ns)}
     assert [g.get("id") for g in root.findall("s:g", ns)] == ["ENGRAVE", "MARKS", "HOLES", "CUT"]
-    assert groups["CUT"].get("stroke") == "#FF0000" and groups["ENGRAVE"].get("stroke") == "#000000"
+    assert groups["CUT"].get("stroke") == "#FF0000" and groups["ENGRAVE"].get("stroke") == "#336699"
+    # labels are strokes: vector engraving, never black (raster: sweeps the whole bounding box)
+    assert "#000000" not in {g.get("stroke") for g in groups.values()}
+    ticket = json.loads((folder / "ticket.json").read_text())
+    assert {c["mode"] for c in ticket["colours"]} == {"vector"}
     for g in groups.values():
         assert g.get("stroke") in trotec.DRIVER_COLOURS and float(g.get("stroke-width")) <= 0.025
     for layer in job.layers:
