@@ -10,7 +10,7 @@ from __future__ import annotations
 import sys
 
 from egg.progress import is_terminal
-from egg.units import FEED_HELP, count_arg, feed_arg, number_arg
+from egg.units import FEED_HELP, LENGTH_HELP, count_arg, feed_arg, length_arg, number_arg
 
 #: mm/min per (metre per second)
 _MM_MIN_PER_M_S = 60000.0
@@ -35,6 +35,10 @@ def register(subparsers) -> None:
         q.add_argument("--gcode-dir", help=out_help)
         q.add_argument("--force", action="store_true", help="write into an output folder that holds other files (beside them)")
 
+    def lock_args(q):
+        q.add_argument("--unlock", action="store_true", help="clear an alarm lock ($X) first, on the same connection")
+        q.add_argument("--home", action="store_true", help="run the homing cycle ($H) first, on the same connection")
+
     def port_args(q):
         q.add_argument("--port", required=True, help="serial URL: /dev/ttyUSB0, socket://HOST:PORT, rfc2217://..., loop://")
         q.add_argument("--baud", type=count_arg(50, 4_000_000, kind="baud"), default=115200, help="baud rate (default 115200)")
@@ -58,21 +62,45 @@ def register(subparsers) -> None:
                    help="for controllers that do not answer $$: skip the laser-mode and $30 check (warns)")
     s.add_argument("--set", action="append", default=[], metavar="N=V",
                    help="write setting $N=V before the job (send-response), e.g. --set 32=1 for laser mode")
+    s.add_argument("--start-line", type=count_arg(1, None, kind="line"), metavar="N",
+                   help="start at line N of the G-code file (1-based) with the modal state rebuilt, beam off to its start")
+    lock_args(s)
     s.set_defaults(func=_stream)
 
-    st = sub.add_parser("status", help="connect, report banner, buffers, state and settings check")
+    st = sub.add_parser("status", help="connect, report banner, buffers, state, offsets and settings check")
     port_args(st)
     st.add_argument("--set", action="append", default=[], metavar="N=V", help="write setting $N=V (send-response)")
-    st.add_argument("--unlock", action="store_true", help="clear an alarm lock ($X)")
-    st.add_argument("--home", action="store_true", help="run the homing cycle ($H)")
+    lock_args(st)
     st.set_defaults(func=_status)
+
+    for action, text in (("reset", "soft reset (0x18) confirmed by the banner, sent again if GRBL discarded it; "
+                                   "says what the controller is in"),
+                         ("unlock", "clear the alarm lock ($X) after checking the head position"),
+                         ("home", "run the homing cycle ($H) and report the state after it")):
+        r = sub.add_parser(action, help=text)
+        port_args(r)
+        r.set_defaults(func=_recover, action=action)
 
     f = sub.add_parser("frame", help="trace the job's bounding box with the beam off")
     common_job(f)
     port_args(f)
     f.add_argument("--feed", type=feed_arg(), default=3000.0, help=f"framing feed, {FEED_HELP} (default 3000)")
     f.add_argument("--marks", action="store_true", help="then stop 2 s over each registration mark of the segment")
+    f.add_argument("--power", type=number_arg(0.0, 5.0, kind="framing power (%)"), default=0.0, metavar="PCT",
+                   help="trace the box at PCT %% of full power (M3, at most 5 %%) for diode lasers without a pointer")
     f.set_defaults(func=_frame)
+
+    c = sub.add_parser("console", help="technician's chores: list ports, reset/unlock/home, jog, set the work zero")
+    c.add_argument("--port", help="serial URL (not needed for --list-ports)")
+    c.add_argument("--baud", type=count_arg(50, 4_000_000, kind="baud"), default=115200, help="baud rate (default 115200)")
+    c.add_argument("--wake", type=number_arg(0.0, 60.0, kind="wake (s)"), default=2.0, help="seconds to wait for the banner")
+    c.add_argument("--list-ports", action="store_true", help="list this computer's serial ports")
+    c.add_argument("--reset", action="store_true", help="confirmed soft reset first")
+    lock_args(c)
+    c.add_argument("--jog", nargs=2, type=length_arg(), metavar=("DX", "DY"), help=f"jog the head by DX DY, beam off ({LENGTH_HELP})")
+    c.add_argument("--jog-feed", type=feed_arg(), default=1000.0, help=f"jog feed, {FEED_HELP} (default 1000)")
+    c.add_argument("--set-zero", metavar="AXES", help="make the head's position the work zero (G54) on AXES, e.g. XY")
+    c.set_defaults(func=_console)
 
     sp = sub.add_parser("spool", help="write Trotec-style job folders and place them in a queue folder, in order")
     sp.add_argument("input", help="fab/job.json or a segment vector job")
@@ -97,7 +125,7 @@ def register(subparsers) -> None:
     sm.add_argument("--png", help="draw the executed toolpath to this PNG")
     sm.add_argument("--report", help="write the simulation report (JSON) here (a special file such as /dev/null is written into)")
     sm.add_argument("--fault", action="append", default=[], metavar="KIND@LINE[:CODE]",
-                    help="inject error@N:CODE, alarm@N:CODE, reset@N or disconnect@N (N = G-code line count)")
+                    help="inject error@N:CODE, alarm@N:CODE, reset@N, disconnect@N or freeze@N (N = G-code line count)")
     sm.add_argument("--buffer-report", action="store_true", help="the simulator reports Bf: in status ($10=3)")
     sm.add_argument("--serve", type=count_arg(0, 65535, kind="port"), metavar="PORT",
                     help="serve the simulator on socket://127.0.0.1:PORT (0 = any)")
@@ -197,7 +225,7 @@ def _stream(args) -> int:
                          settings=_settings(args.set), check_settings=not args.no_settings_check,
                          gcode_dir=args.gcode_dir, force=args.force, wait=None if args.yes else _operator(state),
                          progress=_progress_printer(ref), control=control, observer=lambda s: ref.__setitem__("s", s),
-                         warn=_warn)
+                         warn=_warn, unlock=args.unlock, home=args.home, start_line=args.start_line)
     if is_terminal(sys.stderr):
         sys.stderr.write("\n")
     for key, value in _settings(args.set):
@@ -216,7 +244,8 @@ class _ctrl_c_aborts:
     """While streaming: Ctrl-C aborts (feed hold, then soft reset) instead of killing the sender, and on a
     terminal the operator may type ``h`` (hold), ``r`` (resume) or ``a`` (abort) followed by Enter."""
 
-    KEYS = {"h": "hold", "hold": "hold", "r": "resume", "resume": "resume", "a": "abort", "abort": "abort"}
+    KEYS = {"h": "hold", "hold": "hold", "r": "resume", "resume": "resume", "a": "abort", "abort": "abort",
+            "f+": "feed+10", "f-": "feed-10", "f0": "feed-reset", "p+": "power+10", "p-": "power-10", "p0": "power-reset"}
 
     def __enter__(self):
         import signal
@@ -228,7 +257,8 @@ class _ctrl_c_aborts:
             self.old = None
         self.tty = is_terminal(sys.stdin)
         if self.tty:
-            sys.stderr.write("keys: h Enter = feed hold, r Enter = resume, a Enter or Ctrl-C = abort\n")
+            sys.stderr.write("keys: h Enter = feed hold, r Enter = resume, a Enter or Ctrl-C = abort; f+ f- f0 = feed "
+                             "override +10 % -10 % 100 %, p+ p- p0 = laser power override\n")
         return self.control if self.old is not None else None
 
     def on_interrupt(self, signum, frame):
@@ -262,21 +292,48 @@ def _status(args) -> int:
 
     doc = run_status(args.port, baud=args.baud, wake_s=args.wake, settings=_settings(args.set), unlock=args.unlock,
                      home=args.home)
-    print(f"controller: {doc['banner'] or 'no banner seen'} (version {doc['version']}), RX buffer {doc['rx_buffer']} "
-          f"bytes, planner {doc['planner_blocks']} blocks")
-    for key in ("unlock", "home"):
-        if key in doc:
-            print(f"{key} ({'$X' if key == 'unlock' else '$H'}):", doc[key])
+    _print_controller(doc)
     for key, value in _settings(args.set):
         print(f"set ${key}={value:g}")
     values = doc["settings"]
-    print(f"state: {doc['state']}, position {doc['position_mm']}")
+    print(f"work offset {doc['system']} + G92: {doc['work_offset_mm']} mm; modal {doc['modal']}")
     print(f"laser mode $32={values.get(32, 0):g}, full power $30={values.get(30, 0):g}, "
-          f"max rate $110={values.get(110, 0):g} mm/min, accel $120={values.get(120, 0):g} mm/s^2")
-    if not doc["ok"]:
+          f"max rate $110={values.get(110, 0):g} mm/min, accel $120={values.get(120, 0):g} mm/s^2, "
+          f"travel $130={values.get(130, 0):g} x $131={values.get(131, 0):g} mm, soft limits $20={values.get(20, 0):g}")
+    if int(values.get(32, 0)) != 1:
         print("WARNING: laser mode is off; enable it with --set 32=1 before any laser job")
-        return 1
-    return 0
+    return 0 if doc["ok"] else 1
+
+
+def _print_controller(doc) -> None:
+    print(f"controller: {doc['banner'] or 'no banner seen'} (version {doc['version']}), RX buffer {doc['rx_buffer']} "
+          f"bytes, planner {doc['planner_blocks']} blocks")
+    print(f"state: {doc['controller']}")
+
+
+def _console(args) -> int:
+    from .commands import run_console
+
+    jog = tuple(v * 1000.0 for v in args.jog) if args.jog else None  # length_arg gives metres
+    doc = run_console(args.port, baud=args.baud, wake_s=args.wake, list_ports=args.list_ports, jog_mm=jog,
+                      jog_feed_mm_min=args.jog_feed, set_zero=args.set_zero, reset=args.reset, unlock=args.unlock,
+                      home=args.home)
+    for p in doc.get("ports", []):
+        print(f"{p['device']}\t{p['description']}\t{p['hwid']}")
+    if "ports" in doc and not doc["ports"]:
+        print("no serial ports found")
+    if "controller" in doc:
+        _print_controller(doc)
+        print(f"work offset {doc['work_offset_mm']} mm")
+    return 0 if doc["ok"] else 1
+
+
+def _recover(args) -> int:
+    from .commands import run_recover
+
+    doc = run_recover(args.port, args.action, baud=args.baud, wake_s=args.wake)
+    _print_controller(doc)
+    return 0 if doc["ok"] else 1
 
 
 def _frame(args) -> int:
@@ -284,7 +341,7 @@ def _frame(args) -> int:
 
     doc = run_frame(args.input, args.port, segment=args.segment, machine=_machine(args), material=args.material,
                     feed_mm_min=args.feed, marks=args.marks, baud=args.baud, wake_s=args.wake,
-                    gcode_dir=args.gcode_dir, force=args.force, announce=print)
+                    gcode_dir=args.gcode_dir, force=args.force, announce=print, power_pct=args.power)
     for seg in doc["segments"]:
         print(seg["message"])
     return 0 if doc["ok"] else 1
@@ -324,11 +381,11 @@ def _parse_fault(text: str):
     try:
         kind, rest = text.split("@", 1)
         line, _, code = rest.partition(":")
-        if kind not in ("error", "alarm", "reset", "disconnect") or int(line) < 1 or (code and int(code) < 0):
+        if kind not in ("error", "alarm", "reset", "disconnect", "freeze") or int(line) < 1 or (code and int(code) < 0):
             raise ValueError
         return Fault(kind, line=int(line), code=int(code) if code else 0)
     except ValueError:
-        raise EggValueError(f"--fault {text!r}: write KIND@LINE[:CODE] with KIND error, alarm, reset or disconnect, "
+        raise EggValueError(f"--fault {text!r}: write KIND@LINE[:CODE] with KIND error, alarm, reset, disconnect or freeze, "
                             "LINE from 1, e.g. error@120:22") from None
 
 

@@ -65,6 +65,14 @@ def program_time(program: Program, settings: dict | None = None, planner_blocks:
                     max_rate=float(min(s[110], s[111])) / 60.0, deviation=float(s[11]), size=planner_blocks)
 
 
+def longest_still_s(program: Program) -> float:
+    """The longest time (s) any line of ``program`` keeps the head standing still while GRBL reports
+    Run: its longest ``G4`` dwell (0 if none). A move changes the reported position within a status
+    poll even at 10 % feed override (0.001 mm resolution), so a still head beyond this is frozen:
+    the progress watchdog's measure."""
+    return max((dwell for _target, _feed, _sync, dwell in program_steps(program)), default=0.0)
+
+
 def estimate_seconds(job: VectorJob, machine: presets.MachineProfile | str | None = None,
                      material: presets.MaterialPreset | str | None = None) -> float:
     """Planner-ideal run time (s) of ``job``: the process table's speeds and passes for

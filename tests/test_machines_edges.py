@@ -66,17 +66,17 @@ def test_vector_paths_stay_inside_the_job_folder_issue11(tmp_path, capsys, vecto
 def test_resume_works_after_egg_fab_ran_again_issue11(tmp_path, capsys):
     """The journal lives in machine/ beside the fab folder: replacing the fab folder keeps it."""
     job = fab_job(tmp_path / "proj" / "fab", n_segments=1, n_parts=2)
-    sim = GrblSim(faults=[Fault("disconnect", time_s=150.0)])  # about half way through
-    with SimServer(sim, time_scale=300.0) as server:
-        assert main(["machine", "stream", str(job), "--port", server.url, "--wake", "0.2"]) == 1
+    sim = GrblSim(faults=[Fault("disconnect", time_s=150.0)], settings={22: 1})  # about half way through
+    with SimServer(sim, time_scale=100.0) as server:
+        assert main(["machine", "stream", str(job), "--port", server.url, "--wake", "0.2", "--home"]) == 1
     jpath = tmp_path / "proj" / "machine" / "panel-0-segment-00.gcode.journal.json"
     first = json.loads(jpath.read_text())
     assert first["state"] == "lost" and first["resume_index"] > 0
     shutil.rmtree(tmp_path / "proj" / "fab")  # `egg fab` again: its folder is written anew
     job = fab_job(tmp_path / "proj" / "fab", n_segments=1, n_parts=2)
-    sim2 = GrblSim()
+    sim2 = GrblSim(settings={22: 1})
     with SimServer(sim2, time_scale=300.0) as server:
-        assert main(["machine", "stream", str(job), "--port", server.url, "--wake", "0.2", "--resume"]) == 0
+        assert main(["machine", "stream", str(job), "--port", server.url, "--wake", "0.2", "--resume", "--home"]) == 0
     assert json.loads(jpath.read_text())["state"] == "done"
     with server.lock:
         got = [line for line in sim2.received if not line.startswith("$")]
@@ -210,14 +210,16 @@ def test_resume_a_job_of_several_segments(tmp_path):
     import machines
 
     job = fab_job(tmp_path / "fab", n_segments=2, n_parts=2)
-    first = machines.run_stream(job, SimSerial(GrblSim(faults=[Fault("disconnect", line=367)])))  # in segment 1
+    first = machines.run_stream(job, SimSerial(GrblSim(faults=[Fault("disconnect", line=367)], settings={22: 1})),
+                                home=True)  # lost in segment 1
     assert not first["ok"] and [seg["status"] for seg in first["segments"]] == ["done", "lost"]
     folder = tmp_path / "machine"
     rec = json.loads((folder / "panel-0-segment-01.gcode.journal.json").read_text())
     assert rec["state"] == "lost" and rec["resume_index"] > 0
     asked = []
-    sim = GrblSim()
-    again = machines.run_stream(job, SimSerial(sim), resume=True, wait=lambda prompt: asked.append(prompt) or True)
+    sim = GrblSim(settings={22: 1})
+    again = machines.run_stream(job, SimSerial(sim), resume=True, home=True,
+                                wait=lambda prompt: asked.append(prompt) or True)
     assert again["ok"] and again["segments"][0]["message"] == "panel-0-segment-00: already done (its journal says so), skipped"
     assert asked == []  # nothing ran before segment 1 in this run: no push-through prompt
     got = [line for line in sim.received if not line.startswith("$")]
@@ -226,3 +228,21 @@ def test_resume_a_job_of_several_segments(tmp_path):
     assert len(got) == len(seg1.resume_lines(rec["resume_index"])) + 1  # the preamble, the rest of segment 1, G4 P0
     assert len(got) < len(seg1.lines)
     assert json.loads((folder / "panel-0-segment-01.gcode.journal.json").read_text())["state"] == "done"
+
+
+def test_simulate_gcode_uses_the_machine_its_header_names(tmp_path):
+    """A .gcode made for the 1000 x 500 mm profile simulates on that profile (its bed and speeds),
+    not on the generic one; a file that names no known machine falls back to grbl-laser."""
+    import machines
+
+    vj = tmp_path / "seg.json"
+    vj.write_text(json.dumps(vector_job(n_parts=1, bed=(1000.0, 500.0))))
+    out = tmp_path / "big.gcode"
+    machines.run_gcode(vj, out, machine="grbl-laser-1000x500")
+    rep = machines.run_simulate(out)
+    assert rep["machine"] == "grbl-laser-1000x500" and rep["status"] == "done"
+    other = tmp_path / "other.gcode"
+    other.write_text("; egg machine gcode: job x, material y, machine nowhere-9000\nG21G90\nG0X1Y1\n")
+    warned = []
+    assert machines.run_simulate(other, warn=warned.append)["machine"] == "grbl-laser"
+    assert warned and "nowhere-9000" in warned[0]

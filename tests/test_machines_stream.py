@@ -1,14 +1,15 @@
 """Streaming to the simulated GRBL controller, including every fault (machines.stream, machines.session)."""
 
+import math
 
 import pytest
 from machines_testjobs import vector_job
 
 from egg.contracts import journal, vectorjob
 from egg.errors import EggError
-from machines import gcode, presets, program, session
+from machines import gcode, presets, program, recovery, session
 from machines.grbl_sim import Fault, GrblSim, ideal_time
-from machines.sim_link import SimSerial
+from machines.sim_link import SimSerial, SimServer
 from machines.stream import SYNC_LINE, StreamOptions
 
 
@@ -19,9 +20,11 @@ def prog():
     return program.parse(text, path="job.gcode")
 
 
-def _run(prog, faults=(), options=None, report_buffer=None, control=None, sim=None, resume=False):
-    sim = sim or GrblSim(faults=faults, report_buffer=report_buffer)
+def _run(prog, faults=(), options=None, report_buffer=None, control=None, sim=None, resume=False, home=False):
+    sim = sim or GrblSim(faults=faults, report_buffer=report_buffer, settings={22: 1} if home else None)
     link = session.connect(SimSerial(sim))
+    if home:
+        assert recovery.home(link).state == "Idle"
     res, streamer = session.stream(link, prog, options or StreamOptions(), control=control, resume=resume)
     return sim, res, streamer
 
@@ -33,6 +36,11 @@ def _gcode_received(sim):
 def _line_index_of_gcode_count(prog, n):
     """Program index of the n-th G-code line sent (1-based), for a run from the start."""
     return [i for i, l in enumerate(prog.lines) if not l.text.startswith("$")][n - 1]
+
+
+def _first_program_line(sim, prog):
+    """The simulator's line number (1-based, every line taken) of the program's first line."""
+    return sim.received.index(prog.lines[0].text) + 1
 
 
 def test_stream_delivers_every_line_in_order(prog):
@@ -92,12 +100,13 @@ def test_lost_connection_reports_acked_and_executed(prog):
 @pytest.mark.parametrize("report_buffer", [False, True])
 def test_executed_estimate_is_conservative(prog, report_buffer):
     sim, res, _ = _run(prog, [Fault("disconnect", line=70)], report_buffer=report_buffer)
-    # the simulator numbers lines from the wake-up's $I (1) and the settings' $$ (2): program index i is line i + 3
+    # the simulator numbers every line it takes from 1, the sender's $I, $$, $G, $# included
+    off = _first_program_line(sim, prog)
     ran = max(m.line for m in sim.toolpath if m.t_end <= sim.status_times[-1] and m.end != m.start)
-    assert sim.received[2:4] == [prog.lines[0].text, prog.lines[1].text]
-    assert 0 < res.last_executed_index + 3 <= ran
+    assert sim.received[off - 1:off + 1] == [prog.lines[0].text, prog.lines[1].text]
+    assert 0 < res.last_executed_index + off <= ran
     if report_buffer:  # with Bf: the count is exact up to the moves that ended since the last report
-        assert ran - (res.last_executed_index + 3) <= 16
+        assert ran - (res.last_executed_index + off) <= 16
 
 
 @pytest.mark.parametrize("report_buffer", [False, True])
@@ -107,8 +116,21 @@ def test_executed_estimate_after_a_stop_never_runs_ahead(prog, fault, report_buf
     sim, res, _ = _run(prog, [fault], report_buffer=report_buffer)
     assert res.status in ("error", "alarm", "reset")
     ran = max(m.line for m in sim.toolpath if m.end != m.start)
-    assert res.last_executed_index + 3 <= ran  # flushed moves are not counted as executed
+    assert res.last_executed_index + _first_program_line(sim, prog) <= ran  # flushed moves are not counted as executed
     assert res.resume_index <= res.last_executed_index + 1
+
+
+def test_watchdog_stops_a_frozen_controller(prog):
+    """The steppers stop while GRBL still says Run and answers every ``?`` (the 30 s silence timeout
+    never fires): after the longest line's time the sender holds, resets and reports; beam off."""
+    fault = Fault("freeze", line=40)
+    sim, res, streamer = _run(prog, [fault])
+    assert res.status == "stalled" and "has not moved" in res.message
+    assert not sim.laser_on and not sim.planner.blocks
+    assert streamer.watchdog_s == 3.0  # the job has no dwell: 3 s of a still head in Run is a fault
+    # caught within the watchdog time plus a status poll or two after the freeze, then one poll of hold
+    assert sim.t - fault.fired_s <= streamer.watchdog_s + 2 * 0.22 + 0.3 + 0.1
+    assert "the controller is in Alarm (locked)" in res.message and "ALARM:3" in res.message  # reset while "moving"
 
 
 def test_hold_and_resume(prog):
@@ -149,32 +171,89 @@ def test_abort_is_hold_then_reset(prog):
     assert len(sim.toolpath) == n
 
 
-def test_journal_and_resume_from_a_path_boundary(prog, tmp_path):
+def _cut_length(moves) -> float:
+    return sum(math.dist(m.start[:2], m.end[:2]) for m in moves if m.beam)
+
+
+@pytest.mark.parametrize("fault", [Fault("error", line=80, code=33), Fault("disconnect", line=80)])
+def test_resume_runs_every_cut_exactly_once(prog, tmp_path, fault):
+    """A stop mid-job, then --resume on the same controller (it kept its position: held and reset
+    after an error; or it ran on to the end of its buffer while the link was down): every cut of
+    the program is made, none twice -- the cut length over both runs is the program's, exactly."""
     jpath = tmp_path / "job.gcode.journal.json"
     opts = StreamOptions(journal=str(jpath))
-    sim1, res1, _ = _run(prog, [Fault("disconnect", line=80)], opts)
-    assert res1.status == "lost"
+    sim = GrblSim(faults=[Fault(fault.kind, line=fault.line, code=fault.code)])
+    _, res1, _ = _run(prog, options=opts, sim=sim)
+    assert res1.status == ("error" if fault.kind == "error" else "lost")
     rec = journal.read(jpath, sha256=prog.sha256)
-    assert rec.state == "lost" and rec.resume_index in prog.boundaries
-    assert rec.resume_index <= rec.last_executed_index + 1
-    b = rec.resume_index
-    sim2, res2, _ = _run(prog, (), opts, resume=True)
+    assert rec.resume_index == rec.last_executed_index + 1 and rec.last_sent_index >= rec.last_acked_index
+    assert rec.machine_position_mm is not None and rec.work_offset_mm == (0.0, 0.0, 0.0) and not rec.homed
+    if fault.kind == "disconnect":  # the controller goes on with what it has, then the cable is back
+        sim.run_until_idle()
+        sim.disconnected = False
+        assert sim.position != rec.machine_position_mm
+    _, res2, _ = _run(prog, options=opts, sim=sim, resume=True)
+    assert res2.status == "done" and journal.read(jpath).state == "done"
+    want = sum(math.dist(l.start[:2], l.end[:2]) for l in prog.lines if l.beam)
+    assert _cut_length(sim.toolpath) == pytest.approx(want, abs=1e-6)
+    resumed = sim.received[sim.received.index("$I", 1):]
+    first_cut = next(t for t in resumed if t.startswith("G1"))
+    assert "F" in first_cut and "S" in first_cut  # feed and power restored on the first cut
+
+
+def test_resume_refuses_an_unknown_head_position(prog, tmp_path):
+    """The issue's case: the link is lost, the board resets (position 0, not homed): refused before
+    anything moves; a job run homed resumes once the controller is homed again."""
+    jpath = tmp_path / "job.gcode.journal.json"
+    opts = StreamOptions(journal=str(jpath))
+    _, res1, _ = _run(prog, [Fault("disconnect", line=80)], opts, home=True)
+    rec = journal.read(jpath, sha256=prog.sha256)
+    assert res1.status == "lost" and rec.homed and "G21" in rec.modal.split()
+    fresh = GrblSim()
+    with pytest.raises(EggError, match="refusing to resume .*not homed on this link: stream with --home"):
+        _run(prog, (), opts, resume=True, sim=fresh)
+    assert not [line for line in fresh.received if not line.startswith("$")]
+    unhomed = journal.JournalRecord(**{**rec.__dict__, "homed": False})
+    journal.write(jpath, unhomed)
+    with pytest.raises(EggError, match="did not run homed, so positions cannot be matched"):
+        _run(prog, (), opts, resume=True, sim=GrblSim(settings={22: 1}), home=True)
+    journal.write(jpath, rec)
+    sim2, res2, _ = _run(prog, (), opts, resume=True, home=True)
     assert res2.status == "done"
     got = _gcode_received(sim2)
+    b = rec.resume_index
     m = prog.lines[b - 1].modal
-    pre = [f"{m.units}{m.distance}", f"{m.spindle}S0"] + ([m.coolant] if m.coolant != "M9" else [])
-    assert got[:len(pre)] == pre  # units, laser mode with the beam off, air assist as it was
-    assert got[len(pre)] == prog.lines[b].text  # the G0 of the boundary
-    first_cut = next(t for t in got[len(pre):] if t.startswith("G1"))
-    assert "F" in first_cut and "S" in first_cut
-    # every beam-on move of the program ran in one of the two runs
-    want = {(l.start[:2], l.end[:2]) for l in prog.lines if l.beam}
-    ran = {(m.start[:2], m.end[:2]) for s in (sim1, sim2) for m in s.toolpath if m.beam}
-    rounded = lambda S: {tuple(round(c, 3) for p in e for c in p) for e in S}
-    assert rounded(want) <= rounded(ran)
-    assert journal.read(jpath).state == "done"
+    k = next(i for i, t in enumerate(got) if t.startswith(prog.lines[b].text))
+    assert f"{m.spindle}S0" in got[:k] and k <= 7  # the modal state first, the beam off
+    x, y, _ = prog.lines[b].start
+    assert prog.lines[b].modal.motion == 0 or f"G0X{x:.4f}Y{y:.4f}" in got[:k]  # then to where line b begins
     with pytest.raises(EggError, match="already finished"):
-        _run(prog, (), opts, resume=True)
+        _run(prog, (), opts, resume=True, home=True)
+
+
+def test_resume_accepts_an_edit_after_the_resume_point(prog, tmp_path):
+    """error:N on a line, the line fixed in the file, --resume: the journal's prefix checksum still
+    matches (the advice after error:N works); an edit before the resume point is refused."""
+    jpath = tmp_path / "job.gcode.journal.json"
+    opts = StreamOptions(journal=str(jpath))
+    sim = GrblSim(faults=[Fault("error", line=60, code=20)])
+    _, res1, _ = _run(prog, options=opts, sim=sim)
+    assert res1.status == "error" and "an edit after the resume point keeps the journal" in res1.message
+    rec = journal.read(jpath)
+    bad = res1.error["line"]
+    text = "\n".join(l.text for l in prog.lines)
+    lines = text.splitlines()
+    k = next(i for i, l in enumerate(prog.lines) if l.source == bad)
+    assert k >= rec.resume_index
+    edited = program.parse("\n".join(lines[:k] + ["G4P0"] + lines[k + 1:]))  # the bad line replaced
+    assert edited.sha256 != prog.sha256
+    kept = jpath.read_text()
+    _, res2, _ = _run(edited, options=opts, sim=sim, resume=True)
+    assert res2.status == "done"
+    jpath.write_text(kept)
+    before = program.parse("\n".join(["G4P0"] + lines))
+    with pytest.raises(EggError, match="lines before the resume point .* changed"):
+        _run(before, options=opts, sim=GrblSim(), resume=True)
 
 
 def test_resume_refuses_another_program(prog, tmp_path):
@@ -203,7 +282,7 @@ def test_settings_are_checked_before_streaming(prog):
 
 def test_locked_controller_is_refused(prog):
     link = session.connect(SimSerial(GrblSim(settings={22: 1})))
-    with pytest.raises(EggError, match="alarm"):
+    with pytest.raises(EggError, match=r"Alarm \(locked\).*homing is enabled \(\$22=1\)"):
         session.stream(link, prog)
 
 
@@ -289,3 +368,65 @@ def test_controller_without_settings_listing(prog, capsys):
     assert res.status == "done"
     assert "settings not checked" in capsys.readouterr().err
     assert "$$" not in sim.received
+
+
+def test_start_line_rebuilds_the_modal_state_and_cuts_the_rest_once(prog):
+    """--start-line N in the middle of a path: beam off to where line N begins, the modal state of
+    the line before (units, distance, laser mode, air), feed and power on line N, then the rest."""
+    k = next(i for i, l in enumerate(prog.lines) if l.beam and prog.lines[i - 1].beam and i > 40)
+    n = prog.lines[k].source
+    sim = GrblSim()
+    link = session.connect(SimSerial(sim))
+    res, _ = session.stream(link, prog, StreamOptions(), start_line=n)
+    assert res.status == "done" and res.ok
+    got = _gcode_received(sim)
+    x, y, _ = prog.lines[k].start
+    m = prog.lines[k - 1].modal
+    assert got[:3] == ["M5S0", "G21G90", f"G0X{x:.4f}Y{y:.4f}"]
+    assert got[3:6] == [f"{m.units}{m.distance}", f"{m.spindle}S0", m.coolant]
+    assert got[6].startswith(prog.lines[k].text) and f"F{m.feed:g}" in got[6] and f"S{prog.lines[k].modal.s:g}" in got[6]
+    want = sum(math.dist(l.start[:2], l.end[:2]) for l in prog.lines[k:] if l.beam)
+    assert _cut_length(sim.toolpath) == pytest.approx(want, abs=1e-6)
+    with pytest.raises(EggError, match="no G-code line at or after line"):
+        session.stream(session.connect(SimSerial(GrblSim())), prog, StreamOptions(), start_line=10 ** 6)
+
+
+def test_preflight_refuses_a_modal_state_the_program_does_not_set(prog):
+    """The controller was left in inches (G20) and the file moves without setting units: refused;
+    our generated files set G21 G90 G94 first and run."""
+    bare = program.parse("M4S0\nG0X10Y10\nG1X20Y10F600S200\nM5\n")
+    link = session.connect(SimSerial(GrblSim()))
+    assert link.command("G20")[0] == "ok"
+    with pytest.raises(EggError, match=r"inches \(G20\) and the program does not set it before its first move"):
+        session.stream(link, bare)
+    res, _ = session.stream(link, prog)
+    assert res.status == "done"
+
+
+def test_status_exits_1_on_alarm_and_explains_it(capsys):
+    """`egg machine status` on a locked controller: exit 1, the state and the reason on stdout."""
+    from egg.cli import main
+
+    with SimServer(GrblSim(settings={22: 1}), time_scale=50.0) as server:
+        assert main(["machine", "status", "--port", server.url, "--wake", "0.2"]) == 1
+        out = capsys.readouterr().out
+        assert "Alarm (locked)" in out and "--home" in out and "--unlock" in out
+        assert main(["machine", "unlock", "--port", server.url, "--wake", "0.2"]) == 0
+        assert "the controller is Idle" in capsys.readouterr().out
+
+
+def test_framing_at_low_power_for_a_diode_laser():
+    """frame --power 1: the box is traced with constant power M3 at 1 % of $30 (a visible dot),
+    nothing above it, beam off at the end; more than 5 % is refused."""
+    sim = GrblSim()
+    link = session.connect(SimSerial(sim))
+    res = session.frame(link, (10.0, 10.0, 50.0, 40.0), feed_mm_min=3000.0, power=0.01)
+    assert res.status == "done"
+    lit = [m for m in sim.toolpath if m.beam]
+    assert lit and all(m.s == pytest.approx(10.0) for m in lit)  # 1 % of $30=1000
+    assert _cut_length(lit) == pytest.approx(2 * (40.0 + 30.0))
+    assert not sim.laser_on and sim.modal.spindle == 5
+    import machines
+
+    with pytest.raises(EggError, match=r"framing power 20 % is out of range"):
+        machines.run_frame("x.gcode", SimSerial(GrblSim()), power_pct=20.0)
