@@ -1,0 +1,217 @@
+"""Evaluating candidate layouts for ``egg optimize``: lay each out exactly, simulate it, and
+measure how far the deployed grid lands from the design surface.
+
+A :class:`Job` (plain data: the surface record, the corners, the member counts, the lamella and
+the simulation settings) and a :class:`~egg.design_space.Candidate` go to :func:`evaluate`,
+which returns an :class:`Evaluation`. Candidates run in parallel through the same machinery as
+``egg scale`` (:mod:`egg.sim.scaling`): a process pool on this machine, or the workers of a Dask
+scheduler (:mod:`egg.sim.cluster`). Every worker process keeps the patch check (geodesic quad,
+distance maps: the slow part of a layout) and its last few layouts, so a candidate that only
+moves the supports is simulated without a new layout.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import time
+from collections import OrderedDict
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass, replace
+
+from . import cladding, planar_patch
+from . import surface as surface_mod
+from .contracts.design import Design
+from .design_space import UNIFORM, Candidate, member_starts, with_supports
+from .errors import EggError
+from .progress import report
+
+#: layouts a worker remembers (the supports stage re-uses one layout for many candidates)
+LAYOUT_CACHE = 8
+
+
+@dataclass(frozen=True)
+class Job:
+    """What every candidate shares: ``surface`` (the design's surface record, a dict),
+    ``corners`` (4 x 3, m), member ``counts`` per family, the lamella ``width``, ``thickness``
+    (m) and ``material``, the ``notch_tolerance`` (m), and the simulation settings
+    (``gravity``, ``friction``, ``points`` on the longest member, ``max_iter``)."""
+
+    surface: dict
+    corners: tuple
+    counts: tuple[int, int]
+    width: float
+    thickness: float
+    material: str
+    notch_tolerance: float
+    gravity: bool = False
+    friction: str | float = "paper"
+    points: int = 25
+    max_iter: int = 300
+
+    @property
+    def patch_key(self) -> tuple:
+        return (self.surface.get("path"), self.surface.get("sha256"), self.corners)
+
+
+@dataclass(frozen=True)
+class Evaluation:
+    """The simulated deviation of a candidate: ``nrmse``, ``mean``, ``max`` (m), whether the
+    simulation ``converged``, the ``alpha`` (rad) and ``supports`` (connection ids) it used, the
+    wall time in seconds, and the ``error`` (one line) when it could not be laid out or
+    simulated."""
+
+    candidate: Candidate
+    nrmse: float
+    mean: float
+    max: float
+    converged: bool
+    alpha: float
+    supports: tuple[int, ...]
+    seconds: float
+    error: str | None = None
+
+    def score(self, goal: str) -> float:
+        """The objective (m): NRMSE or max deviation; infinite when it failed or did not converge."""
+        if self.error is not None or not self.converged:
+            return math.inf
+        return self.nrmse if goal == "nrmse" else self.max
+
+    def to_dict(self) -> dict:
+        return {"alpha": self.alpha, "supports": list(self.supports), "nrmse": self.nrmse, "mean": self.mean,
+                "max": self.max, "converged": self.converged, "error": self.error, **{
+                    k: v for k, v in self.candidate.to_dict().items() if k in ("spacing_warp", "thickness")}}
+
+
+_PATCHES: dict = {}
+_LAYOUTS: OrderedDict = OrderedDict()
+
+
+def patch_of(job: Job):
+    """(surface, patch check) of the job, computed once per process (:func:`egg.layout.check_patch`)."""
+    from .layout import check_patch
+
+    if job.patch_key not in _PATCHES:
+        surf = surface_mod.load_recorded(job.surface)
+        _PATCHES.clear()
+        _PATCHES[job.patch_key] = (surf, check_patch(surf, [list(c) for c in job.corners]))
+    return _PATCHES[job.patch_key]
+
+
+def design_of(job: Job, cand: Candidate) -> Design:
+    """The exact layout of ``cand`` (:func:`egg.pipeline.layout_design` with the patch check
+    re-used and, for a spacing other than uniform, the members' start positions given)."""
+    from .pipeline import layout_design
+
+    key = (job.patch_key, job.counts, cand.layout_key)
+    design = _LAYOUTS.get(key)
+    if design is None:
+        surf, check = patch_of(job)
+        alpha = "auto" if cand.alpha is None else float(cand.alpha)
+        starts = None
+        if cand.warp != UNIFORM:
+            at = cladding.choose_alpha(check.scan) if cand.alpha is None else float(cand.alpha)
+            quad = planar_patch.corners(check.patch.lengths, at)
+            starts = {}
+            for fam in (0, 1):
+                clad = cladding.curve(check.maps[fam], quad, check.patch.lengths)
+                starts[fam] = member_starts(clad.u1, clad.u2, job.counts[fam], cand.warp[fam])
+        _, design = layout_design(surf, [list(c) for c in job.corners], alpha=alpha, members=job.counts,
+                                  width=job.width, thickness=cand.thickness or job.thickness,
+                                  material=job.material, notch_tolerance=job.notch_tolerance, check=check,
+                                  starts=starts)
+        if starts is not None:
+            design = replace(design, spacing="tuned")
+        _LAYOUTS[key] = design
+        while len(_LAYOUTS) > LAYOUT_CACHE:
+            _LAYOUTS.popitem(last=False)
+    _LAYOUTS.move_to_end(key)
+    return design if cand.supports is None else with_supports(design, cand.supports)
+
+
+def simulate_design(job: Job, design: Design, points: int | None = None):
+    """The :class:`~egg.contracts.sim.Sim` of ``design`` with the job's settings (``points``
+    overrides the job's)."""
+    from .sim.document import sim_document
+    from .sim.simulate import simulate
+    from .sim.solver import SolverOptions
+
+    surf = patch_of(job)[0] if job.patch_key in _PATCHES else None
+    out = simulate(design, gravity=job.gravity, friction=job.friction, points=points or job.points,
+                   options=SolverOptions(max_iter=job.max_iter),
+                   surface=None if surf is None else (surf.vertices, surf.faces))
+    return sim_document(out)
+
+
+def evaluate(job: Job, cand: Candidate) -> Evaluation:
+    """Lay out and simulate one candidate. A candidate that has no exact layout or whose
+    simulation fails is an evaluation with an ``error``, not an exception (the search goes on)."""
+    t0 = time.perf_counter()
+    try:
+        design = design_of(job, cand)
+        sim = simulate_design(job, design)
+    except EggError as exc:
+        return Evaluation(cand, math.inf, math.inf, math.inf, False, math.nan, (), time.perf_counter() - t0,
+                          " ".join(str(exc).split()))
+    d = sim.deviation
+    return Evaluation(cand, d.nrmse, d.mean, d.max, sim.converged, float(design.alpha),
+                      tuple(s.connection for s in design.supports), time.perf_counter() - t0)
+
+
+class Runner:
+    """Evaluates batches of candidates: serially (``workers=1``), in a process pool of
+    ``workers`` processes (default: all cores), or on a Dask ``client``; remembers every
+    candidate it evaluated."""
+
+    def __init__(self, job: Job, workers: int | None = None, client=None, progress=None):
+        self.job, self.client, self.progress = job, client, progress
+        self.workers = workers or os.cpu_count() or 1
+        self.pool = self.scattered = None
+        self.seen: dict[Candidate, Evaluation] = {}
+        self.count = 0
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        if self.pool is not None:
+            self.pool.shutdown(cancel_futures=True)
+            self.pool = None
+
+    def map(self, candidates, step: str) -> list[Evaluation]:
+        """The evaluations of ``candidates`` in order (each new one run once)."""
+        todo = [c for c in dict.fromkeys(candidates) if c not in self.seen]
+        done = 0
+        report(self.progress, f"optimize: {step}", 0, max(len(todo), 1))
+        for cand, ev in self._run(todo):
+            self.seen[cand] = ev
+            done += 1
+            self.count += 1
+            report(self.progress, f"optimize: {step}", done, len(todo))
+        return [self.seen[c] for c in candidates]
+
+    def _run(self, todo):
+        if not todo:
+            return
+        if self.client is not None:
+            from .sim.cluster import as_completed
+
+            if self.scattered is None:
+                self.scattered = self.client.scatter(self.job, broadcast=True)
+            futures = [self.client.submit(evaluate, self.scattered, c, pure=False) for c in todo]
+            which = {f.key: c for f, c in zip(futures, todo)}
+            for fut in as_completed(futures):
+                yield which[fut.key], fut.result()
+            return
+        if self.workers == 1 or len(todo) == 1:
+            for c in todo:
+                yield c, evaluate(self.job, c)
+            return
+        if self.pool is None:
+            patch_of(self.job)  # computed here once: the forked workers inherit it
+            self.pool = ProcessPoolExecutor(max_workers=self.workers)
+        from concurrent.futures import as_completed as pool_completed
+
+        futures = {self.pool.submit(evaluate, self.job, c): c for c in todo}
+        for fut in pool_completed(futures):
+            yield futures[fut], fut.result()
