@@ -19,7 +19,7 @@ from . import __version__
 from .errors import EggError
 
 #: modules that add subcommands with ``register(subparsers)``; missing ones are skipped.
-PLUGINS = ("egg.layout_cli", "egg.sim.cli", "fab.cli", "machines.cli", "deploy_assist.cli")
+PLUGINS = ("egg.layout_cli", "egg.sim.cli", "egg.optimize_cli", "fab.cli", "machines.cli", "deploy_assist.cli")
 
 
 def _load_plugins():

@@ -1,0 +1,120 @@
+"""``egg optimize``: the command-line layer over :func:`egg.optimize.run_optimize` (vpype
+pattern: parse the flags, units at the edge, call one library function, print)."""
+
+from __future__ import annotations
+
+import argparse
+import math
+import re
+from pathlib import Path
+
+from .units import count_arg, number_arg, positive_length
+
+#: seconds per unit of a duration
+DURATION_UNITS = {"s": 1.0, "sec": 1.0, "min": 60.0, "m": 60.0, "h": 3600.0}
+_DURATION = re.compile(r"^\s*(\d+(?:\.\d*)?|\.\d+)\s*([a-z]*)\s*$", re.IGNORECASE)
+
+
+def parse_duration(text: str) -> float:
+    """``"10min"``, ``"90s"``, ``"1.5h"`` or a bare number of seconds -> seconds (positive)."""
+    match = _DURATION.match(str(text))
+    unit = match.group(2).lower() if match else ""
+    if not match or (unit and unit not in DURATION_UNITS):
+        raise argparse.ArgumentTypeError(f"{text!r} is not a duration; write e.g. 10min, 90s or 1h "
+                                         "(a bare number is seconds)")
+    seconds = float(match.group(1)) * (DURATION_UNITS[unit] if unit else 1.0)
+    if seconds <= 0:
+        raise argparse.ArgumentTypeError(f"{text!r}: the budget must be more than 0 s; write e.g. 10min")
+    return seconds
+
+
+def parse_supports(values: list[str]) -> tuple[int | None, int | None]:
+    """``["8"]`` -> (8, None): exactly 8 supports; ``["max", "10"]`` -> (None, 10): at most 10."""
+    words = [v.strip().lower() for v in values]
+    limit = words[1:] if words and words[0] == "max" else words
+    if len(limit) != 1 or not limit[0].isdigit():
+        raise argparse.ArgumentTypeError(f"--supports {' '.join(values)}: write --supports 8 or --supports max 10")
+    n = int(limit[0])
+    return (None, n) if words[0] == "max" else (n, None)
+
+
+def register(subparsers) -> None:
+    from .sim.cli import SCHEDULER_HELP
+    from .sim.limits import MAX_ITER, MAX_POINTS, MAX_WORKERS, MIN_POINTS
+
+    p = subparsers.add_parser(
+        "optimize", help="inverse design: tune alpha, spacing and supports so the deployed grid lands on the surface",
+        description="Search the layouts of the design's surface (alpha in the feasible domain, a smooth member "
+        "spacing per family, the supports, optionally the lamella thickness among given stocks), lay out and "
+        "simulate each, and write the one whose simulated grid deviates least, with the trade-off against the "
+        "number of supports and alpha. Exit 0 done, 1 the tuned design's simulation did not converge, 2 bad input.")
+    p.add_argument("design", type=Path, help="design.json written by `egg layout`")
+    p.add_argument("--out", type=Path, required=True,
+                   help="the tuned design.json; an existing file must be an egg.design/1 document (else --force)")
+    p.add_argument("--goal", choices=("nrmse", "max"), default="nrmse",
+                   help="what to lower: the simulated NRMSE (default) or the max deviation")
+    p.add_argument("--supports", nargs="+", metavar="N", default=None,
+                   help="N: exactly N supports (corners included; default: as many as the design has); "
+                   "max N: at most N")
+    p.add_argument("--keep", nargs="+", choices=("alpha", "spacing", "supports"), default=(),
+                   help="leave these as the design has them")
+    p.add_argument("--budget", type=parse_duration, default=600.0,
+                   help="time for the search: 10min (default), 90s, 1h; a bare number is seconds "
+                   "(the final simulations come on top)")
+    p.add_argument("--thickness", nargs="+", type=positive_length(0.1), default=(), metavar="LENGTH",
+                   help="lamella thicknesses of stocks to try besides the design's, e.g. 1mm 3mm (bare: mm)")
+    p.add_argument("--gravity", action="store_true", help="simulate with self-weight (-z, 9.80665 m/s^2)")
+    p.add_argument("--friction", default="paper",
+                   help="pseudo-friction mu of sliding notches, as for `egg simulate` (default paper)")
+    p.add_argument("--points", type=count_arg(MIN_POINTS, MAX_POINTS, kind="--points"), default=50,
+                   help="vertices on the longest member for the tuned and untuned simulations (default 50)")
+    p.add_argument("--search-points", type=count_arg(MIN_POINTS, MAX_POINTS, kind="--search-points"), default=25,
+                   help="vertices on the longest member for the candidates (default 25)")
+    p.add_argument("--max-iter", type=count_arg(1, MAX_ITER, kind="--max-iter"), default=300,
+                   help="Newton iterations per stage (default 300)")
+    p.add_argument("--workers", type=count_arg(1, MAX_WORKERS, kind="--workers"), default=None,
+                   help="processes (default: all cores)")
+    p.add_argument("--scheduler", default=None, help=SCHEDULER_HELP)
+    p.add_argument("--allow-insecure-scheduler", action="store_true",
+                   help="accept a plain tcp:// scheduler on another machine (see the risk under --scheduler)")
+    p.add_argument("--scheduler-timeout", type=number_arg(0.0, 3600.0, lo_open=True, kind="--scheduler-timeout"),
+                   default=10.0, help="seconds to wait for the Dask scheduler (default 10)")
+    p.add_argument("--pictures", type=Path, default=None,
+                   help="folder for front_supports.png and front_alpha.png, owned by this command "
+                   "(default: OUT_STEM-optimize next to --out)")
+    p.add_argument("--no-pictures", action="store_true", help="skip the pictures")
+    p.add_argument("--force", action="store_true",
+                   help="replace an --out file that is not a design, and write pictures into a folder holding "
+                   "files this command did not write (never replacing or deleting them)")
+    p.set_defaults(func=optimize_command)
+
+
+def optimize_command(args) -> int:
+    from .errors import EggValueError
+    from .optimize import run_optimize
+    from .outputs import is_special
+    from .progress import stderr_progress
+
+    try:
+        exactly, at_most = parse_supports(args.supports) if args.supports else (None, None)
+    except argparse.ArgumentTypeError as exc:
+        raise EggValueError(str(exc)) from None
+    if args.no_pictures or is_special(args.out):
+        pictures = args.pictures if not args.no_pictures else None
+    else:
+        pictures = args.pictures or args.out.parent / f"{args.out.stem}-optimize"
+    tuned = run_optimize(args.design, out=args.out, goal=args.goal, supports=exactly, max_supports=at_most,
+                         keep=args.keep, budget=args.budget, thicknesses=args.thickness, gravity=args.gravity,
+                         friction=args.friction, points=args.points, search_points=args.search_points,
+                         max_iter=args.max_iter, workers=args.workers, scheduler=args.scheduler,
+                         scheduler_timeout=args.scheduler_timeout,
+                         allow_insecure_scheduler=args.allow_insecure_scheduler, pictures=pictures,
+                         force=args.force, progress=stderr_progress())
+    r = tuned.extra["optimize"]
+    t, u = r["tuned"], r["untuned"]
+    print(f"{args.out}: NRMSE {1e3 * t['deviation']['nrmse']:.3f} mm (untuned {1e3 * u['deviation']['nrmse']:.3f}"
+          f" mm, {100 * r['improvement']:.1f}% lower), max {1e3 * t['deviation']['max']:.2f} mm "
+          f"(untuned {1e3 * u['deviation']['max']:.2f} mm); alpha {math.degrees(t['alpha']):.2f} deg, "
+          f"{len(t['supports'])} supports, {r['evaluations']} candidates in {r['seconds']:.0f} s"
+          + (f"; pictures in {pictures}" if pictures is not None else ""))
+    return 0 if t["converged"] else 1

@@ -1,0 +1,184 @@
+"""egg optimize (issue 16): the tuned design is still an exact elastic geodesic grid of the same
+surface, measured independently of the layout engine; a re-simulation of the written design
+reproduces the deviation it reports; the search does not end worse than it started.
+
+A coarse saddle (41 x 41 vertices, 6 + 6 members) and a budget of seconds keep this fast."""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+import trimesh
+
+from egg import examples
+from egg.cladding import CladdingCurve
+from egg.contracts import design as design_contract
+from egg.design_space import (Candidate, boundary_loop, corner_ids, is_monotone, member_starts, resize_supports,
+                              support_moves, warp)
+from egg.errors import EggValueError
+from egg.evaluation import Runner, evaluate
+from egg.members import positions
+from egg.optimize import job_of, run_optimize
+from egg.pipeline import run_layout
+from egg.sim import run_simulate
+from egg.sim.deviation import surface_distances
+
+SEARCH = dict(budget=6.0, workers=1, points=20, search_points=12)
+
+
+@pytest.fixture(scope="module")
+def saddle(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("optimize")
+    v, f = examples.mesh("saddle", (41, 41))
+    mesh = folder / "saddle.obj"
+    trimesh.Trimesh(v, f, process=False).export(mesh)
+    design = folder / "design.json"
+    run_layout(str(mesh), [list(c) for c in examples.get("saddle").corners], members=(6, 6), out=design)
+    return folder, design
+
+
+@pytest.fixture(scope="module")
+def tuned(saddle):
+    folder, design = saddle
+    out = folder / "tuned.json"
+    run_optimize(design, out=out, pictures=folder / "pics", **SEARCH)
+    return out
+
+
+def on_polyline(points: np.ndarray, s: float) -> np.ndarray:
+    """The point at arc length ``s`` (m) of a polyline, by linear interpolation."""
+    cum = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(points, axis=0), axis=1))])
+    return np.array([np.interp(s, cum, points[:, k]) for k in range(3)])
+
+
+def test_tuned_design_is_an_exact_grid_of_the_same_surface_issue16(saddle, tuned):
+    _, design = saddle
+    base, d = design_contract.read(design), design_contract.read(tuned)
+    assert d.surface.sha256 == base.surface.sha256 and np.allclose(d.corners, base.corners)
+    assert d.alpha_range[0] <= d.alpha <= d.alpha_range[1]
+    assert [m.family for m in d.members] == [m.family for m in base.members]
+    v, f = examples.mesh("saddle", (41, 41))
+    for m in d.members:
+        poly = np.asarray(m.surface)
+        surface_length = float(np.linalg.norm(np.diff(poly, axis=0), axis=1).sum())
+        plane_length = float(np.linalg.norm(m.plane[1] - m.plane[0]))
+        assert surface_length == pytest.approx(m.length, rel=1e-6)      # the recorded length
+        assert plane_length == pytest.approx(surface_length, rel=1e-6)  # condition (i)
+        assert surface_distances(poly[:: max(1, len(poly) // 20)], v, f).max() < 1e-6                                          # on the design surface
+    by_id = d.member_by_id
+    for c in d.connections:
+        for k, mid in enumerate(c.members):
+            m = by_id[mid]
+            assert np.linalg.norm(on_polyline(np.asarray(m.surface), c.s[k]) - c.point) < 1e-5
+            t = c.s_plane[k] / m.length
+            assert np.linalg.norm((1 - t) * m.plane[0] + t * m.plane[1] - c.point_plane) < 1e-6
+            if m.boundary:
+                assert abs(c.s[k] - c.s_plane[k]) < 1e-9                   # condition (ii)
+    for s in d.supports:
+        assert np.allclose(s.point, d.connection_by_id[s.connection].point)
+    assert set(corner_ids(d)) <= {s.connection for s in d.supports}
+    assert len(d.supports) == len(base.supports)                         # the default count is kept
+
+
+def test_resimulation_reproduces_the_reported_deviation_issue16(tuned):
+    record = design_contract.read(tuned).extra["optimize"]
+    st = record["settings"]
+    sim = run_simulate(tuned, gravity=st["gravity"], friction=st["friction"], points=st["points"],
+                       max_iter=st["max_iter"])
+    assert sim.converged and record["tuned"]["converged"]
+    for key in ("nrmse", "mean", "max"):
+        assert sim.deviation.to_dict()[key] == pytest.approx(record["tuned"]["deviation"][key], rel=1e-9)
+
+
+def test_untuned_figure_is_the_input_simulated_and_the_search_keeps_the_best(saddle, tuned):
+    _, design = saddle
+    record = design_contract.read(tuned).extra["optimize"]
+    st = record["settings"]
+    sim = run_simulate(design, gravity=st["gravity"], friction=st["friction"], points=st["points"])
+    assert sim.deviation.nrmse == pytest.approx(record["untuned"]["deviation"]["nrmse"], rel=1e-9)
+    assert record["rounds"] == sorted(record["rounds"], reverse=True)   # a round never ends worse
+    chosen = [p for p in record["fronts"]["supports"] if p["chosen"]]
+    assert len(chosen) == 1 and chosen[0]["supports"] == len(record["tuned"]["supports"])
+    assert {"front_supports", "front_alpha"} <= set(record["pictures"])
+
+
+def test_spacing_function_uniform_is_the_layouts_uniform_spacing():
+    u1 = np.linspace(0.0, 0.8, 41)
+    u2 = 0.9 * (u1 / 0.8) ** 1.3                     # a monotone cladding curve from corner to corner
+    clad = CladdingCurve(0, u1, u2, np.zeros(39), np.zeros(39))
+    assert np.allclose(member_starts(u1, u2, 9, (0.0, 0.0)), positions(clad, 9, "uniform"), atol=1e-12)
+    t = np.linspace(0, 1, 11)
+    assert warp([0.0, 1.0], (0.2, -0.1)) == pytest.approx([0.0, 1.0])
+    assert is_monotone((0.2, 0.05)) and np.all(np.diff(warp(t, (0.2, 0.05))) > 0)
+    assert not is_monotone((0.0, 0.3))              # 1 - 0.6 pi < 0 at t = 1/2: members would cross
+
+
+def test_support_moves_stay_on_the_boundary_and_keep_the_corners(saddle):
+    d = design_contract.read(saddle[1])
+    loop, corners = boundary_loop(d), corner_ids(d)
+    boundary = {c.id for c in d.connections if c.boundary}
+    assert sorted(loop) == sorted(boundary) and len(loop) == 4 * 5
+    step = [np.linalg.norm(d.connection_by_id[a].point - d.connection_by_id[b].point)
+            for a, b in zip(loop, loop[1:] + loop[:1])]
+    assert max(step) < 2.5 * np.median(step)                             # neighbours around the patch
+    ids = tuple(s.connection for s in d.supports)
+    for move in support_moves(loop, ids, corners):
+        assert len(move) == len(ids) and set(corners) <= set(move) and set(move) <= boundary
+    for n in (4, 6, 10):
+        got = resize_supports(loop, ids, corners, n)
+        assert len(got) == n and set(corners) <= set(got)
+
+
+def test_dask_client_gives_the_serial_evaluations(saddle):
+    distributed = pytest.importorskip("distributed")
+    d = design_contract.read(saddle[1])
+    job = job_of(d, False, "paper", 12, 300)
+    cands = [Candidate(alpha=float(d.alpha)), Candidate(alpha=float(np.mean(d.alpha_range)))]
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
+                                  dashboard_address=None) as cluster, distributed.Client(cluster) as client:
+        with Runner(job, client=client) as runner:
+            remote = runner.map(cands, "test")
+    for r, c in zip(remote, cands):
+        assert r.nrmse == pytest.approx(evaluate(job, c).nrmse, rel=1e-12)
+
+
+@pytest.mark.parametrize("options, message", [
+    (dict(goal="mean"), "goal"), (dict(supports=3), "at least 4"), (dict(budget=0), "budget"),
+    (dict(keep=("members",)), "--keep"), (dict(supports=8, max_supports=10), "either"),
+])
+def test_bad_options_are_refused_before_any_work(saddle, options, message):
+    with pytest.raises(EggValueError, match=message):
+        run_optimize(saddle[1], **options)
+
+
+@pytest.mark.parametrize("flags", [["--budget", "0"], ["--budget", "10 parsecs"], ["--supports", "max"],
+                                   ["--supports", "3"], ["--goal", "mean"]])
+def test_cli_bad_input_is_one_line_and_exit_2(saddle, tmp_path, flags):
+    run = subprocess.run([sys.executable, "-m", "egg.cli", "optimize", str(saddle[1]), "--out",
+                          str(tmp_path / "t.json"), *flags], capture_output=True, text=True)
+    assert run.returncode == 2, run.stderr
+    assert len(run.stderr.strip().splitlines()) == 1
+    assert not (tmp_path / "t.json").exists()
+
+
+def test_budget_units():
+    from egg.optimize_cli import parse_duration
+
+    assert [parse_duration(t) for t in ("10min", "90s", "1.5h", "45")] == [600.0, 90.0, 5400.0, 45.0]
+    assert math.isclose(parse_duration(".5min"), 30.0)
+
+
+def test_cli_writes_the_tuned_design(saddle, tmp_path):
+    out = tmp_path / "tuned.json"
+    run = subprocess.run([sys.executable, "-m", "egg.cli", "optimize", str(saddle[1]), "--out", str(out),
+                          "--budget", "3s", "--workers", "1", "--points", "20", "--search-points", "12",
+                          "--keep", "spacing", "alpha"], capture_output=True, text=True)
+    assert run.returncode == 0, run.stderr
+    doc = json.loads(out.read_text())
+    assert doc["schema"] == design_contract.SCHEMA and doc["optimize"]["tuned"]["spacing_warp"] == [[0, 0], [0, 0]]
+    assert (tmp_path / "tuned-optimize" / "front_supports.png").is_file()
