@@ -54,7 +54,8 @@ class Stage:
 
 
 #: the later stages, in pipeline order
-STAGES = (Stage("Simulation", ("egg.sim",), "sim"), Stage("Fabrication", ("fab",), "fab"))
+STAGES = (Stage("Simulation", ("egg.sim",), "sim"), Stage("Inverse design", ("egg.optimize",), "optimize"),
+          Stage("Fabrication", ("fab",), "fab"))
 
 
 @dataclass

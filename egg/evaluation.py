@@ -178,21 +178,29 @@ class Runner:
             self.pool.shutdown(cancel_futures=True)
             self.pool = None
 
-    def map(self, candidates, step: str) -> list[Evaluation]:
-        """The evaluations of ``candidates`` in order (each new one run once)."""
+    def map(self, candidates, step: str, deadline: float | None = None) -> list[Evaluation]:
+        """The evaluations of ``candidates`` in order (each new one run once). After
+        ``deadline`` (time.monotonic) no new candidate is started: those not evaluated by then
+        are left out of the list."""
         todo = [c for c in dict.fromkeys(candidates) if c not in self.seen]
         done = 0
         report(self.progress, f"optimize: {step}", 0, max(len(todo), 1))
-        for cand, ev in self._run(todo):
+        for cand, ev in self._run(todo, deadline):
             self.seen[cand] = ev
             done += 1
             self.count += 1
             report(self.progress, f"optimize: {step}", done, len(todo))
-        return [self.seen[c] for c in candidates]
+        if done < len(todo):
+            report(self.progress, f"optimize: {step}", len(todo), len(todo))
+        return [self.seen[c] for c in candidates if c in self.seen]
 
-    def _run(self, todo):
+    def _run(self, todo, deadline):
         if not todo:
             return
+
+        def late() -> bool:
+            return deadline is not None and time.monotonic() > deadline
+
         if self.client is not None:
             from .sim.cluster import as_completed
 
@@ -202,9 +210,14 @@ class Runner:
             which = {f.key: c for f, c in zip(futures, todo)}
             for fut in as_completed(futures):
                 yield which[fut.key], fut.result()
+                if late():
+                    self.client.cancel(futures)
+                    return
             return
         if self.workers == 1 or len(todo) == 1:
             for c in todo:
+                if late():
+                    return
                 yield c, evaluate(self.job, c)
             return
         if self.pool is None:
@@ -215,3 +228,7 @@ class Runner:
         futures = {self.pool.submit(evaluate, self.job, c): c for c in todo}
         for fut in pool_completed(futures):
             yield futures[fut], fut.result()
+            if late():
+                for other in futures:
+                    other.cancel()
+                return

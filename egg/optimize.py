@@ -79,7 +79,7 @@ class Search:
 
 def thickness_stage(s: Search, thicknesses) -> None:
     if thicknesses and s.time_left():
-        s.take(s.runner.map([s.here(thickness=float(t)) for t in thicknesses], "thickness"))
+        s.take(s.runner.map([s.here(thickness=float(t)) for t in thicknesses], "thickness", s.deadline))
 
 
 def alpha_stage(s: Search, first: bool) -> bool:
@@ -87,14 +87,14 @@ def alpha_stage(s: Search, first: bool) -> bool:
     improved = False
     step = (s.domain[1] - s.domain[0]) / 8
     if first and s.time_left():
-        improved |= s.take(s.runner.map([s.here(alpha=a) for a in space.alpha_grid(s.domain, 7)], "alpha"))
+        improved |= s.take(s.runner.map([s.here(alpha=a) for a in space.alpha_grid(s.domain, 7)], "alpha", s.deadline))
     for _ in range(2 if first else 1):
         step /= 2
         if not s.time_left():
             break
         a = s.best.alpha
         cands = [s.here(alpha=space.clip_alpha(a + d, s.domain)) for d in (-step, step)]
-        improved |= s.take(s.runner.map(cands, "alpha"))
+        improved |= s.take(s.runner.map(cands, "alpha", s.deadline))
     return improved
 
 
@@ -107,7 +107,7 @@ def supports_stage(s: Search) -> bool:
             sets += space.support_additions(s.loop, ids)
         if len(ids) > s.min_supports:
             sets += space.support_removals(ids, s.corners)
-        if not sets or not s.take(s.runner.map([s.here(supports=tuple(x)) for x in sets], "supports")):
+        if not sets or not s.take(s.runner.map([s.here(supports=tuple(x)) for x in sets], "supports", s.deadline)):
             break
         improved = True
     return improved
@@ -125,7 +125,7 @@ def spacing_stage(s: Search, step: float = 0.08, smallest: float = 0.02) -> bool
                     new[fam][k] = round(new[fam][k] + sign * step, 6)
                     if space.is_monotone(new[fam]):
                         cands.append(s.here(warp=tuple(tuple(f) for f in new)))
-        if s.take(s.runner.map(cands, "spacing")):
+        if s.take(s.runner.map(cands, "spacing", s.deadline)):
             improved = True
         else:
             step /= 2
@@ -156,7 +156,8 @@ def supports_front(s: Search, deadline: float, additions: int = 3) -> None:
     more (up to ``additions`` more), so that every support count has its best set."""
     ids = s.best.supports
     while len(ids) > len(s.corners) and time.monotonic() < deadline:
-        evs = s.runner.map([s.here(supports=x) for x in space.support_removals(ids, s.corners)], "front: supports")
+        evs = s.runner.map([s.here(supports=x) for x in space.support_removals(ids, s.corners)],
+                             "front: supports", deadline)
         ids = min(evs, key=lambda e: e.score(s.goal)).supports if evs else ids
         if not evs:
             break
@@ -164,15 +165,16 @@ def supports_front(s: Search, deadline: float, additions: int = 3) -> None:
     for _ in range(additions):
         if time.monotonic() >= deadline:
             break
-        evs = s.runner.map([s.here(supports=x) for x in space.support_additions(s.loop, ids)], "front: supports")
+        evs = s.runner.map([s.here(supports=x) for x in space.support_additions(s.loop, ids)],
+                             "front: supports", deadline)
         if not evs:
             break
         ids = min(evs, key=lambda e: e.score(s.goal)).supports
 
 
-def alpha_front(s: Search, count: int = 7) -> None:
+def alpha_front(s: Search, deadline: float, count: int = 7) -> None:
     """The chosen spacing and supports at ``count`` alphas over the domain."""
-    s.runner.map([s.here(alpha=a) for a in space.alpha_grid(s.domain, count)], "front: alpha")
+    s.runner.map([s.here(alpha=a) for a in space.alpha_grid(s.domain, count)], "front: alpha", deadline)
 
 
 def pareto(points: list[dict], key: str, goal: str) -> list[dict]:
@@ -310,7 +312,7 @@ def run_optimize(design: str | Path | Design, *, out: str | Path | None = None, 
             search(s, keep, thicknesses)
             front_deadline = started + budget
             if "alpha" not in keep and time.monotonic() < front_deadline:
-                alpha_front(s)
+                alpha_front(s, front_deadline)
             if "supports" not in keep:
                 supports_front(s, front_deadline)
             trade = fronts(s, goal)
@@ -349,3 +351,32 @@ def run_optimize(design: str | Path | Design, *, out: str | Path | None = None, 
         if own:
             client.close()
     return tuned
+
+
+#: the demo's search: a short budget (the demo stays quick), the demo's gravity
+DEMO_BUDGET = 15.0
+
+
+def demo_step(out_dir: Path, design_path: Path, progress=None) -> dict:
+    """The inverse-design step of ``egg demo``: a short search (:data:`DEMO_BUDGET` seconds,
+    under gravity as the demo's simulation) writing ``optimize/tuned.json`` and the fronts'
+    pictures under ``out_dir``; returns the tuned design next to the untuned one for the HTML
+    summary (``figures``, ``pictures`` relative to ``out_dir``, the design's link)."""
+    folder = Path(out_dir) / "optimize"
+    tuned = run_optimize(design_path, out=folder / "tuned.json", budget=DEMO_BUDGET, gravity=True,
+                         pictures=folder, progress=progress)
+    r = tuned.extra["optimize"]
+    t, u = r["tuned"], r["untuned"]
+
+    def figures(side: dict) -> str:
+        d = side["deviation"]
+        return (f"NRMSE {1e3 * d['nrmse']:.3f} mm, max {1e3 * d['max']:.2f} mm; alpha "
+                f"{math.degrees(side['alpha']):.2f} deg, {len(side['supports'])} supports")
+
+    return {
+        "tuned design": "optimize/tuned.json",
+        "figures": {"untuned (alpha auto, uniform spacing)": figures(u), "tuned": figures(t),
+                    "NRMSE lower by": f"{100 * r['improvement']:.1f}%",
+                    "candidates simulated": f"{r['evaluations']} in {r['seconds']:.0f} s (budget {DEMO_BUDGET:g} s)"},
+        "pictures": [f"optimize/{Path(v).name}" for v in r.get("pictures", {}).values()],
+    }

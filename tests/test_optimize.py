@@ -18,8 +18,16 @@ import trimesh
 from egg import examples
 from egg.cladding import CladdingCurve
 from egg.contracts import design as design_contract
-from egg.design_space import (Candidate, boundary_loop, corner_ids, is_monotone, member_starts, resize_supports,
-                              support_moves, warp)
+from egg.design_space import (
+    Candidate,
+    boundary_loop,
+    corner_ids,
+    is_monotone,
+    member_starts,
+    resize_supports,
+    support_moves,
+    warp,
+)
 from egg.errors import EggValueError
 from egg.evaluation import Runner, evaluate
 from egg.members import positions
