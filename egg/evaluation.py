@@ -183,6 +183,8 @@ class Runner:
         ``deadline`` (time.monotonic) no new candidate is started: those not evaluated by then
         are left out of the list."""
         todo = [c for c in dict.fromkeys(candidates) if c not in self.seen]
+        if deadline is not None and time.monotonic() > deadline:
+            todo = []
         done = 0
         report(self.progress, f"optimize: {step}", 0, max(len(todo), 1))
         for cand, ev in self._run(todo, deadline):

@@ -40,6 +40,9 @@ GOALS = ("nrmse", "max")
 KEEPABLE = ("alpha", "spacing", "supports")
 #: share of the budget the search may use; the rest draws the trade-off
 SEARCH_SHARE = 0.75
+#: vertices on the longest member of a candidate's simulation without gravity: on the pavilion
+#: 2.943 mm NRMSE against 2.950 mm at 50, in half the time
+SEARCH_POINTS = 25
 #: an evaluation improves on the best when its score is lower by this share
 IMPROVEMENT = 1e-3
 
@@ -244,7 +247,7 @@ def job_of(design: Design, gravity: bool, friction, points: int, max_iter: int) 
 def run_optimize(design: str | Path | Design, *, out: str | Path | None = None, goal: str = "nrmse",
                  supports: int | None = None, max_supports: int | None = None, keep=(), budget: float = 600.0,
                  thicknesses=(), gravity: bool = False, friction: str | float = "paper", points: int = 50,
-                 search_points: int = 25, max_iter: int = 300, workers: int | None = None,
+                 search_points: int | None = None, max_iter: int = 300, workers: int | None = None,
                  scheduler: str | None = None, scheduler_timeout: float = 10.0,
                  allow_insecure_scheduler: bool = False, client=None, pictures: str | Path | None = None,
                  force: bool = False, progress=None) -> Design:
@@ -258,8 +261,9 @@ def run_optimize(design: str | Path | Design, *, out: str | Path | None = None, 
     are; ``budget``: seconds of search (the final simulations come on top); ``thicknesses``:
     lamella thicknesses (m) of stocks to try besides the design's. Simulation settings as in
     :func:`egg.sim.run_simulate` (``gravity``, ``friction``, ``points``, ``max_iter``); the
-    candidates are simulated with ``search_points`` vertices on the longest member, the chosen
-    design and the untuned one with ``points``. ``workers``: processes (default all cores), or
+    candidates are simulated with ``search_points`` vertices on the longest member (None: 25
+    without gravity; with gravity ``points``, as coarse rods can stall the load continuation),
+    the chosen design and the untuned one with ``points``. ``workers``: processes (default all cores), or
     ``scheduler``/``client``: a Dask scheduler as for ``egg scale``
     (:func:`egg.sim.cluster.connect`).
 
@@ -280,6 +284,8 @@ def run_optimize(design: str | Path | Design, *, out: str | Path | None = None, 
     thicknesses = tuple(float(t) for t in thicknesses)
     check_options(goal, keep, budget, supports, max_supports, thicknesses, workers)
     check_settings(points=points, friction=friction, max_iter=max_iter)
+    if search_points is None:
+        search_points = points if gravity else min(points, SEARCH_POINTS)
     check_settings(points=search_points)
     base = as_design(design)
     if out is not None:
@@ -331,10 +337,12 @@ def run_optimize(design: str | Path | Design, *, out: str | Path | None = None, 
                 "tuned": {**s.best.candidate.to_dict(), "alpha": tuned.alpha,
                           "supports": [x.connection for x in tuned.supports],
                           "thickness": tuned.lamella.thickness, "converged": final.converged,
-                          "deviation": final.deviation.to_dict()},
+                          "deviation": final.deviation.to_dict(),
+                          "deviation_midsurface": final.deviation_midsurface.to_dict()},
                 "untuned": {"alpha": base.alpha, "supports": [x.connection for x in base.supports],
                             "spacing": base.spacing, "thickness": base.lamella.thickness,
-                            "converged": untuned.converged, "deviation": untuned.deviation.to_dict()},
+                            "converged": untuned.converged, "deviation": untuned.deviation.to_dict(),
+                            "deviation_midsurface": untuned.deviation_midsurface.to_dict()},
                 "improvement": 1.0 - final.deviation.nrmse / untuned.deviation.nrmse
                 if untuned.deviation.nrmse > 0 else 0.0,
                 "fronts": trade,
@@ -353,18 +361,19 @@ def run_optimize(design: str | Path | Design, *, out: str | Path | None = None, 
     return tuned
 
 
-#: the demo's search: a short budget (the demo stays quick), the demo's gravity
-DEMO_BUDGET = 15.0
+#: the demo's search: a short budget, without gravity (the demo stays quick: a candidate under
+#: gravity needs full rods, several times slower)
+DEMO_BUDGET = 20.0
 
 
 def demo_step(out_dir: Path, design_path: Path, progress=None) -> dict:
     """The inverse-design step of ``egg demo``: a short search (:data:`DEMO_BUDGET` seconds,
-    under gravity as the demo's simulation) writing ``optimize/tuned.json`` and the fronts'
+    without gravity) writing ``optimize/tuned.json`` and the fronts'
     pictures under ``out_dir``; returns the tuned design next to the untuned one for the HTML
     summary (``figures``, ``pictures`` relative to ``out_dir``, the design's link)."""
     folder = Path(out_dir) / "optimize"
-    tuned = run_optimize(design_path, out=folder / "tuned.json", budget=DEMO_BUDGET, gravity=True,
-                         pictures=folder, progress=progress)
+    tuned = run_optimize(design_path, out=folder / "tuned.json", budget=DEMO_BUDGET, pictures=folder,
+                         progress=progress)
     r = tuned.extra["optimize"]
     t, u = r["tuned"], r["untuned"]
 
@@ -375,7 +384,8 @@ def demo_step(out_dir: Path, design_path: Path, progress=None) -> dict:
 
     return {
         "tuned design": "optimize/tuned.json",
-        "figures": {"untuned (alpha auto, uniform spacing)": figures(u), "tuned": figures(t),
+        "figures": {"simulated": "without gravity, as the search ran",
+                    "untuned (alpha auto, uniform spacing)": figures(u), "tuned": figures(t),
                     "NRMSE lower by": f"{100 * r['improvement']:.1f}%",
                     "candidates simulated": f"{r['evaluations']} in {r['seconds']:.0f} s (budget {DEMO_BUDGET:g} s)"},
         "pictures": [f"optimize/{Path(v).name}" for v in r.get("pictures", {}).values()],

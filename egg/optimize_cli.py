@@ -68,8 +68,8 @@ def register(subparsers) -> None:
                    help="pseudo-friction mu of sliding notches, as for `egg simulate` (default paper)")
     p.add_argument("--points", type=count_arg(MIN_POINTS, MAX_POINTS, kind="--points"), default=50,
                    help="vertices on the longest member for the tuned and untuned simulations (default 50)")
-    p.add_argument("--search-points", type=count_arg(MIN_POINTS, MAX_POINTS, kind="--search-points"), default=25,
-                   help="vertices on the longest member for the candidates (default 25)")
+    p.add_argument("--search-points", type=count_arg(MIN_POINTS, MAX_POINTS, kind="--search-points"), default=None,
+                   help="vertices on the longest member for the candidates (default 25; with --gravity as --points)")
     p.add_argument("--max-iter", type=count_arg(1, MAX_ITER, kind="--max-iter"), default=300,
                    help="Newton iterations per stage (default 300)")
     p.add_argument("--workers", type=count_arg(1, MAX_WORKERS, kind="--workers"), default=None,
