@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import math
 import os
+import threading
 import time
 from collections import OrderedDict
 from concurrent.futures import ProcessPoolExecutor
@@ -85,17 +86,20 @@ class Evaluation:
 
 _PATCHES: dict = {}
 _LAYOUTS: OrderedDict = OrderedDict()
+#: a Dask worker runs several candidates in threads of one process: one layout at a time
+_LOCK = threading.RLock()
 
 
 def patch_of(job: Job):
     """(surface, patch check) of the job, computed once per process (:func:`egg.layout.check_patch`)."""
     from .layout import check_patch
 
-    if job.patch_key not in _PATCHES:
-        surf = surface_mod.load_recorded(job.surface)
-        _PATCHES.clear()
-        _PATCHES[job.patch_key] = (surf, check_patch(surf, [list(c) for c in job.corners]))
-    return _PATCHES[job.patch_key]
+    with _LOCK:
+        if job.patch_key not in _PATCHES:
+            surf = surface_mod.load_recorded(job.surface)
+            _PATCHES.clear()
+            _PATCHES[job.patch_key] = (surf, check_patch(surf, [list(c) for c in job.corners]))
+        return _PATCHES[job.patch_key]
 
 
 def design_of(job: Job, cand: Candidate) -> Design:
@@ -103,29 +107,30 @@ def design_of(job: Job, cand: Candidate) -> Design:
     re-used and, for a spacing other than uniform, the members' start positions given)."""
     from .pipeline import layout_design
 
-    key = (job.patch_key, job.counts, cand.layout_key)
-    design = _LAYOUTS.get(key)
-    if design is None:
-        surf, check = patch_of(job)
-        alpha = "auto" if cand.alpha is None else float(cand.alpha)
-        starts = None
-        if cand.warp != UNIFORM:
-            at = cladding.choose_alpha(check.scan) if cand.alpha is None else float(cand.alpha)
-            quad = planar_patch.corners(check.patch.lengths, at)
-            starts = {}
-            for fam in (0, 1):
-                clad = cladding.curve(check.maps[fam], quad, check.patch.lengths)
-                starts[fam] = member_starts(clad.u1, clad.u2, job.counts[fam], cand.warp[fam])
-        _, design = layout_design(surf, [list(c) for c in job.corners], alpha=alpha, members=job.counts,
-                                  width=job.width, thickness=cand.thickness or job.thickness,
-                                  material=job.material, notch_tolerance=job.notch_tolerance, check=check,
-                                  starts=starts)
-        if starts is not None:
-            design = replace(design, spacing="tuned")
-        _LAYOUTS[key] = design
-        while len(_LAYOUTS) > LAYOUT_CACHE:
-            _LAYOUTS.popitem(last=False)
-    _LAYOUTS.move_to_end(key)
+    with _LOCK:
+        key = (job.patch_key, job.counts, cand.layout_key)
+        design = _LAYOUTS.get(key)
+        if design is None:
+            surf, check = patch_of(job)
+            alpha = "auto" if cand.alpha is None else float(cand.alpha)
+            starts = None
+            if cand.warp != UNIFORM:
+                at = cladding.choose_alpha(check.scan) if cand.alpha is None else float(cand.alpha)
+                quad = planar_patch.corners(check.patch.lengths, at)
+                starts = {}
+                for fam in (0, 1):
+                    clad = cladding.curve(check.maps[fam], quad, check.patch.lengths)
+                    starts[fam] = member_starts(clad.u1, clad.u2, job.counts[fam], cand.warp[fam])
+            _, design = layout_design(surf, [list(c) for c in job.corners], alpha=alpha, members=job.counts,
+                                      width=job.width, thickness=cand.thickness or job.thickness,
+                                      material=job.material, notch_tolerance=job.notch_tolerance, check=check,
+                                      starts=starts)
+            if starts is not None:
+                design = replace(design, spacing="tuned")
+            _LAYOUTS[key] = design
+            while len(_LAYOUTS) > LAYOUT_CACHE:
+                _LAYOUTS.popitem(last=False)
+        _LAYOUTS.move_to_end(key)
     return design if cand.supports is None else with_supports(design, cand.supports)
 
 

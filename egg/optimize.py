@@ -305,6 +305,7 @@ def run_optimize(design: str | Path | Design, *, out: str | Path | None = None, 
             loop = space.boundary_loop(base)
             ids = tuple(s.connection for s in base.supports)
             count = supports if supports is not None else len(set(ids) | set(corners))
+            count = count if max_supports is None else min(count, max_supports)
             start = space.Candidate(alpha=float(base.alpha),
                                     supports=space.resize_supports(loop, ids, corners, count))
             first = runner.map([start], "untuned")[0]

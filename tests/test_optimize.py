@@ -147,7 +147,7 @@ def test_dask_client_gives_the_serial_evaluations(saddle):
     d = design_contract.read(saddle[1])
     job = job_of(d, False, "paper", 12, 300)
     cands = [Candidate(alpha=float(d.alpha)), Candidate(alpha=float(np.mean(d.alpha_range)))]
-    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=2, processes=False,
                                   dashboard_address=None) as cluster, distributed.Client(cluster) as client:
         with Runner(job, client=client) as runner:
             remote = runner.map(cands, "test")
