@@ -34,7 +34,8 @@ def front_plot(points: list[dict], x: str, scale_x: float, xlabel: str, title: s
         ax.plot(xs, [1e3 * p[key] for p in points], style, alpha=0.8, label=label)
         if pareto:
             front = [p for p in points if p.get("pareto")]
-            ax.plot([p[x] * scale_x for p in front], [1e3 * p[key] for p in front], "k:", lw=1)
+            ax.plot([p[x] * scale_x for p in front], [1e3 * p[key] for p in front], "k:", lw=1,
+                    label="Pareto front" if key == "nrmse" else None)
         for p in points:
             if p.get("chosen"):
                 ax.plot([p[x] * scale_x], [1e3 * p[key]], "o", ms=14, mfc="none", mec="red", mew=2)
