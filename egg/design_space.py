@@ -17,7 +17,6 @@ pool or a Dask worker and remembered.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -159,9 +158,6 @@ def clip_alpha(alpha: float, domain: tuple[float, float], margin: float = 0.02) 
     pad = margin * (hi - lo)
     return float(min(max(alpha, lo + pad), hi - pad))
 
-
-def is_finite(value) -> bool:
-    return value is not None and math.isfinite(value)
 
 
 def resize_supports(loop: list[int], ids, fixed, count: int) -> tuple[int, ...]:

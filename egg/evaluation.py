@@ -78,11 +78,6 @@ class Evaluation:
             return math.inf
         return self.nrmse if goal == "nrmse" else self.max
 
-    def to_dict(self) -> dict:
-        return {"alpha": self.alpha, "supports": list(self.supports), "nrmse": self.nrmse, "mean": self.mean,
-                "max": self.max, "converged": self.converged, "error": self.error, **{
-                    k: v for k, v in self.candidate.to_dict().items() if k in ("spacing_warp", "thickness")}}
-
 
 _PATCHES: dict = {}
 _LAYOUTS: OrderedDict = OrderedDict()

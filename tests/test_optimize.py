@@ -29,7 +29,7 @@ from egg.design_space import (
     warp,
 )
 from egg.errors import EggValueError
-from egg.evaluation import Runner, evaluate
+from egg.evaluation import Runner, design_of, evaluate
 from egg.members import positions
 from egg.optimize import job_of, run_optimize
 from egg.pipeline import run_layout
@@ -64,20 +64,18 @@ def on_polyline(points: np.ndarray, s: float) -> np.ndarray:
     return np.array([np.interp(s, cum, points[:, k]) for k in range(3)])
 
 
-def test_tuned_design_is_an_exact_grid_of_the_same_surface_issue16(saddle, tuned):
-    _, design = saddle
-    base, d = design_contract.read(design), design_contract.read(tuned)
-    assert d.surface.sha256 == base.surface.sha256 and np.allclose(d.corners, base.corners)
-    assert d.alpha_range[0] <= d.alpha <= d.alpha_range[1]
-    assert [m.family for m in d.members] == [m.family for m in base.members]
+def assert_exact_grid(d) -> None:
+    """Conditions (i) and (ii), members on the design surface, connections on both members in
+    both states: measured on the document alone, without the layout engine."""
     v, f = examples.mesh("saddle", (41, 41))
+    assert d.alpha_range[0] <= d.alpha <= d.alpha_range[1]
     for m in d.members:
         poly = np.asarray(m.surface)
         surface_length = float(np.linalg.norm(np.diff(poly, axis=0), axis=1).sum())
         plane_length = float(np.linalg.norm(m.plane[1] - m.plane[0]))
         assert surface_length == pytest.approx(m.length, rel=1e-6)      # the recorded length
         assert plane_length == pytest.approx(surface_length, rel=1e-6)  # condition (i)
-        assert surface_distances(poly[:: max(1, len(poly) // 20)], v, f).max() < 1e-6                                          # on the design surface
+        assert surface_distances(poly[:: max(1, len(poly) // 20)], v, f).max() < 1e-6  # on the surface
     by_id = d.member_by_id
     for c in d.connections:
         for k, mid in enumerate(c.members):
@@ -89,8 +87,29 @@ def test_tuned_design_is_an_exact_grid_of_the_same_surface_issue16(saddle, tuned
                 assert abs(c.s[k] - c.s_plane[k]) < 1e-9                   # condition (ii)
     for s in d.supports:
         assert np.allclose(s.point, d.connection_by_id[s.connection].point)
+
+
+def test_tuned_design_is_an_exact_grid_of_the_same_surface_issue16(saddle, tuned):
+    _, design = saddle
+    base, d = design_contract.read(design), design_contract.read(tuned)
+    assert d.surface.sha256 == base.surface.sha256 and np.allclose(d.corners, base.corners)
+    assert [m.family for m in d.members] == [m.family for m in base.members]
+    assert_exact_grid(d)
     assert set(corner_ids(d)) <= {s.connection for s in d.supports}
     assert len(d.supports) == len(base.supports)                         # the default count is kept
+
+
+def test_a_tuned_spacing_and_alpha_give_an_exact_grid_issue16(saddle):
+    base = design_contract.read(saddle[1])
+    job = job_of(base, False, "paper", 12, 300)
+    lo, hi = base.alpha_range
+    cand = Candidate(alpha=float(lo + 0.3 * (hi - lo)), warp=((0.12, -0.04), (-0.08, 0.05)))
+    d = design_contract.from_dict(design_of(job, cand).to_dict())
+    assert d.spacing == "tuned" and d.alpha == pytest.approx(cand.alpha)
+    inner = sorted(m.u[0] for m in d.members if m.family == 0 and not m.boundary)
+    uniform = sorted(m.u[0] for m in base.members if m.family == 0 and not m.boundary)
+    assert max(abs(a - b) for a, b in zip(inner, uniform)) > 0.01        # the members did move
+    assert_exact_grid(d)
 
 
 def test_resimulation_reproduces_the_reported_deviation_issue16(tuned):
