@@ -276,7 +276,7 @@ def run_optimize(design: str | Path | Design, *, out: str | Path | None = None, 
     """
     from contextlib import nullcontext
 
-    from .outputs import OutputFolder, check_output, write_output_json
+    from .outputs import OutputFolder, check_output, is_special, write_output_json
     from .sim.model import check_settings
     from .sim.simulate import as_design, inputs_of
 
@@ -354,7 +354,11 @@ def run_optimize(design: str | Path | Design, *, out: str | Path | None = None, 
                 files = front_pictures(trade, goal, folder.path)
                 record["pictures"] = {k: str(v) for k, v in files.items()}
             tuned = replace(tuned, extra={**tuned.extra, "optimize": record})
-            if out is not None:
+            inside = (out is not None and pictures is not None and not is_special(Path(out))
+                      and Path(out).parent.resolve() == Path(pictures).resolve())
+            if inside:  # the folder's own file, replaced on a re-run like its pictures
+                design_contract.write(folder.path(Path(out).name), tuned)
+            elif out is not None:
                 write_output_json(out, tuned.to_dict(), force=force)
     finally:
         if own:

@@ -209,3 +209,12 @@ def test_cli_writes_the_tuned_design(saddle, tmp_path):
     doc = json.loads(out.read_text())
     assert doc["schema"] == design_contract.SCHEMA and doc["optimize"]["tuned"]["spacing_warp"] == [[0, 0], [0, 0]]
     assert (tmp_path / "tuned-optimize" / "front_supports.png").is_file()
+
+
+def test_tuned_design_inside_its_pictures_folder_is_replaced_on_a_re_run(saddle, tmp_path):
+    folder = tmp_path / "optimize"                     # as `egg demo` runs it
+    for _ in range(2):
+        run_optimize(saddle[1], out=folder / "tuned.json", pictures=folder, keep=("alpha", "spacing", "supports"),
+                     **SEARCH)
+    manifest = json.loads((folder / ".egg-manifest.json").read_text())
+    assert "tuned.json" in manifest["files"] and "front_supports.png" in manifest["files"]
