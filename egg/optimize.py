@@ -368,7 +368,7 @@ def run_optimize(design: str | Path | Design, *, out: str | Path | None = None, 
 
 #: the demo's search: a short budget, without gravity (the demo stays quick: a candidate under
 #: gravity needs full rods, several times slower)
-DEMO_BUDGET = 20.0
+DEMO_BUDGET = 12.0
 
 
 def demo_step(out_dir: Path, design_path: Path, progress=None) -> dict:
