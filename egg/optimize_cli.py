@@ -8,7 +8,7 @@ import math
 import re
 from pathlib import Path
 
-from .units import count_arg, number_arg, positive_length
+from .units import count_arg, positive_length
 
 #: seconds per unit of a duration
 DURATION_UNITS = {"s": 1.0, "sec": 1.0, "min": 60.0, "m": 60.0, "h": 3600.0}
@@ -39,8 +39,8 @@ def parse_supports(values: list[str]) -> tuple[int | None, int | None]:
 
 
 def register(subparsers) -> None:
-    from .sim.cli import SCHEDULER_HELP
-    from .sim.limits import MAX_ITER, MAX_POINTS, MAX_WORKERS, MIN_POINTS
+    from .sim.cli import add_cluster_flags
+    from .sim.limits import MAX_ITER, MAX_POINTS, MIN_POINTS
 
     p = subparsers.add_parser(
         "optimize", help="inverse design: tune alpha, spacing and supports so the deployed grid lands on the surface",
@@ -72,13 +72,7 @@ def register(subparsers) -> None:
                    help="vertices on the longest member for the candidates (default 25; with --gravity as --points)")
     p.add_argument("--max-iter", type=count_arg(1, MAX_ITER, kind="--max-iter"), default=300,
                    help="Newton iterations per stage (default 300)")
-    p.add_argument("--workers", type=count_arg(1, MAX_WORKERS, kind="--workers"), default=None,
-                   help="processes (default: all cores)")
-    p.add_argument("--scheduler", default=None, help=SCHEDULER_HELP)
-    p.add_argument("--allow-insecure-scheduler", action="store_true",
-                   help="accept a plain tcp:// scheduler on another machine (see the risk under --scheduler)")
-    p.add_argument("--scheduler-timeout", type=number_arg(0.0, 3600.0, lo_open=True, kind="--scheduler-timeout"),
-                   default=10.0, help="seconds to wait for the Dask scheduler (default 10)")
+    add_cluster_flags(p)
     p.add_argument("--pictures", type=Path, default=None,
                    help="folder for front_supports.png and front_alpha.png, owned by this command "
                    "(default: OUT_STEM-optimize next to --out)")

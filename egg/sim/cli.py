@@ -31,6 +31,18 @@ def _common(p):
                    help="Newton iterations per stage (default 300)")
 
 
+
+def add_cluster_flags(p) -> None:
+    """The flags of a command that runs many simulations: ``--workers`` (a process pool on this
+    machine) or ``--scheduler`` (a Dask cluster), as ``egg scale`` and ``egg optimize`` take them."""
+    p.add_argument("--workers", type=count_arg(1, MAX_WORKERS, kind="--workers"), default=None,
+                   help="processes (default: all cores)")
+    p.add_argument("--scheduler", default=None, help=SCHEDULER_HELP)
+    p.add_argument("--allow-insecure-scheduler", action="store_true",
+                   help="accept a plain tcp:// scheduler on another machine (see the risk under --scheduler)")
+    p.add_argument("--scheduler-timeout", type=number_arg(0.0, 3600.0, lo_open=True, kind="--scheduler-timeout"),
+                   default=10.0, help="seconds to wait for the Dask scheduler (default 10)")
+
 def register(subparsers) -> None:
     p = subparsers.add_parser("simulate", help="simulate the deployed grid (discrete elastic rods)",
                               description="Static equilibrium of the deployed grid: discrete elastic "
@@ -69,14 +81,7 @@ def register(subparsers) -> None:
                    help="comma-separated material ids (default: the paper's three)")
     p.add_argument("--compare-at", type=number_arg(0.0, MAX_SCALE, lo_open=True, kind="--compare-at"), default=None,
                    help="factor at which materials are compared (default 5)")
-    p.add_argument("--workers", type=count_arg(1, MAX_WORKERS, kind="--workers"), default=None,
-                   help="processes (default: all cores)")
-    p.add_argument("--scheduler", default=None, help=SCHEDULER_HELP)
-    p.add_argument("--allow-insecure-scheduler", action="store_true",
-                   help="accept a plain tcp:// scheduler on another machine (see the risk under --scheduler)")
-    p.add_argument("--scheduler-timeout", type=number_arg(0.0, 3600.0, lo_open=True, kind="--scheduler-timeout"),
-                   default=10.0,
-                   help="seconds to wait for the Dask scheduler (default 10)")
+    add_cluster_flags(p)
     p.add_argument("--out", type=Path, required=True,
                    help="output folder, owned by this command (refused when it holds other files, unless --force)")
     p.add_argument("--force", action="store_true",
