@@ -16,6 +16,7 @@ import numpy as np
 
 from . import distance_maps, planar_patch
 from .distance_maps import DistanceMap
+from .tolerances import tol
 
 
 @dataclass
@@ -60,18 +61,26 @@ class AlphaScan:
     #: from side to opposite side, near 1 when they crowd into a corner
     skew: np.ndarray
 
-    def domain(self) -> tuple[float, float] | None:
-        """The widest interval of consecutive feasible alphas, or None."""
-        best, run_start = None, None
-        ok = list(self.feasible) + [False]
-        for k, flag in enumerate(ok):
+    def intervals(self) -> list[tuple[float, float]]:
+        """Every interval of consecutive feasible alphas (rad), in increasing order. A patch
+        often has two, mirror images of each other on a symmetric surface."""
+        out, run_start = [], None
+        for k, flag in enumerate(list(self.feasible) + [False]):
             if flag and run_start is None:
                 run_start = k
             if not flag and run_start is not None:
-                if best is None or k - 1 - run_start > best[1] - best[0]:
-                    best = (run_start, k - 1)
+                out.append((float(self.alphas[run_start]), float(self.alphas[k - 1])))
                 run_start = None
-        return None if best is None else (float(self.alphas[best[0]]), float(self.alphas[best[1]]))
+        return out
+
+    def domain(self) -> tuple[float, float] | None:
+        """The widest feasible interval (the first of equally wide ones), or None."""
+        found = self.intervals()
+        return max(found, key=lambda iv: iv[1] - iv[0]) if found else None
+
+    def interval_of(self, alpha: float) -> tuple[float, float] | None:
+        """The feasible interval holding ``alpha`` (rad), or None."""
+        return next(((lo, hi) for lo, hi in self.intervals() if lo <= alpha <= hi), None)
 
     def main_reason(self) -> str:
         """The most common reason alphas fail (for the error message)."""
@@ -85,10 +94,11 @@ def scan(maps: dict[int, DistanceMap], lengths: np.ndarray, criterion_holds: np.
          alphas: np.ndarray) -> AlphaScan:
     """Test every alpha: planar quad, criterion, and a monotone cladding curve for both families."""
     quads = planar_patch.corners(lengths, alphas)
-    exists = np.isfinite(quads[:, 2, 0])
+    exists = planar_patch.usable(quads)
     feasible = exists & criterion_holds
-    reasons = ["" if f else ("no convex planar quad" if not e else "the diagonal criterion fails")
-               for f, e in zip(feasible, exists)]
+    limits = f"[{np.degrees(planar_patch.MIN_CORNER_ANGLE):.0f}, {np.degrees(planar_patch.MAX_CORNER_ANGLE):.0f}] deg"
+    reasons = ["" if f else (f"no convex planar quad with its corner angles in {limits}" if not e
+                             else "the diagonal criterion fails") for f, e in zip(feasible, exists)]
     skew = np.zeros(len(alphas))
     for family, m in maps.items():
         g = m.D[None] - distance_maps.planar_map(quads, family, m.u1, m.u2, lengths)
@@ -107,19 +117,31 @@ def scan(maps: dict[int, DistanceMap], lengths: np.ndarray, criterion_holds: np.
 
 
 def choose_alpha(result: AlphaScan, margin: float = 0.1, max_margin: float = np.radians(5.0)) -> float:
-    """alpha auto: inside the feasible domain, kept ``margin`` of its width (at most
-    ``max_margin``, rad) from either edge, the alpha that maximises compactness x evenness:
-    the planar quad's area relative to the largest possible for these sides (1 for the most
-    square-like quad), times 1 - skew (1 when the members run evenly from side to side, 0 when
-    they crowd into a corner). Near the edge of the domain the skew grows, so the optimum
-    keeps its distance from it."""
-    lo, hi = result.domain()
-    pad = min(margin * (hi - lo), max_margin)
-    inner = (result.alphas >= lo + pad) & (result.alphas <= hi - pad) & result.feasible
-    if not inner.any():
-        return 0.5 * (lo + hi)
-    score = np.where(inner, (result.area / np.nanmax(result.area)) * (1.0 - result.skew), -np.inf)
-    return float(result.alphas[np.argmax(score)])
+    """alpha auto, across every feasible interval: inside each, kept ``margin`` of its width
+    (at most ``max_margin``, rad) from either edge, the alpha that maximises compactness x
+    evenness: the planar quad's area relative to the largest possible for these sides (1 for
+    the most square-like quad), times 1 - skew (1 when the members run evenly from side to
+    side, 0 when they crowd into a corner). Near the edge of an interval the skew grows, so the
+    optimum keeps its distance from it. Intervals whose best scores agree within
+    ``tol.alpha_tie`` (relative) are a tie, broken by what a mirror image keeps: the widest of
+    them wins; where their widths agree within ``tol.alpha_tie`` too (mirror intervals on a
+    symmetric surface, told apart only by the mesh's noise) the lowest, so a remeshed surface
+    chooses as the original does."""
+    best = []  # (score, alpha, width) per interval
+    top = np.nanmax(result.area)
+    for lo, hi in result.intervals():
+        pad = min(margin * (hi - lo), max_margin)
+        inner = (result.alphas >= lo + pad) & (result.alphas <= hi - pad) & result.feasible
+        if not inner.any():
+            best.append((0.0, 0.5 * (lo + hi), hi - lo))
+            continue
+        score = np.where(inner, (result.area / top) * (1.0 - result.skew), -np.inf)
+        k = int(np.argmax(score))
+        best.append((float(score[k]), float(result.alphas[k]), hi - lo))
+    high = max(s for s, _, _ in best)
+    tied = [(a, w) for s, a, w in best if s >= high - tol.alpha_tie * abs(high)]
+    widest = max(w for _, w in tied)
+    return next(a for a, w in tied if w >= (1.0 - tol.alpha_tie) * widest)
 
 
 def curve(m: DistanceMap, quad: np.ndarray, lengths: np.ndarray) -> CladdingCurve:

@@ -25,12 +25,14 @@ from .tolerances import tol
 
 @dataclass
 class Region:
-    """A connected uncovered region: ``vertices`` count, ``area`` (m^2), the point of largest gap."""
+    """A connected region the shortest geodesics of ``family`` do not cross: ``vertices``
+    count, ``area`` (m^2), the point of largest gap."""
 
     vertices: int
     area: float
     worst: list
     gap: float
+    family: int | None = None
 
 
 @dataclass
@@ -44,8 +46,10 @@ class DoublePath:
 
 @dataclass
 class Coverage:
-    """Per-vertex ``gap`` (m, NaN outside the patch), the ``uncovered`` mask (gap above
-    ``threshold``), its connected ``regions``, and ``double_paths``."""
+    """Per-vertex ``gap`` (m, NaN outside the patch: the larger of the two families' gaps, as
+    a grid needs the members of both), the ``uncovered`` mask (gap above ``threshold``), the
+    connected ``regions`` of each family, ``double_paths``; ``uncovered_share`` of the patch
+    area left by either family and ``family_shares`` left by each family alone."""
 
     gap: np.ndarray
     threshold: float
@@ -53,12 +57,13 @@ class Coverage:
     regions: list[Region] = field(default_factory=list)
     double_paths: list[DoublePath] = field(default_factory=list)
     uncovered_share: float = 0.0
+    family_shares: tuple[float, float] = (0.0, 0.0)
 
     def messages(self) -> list[str]:
         out = []
         for r in self.regions:
             x, y, z = r.worst
-            out.append(f"no shortest geodesic between opposite sides covers {r.area * 1e4:.0f} cm^2 around "
+            out.append(f"no shortest geodesic of family {r.family} between its sides covers {r.area * 1e4:.0f} cm^2 around "
                        f"({x:.3f}, {y:.3f}, {z:.3f}) m (gap {1000 * r.gap:.0f} mm): use smaller patches whose boundary runs over it")
         if self.double_paths:
             d = self.double_paths[0]
@@ -97,7 +102,7 @@ def diagnose(surface: Surface, patch: GeodesicPatch, inside: np.ndarray, maps: d
     edges = np.asarray(surface.mesh.edges_unique)
     vertex_area = np.zeros(len(surface.vertices))
     np.add.at(vertex_area, surface.faces.ravel(), np.repeat(np.asarray(surface.mesh.area_faces) / 3, 3))
-    gap = np.full(len(surface.vertices), np.inf)
+    gaps = {}
     for family in (0, 1):
         frame = distance_maps.family_frame(surface, patch, family)
         va = [surface.snap_to_vertex(p) for p in polylines.point_at(frame.start, np.linspace(0, frame.start_length, samples))[0]]
@@ -107,18 +112,21 @@ def diagnose(surface: Surface, patch: GeodesicPatch, inside: np.ndarray, maps: d
         db = np.array([solver.compute_distance(v) for v in vb])
         report(progress, f"coverage, family {family}", 1, 1)
         excess = da[:, None, :] + db[None, :, :] - da[:, vb][:, :, None]
-        gap = np.minimum(gap, excess.min(axis=(0, 1)))
-    gap = np.where(inside, np.maximum(gap, 0.0), np.nan)
-    with np.errstate(invalid="ignore"):
-        uncovered = inside & (gap > threshold * scale)
-    regions = []
-    for comp in _components(uncovered, edges):
-        a = float(vertex_area[comp].sum())
-        if a < 25 * np.median(vertex_area):
-            continue
-        k = comp[np.argmax(gap[comp])]
-        regions.append(Region(len(comp), a, surface.vertices[k].tolist(), float(gap[k])))
+        gaps[family] = np.where(inside, np.maximum(excess.min(axis=(0, 1)), 0.0), np.nan)
+    regions, shares, uncovered = [], [], np.zeros(len(surface.vertices), dtype=bool)
+    inside_area = max(float(vertex_area[inside].sum()), 1e-300)
+    for family, gap in gaps.items():
+        with np.errstate(invalid="ignore"):
+            mine = inside & (gap > threshold * scale)
+        uncovered |= mine
+        shares.append(float(vertex_area[mine].sum() / inside_area))
+        for comp in _components(mine, edges):
+            a = float(vertex_area[comp].sum())
+            if a < 25 * np.median(vertex_area):
+                continue
+            k = comp[np.argmax(gap[comp])]
+            regions.append(Region(len(comp), a, surface.vertices[k].tolist(), float(gap[k]), family))
     regions.sort(key=lambda r: -r.area)
     doubles = [DoublePath(fam, u1, u2) for fam, m in maps.items() for u1, u2 in m.doubles]
-    share = float(vertex_area[uncovered].sum() / max(vertex_area[inside].sum(), 1e-300))
-    return Coverage(gap, threshold * scale, uncovered, regions, doubles, share)
+    share = float(vertex_area[uncovered].sum() / inside_area)
+    return Coverage(np.fmax(gaps[0], gaps[1]), threshold * scale, uncovered, regions, doubles, share, tuple(shares))

@@ -6,7 +6,7 @@ from an :class:`egg.layout.Layout`. All geometry in metres and radians. Fields b
 contract: the surface's loading options (``units``, ``component``, ``refine``:
 :func:`egg.surface.load_recorded` reloads it exactly), member ``connections`` (ids in order along
 the member) and ``u`` (boundary coordinates of its ends), connection ``normal``,
-``notch_tolerance``, ``alpha_domain_deg``, ``checks`` and ``warnings`` (docs/layout.md).
+``notch_tolerance``, ``alpha_domain_deg``, ``alpha_intervals``, ``checks`` and ``warnings`` (docs/layout.md).
 """
 
 from __future__ import annotations
@@ -24,7 +24,8 @@ def surface_record(surf) -> contract.SurfaceRecord:
     info = surf.info
     return contract.SurfaceRecord(path=surf.path, sha256=surf.sha256, vertices=int(len(surf.vertices)),
                                   faces=int(len(surf.faces)), units=info.get("units", "m"),
-                                  component=info.get("component"), refine=info.get("refine"))
+                                  component=info.get("component"), refine=info.get("refine"),
+                                  smooth=info.get("smooth"))
 
 
 def from_layout(result) -> Design:
@@ -35,7 +36,7 @@ def from_layout(result) -> Design:
     for c in result.connections:
         along[c.g].append((c.s[0], c.id))
         along[c.h].append((c.s[1], c.id))
-    lo, hi = check.domain
+    lo, hi = result.alpha_range
     members = tuple(contract.Member(
         id=m.id, family=m.family, boundary=m.boundary, length=float(m.length), surface=np.asarray(m.surface),
         plane=np.asarray(m.plane), u=(float(m.u1), float(m.u2)),
@@ -64,7 +65,13 @@ def from_layout(result) -> Design:
             "k_max": check.injectivity.k_max, "k_max_at": check.injectivity.where,
             "injectivity_bound": check.injectivity.bound,
             "longest_member": float(max(m.length for m in result.members)),
+            # the mesh's noise (RMS residual of the curvature fits, m), the fits' radius (m), and
+            # the integrated |K| (rad) against the part the noise alone gives (the developable test)
+            "mesh_noise": check.injectivity.noise, "curvature_fit_radius": check.injectivity.fit_radius,
+            "total_abs_curvature": check.injectivity.total_abs_curvature,
+            "noise_total_curvature": check.injectivity.noise_curvature,
         },
         warnings=tuple(result.warnings),
+        alpha_intervals=tuple((float(a), float(b)) for a, b in check.intervals),
     )
 

@@ -44,9 +44,13 @@ class DiagonalCriterion:
         miss = np.abs(self.e - self.e_bar) + np.abs(self.f - self.f_bar)
         return float(self.alphas[np.nanargmin(miss)])
 
-    def is_developable(self, total_abs_curvature: float) -> bool:
-        """A patch whose integrated |K| is negligible unrolls flat: the criterion degenerates."""
-        return total_abs_curvature < tol.developable_total_curvature
+    def is_developable(self, total_abs_curvature: float, noise_curvature: float = 0.0) -> bool:
+        """A patch whose integrated |K| (rad) is negligible unrolls flat: the criterion
+        degenerates. Negligible: below ``tol.developable_total_curvature``, or on a noisy mesh
+        below ``tol.developable_noise_factor`` times the part the noise alone gives
+        (``noise_curvature``, rad), so a scanned cylinder is still a cylinder."""
+        return total_abs_curvature < max(tol.developable_total_curvature,
+                                         tol.developable_noise_factor * noise_curvature)
 
 
 def surface_diagonals(surface: Surface, patch: GeodesicPatch) -> tuple[np.ndarray, np.ndarray]:

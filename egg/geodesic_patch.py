@@ -84,7 +84,12 @@ def build(surface: Surface, corners) -> GeodesicPatch:
         out = _direction(sides[k], normals[k], reach)
         back = _direction(polylines.reverse(sides[k - 1]), normals[k], reach)
         turns[k] = np.arctan2(np.cross(out, back) @ normals[k], out @ back)
-    orientation = 1 if np.sum(turns > 0) >= 2 else -1
+    if np.sum(turns > 0) == 2:  # two turns each way: the sides cross, the corners are out of order
+        order = around(surface.vertices[ids], normals.mean(axis=0))
+        raise InfeasiblePatchError(
+            "the corners are not in order around the patch (its sides cross like a bow-tie); reorder them "
+            f"as corners {' '.join(str(k) for k in order)} (give --corners in that order)")
+    orientation = 1 if np.sum(turns > 0) > 2 else -1
     angles = np.abs(turns)
     for k in range(4):
         if np.sign(turns[k]) != orientation:
@@ -96,10 +101,25 @@ def build(surface: Surface, corners) -> GeodesicPatch:
     return patch
 
 
+def around(points: np.ndarray, normal: np.ndarray) -> list[int]:
+    """Indices of ``points (4, 3)`` in order around their centre, seen along ``normal``,
+    starting from point 0 (the order that makes a bow-tie a quad)."""
+    n = normal / np.linalg.norm(normal)
+    rel = points - points.mean(axis=0)
+    rel -= np.outer(rel @ n, n)
+    x = rel[0] / np.linalg.norm(rel[0])
+    y = np.cross(n, x)
+    turn = np.mod(np.arctan2(rel @ y, rel @ x), 2 * np.pi)
+    turn[0] = 0.0  # rounding may put point 0 just below 2 pi
+    return [int(k) for k in np.argsort(turn, kind="stable")]
+
+
 def _check_simple(surface: Surface, patch: GeodesicPatch) -> None:
     """Opposite sides must not cross (a self-intersecting quad is not a patch)."""
     for a, b in ((0, 2), (1, 3)):
         curve = polylines.sided_curve(patch.sides[b], surface.nearest_vertex_normals(patch.sides[b]))
         flipped = polylines.sided_curve(patch.sides[b], surface.nearest_vertex_normals(patch.sides[b]), sign=-1)
         if polylines.first_crossings([patch.sides[a]], curve)[0] or polylines.first_crossings([patch.sides[a]], flipped)[0]:
-            raise InfeasiblePatchError(f"sides {a} and {b} of the patch cross each other; reorder the corners around the patch")
+            order = around(patch.corners, surface.vertex_normals[patch.corner_vertices].mean(axis=0))
+            raise InfeasiblePatchError(f"sides {a} and {b} of the patch cross each other; reorder the corners around "
+                                       f"the patch as corners {' '.join(str(k) for k in order)}")

@@ -17,6 +17,7 @@ import numpy as np
 
 from . import cladding, curvature, distance_maps, feasibility, geodesic_patch, planar_patch, polylines
 from . import connections as conn
+from . import holes as holes_mod
 from . import lamella as lam
 from . import members as mem
 from . import notches as notch_mod
@@ -39,6 +40,8 @@ class PatchCheck:
     developable: bool
     #: warnings where the shooting fans fold over (non-unique shortest geodesics)
     folds: list[str] = field(default_factory=list)
+    #: holes of the mesh inside the patch (:class:`egg.holes.Hole`), largest first
+    holes: list = field(default_factory=list)
 
     @property
     def warnings(self) -> list[str]:
@@ -46,10 +49,19 @@ class PatchCheck:
 
     @property
     def domain(self):
+        """The widest feasible alpha interval (rad), or None."""
         return None if self.developable else self.scan.domain()
+
+    @property
+    def intervals(self) -> list[tuple[float, float]]:
+        """Every feasible alpha interval (rad), in increasing order."""
+        return [] if self.developable else self.scan.intervals()
 
     def problem(self) -> str | None:
         """Why no layout exists, in one sentence, or None."""
+        if self.holes:
+            more = f" ({len(self.holes)} holes; the largest named)" if len(self.holes) > 1 else ""
+            return self.holes[0].message() + more
         if self.developable:
             a = np.degrees(self.criterion.development_angle())
             return (f"the patch is developable (integrated |K| = {self.injectivity.total_abs_curvature:.2g} rad): it "
@@ -61,11 +73,16 @@ class PatchCheck:
         return None
 
 
-def inside_patch(surface: Surface, patch: geodesic_patch.GeodesicPatch) -> np.ndarray:
-    """Boolean mask of the mesh vertices inside the patch boundary."""
+def patch_offsets(surface: Surface, patch: geodesic_patch.GeodesicPatch) -> np.ndarray:
+    """Signed offset (m) of every mesh vertex from the patch boundary: positive inside."""
     loop = patch.boundary_loop()
     curve = polylines.sided_curve(loop, surface.nearest_vertex_normals(loop), sign=patch.orientation)
-    return curve.project(surface.vertices)[2] > 0
+    return curve.project(surface.vertices)[2]
+
+
+def inside_patch(surface: Surface, patch: geodesic_patch.GeodesicPatch) -> np.ndarray:
+    """Boolean mask of the mesh vertices inside the patch boundary."""
+    return patch_offsets(surface, patch) > 0
 
 
 def check_patch(surface: Surface, corners, alpha_samples: int = 721, progress: Progress | None = None) -> PatchCheck:
@@ -80,11 +97,18 @@ def check_patch(surface: Surface, corners, alpha_samples: int = 721, progress: P
         raise InfeasiblePatchError("no convex planar quad has these side lengths; move the corners")
     alphas = np.linspace(lo, hi, alpha_samples)
     crit = feasibility.criterion(patch, e, f, alphas)
-    inside = inside_patch(surface, patch)
-    maps = {fam: distance_maps.surface_map(surface, patch, fam, progress=progress) for fam in (0, 1)}
+    offsets = patch_offsets(surface, patch)
+    inside = offsets > 0
+    gaps = holes_mod.inside(surface, offsets > surface.mean_edge_length)
+    try:
+        maps = {fam: distance_maps.surface_map(surface, patch, fam, progress=progress) for fam in (0, 1)}
+    except InfeasiblePatchError:
+        if gaps:  # the shots stopped at the hole: that is the reason to name
+            raise InfeasiblePatchError(gaps[0].message()) from None
+        raise
     longest = float(max(np.nanmax(m.D) for m in maps.values()))
-    inj = curvature.injectivity(surface, inside, longest)
-    developable = crit.is_developable(inj.total_abs_curvature)
+    inj = curvature.injectivity(surface, inside, longest, float(patch.lengths.mean()))
+    developable = crit.is_developable(inj.total_abs_curvature, inj.noise_curvature)
     scan = cladding.scan(maps, patch.lengths, crit.holds, alphas)
     folds = []
     for fam, m in maps.items():
@@ -93,7 +117,7 @@ def check_patch(surface: Surface, corners, alpha_samples: int = 721, progress: P
             folds.append(f"family {fam}: the geodesics shot from the start side fold over ({len(m.folds)} of "
                             f"{len(m.u1)} start points; worst at {u:.3f} m along it, where {1000 * jump:.0f} mm of the "
                             "opposite side is reached twice): shortest geodesics are not unique there")
-    return PatchCheck(patch, maps, crit, scan, inj, developable, folds)
+    return PatchCheck(patch, maps, crit, scan, inj, developable, folds, gaps)
 
 
 @dataclass
@@ -113,6 +137,8 @@ class Layout:
     notch_tolerance: float
     spacing: str
     warnings: list[str]
+    #: the feasible interval (rad) that ``alpha`` lies in
+    alpha_range: tuple[float, float] = (np.nan, np.nan)
 
 
 def layout(surface: Surface, corners, alpha: float | str = "auto", members: tuple[int, int] = (12, 12),
@@ -128,13 +154,14 @@ def layout(surface: Surface, corners, alpha: float | str = "auto", members: tupl
     problem = check.problem()
     if problem:
         raise InfeasiblePatchError(problem)
-    lo, hi = check.domain
     if alpha == "auto":
         alpha = cladding.choose_alpha(check.scan)
-    elif not lo <= alpha <= hi:
+    elif check.scan.interval_of(alpha) is None:
+        shown = " or ".join(f"[{np.degrees(lo):.1f}, {np.degrees(hi):.1f}]" for lo, hi in check.intervals)
         raise InfeasiblePatchError(
-            f"alpha = {np.degrees(alpha):.1f} deg is outside the feasible domain "
-            f"[{np.degrees(lo):.1f}, {np.degrees(hi):.1f}] deg; pick one inside or use --alpha auto")
+            f"alpha = {np.degrees(alpha):.1f} deg is outside the feasible domain {shown} deg; pick one inside "
+            "or use --alpha auto")
+    alpha_range = check.scan.interval_of(alpha)
     patch = check.patch
     quad = planar_patch.corners(patch.lengths, alpha)
     curves = {fam: cladding.curve(check.maps[fam], quad, patch.lengths) for fam in (0, 1)}
@@ -159,4 +186,4 @@ def layout(surface: Surface, corners, alpha: float | str = "auto", members: tupl
     inj = dataclasses.replace(check.injectivity, longest=longest, unique=longest < check.injectivity.bound)
     warnings = ([] if inj.unique else [inj.message()]) + check.folds + section.warnings()
     return Layout(surface, check, float(alpha), quad, curves, fam0 + fam1, connections, notches, support_list,
-                  section, notch_tolerance, spacing, warnings)
+                  section, notch_tolerance, spacing, warnings, alpha_range)

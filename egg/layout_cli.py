@@ -76,6 +76,8 @@ def _add_surface_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--component", choices=["largest"], help="keep the largest piece of a mesh with several")
     p.add_argument("--refine", type=positive_length(), metavar="LENGTH",
                    help=f"subdivide the mesh until no edge is longer than LENGTH, e.g. 5mm ({LENGTH_HELP})")
+    p.add_argument("--smooth", type=count_arg(1, 1000, "smoothing iteration count"), metavar="N",
+                   help="smooth a scanned (noisy) mesh with N Taubin iterations before the layout, e.g. 10")
     p.add_argument("--force", action="store_true",
                    help="replace an output file that is not a document of this command, and write --pictures beside "
                         "files this command did not write (they are never deleted)")
@@ -154,7 +156,11 @@ def cmd_examples(args) -> int:
 
 
 def _surface_options(args) -> dict:
-    return dict(units=args.units, component=args.component, refine=args.refine)
+    if args.smooth:
+        from .smoothing import describe
+
+        print(f"surface: {describe(args.smooth)}", file=sys.stderr)
+    return dict(units=args.units, component=args.component, refine=args.refine, smooth=args.smooth)
 
 
 def cmd_layout(args) -> int:
@@ -177,9 +183,8 @@ def cmd_layout(args) -> int:
               f"{len(doc.shared_lamellas)} shared lamella(s), {len(doc.shared_supports)} shared support(s)",
               file=summary)
         return 0
-    lo, hi = doc.alpha_range
-    print(f"alpha = {math.degrees(doc.alpha):.2f} deg, feasible domain [{math.degrees(lo):.2f}, "
-          f"{math.degrees(hi):.2f}] deg", file=sys.stderr)
+    print(f"alpha = {math.degrees(doc.alpha):.2f} deg, feasible domain {_intervals(doc.alpha_intervals)} deg",
+          file=sys.stderr)
     for w in doc.warnings:
         print(f"warning: {w}", file=sys.stderr)
     print(f"{args.out}: {len(doc.members)} members, {len(doc.connections)} connections, "
@@ -197,16 +202,23 @@ def cmd_check(args) -> int:
     print("surface corner angles (deg): " + ", ".join(f"{math.degrees(a):.1f}" for a in report.corner_angles))
     print(f"geodesic diagonals e = {report.diagonals[0]:.4f} m, f = {report.diagonals[1]:.4f} m")
     print(f"K_max = {report.k_max:.4g} 1/m^2, pi/sqrt(K_max) = {report.injectivity_bound:.4f} m")
-    print(f"coverage: {100 * report.coverage.uncovered_share:.1f}% of the patch is not crossed by any shortest "
-          "geodesic between opposite sides")
+    cover = report.coverage
+    print(f"coverage: {100 * cover.uncovered_share:.1f}% of the patch is not crossed by the shortest geodesics "
+          "between opposite sides of both families"
+          + ("" if cover.family_shares is None else
+             " (family 0 alone leaves {:.1f}%, family 1 {:.1f}%)".format(*(100 * x for x in cover.family_shares))))
     for w in report.warnings:
         print(f"warning: {w}")
     if report.problem:
         print(f"infeasible: {report.problem}")
         return 1  # the check ran and found the patch infeasible
-    lo, hi = report.alpha_domain
-    print(f"feasible: alpha in [{math.degrees(lo):.2f}, {math.degrees(hi):.2f}] deg")
+    print(f"feasible: alpha in {_intervals(report.alpha_intervals or (report.alpha_domain,))} deg")
     return 0
+
+
+def _intervals(intervals) -> str:
+    """Feasible alpha intervals (rad) as ``[20.07, 84.37] or [95.63, 159.93]`` in degrees."""
+    return " or ".join(f"[{math.degrees(lo):.2f}, {math.degrees(hi):.2f}]" for lo, hi in intervals)
 
 
 def cmd_demo(args) -> int:

@@ -74,12 +74,16 @@ def _solve_at(surface: Surface, frame: FamilyFrame, origin: Origin, theta0: floa
               lengths: np.ndarray, reach: float, u1: float, u2_expected: float):
     """Brent's method on theta for ell(theta) - D_bar(u1, u2(theta)) = 0; (hit, residual) or None.
 
-    Only a member landing within 5% of the end side of ``u2_expected`` (the cladding function's
-    prediction) counts: where the fan folds, other sheets have roots too."""
+    The residual is continued past the end side's corners: a shot that lands on a boundary
+    member instead has its end parameter u2 continued along the boundary chain (below 0 or
+    above L_end) and its planar end continued along the line of the planar end side, so the
+    bracket keeps a sign there instead of being captured by the boundary member. Only a root
+    on the end side itself, within 5% of it from ``u2_expected`` (the cladding function's
+    prediction), counts: where the fan folds, other sheets have roots too."""
     cache = {}
 
     def remember(hit):
-        if hit.where != "end":
+        if hit.where == "miss":
             cache[hit.theta] = (np.nan, hit)
         else:
             start, end = distance_maps.planar_ends(plane_quad, frame.family, np.array([u1]),
@@ -92,19 +96,27 @@ def _solve_at(surface: Surface, frame: FamilyFrame, origin: Origin, theta0: floa
         return cache[theta][0]
 
     window = 0.05 * frame.end_length
+
+    def usable(theta) -> bool:
+        hit = cache[theta][1]
+        return hit.where == "end" and abs(hit.u2 - u2_expected) <= window
+
+    def accurate(theta) -> bool:
+        return abs(f(theta)) <= tol.length_rel * cache[theta][1].length
+
+    found = None
     step = 0.01
     for _ in range(6):
         a, b = theta0 - step, theta0 + step
         fa, fb = f(a), f(b)
         if np.isfinite(fa) and np.isfinite(fb) and fa * fb <= 0:
+            found = _root(f, a, b)
             break
         step *= 1.8
-    else:
-        return None
-    found = _root(f, a, b)
-    if found is None or abs(f(found)) > tol.length_rel * cache[found][1].length:
-        # ell(theta) jumps where shots pass vertices with an angle defect: look for a root on
-        # one of the continuous pieces between the jumps, the nearest to theta0 first
+    if found is None or not usable(found) or not accurate(found):
+        # ell(theta) jumps where shots pass vertices with an angle defect, and a wide bracket
+        # may hold a root off the end side: look for a root on one of the continuous pieces
+        # between the jumps, the nearest to theta0 first
         near = min(step, tol.member_search_angle)  # stay with the member the map predicts, not another sheet
         hits = distance_maps.fire(surface, frame, origin, np.linspace(theta0 - near, theta0 + near, 33), reach)
         for h in hits:
@@ -112,13 +124,15 @@ def _solve_at(surface: Surface, frame: FamilyFrame, origin: Origin, theta0: floa
         grid = np.array([h.theta for h in hits])
         values = np.array([f(t) for t in grid])
         pairs = np.nonzero(np.isfinite(values[:-1]) & np.isfinite(values[1:]) & (values[:-1] * values[1:] <= 0))[0]
+        if found is not None and not usable(found):
+            found = None
         for k in sorted(pairs, key=lambda k: abs(grid[k] - theta0)):
             root = _root(f, grid[k], grid[k + 1])
-            if root is not None and (found is None or abs(f(root)) < abs(f(found))):
+            if root is not None and usable(root) and (found is None or abs(f(root)) < abs(f(found))):
                 found = root
-            if found is not None and abs(f(found)) <= tol.length_rel * cache[found][1].length:
+            if found is not None and accurate(found):
                 break
-    if found is None or abs(cache[found][1].u2 - u2_expected) > window:
+    if found is None or not usable(found):
         return None
     return cache[found][1], abs(cache[found][0])
 
@@ -132,21 +146,24 @@ def _root(f, a: float, b: float) -> float | None:
 
 
 def solve_member(surface: Surface, frame: FamilyFrame, u1: float, theta0: float, plane_quad: np.ndarray,
-                 lengths: np.ndarray, reach: float, u2_expected: float):
+                 lengths: np.ndarray, reach: float, u2_expected: float, fixed: bool = False):
     """The exact member from start ``u1`` (m), landing near ``u2_expected`` (m, from the cladding
     function): shoot until length and planar distance agree.
 
     On a mesh, geodesics passing either side of a vertex with an angle defect part ways, so
     ell(theta) can jump across the root. The start is then nudged by up to 1.2 edge lengths
     until a member with matching lengths (to ``tol.length_rel``) is found; failing that, the
-    best one is kept if it is within ``tol.length_rel_fallback``.
+    best one is kept if it is within ``tol.length_rel_fallback``. A ``fixed`` start (a member
+    continued from a neighbouring module, whose connection on the shared lamella should stay
+    where it is) is kept whenever its member is within ``tol.length_rel_fallback``, and nudged
+    only when it is not.
     Returns ``(u1, hit)``.
     """
     step = 0.15 * surface.mean_edge_length
     best = None
     for k in range(17):
         du = (k + 1) // 2 * step * (1 if k % 2 else -1)
-        u = float(np.clip(u1 + du, step, frame.start_length - step))
+        u = u1 if k == 0 else float(np.clip(u1 + du, step, frame.start_length - step))
         origin = distance_maps.origins(surface, frame, np.array([u]))[0]
         found = _solve_at(surface, frame, origin, theta0, plane_quad, lengths, reach, u, u2_expected)
         if found is None:
@@ -154,7 +171,7 @@ def solve_member(surface: Surface, frame: FamilyFrame, u1: float, theta0: float,
         hit, residual = found
         if best is None or residual < best[2]:
             best = (u, hit, residual)
-        if residual <= tol.length_rel * hit.length:
+        if residual <= (tol.length_rel_fallback if fixed and k == 0 else tol.length_rel) * hit.length:
             return u, hit
     if best is None:
         raise InfeasiblePatchError(
@@ -165,6 +182,18 @@ def solve_member(surface: Surface, frame: FamilyFrame, u1: float, theta0: float,
     raise InfeasiblePatchError(
         f"member of family {frame.family} at {u1:.3f} m: surface and plane lengths differ by {best[2]:.2e} m "
         "whatever its start; refine the mesh (--refine) so geodesics pass smaller vertex defects")
+
+
+def predicted_angles(clad: CladdingCurve, corner_angles: np.ndarray, u1: np.ndarray) -> np.ndarray:
+    """Shooting angles (rad, from the start side's tangent) predicted for members starting at
+    ``u1`` (m): the cladding function's angles at the distance-map rows, continued to the two
+    boundary members, whose directions at the start side's ends are the patch's interior corner
+    angles ``corner_angles = (angle at the first member, angle at the last member)``: the
+    first member leaves at that angle, the last at pi minus it. So a member outside the rows
+    is predicted from its own position, not given the nearest row's angle."""
+    u = clad.u1
+    theta = np.concatenate([[corner_angles[0]], clad.theta, [np.pi - corner_angles[1]]])
+    return np.interp(u1, u, theta)
 
 
 def layout_family(surface: Surface, patch: GeodesicPatch, clad: CladdingCurve, quad: np.ndarray, count: int,
@@ -182,11 +211,18 @@ def layout_family(surface: Surface, patch: GeodesicPatch, clad: CladdingCurve, q
     reach = 0.55 * float(patch.lengths.sum())
     u1s = positions(clad, count, spacing) if starts is None else np.asarray(starts, dtype=float)
     count = len(u1s) + 2
-    theta0 = np.interp(u1s, clad.u1[1:-1], clad.theta)
+    theta0 = predicted_angles(clad, patch.angles[[a, b]], u1s)
     u2s = np.interp(u1s, clad.u1, clad.u2)
     members = [Member(first_id, clad.family, True, 0.0, 0.0, frame.first, quad[[a, c]])]
+    correction = 0.0  # how far the last member solved turned from its prediction (rad)
     for k, (u1, th, u2) in enumerate(zip(u1s, theta0, u2s)):
-        u1, hit = solve_member(surface, frame, float(u1), float(th), quad, patch.lengths, reach, float(u2))
+        u1, hit = solve_member(surface, frame, float(u1), float(th + correction), quad, patch.lengths, reach, float(u2),
+                               fixed=starts is not None)
+        if hit.u2 <= members[-1].u2:
+            raise InfeasiblePatchError(
+                f"members {members[-1].id} and {first_id + k + 1} of family {clad.family} cross on the end side "
+                f"(at {hit.u2:.3f} m); give fewer members (--members) or refine the mesh (--refine)")
+        correction = hit.theta - th
         start, end = distance_maps.planar_ends(quad, clad.family, np.array([u1]), np.array([hit.u2]), patch.lengths)
         members.append(Member(first_id + k + 1, clad.family, False, u1, float(hit.u2), hit.shot.points,
                               np.array([start[0], end[0]])))

@@ -339,7 +339,7 @@ def document(result: ModularLayout, module_files: list[str]) -> contract.Modules
 
     def summary(c: cov_mod.Coverage) -> contract.CoverageSummary:
         return contract.CoverageSummary(c.uncovered_share, tuple(
-            Region(r.vertices, r.area, tuple(r.worst), r.gap) for r in c.regions), len(c.double_paths))
+            Region(r.vertices, r.area, tuple(r.worst), r.gap, r.family) for r in c.regions), len(c.double_paths))
 
     surf = result.surface
     return contract.Modules(

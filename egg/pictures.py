@@ -114,8 +114,9 @@ def criterion_plot(check, alpha: float | None, path: Path) -> Path:
     return _save(fig, path)
 
 
-def coverage_view(surface, patch, coverage, path: Path) -> Path:
-    """The patch coloured by the coverage gap (mm): where no shortest geodesic passes."""
+def coverage_figure(surface, patch, coverage):
+    """The matplotlib figure of :func:`coverage_view`: faces coloured by their mean gap in mm,
+    the colour scale from 0 to the largest gap (not the surface's height range)."""
     plt = _plt()
     fig = plt.figure(figsize=(9, 6))
     ax = fig.add_subplot(projection="3d")
@@ -124,6 +125,8 @@ def coverage_view(surface, patch, coverage, path: Path) -> Path:
     keep = gap >= 0
     coll = ax.plot_trisurf(v[:, 0], v[:, 1], v[:, 2], triangles=surface.faces[keep], cmap="magma", linewidth=0)
     coll.set_array(gap[keep])
+    # plot_trisurf scales the colours to the heights; set_array alone keeps those limits
+    coll.set_clim(0.0, max(float(gap[keep].max(initial=0.0)), 1e-9))
     fig.colorbar(coll, ax=ax, label="gap to the nearest shortest geodesic path (mm)")
     for side in patch.sides:
         ax.plot(side[:, 0], side[:, 1], side[:, 2], color="k", lw=1.5)
@@ -131,7 +134,12 @@ def coverage_view(surface, patch, coverage, path: Path) -> Path:
         ax.scatter(*r.worst, color="cyan", s=60, marker="x")
     ax.set_box_aspect(np.ptp(v, axis=0) + 1e-9)
     ax.set_title(f"Coverage by shortest geodesics: {100 * coverage.uncovered_share:.1f}% of the patch uncovered")
-    return _save(fig, path)
+    return fig
+
+
+def coverage_view(surface, patch, coverage, path: Path) -> Path:
+    """The patch coloured by the coverage gap (mm): where no shortest geodesic passes."""
+    return _save(coverage_figure(surface, patch, coverage), path)
 
 
 def modules_view(result, path: Path) -> Path:

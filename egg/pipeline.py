@@ -29,19 +29,20 @@ from .errors import EggValueError
 from .outputs import OutputFolder, check_output, is_special, write_output_json
 from .progress import Progress
 from .tolerances import tol
-from .units import length_scale
+from .units import length_scale, parse_angle, parse_length
 
 #: the pictures of a layout, written into ``pictures`` by :func:`run_layout`
 LAYOUT_PICTURES = ("surface.png", "planar.png", "distance_maps.png", "criterion.png")
 
 
 def load_patch(surface, corners=None, units: str = "m", component: str | None = None,
-               refine: float | None = None):
+               refine: float | None = None, smooth: int | None = None):
     """The surface (in metres) and its four corners (metres, or vertex ids).
 
     ``surface`` is a mesh file, ``example:NAME`` or an :class:`egg.surface.Surface` (metres);
     ``corners`` are four ``[x, y, z]`` in the surface file's ``units`` or four vertex ids, or
-    None for an example's own corners. ``refine`` (m) subdivides the mesh until no edge is longer.
+    None for an example's own corners. ``refine`` (m) subdivides the mesh until no edge is longer;
+    ``smooth`` applies that many Taubin iterations against scanning noise.
     """
     scale = length_scale(units)
     if corners is not None:
@@ -50,7 +51,7 @@ def load_patch(surface, corners=None, units: str = "m", component: str | None = 
         surf, name = surface, surface.path
     else:
         name = str(surface)
-        surf = surface_mod.load(name, units=units, component=component, refine=refine)
+        surf = surface_mod.load(name, units=units, component=component, refine=refine, smooth=smooth)
         sanity.surface_size(surf, units)
     if corners is None:
         if not name.startswith(surface_mod.EXAMPLE_PREFIX):
@@ -80,6 +81,28 @@ def scale_corners(corners, scale: float) -> list:
     return out
 
 
+def angle_value(value, what: str = "alpha"):
+    """An angle given to the Python API: a number in radians, a string with a unit (``"95deg"``,
+    ``"1.6rad"``; a bare number in a string is degrees, as on the command line), or "auto"."""
+    if isinstance(value, str) and value.strip() != "auto":
+        return parse_angle(value)
+    if isinstance(value, str) or (isinstance(value, (int, float, np.floating)) and not isinstance(value, bool)):
+        return value.strip() if isinstance(value, str) else float(value)
+    raise EggValueError(f"{what} is {value!r}; give an angle in radians, a string such as \"95deg\", or \"auto\"")
+
+
+def length_value(value, what: str):
+    """A length given to the Python API: a number in metres, a string with a unit (``"10mm"``;
+    a bare number in a string is millimetres, as on the command line), or None."""
+    if value is None or isinstance(value, str) and value.strip().lower() == "none":
+        return None
+    if isinstance(value, str):
+        return parse_length(value)
+    if isinstance(value, (int, float, np.floating)) and not isinstance(value, bool):
+        return float(value)
+    raise EggValueError(f"{what} is {value!r}; give a length in metres or a string such as \"10mm\"")
+
+
 def _members(members) -> tuple[int, int]:
     counts = tuple(int(n) for n in members)
     if len(counts) != 2:
@@ -96,7 +119,8 @@ def run_layout(surface, corners=None, *, units: str = "m", alpha: float | str = 
                members: tuple[int, int] = (12, 12), spacing: str = "uniform", width: float | None = None,
                thickness: float | None = None, material: str = "limewood", supports: list[int] | None = None,
                add_supports=(), remove_supports=(), notch_tolerance: float | None = None,
-               refine: float | None = None, component: str | None = None, split=None, module_grid=None,
+               refine: float | None = None, component: str | None = None, smooth: int | None = None,
+               split=None, module_grid=None,
                out: str | Path | None = None, pictures: str | Path | None = None, force: bool = False,
                progress: Progress | None = None) -> Design | modules_contract.Modules:
     """``egg layout``: the elastic geodesic grid of a surface patch (TOG 2020, SCF 2020).
@@ -104,9 +128,11 @@ def run_layout(surface, corners=None, *, units: str = "m", alpha: float | str = 
     ``surface``: a mesh file (OBJ, STL, PLY, OFF, GLB), ``example:NAME`` or an
     :class:`egg.surface.Surface`; ``units`` of the file and of ``corners`` (m, cm, mm, in, ft);
     ``corners``: four ``[x, y, z]`` around the patch or four vertex ids (None: an example's own).
-    ``alpha``: the planar angle at corner 0 in radians, or "auto". ``members``: counts of family
+    ``alpha``: the planar angle at corner 0 in radians, a string with a unit (``"95deg"``), or
+    "auto". ``members``: counts of family
     0 and 1, boundary members included (2..200). ``spacing``: "uniform" or "adaptive".
-    ``width``, ``thickness``, ``notch_tolerance`` and ``refine`` in metres (None: the defaults:
+    ``width``, ``thickness``, ``notch_tolerance`` and ``refine`` in metres or as strings with a
+    unit (``"10mm"``) (None: the defaults:
     width 2% of the patch, thickness width/10, notch tolerance 0.1 mm, no refinement).
     ``material``: an id of egg/data/materials.toml. ``supports``, ``add_supports``,
     ``remove_supports``: connection ids. ``split``: "auto" or pairs ``([x, y, z], [x, y, z])``
@@ -124,7 +150,10 @@ def run_layout(surface, corners=None, *, units: str = "m", alpha: float | str = 
     work where it can be seen then; nothing is written unless the layout succeeds.
     """
     counts = _members(members)
-    if alpha != "auto" and not (isinstance(alpha, (int, float)) and 0 < alpha < np.pi):
+    alpha = angle_value(alpha)
+    width, thickness = length_value(width, "width"), length_value(thickness, "thickness")
+    notch_tolerance, refine = length_value(notch_tolerance, "notch_tolerance"), length_value(refine, "refine")
+    if alpha != "auto" and not (isinstance(alpha, float) and 0 < alpha < np.pi):
         raise EggValueError(f"alpha is {alpha!r}; give the angle at corner 0 in radians, between 0 and pi, or \"auto\"")
     modular = split is not None or module_grid is not None
     if modular and (alpha != "auto" or supports or add_supports or remove_supports):
@@ -137,9 +166,9 @@ def run_layout(surface, corners=None, *, units: str = "m", alpha: float | str = 
     inputs = [p for p in (surface, out) if isinstance(p, (str, Path))]
     with _picture_folder(pictures, "egg layout", inputs, force) as folder:
         if modular:
-            return _run_modules(surface, corners, units, component, refine, split, module_grid, out, folder,
+            return _run_modules(surface, corners, units, component, (refine, smooth), split, module_grid, out, folder,
                                 force, options)
-        surf, corners_m = load_patch(surface, corners, units, component, refine)
+        surf, corners_m = load_patch(surface, corners, units, component, refine, smooth)
         sanity.lamella_section(surf, corners_m, width, thickness)
         result, doc = layout_design(surf, corners_m, alpha=alpha, supports=supports, add_supports=add_supports,
                                     remove_supports=remove_supports, **options)
@@ -151,7 +180,10 @@ def run_layout(surface, corners=None, *, units: str = "m", alpha: float | str = 
 
 
 def layout_design(surf: surface_mod.Surface, corners, **options) -> tuple[layout.Layout, Design]:
-    """:func:`egg.layout.layout` (same arguments: metres, radians) and its design document."""
+    """:func:`egg.layout.layout` (same arguments: metres, radians; ``alpha`` may also be a
+    string with a unit such as ``"95deg"``) and its design document."""
+    if "alpha" in options:
+        options["alpha"] = angle_value(options["alpha"])
     result = layout.layout(surf, corners, **options)
     return result, design_mod.from_layout(result)
 
@@ -162,21 +194,21 @@ def _picture_folder(path, command: str, inputs, force: bool):
     return OutputFolder(path, command, inputs=inputs, force=force) if path is not None else nullcontext()
 
 
-def _run_modules(surface, corners, units, component, refine, split, module_grid, out, folder, force, options):
+def _run_modules(surface, corners, units, component, mesh_options, split, module_grid, out, folder, force, options):
     scale = length_scale(units)
     if module_grid is not None:
         shape, points = module_grid
         shape = (int(shape[0]), int(shape[1]))
         if min(shape) < 1:
             raise EggValueError(f"--module-grid {shape[0]} {shape[1]}: give at least 1 x 1 modules")
-        surf, _ = load_patch(surface, [0, 1, 2, 3], units, component, refine)
+        surf, _ = load_patch(surface, [0, 1, 2, 3], units, component, *mesh_options)
         pts = scale_points(points, scale, "--module-grid point")
         sanity.points_on_surface(surf, pts, "--module-grid point", units)
         sanity.lamella_section(surf, [pts[0], pts[shape[0]], pts[-1], pts[-1 - shape[0]]], options["width"],
                                options["thickness"])
         result = modules.layout_corner_grid(surf, pts, shape, **options)
     else:
-        surf, corners_m = load_patch(surface, corners, units, component, refine)
+        surf, corners_m = load_patch(surface, corners, units, component, *mesh_options)
         sanity.lamella_section(surf, corners_m, options["width"], options["thickness"])
         if split == "auto":
             splits = "auto"
@@ -220,23 +252,25 @@ def write_pictures(result: layout.Layout, folder: OutputFolder, prefix: str = ""
 
 
 def run_check(surface, corners=None, *, units: str = "m", refine: float | None = None,
-              component: str | None = None, out: str | Path | None = None, pictures: str | Path | None = None,
+              component: str | None = None, smooth: int | None = None, out: str | Path | None = None, pictures: str | Path | None = None,
               force: bool = False, progress: Progress | None = None) -> check_contract.Check:
     """``egg check``: the feasibility report of a patch, without a layout.
 
     The convex geodesic quad, the diagonal criterion over alpha and the feasible alpha domain, the
     Gaussian curvature and the injectivity bound pi/sqrt(K_max), and the coverage by shortest
-    geodesics. Arguments as for :func:`run_layout` (``refine`` in metres). ``out``: where to write
+    geodesics. Arguments as for :func:`run_layout` (``refine`` in metres, ``smooth`` Taubin
+    iterations). ``out``: where to write
     the ``egg.check/1`` report (None: not written); ``pictures``: a folder for criterion.png and
     coverage.png. Returns the :class:`~egg.contracts.check.Check`; an infeasible patch is a
     report with ``feasible`` false and the ``problem`` (exit code 1 on the command line), not an
     error.
     """
+    refine = length_value(refine, "refine")
     if out is not None:
         check_output(out, check_contract.SCHEMA, force)
     inputs = [p for p in (surface, out) if isinstance(p, (str, Path))]
     with _picture_folder(pictures, "egg check", inputs, force) as folder:
-        surf, corners_m = load_patch(surface, corners, units, component, refine)
+        surf, corners_m = load_patch(surface, corners, units, component, refine, smooth)
         check = layout.check_patch(surf, corners_m, progress=progress)
         patch = check.patch
         cover = cov_mod.diagnose(surf, patch, layout.inside_patch(surf, patch), check.maps, progress=progress)
@@ -258,6 +292,7 @@ def check_report(surf: surface_mod.Surface, check: layout.PatchCheck, cover: cov
         side_lengths=np.asarray(p.lengths, float), corner_angles=np.asarray(p.angles, float),
         diagonals=(float(check.criterion.e), float(check.criterion.f)),
         alpha_domain=None if domain is None else (float(domain[0]), float(domain[1])),
+        alpha_intervals=tuple((float(lo), float(hi)) for lo, hi in check.intervals),
         criterion=check_contract.Criterion(np.asarray(check.criterion.alphas, float),
                                            np.nan_to_num(check.criterion.value, nan=0.0),
                                            np.asarray(check.scan.feasible, bool)),
@@ -265,7 +300,12 @@ def check_report(surf: surface_mod.Surface, check: layout.PatchCheck, cover: cov
         injectivity_bound=float(check.injectivity.bound),
         coverage=check_contract.Coverage(
             float(cover.uncovered_share), float(cover.threshold),
-            tuple(check_contract.Region(r.vertices, r.area, tuple(r.worst), r.gap) for r in cover.regions),
-            tuple(check_contract.DoublePath(d.family, d.u1, d.u2) for d in cover.double_paths)),
+            tuple(check_contract.Region(r.vertices, r.area, tuple(r.worst), r.gap, r.family) for r in cover.regions),
+            tuple(check_contract.DoublePath(d.family, d.u1, d.u2) for d in cover.double_paths),
+            tuple(float(x) for x in cover.family_shares)),
         warnings=tuple(check.warnings + cover.messages()),
-        surface=design_mod.surface_record(surf), corners=np.asarray(p.corners, float))
+        surface=design_mod.surface_record(surf), corners=np.asarray(p.corners, float),
+        extra={"mesh_noise": float(check.injectivity.noise), "curvature_fit_radius": float(check.injectivity.fit_radius),
+               "total_abs_curvature": float(check.injectivity.total_abs_curvature),
+               "noise_total_curvature": float(check.injectivity.noise_curvature),
+               "holes": [{"centre": [float(x) for x in h.centre], "diameter": float(h.diameter)} for h in check.holes]})

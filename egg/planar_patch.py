@@ -45,6 +45,9 @@ def is_convex(quad: np.ndarray) -> np.ndarray:
 
 #: smallest planar corner angle of a usable grid (rad): below it lamellas run nearly parallel
 MIN_CORNER_ANGLE = np.radians(20.0)
+#: largest planar corner angle of a usable grid (rad): above it the two members meeting at the
+#: corner run nearly straight on, and the grid's corner folds flat (the mirror of the lower limit)
+MAX_CORNER_ANGLE = np.pi - MIN_CORNER_ANGLE
 
 
 def corner_angles(quad: np.ndarray) -> np.ndarray:
@@ -55,13 +58,20 @@ def corner_angles(quad: np.ndarray) -> np.ndarray:
     return np.arctan2(cross, np.sum(out * back, axis=-1))
 
 
+def usable(quads: np.ndarray, min_angle: float = MIN_CORNER_ANGLE, max_angle: float = MAX_CORNER_ANGLE) -> np.ndarray:
+    """True where the quads ``(..., 4, 2)`` exist (convex) and every corner angle lies in
+    [``min_angle``, ``max_angle``] (rad)."""
+    with np.errstate(invalid="ignore"):
+        angles = corner_angles(quads)
+        return np.isfinite(quads[..., 2, 0]) & np.all((angles >= min_angle) & (angles <= max_angle), axis=-1)
+
+
 def alpha_range(lengths: np.ndarray, samples: int = 2001, min_angle: float = MIN_CORNER_ANGLE) -> tuple[float, float]:
     """The interval of alpha (rad) for which the planar quad exists, is convex and has no
-    corner angle below ``min_angle``."""
+    corner angle below ``min_angle`` (the range the feasibility scan samples; the scan applies
+    the upper limit too, through :func:`usable`)."""
     alphas = np.linspace(1e-4, np.pi - 1e-4, samples)
-    quads = corners(lengths, alphas)
-    with np.errstate(invalid="ignore"):
-        ok = np.isfinite(quads[:, 2, 0]) & np.all(corner_angles(quads) >= min_angle, axis=-1)
+    ok = usable(corners(lengths, alphas), min_angle, np.pi)
     if not ok.any():
         return (np.nan, np.nan)
     return float(alphas[ok][0]), float(alphas[ok][-1])

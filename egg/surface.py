@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .boundary import edge_keys
 from .errors import EggFileError, MeshError
 from .tolerances import tol
 from .units import length_scale
@@ -122,19 +123,22 @@ def _geometry_central(kind, surface: "Surface"):
                         "consistently oriented triangle mesh") from None
 
 
-def load(path: str, units: str = "m", component: str | None = None, refine: float | None = None) -> Surface:
+def load(path: str, units: str = "m", component: str | None = None, refine: float | None = None,
+         smooth: int | None = None) -> Surface:
     """Load and validate a surface file (or ``example:NAME``) and return it in metres.
 
     ``component="largest"`` keeps the largest connected piece of a mesh with several;
-    ``refine`` (m) subdivides until no edge is longer than that.
+    ``refine`` (m) subdivides until no edge is longer than that; ``smooth`` is a number of
+    Taubin smoothing iterations (:mod:`egg.smoothing`) against scanning noise.
     """
     if str(path).startswith(EXAMPLE_PREFIX):
         from . import examples
 
         vertices, faces = examples.mesh(str(path)[len(EXAMPLE_PREFIX):])
         digest = hashlib.sha256(vertices.tobytes() + faces.tobytes()).hexdigest()
-        surf = from_arrays(vertices, faces, path=str(path), sha256=digest, component=component, refine=refine)
-        surf.info.update(units="m", component=component, refine=refine)
+        surf = from_arrays(vertices, faces, path=str(path), sha256=digest, component=component, refine=refine,
+                           smooth=smooth)
+        surf.info.update(units="m", component=component, refine=refine, smooth=smooth)
         return surf
     file = Path(path)
     if not file.is_file():
@@ -147,17 +151,18 @@ def load(path: str, units: str = "m", component: str | None = None, refine: floa
     vertices, faces = _read_mesh(file)
     vertices = vertices * length_scale(units)
     surf = from_arrays(vertices, faces, path=str(file.resolve()), sha256=hashlib.sha256(raw).hexdigest(),
-                       component=component, refine=refine)
-    surf.info.update(units=units, component=component, refine=refine)
+                       component=component, refine=refine, smooth=smooth)
+    surf.info.update(units=units, component=component, refine=refine, smooth=smooth)
     return surf
 
 
 def load_recorded(record: dict) -> Surface:
     """The surface a design was laid out on, from design.json's ``surface`` record: the same
-    file with the same ``units``, ``component`` and ``refine`` options (metres, as at layout)."""
+    file with the same ``units``, ``component``, ``refine`` and ``smooth`` options (metres, as at
+    layout)."""
     path = record.get("path", "")
     surf = load(path, units=record.get("units", "m"), component=record.get("component"),
-                refine=record.get("refine"))
+                refine=record.get("refine"), smooth=record.get("smooth"))
     if record.get("sha256") and surf.sha256 != record["sha256"]:
         raise EggFileError(f"{path}: the surface file changed since the layout (sha256 differs); "
                            "re-run `egg layout` on it")
@@ -179,8 +184,9 @@ def _read_mesh(file: Path):
 
 
 def from_arrays(vertices, faces, path: str = "<arrays>", sha256: str = "", component: str | None = None,
-                refine: float | None = None) -> Surface:
-    """Validate arrays and make a :class:`Surface` (metres). Raises :class:`MeshError`."""
+                refine: float | None = None, smooth: int | None = None) -> Surface:
+    """Validate arrays and make a :class:`Surface` (metres), refined (``refine``, m) and then
+    smoothed (``smooth`` Taubin iterations) when asked. Raises :class:`MeshError`."""
     import trimesh
 
     vertices = np.asarray(vertices, dtype=float)
@@ -201,12 +207,11 @@ def from_arrays(vertices, faces, path: str = "<arrays>", sha256: str = "", compo
     degenerate |= (faces[:, 0] == faces[:, 1]) | (faces[:, 1] == faces[:, 2]) | (faces[:, 0] == faces[:, 2])
     if degenerate.any():
         raise MeshError(f"{path}: {degenerate.sum()} degenerate (zero-area) faces, first face {np.argmax(degenerate)}; remove them (e.g. trimesh's update_faces(nondegenerate_faces())) or remesh")
-    edges = np.sort(mesh.edges, axis=1)
-    _, counts = np.unique(edges, axis=0, return_counts=True)
+    directed = np.asarray(mesh.edges, dtype=np.int64)
+    _, counts = np.unique(edge_keys(np.sort(directed, axis=1), len(vertices)), return_counts=True)
     if (counts > 2).any():
         raise MeshError(f"{path}: {(counts > 2).sum()} non-manifold edges (shared by more than two faces); make the surface a single sheet in the modeller")
-    directed = mesh.edges
-    _, dcounts = np.unique(directed, axis=0, return_counts=True)
+    _, dcounts = np.unique(edge_keys(directed, len(vertices)), return_counts=True)
     if (dcounts > 1).any():
         raise MeshError(f"{path}: the faces are not consistently oriented ({(dcounts > 1).sum()} edges run the same way in two faces); "
                         "unify the normals in the modeller (or trimesh.repair.fix_winding)")
@@ -223,5 +228,9 @@ def from_arrays(vertices, faces, path: str = "<arrays>", sha256: str = "", compo
         if refine <= 0:
             raise MeshError(f"--refine must be a positive length, got {refine}")
         vertices, faces = trimesh.remesh.subdivide_to_size(vertices, faces, max_edge=refine, max_iter=20)
+    if smooth:
+        from .smoothing import taubin
+
+        vertices = taubin(vertices, np.asarray(faces), smooth)
     return Surface(np.ascontiguousarray(vertices, dtype=float), np.ascontiguousarray(faces, dtype=np.int64),
                    path=path, sha256=sha256)

@@ -38,6 +38,19 @@ class Tolerances:
     max_members: int = 200
     #: a corner or split point farther than this many mean edge lengths from the surface is refused
     snap_edges: float = 3.0
+    #: radius of the quadric fits for curvature, relative to the patch's mean side length
+    curvature_fit_rel: float = 0.04
+    #: ... and at least this many mean edge lengths
+    curvature_fit_edges: float = 4.0
+    #: most vertices of a patch at which the curvature is fitted
+    curvature_samples: int = 2500
+    #: a patch is developable when its integrated |K| is below this many times what the mesh's
+    #: noise alone gives (and below ``developable_total_curvature`` on a clean mesh)
+    developable_noise_factor: float = 3.0
+    #: alpha auto: feasible intervals whose best scores agree within this (relative) are a tie,
+    #: won by the widest; widths within this too (mirror intervals told apart only by mesh noise):
+    #: the lowest
+    alpha_tie: float = 0.02
 
     # -- simulation (egg/sim) ------------------------------------------------------------------
     #: residual force at equilibrium, relative to the structure's force scale max(weight, B1/L^2)

@@ -56,7 +56,8 @@ def test_conditions_hold_for_randomly_moved_corners(seed):
         for k, mid in enumerate((c.g, c.h)):
             if res.members[mid].boundary:
                 assert c.s[k] == pytest.approx(c.s_plane[k], abs=1e-9)
-    lo, hi = res.check.domain
+    lo, hi = res.alpha_range  # the feasible interval alpha auto chose from (one of check.intervals)
+    assert res.alpha_range in res.check.intervals
     assert lo <= res.alpha <= hi
 
 

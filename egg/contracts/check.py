@@ -28,16 +28,19 @@ REQUIRED = ("schema", "feasible", "problem", "side_lengths", "corner_angles", "d
 
 @dataclass(frozen=True)
 class Region:
-    """A connected region no shortest geodesic crosses: ``vertices`` (count), ``area`` (m^2),
-    ``worst`` (3,) m the point of largest ``gap`` (m, d(A,x) + d(x,B) - d(A,B))."""
+    """A connected region no shortest geodesic of ``family`` crosses: ``vertices`` (count),
+    ``area`` (m^2), ``worst`` (3,) m the point of largest ``gap`` (m, d(A,x) + d(x,B) - d(A,B));
+    ``family`` None in reports written before it was recorded."""
 
     vertices: int
     area: float
     worst: tuple[float, float, float]
     gap: float
+    family: int | None = None
 
     def to_dict(self) -> dict:
-        return {"vertices": self.vertices, "area": self.area, "worst": list(self.worst), "gap": self.gap}
+        return {"vertices": self.vertices, "area": self.area, "worst": list(self.worst), "gap": self.gap,
+                "family": self.family}
 
 
 @dataclass(frozen=True)
@@ -55,16 +58,19 @@ class DoublePath:
 
 @dataclass(frozen=True)
 class Coverage:
-    """``uncovered_share`` of the patch area (0..1), the gap ``threshold`` (m), the uncovered
-    ``regions`` and the ``double_paths``."""
+    """``uncovered_share`` of the patch area (0..1) that the members of either family leave,
+    ``family_shares`` what each family leaves alone (None in older reports), the gap
+    ``threshold`` (m), the uncovered ``regions`` and the ``double_paths``."""
 
     uncovered_share: float
     threshold: float
     regions: tuple[Region, ...] = ()
     double_paths: tuple[DoublePath, ...] = ()
+    family_shares: tuple[float, float] | None = None
 
     def to_dict(self) -> dict:
         return {"uncovered_share": self.uncovered_share, "threshold": self.threshold,
+                "family_shares": None if self.family_shares is None else [float(x) for x in self.family_shares],
                 "regions": [r.to_dict() for r in self.regions],
                 "double_paths": [d.to_dict() for d in self.double_paths]}
 
@@ -86,7 +92,9 @@ class Criterion:
 class Check:
     """An ``egg.check/1`` report. ``feasible`` and the ``problem`` (one sentence, or None);
     ``side_lengths`` (4,) m of the geodesic sides; ``corner_angles`` (4,) rad on the surface;
-    ``diagonals`` (e, f) m; ``alpha_domain`` (lo, hi) rad or None; ``k_max`` 1/m^2 at
+    ``diagonals`` (e, f) m; ``alpha_domain`` (lo, hi) rad or None, the widest feasible interval;
+    ``alpha_intervals`` every feasible interval (rad, increasing; ``egg layout`` accepts an alpha
+    in any of them); ``k_max`` 1/m^2 at
     ``k_max_at`` (3,) m; ``injectivity_bound`` pi/sqrt(K_max) m (inf on a surface with no
     positive curvature); ``surface`` and ``corners`` (4, 3) m say which patch was checked."""
 
@@ -108,6 +116,7 @@ class Check:
     extra: dict = field(default_factory=dict)
     #: where it was read from (None for a report made in memory)
     source: FileRef | None = None
+    alpha_intervals: tuple[tuple[float, float], ...] = ()
 
     def to_dict(self) -> dict:
         doc = {
@@ -117,6 +126,7 @@ class Check:
             "corner_angles": np.asarray(self.corner_angles, float).tolist(),
             "diagonals": [float(x) for x in self.diagonals],
             "alpha_domain": None if self.alpha_domain is None else [float(x) for x in self.alpha_domain],
+            "alpha_intervals": [[float(x), float(y)] for x, y in self.alpha_intervals],
             "criterion": self.criterion.to_dict(),
             "k_max": float(self.k_max), "k_max_at": [float(x) for x in self.k_max_at],
             "injectivity_bound": float(self.injectivity_bound),
@@ -147,6 +157,10 @@ def from_dict(doc: dict, where: str = "check.json", source: FileRef | None = Non
     if domain is not None:
         lo_hi = a.array(domain, (2,), "alpha_domain")
         domain = (float(lo_hi[0]), float(lo_hi[1]))
+    default = [] if domain is None else [list(domain)]
+    intervals = tuple((float(x), float(y)) for x, y in a.array(doc.get("alpha_intervals", default), (-1, 2),
+                                                                 "alpha_intervals")) \
+        if doc.get("alpha_intervals", default) else ()
     crit = a.mapping(doc["criterion"], "criterion")
     alphas = a.array(crit.get("alpha", []), (-1,), "criterion.alpha")
     values = a.array(crit.get("value", []), (-1,), "criterion.value")
@@ -160,7 +174,9 @@ def from_dict(doc: dict, where: str = "check.json", source: FileRef | None = Non
         tuple(region_from_dict(r, f"coverage.regions[{i}]", a)
               for i, r in enumerate(a.listing(cov.get("regions", []), "coverage.regions"))),
         tuple(double_path_from_dict(d, f"coverage.double_paths[{i}]", a)
-              for i, d in enumerate(a.listing(cov.get("double_paths", []), "coverage.double_paths"))))
+              for i, d in enumerate(a.listing(cov.get("double_paths", []), "coverage.double_paths"))),
+        None if cov.get("family_shares") is None else
+        tuple(float(x) for x in a.array(cov["family_shares"], (2,), "coverage.family_shares")))
     diag = a.array(doc["diagonals"], (2,), "diagonals")
     bound = doc["injectivity_bound"]
     surface = doc.get("surface")
@@ -181,8 +197,9 @@ def from_dict(doc: dict, where: str = "check.json", source: FileRef | None = Non
         surface=None if surface is None else SurfaceRecord.from_dict(surface, a),
         corners=None if corners is None else a.array(corners, (4, 3), "corners"),
         toolkit=str(doc.get("toolkit", "")),
-        extra={k: v for k, v in doc.items() if k not in REQUIRED + ("toolkit", "units", "surface", "corners")},
-        source=source)
+        extra={k: v for k, v in doc.items()
+               if k not in REQUIRED + ("toolkit", "units", "surface", "corners", "alpha_intervals")},
+        source=source, alpha_intervals=intervals)
     a.require(out.feasible == (out.problem is None), "feasible must be true exactly when problem is null")
     a.raise_if_any()
     return out
@@ -192,7 +209,8 @@ def region_from_dict(value, name: str, a: Audit) -> Region:
     """A :class:`Region` from its JSON object (problems go to ``a``)."""
     r = a.mapping(value, name)
     return Region(a.integer(r.get("vertices"), f"{name}.vertices"), a.number(r.get("area"), f"{name}.area"),
-                  tuple(a.array(r.get("worst"), (3,), f"{name}.worst")), a.number(r.get("gap"), f"{name}.gap"))
+                  tuple(a.array(r.get("worst"), (3,), f"{name}.worst")), a.number(r.get("gap"), f"{name}.gap"),
+                  None if r.get("family") is None else a.integer(r.get("family"), f"{name}.family"))
 
 
 def double_path_from_dict(value, name: str, a: Audit) -> DoublePath:

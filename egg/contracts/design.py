@@ -30,7 +30,7 @@ FIX = "regenerate it with `egg layout`"
 #: the fields of the contract; other fields are kept in ``Design.extra`` and written back
 FIELDS = ("schema", "toolkit", "units", "surface", "corners", "alpha", "alpha_range", "alpha_domain_deg",
           "plane_corners", "spacing", "notch_tolerance", "members", "connections", "notches", "supports",
-          "lamella", "checks", "warnings")
+          "lamella", "checks", "warnings", "alpha_intervals")
 REQUIRED = ("schema", "units", "surface", "corners", "alpha", "alpha_range", "members", "connections",
             "notches", "supports", "lamella")
 
@@ -38,8 +38,8 @@ REQUIRED = ("schema", "units", "surface", "corners", "alpha", "alpha_range", "me
 @dataclass(frozen=True)
 class SurfaceRecord:
     """The input mesh: ``path`` (a file, or ``example:NAME``), ``sha256`` of its bytes, vertex and
-    face counts, and the loading options (``units``, ``component``, ``refine`` in metres) that
-    :func:`egg.surface.load_recorded` needs to reload it exactly."""
+    face counts, and the loading options (``units``, ``component``, ``refine`` in metres,
+    ``smooth`` Taubin iterations) that :func:`egg.surface.load_recorded` needs to reload it exactly."""
 
     path: str
     sha256: str
@@ -48,10 +48,11 @@ class SurfaceRecord:
     units: str = "m"
     component: str | None = None
     refine: float | None = None
+    smooth: int | None = None
 
     def to_dict(self) -> dict:
         return {"path": self.path, "sha256": self.sha256, "vertices": self.vertices, "faces": self.faces,
-                "units": self.units, "component": self.component, "refine": self.refine}
+                "units": self.units, "component": self.component, "refine": self.refine, "smooth": self.smooth}
 
     @classmethod
     def from_dict(cls, value, a: Audit) -> "SurfaceRecord":
@@ -62,7 +63,8 @@ class SurfaceRecord:
                    vertices=a.integer(s.get("vertices"), "surface.vertices"),
                    faces=a.integer(s.get("faces"), "surface.faces"), units=str(s.get("units", "m")),
                    component=s.get("component"),
-                   refine=None if refine is None else a.number(refine, "surface.refine", positive=True))
+                   refine=None if refine is None else a.number(refine, "surface.refine", positive=True),
+                   smooth=None if s.get("smooth") is None else a.integer(s.get("smooth"), "surface.smooth"))
 
 
 @dataclass(frozen=True)
@@ -133,7 +135,9 @@ class Lamella:
 @dataclass(frozen=True)
 class Design:
     """An ``egg.design/1`` document. ``corners`` (4, 3) m; ``alpha`` rad at corner 0;
-    ``alpha_range`` (lo, hi) rad; ``notch_tolerance`` m; ``checks`` and ``warnings`` as the layout
+    ``alpha_range`` (lo, hi) rad, the feasible interval holding ``alpha``; ``alpha_intervals``
+    every feasible interval (rad, increasing; older documents: just ``alpha_range``);
+    ``notch_tolerance`` m; ``checks`` and ``warnings`` as the layout
     reported them; ``extra`` holds fields beyond the contract, written back unchanged."""
 
     surface: SurfaceRecord
@@ -154,6 +158,7 @@ class Design:
     extra: dict = field(default_factory=dict)
     #: where it was read from (None for a design made in memory)
     source: FileRef | None = None
+    alpha_intervals: tuple[tuple[float, float], ...] = ()
 
     def member(self, member_id: int) -> Member:
         return self.member_by_id[member_id]
@@ -194,6 +199,7 @@ class Design:
             "lamella": {"width": float(self.lamella.width), "thickness": float(self.lamella.thickness),
                         "material": self.lamella.material},
             "checks": self.checks, "warnings": list(self.warnings),
+            "alpha_intervals": [[float(x), float(y)] for x, y in (self.alpha_intervals or (self.alpha_range,))],
         }
         return {**doc, **self.extra}
 
@@ -316,6 +322,8 @@ def from_dict(doc: dict, where: str = "design.json") -> Design:
     rng = a.listing(doc["alpha_range"], "alpha_range")
     alpha_range = (a.number(rng[0], "alpha_range[0]"), a.number(rng[1], "alpha_range[1]")) if len(rng) == 2 \
         else (a.add("alpha_range must be [lo, hi]") or (math.nan, math.nan))
+    intervals = tuple((float(x), float(y)) for x, y in a.array(doc.get("alpha_intervals", [alpha_range]), (-1, 2),
+                                                                 "alpha_intervals"))
     members = tuple(_member(m, i, a) for i, m in enumerate(a.listing(doc["members"], "members")))
     connections = tuple(_connection(c, i, a) for i, c in enumerate(a.listing(doc["connections"], "connections")))
     notches = tuple(_notch(n, i, a) for i, n in enumerate(a.listing(doc["notches"], "notches")))
@@ -336,7 +344,7 @@ def from_dict(doc: dict, where: str = "design.json") -> Design:
         notch_tolerance=a.number(doc.get("notch_tolerance", tol.notch), "notch_tolerance", nonnegative=True),
         checks=dict(doc.get("checks") or {}), warnings=tuple(str(w) for w in doc.get("warnings") or ()),
         toolkit=str(doc.get("toolkit", doc.get("version", ""))),
-        extra={k: v for k, v in doc.items() if k not in FIELDS and k != "version"})
+        extra={k: v for k, v in doc.items() if k not in FIELDS and k != "version"}, alpha_intervals=intervals)
 
 
 def _member(m, i: int, a: Audit) -> Member:
