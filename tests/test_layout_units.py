@@ -40,3 +40,22 @@ def test_atomic_writes_have_ordinary_permissions(tmp_path):
     assert stat.S_IMODE(path.stat().st_mode) == 0o644
     assert path.read_text() == "G21\n"
     assert [p.name for p in tmp_path.iterdir()] == ["out.gcode"]  # no temporary file left
+
+
+def test_issue12_python_api_takes_angles_and_lengths_as_strings_with_units():
+    from conftest import example_surface
+
+    from egg import pipeline
+
+    assert pipeline.angle_value("95deg") == pytest.approx(math.radians(95))
+    assert pipeline.angle_value("1.6rad") == pytest.approx(1.6)
+    assert pipeline.angle_value(1.2) == 1.2 and pipeline.angle_value("auto") == "auto"
+    assert pipeline.length_value("17mm", "width") == pytest.approx(0.017)
+    assert pipeline.length_value(0.017, "width") == 0.017 and pipeline.length_value(None, "width") is None
+    with pytest.raises(EggValueError, match="95deg"):
+        pipeline.angle_value([95])
+    surf, corners = example_surface("dome", (61, 61))
+    a = pipeline.run_layout(surf, corners, alpha="64deg", members=(4, 4), width="20mm")
+    b = pipeline.run_layout(surf, corners, alpha=math.radians(64), members=(4, 4), width=0.02)
+    assert a.alpha == pytest.approx(b.alpha) and a.lamella.width == pytest.approx(0.02)
+    assert [m.length for m in a.members] == pytest.approx([m.length for m in b.members])
