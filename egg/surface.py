@@ -206,7 +206,7 @@ def from_arrays(vertices, faces, path: str = "<arrays>", sha256: str = "", compo
     degenerate = areas <= tol.degenerate_area_rel * max(areas.mean(), 1e-300)
     degenerate |= (faces[:, 0] == faces[:, 1]) | (faces[:, 1] == faces[:, 2]) | (faces[:, 0] == faces[:, 2])
     if degenerate.any():
-        raise MeshError(f"{path}: {degenerate.sum()} degenerate (zero-area) faces, first face {np.argmax(degenerate)}; remove them (e.g. trimesh's update_faces(nondegenerate_faces())) or remesh")
+        raise MeshError(f"{path}: {degenerate.sum()} degenerate (zero-area) faces, first face {np.argmax(degenerate)}; remove them (in trimesh: mesh.update_faces(mesh.area_faces > {tol.degenerate_area_rel:g} * mesh.area_faces.mean()); mesh.remove_unreferenced_vertices(), the test used here) or remesh")
     directed = np.asarray(mesh.edges, dtype=np.int64)
     _, counts = np.unique(edge_keys(np.sort(directed, axis=1), len(vertices)), return_counts=True)
     if (counts > 2).any():

@@ -147,3 +147,24 @@ def test_negative_values_with_units_reach_their_own_check(capsys, tmp_path):
     path = write_obj(tmp_path / "s.obj", *grid())
     expect_error(capsys, ["--alpha -5deg", "between 0 and 180 deg"], "layout", path, "--corners", *CORNERS,
                  "--alpha", "-5deg")
+
+
+def test_issue12_the_degenerate_face_advice_removes_what_is_refused():
+    import re
+
+    import pytest
+
+    from egg import surface
+    from egg.errors import MeshError
+
+    v, f = grid()
+    # an anisotropic sliver: a micrometre long and 15 nm high, far below 1e-10 of the mean area
+    v = np.vstack([v, [[2, 2, 0], [2 + 1e-6, 2, 0], [2, 2 + 1.5e-8, 0]]])
+    f = np.vstack([f, [[len(v) - 3, len(v) - 2, len(v) - 1]]])
+    with pytest.raises(MeshError, match="degenerate") as err:
+        surface.from_arrays(v, f)
+    advice = re.search(r"mesh\.update_faces\((.*?)\); mesh\.remove_unreferenced_vertices\(\)", str(err.value)).group(1)
+    mesh = trimesh.Trimesh(v, f, process=False)
+    mesh.update_faces(eval(advice, {"mesh": mesh}))  # the advice, as written in the message
+    mesh.remove_unreferenced_vertices()
+    assert len(surface.from_arrays(mesh.vertices, mesh.faces).faces) == len(f) - 1
