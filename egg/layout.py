@@ -187,3 +187,17 @@ def layout(surface: Surface, corners, alpha: float | str = "auto", members: tupl
     warnings = ([] if inj.unique else [inj.message()]) + check.folds + section.warnings()
     return Layout(surface, check, float(alpha), quad, curves, fam0 + fam1, connections, notches, support_list,
                   section, notch_tolerance, spacing, warnings, alpha_range)
+
+
+def trial_problem(surface: Surface, corners, check: PatchCheck, members: tuple[int, int] = (5, 5)) -> str | None:
+    """Why no layout exists, or None: :meth:`PatchCheck.problem`, and where that finds none, the
+    cheap part of the layout itself (``members`` exact members per family at alpha auto), so that
+    ``egg check`` calls a patch feasible only where ``egg layout`` lays it out."""
+    problem = check.problem()
+    if problem is not None:
+        return problem
+    try:
+        layout(surface, corners, members=members, check=check)
+    except InfeasiblePatchError as exc:
+        return f"the alpha scan finds feasible alphas, but no layout exists at alpha auto: {exc}"
+    return None

@@ -274,7 +274,7 @@ def run_check(surface, corners=None, *, units: str = "m", refine: float | None =
         check = layout.check_patch(surf, corners_m, progress=progress)
         patch = check.patch
         cover = cov_mod.diagnose(surf, patch, layout.inside_patch(surf, patch), check.maps, progress=progress)
-        report = check_report(surf, check, cover)
+        report = check_report(surf, check, cover, layout.trial_problem(surf, corners_m, check))
         if out is not None:
             write_output_json(out, report.to_dict(), force=force)
         if folder is not None:
@@ -283,9 +283,12 @@ def run_check(surface, corners=None, *, units: str = "m", refine: float | None =
         return report
 
 
-def check_report(surf: surface_mod.Surface, check: layout.PatchCheck, cover: cov_mod.Coverage) -> check_contract.Check:
-    """The ``egg.check/1`` report of a patch check and its coverage."""
-    p, problem = check.patch, check.problem()
+def check_report(surf: surface_mod.Surface, check: layout.PatchCheck, cover: cov_mod.Coverage,
+                 problem: str | None = None) -> check_contract.Check:
+    """The ``egg.check/1`` report of a patch check and its coverage; ``problem`` (default: the
+    check's own) is why no layout exists, e.g. from :func:`egg.layout.trial_problem`."""
+    p = check.patch
+    problem = check.problem() if problem is None else problem
     domain = check.domain
     return check_contract.Check(
         feasible=problem is None, problem=problem,

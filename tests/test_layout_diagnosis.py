@@ -87,3 +87,19 @@ def test_issue12_a_bow_tie_asks_to_reorder_and_the_order_it_names_works(order):
     named = [int(k) for k in re.search(r"as corners ([0-3 ]+)", str(err.value)).group(1).split()]
     patch = geodesic_patch.build(surf, [given[k] for k in named])
     assert np.all(patch.angles < np.pi)
+
+
+def test_issue12_egg_check_runs_the_cheap_part_of_the_layout(monkeypatch):
+    from egg import members, pipeline
+
+    surf, corners = example_surface("dome", (61, 61))
+    assert pipeline.run_check(surf, corners).feasible
+    layout.layout(surf, corners, members=(5, 5))  # and egg layout agrees
+
+    def no_member(*args, **kwargs):
+        raise InfeasiblePatchError("member of family 0 at 0.100 m: surface and plane lengths differ; refine the mesh")
+
+    monkeypatch.setattr(members, "solve_member", no_member)  # a patch whose members cannot be solved
+    report = pipeline.run_check(surf, corners)
+    assert not report.feasible
+    assert "no layout exists at alpha auto" in report.problem and "refine the mesh" in report.problem
