@@ -58,6 +58,10 @@ class Tolerances:
     #: residual force of the intermediate stages of a continuation (deployment from flat, gravity
     #: below full load), relative to the same force scale: the path, not yet the equilibrium
     sim_path_force_rel: float = 1e-3
+    #: residual force of the deployment stages from flat (two corners pulled, supports fixed),
+    #: relative to the same force scale: close enough that the sliding ends settle (measured on
+    #: the pavilion: the deployed state moves by less than 1e-3 mm against 1e-3, see docs/sim.md)
+    sim_deploy_force_rel: float = 1e-2
     #: points of a member's polyline closer than this (m at f = 1, scaled with f) are one point
     sim_duplicate_point: float = 1e-12
     #: an arc-length position within this (m; notch padding: m at f = 1, scaled with f) of a

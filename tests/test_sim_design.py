@@ -161,8 +161,9 @@ def test_deploying_from_the_flat_grid_reaches_the_surface_started_equilibrium(tm
     flat = simulate(d, init="flat", points=16)
     surf = simulate(d, init="surface", points=16)
     assert flat.converged and flat.continuation_complete
-    assert [s.stage for s in flat.stages][:2] == ["deploying: supports 25% of the way",
-                                                  "deploying: supports 75% of the way"]  # doubled
+    # the paper's path: two corners pulled apart, then the supports fixed, then the exact solve
+    assert [s.stage for s in flat.stages] == ["deploying: two corners pulled: 100% of the way",
+                                              "fixing the supports: 100% of the way", "anchored, no gravity"]
     assert flat.result.energy == pytest.approx(surf.result.energy, rel=1e-8)
     assert np.allclose(flat.result.positions(), surf.result.positions(), atol=1e-5)
 
@@ -179,7 +180,7 @@ def test_default_start_deploys_from_flat_above_the_papers_friction_and_records_t
     assert stuck.init == "flat" and stuck.converged
     sim = sim_document(stuck)
     assert sim.settings.init == "flat"
-    assert [s.stage for s in sim.stages][0] == "deploying: supports 25% of the way"
+    assert [s.stage for s in sim.stages][0] == "deploying: two corners pulled: 100% of the way"
     assert sim.stages[-1].stage == "anchored, no gravity" and sim.stages[-1].converged
     # without friction the path does not matter: the deployed state is the surface-started one
     a, b = free["surface"], free["flat"]

@@ -30,6 +30,9 @@ from .energy import frame_at, initial_frames
 from .frames import edge_vectors, initial_director
 from .solver import solve
 
+#: weight of the anchored points other than the two pulled corners in the placement of the flat grid
+PLACEMENT_WEIGHT = 1e-2
+
 
 def flat_positions(model, system) -> np.ndarray:
     """(n, 3) vertex positions of the flat grid in the plane z = 0 (+- h/2 per family)."""
@@ -58,9 +61,15 @@ def flat_continuation(model, system, options, steps: int = 8, stages=None, progr
     sup = design.supports
     if len(sup) < 3:
         raise EggValueError("the flat start needs at least 3 supports to place the grid; use --init surface")
-    src = np.array([[*conns[s.connection].point_plane, 0.0] for s in sup], float) * f
-    dst = np.array([s.point for s in sup], float) * f
-    placed = fit(src, dst)
+    # placed by the rigid motion that best fits the anchored points, the two pulled corners
+    # weighing most: they start where they will be pulled apart from, the others settle the
+    # rotation about the line between them
+    corners = pulled_corners(model)
+    ids = list(dict.fromkeys(model.anchor_connections))
+    anchor_point = {s.connection: s.point for s in sup}
+    src = np.array([[*conns[c].point_plane, 0.0] for c in ids], float) * f
+    dst = np.array([anchor_point.get(c, conns[c].point) for c in ids], float) * f
+    placed = fit(src, dst, weights=np.where(np.isin(ids, corners), 1.0, PLACEMENT_WEIGHT))
     x_flat = placed.apply(flat_positions(model, system))
     x_surf = system.x0
     x_init = x_flat + prebend * (x_surf - x_flat)
@@ -90,34 +99,66 @@ def flat_continuation(model, system, options, steps: int = 8, stages=None, progr
         frames = initial_frames(system)
     finally:
         system.x0, system.d1 = saved
+    # the paper's path: two corners anchored and pulled apart to their design position and
+    # tangent plane (the grid deploys), then the other supports fixed
+    pulled = np.isin(model.anchor_connections, corners)
+    z, frames, ok = pull(system, z, frames, pulled, pulled, options, steps, stages, progress,
+                         "deploying: two corners pulled")
+    if ok and not pulled.all():
+        z, frames, ok = pull(system, z, frames, np.ones_like(pulled), ~pulled, options, steps, stages, progress,
+                             "fixing the supports")
+    return z, frames
+
+
+def pulled_corners(model) -> list[int]:
+    """The two anchored connections the deployment pulls apart: of the design's four corners
+    (else of all anchored connections) the two farthest apart in the flat grid."""
+    from .model import corner_connections
+
+    conns = model.design.connection_by_id
+    ids = [c for c in corner_connections(model.design) if c in model.anchor_connections]
+    if len(ids) < 2:
+        ids = list(dict.fromkeys(model.anchor_connections))
+    p = np.array([[*conns[c].point_plane, 0.0] for c in ids], float)
+    d = np.linalg.norm(p[:, None] - p[None], axis=2)
+    i, j = np.unravel_index(np.argmax(d), d.shape)
+    return [ids[i], ids[j]]
+
+
+def pull(system, z, frames, active, moving, options, steps, stages, progress, label):
+    """Pull the ``moving`` anchors (bool per anchor) from where their rod points are in state z
+    to their design point and tangent plane, the ``active`` anchors holding (the others
+    free), in steps: the first 1/``steps`` of the way, a failed one halved (down to 1/64), a step that
+    went through doubled; each step is an equilibrium without gravity to the path tolerance
+    (``tol.sim_path_force_rel``). Returns (z, frames, every step converged)."""
     fr = frame_at(system, z, frames)
     start = end_kinematics(system, z, fr, system.anchors["end"])
-    p0, n0 = start["q"], start["m"] / np.linalg.norm(start["m"], axis=1)[:, None]
+    m0 = start["m"] / np.linalg.norm(start["m"], axis=1)[:, None]
     p1, n1 = system.anchors["point"], system.anchors["normal"]
+    p0 = np.where(moving[:, None], start["q"], p1)
+    n0 = np.where(moving[:, None], m0, n1)
 
     def targets(s):
         n = (1 - s) * n0 + s * n1
-        return {"point": (1 - s) * p0 + s * p1,
+        return {"point": (1 - s) * p0 + s * p1, "active": active,
                 "normal": n / np.maximum(np.linalg.norm(n, axis=1), 1e-12)[:, None]}
 
     done, step = 0.0, 1.0 / max(steps, 1)
-    options = replace(options, gtol=max(options.gtol, tol.sim_path_force_rel))  # the final solve is exact
-    # the deployment starts at the pre-bent flat grid itself: equilibrating it with the supports
-    # at their start first cost as many iterations as the surface start, for the same final state
+    options = replace(options, gtol=max(options.gtol, tol.sim_deploy_force_rel))  # the final solve is exact
     while done < 1.0 - tol.sim_continuation_done:
         s = min(1.0, done + step)
         trial = solve(system, z0=z, frames=frames, options=options, load=0.0, targets=targets(s))
         if trial.converged:
             z, frames, done = trial.z, trial.frames, s
-            step = 2 * step  # as the gravity ramp: a step that went through is doubled
-            stages.append(stage_of(f"deploying: supports {100 * s:.0f}% of the way", trial, 0.0))
-            report(progress, "simulate: deploying from flat", int(round(100 * s)), 100)
+            step = 2 * step
+            stages.append(stage_of(f"{label}: {100 * s:.0f}% of the way", trial, 0.0))
+            report(progress, f"simulate: {label}", int(round(100 * s)), 100)
         else:
             step /= 2
             if step < 1.0 / 64:
-                stages.append(stage_of(f"deploying: supports {100 * s:.0f}% of the way", trial, 0.0))
-                return trial.z, trial.frames
-    return z, frames
+                stages.append(stage_of(f"{label}: {100 * s:.0f}% of the way", trial, 0.0))
+                return trial.z, trial.frames, False
+    return z, frames, True
 
 
 def _members_of(model, cid, con, i):

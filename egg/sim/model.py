@@ -50,6 +50,7 @@ class GridModel:
     surface_faces: np.ndarray
     anchored: list = field(default_factory=list)  # connection ids held at supports and corners
     plane_s: dict = field(default_factory=dict)   # (connection id, member id) -> s_plane (m)
+    anchor_connections: list = field(default_factory=list)  # anchor index -> connection id
 
 
 def design_surface(design: Design) -> tuple[np.ndarray, np.ndarray]:
@@ -212,14 +213,16 @@ def from_design(design: Design, scale: float = 1.0, gravity: bool = False, mater
         con_index[c.id] = st.add_connection(rod_of[g], ends[0][0], rod_of[hm], ends[1][0],
                                             slide_a=ends[0][1], slide_b=ends[1][1], offset=h)
     anchored: list[int] = []
+    anchor_connections: list[int] = []
     for sup in design.supports:
-        _anchor(st, conns[sup.connection], sup.point, sup.normal, rod_of, family, f, h)
+        anchor_connections += _anchor(st, conns[sup.connection], sup.point, sup.normal, rod_of, family, f, h)
         anchored.append(sup.connection)
     if anchor_corners:
         for cid in corner_connections(design):
             if cid not in anchored:
                 c = conns[cid]
-                _anchor(st, c, c.point, c.normal if c.normal is not None else (0.0, 0.0, 1.0), rod_of, family, f, h)
+                anchor_connections += _anchor(st, c, c.point, c.normal if c.normal is not None else (0.0, 0.0, 1.0),
+                                              rod_of, family, f, h)
                 anchored.append(cid)
     if not anchored:
         raise EggValueError("design.json has no supports; add supports with `egg layout`")
@@ -228,7 +231,7 @@ def from_design(design: Design, scale: float = 1.0, gravity: bool = False, mater
         structure=st, design=design, scale=f, section=section, material=mat, friction_mu=mu,
         friction_preset=str(friction), points=points, member_ids=member_ids, connection_ends=con_index,
         surface_vertices=np.asarray(verts, float) * f, surface_faces=np.asarray(faces), anchored=sorted(anchored),
-        plane_s=plane_s)
+        plane_s=plane_s, anchor_connections=anchor_connections)
 
 
 def _initial_centreline(m: Member, conns: dict[int, Connection], f: float):
@@ -254,7 +257,9 @@ def _initial_centreline(m: Member, conns: dict[int, Connection], f: float):
     return pts, nrm / np.linalg.norm(nrm, axis=1)[:, None]
 
 
-def _anchor(st, c: Connection, point, normal, rod_of, family, f, h):
+def _anchor(st, c: Connection, point, normal, rod_of, family, f, h) -> list[int]:
+    """Anchor both lamellas of connection ``c`` at ``point`` (design units, scaled by f) and its
+    tangent plane; returns the connection id once per anchor added."""
     n = np.asarray(normal, float)
     n = n / np.linalg.norm(n)
     p = np.asarray(point, float) * f
@@ -262,6 +267,7 @@ def _anchor(st, c: Connection, point, normal, rod_of, family, f, h):
         side = -0.5 if family[mid] == 0 else 0.5
         s = min(max(float(c.s_plane[k]) * f, 0.0), st.rod_length(rod_of[mid]))
         st.add_support(rod_of[mid], s, point=p + side * h * n, normal=n)
+    return [c.id] * len(c.members)
 
 
 def corner_connections(design: Design) -> list[int]:

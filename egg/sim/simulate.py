@@ -122,7 +122,7 @@ def equilibrium(system, options=SolverOptions(), gravity: bool = True, progress=
 
 def simulate(design: Design, scale: float = 1.0, gravity: bool = False, material: str | None = None,
              friction="paper", points: int = 50, options: SolverOptions = SolverOptions(),
-             init: str = "auto", flat_steps: int = 4, progress=None,
+             init: str = "auto", flat_steps: int = 1, progress=None,
              surface: tuple[np.ndarray, np.ndarray] | None = None, model: GridModel | None = None,
              initial: Result | None = None) -> Outcome:
     """Simulate the deployed grid of ``design`` and return the outcome (see the module doc).
