@@ -11,8 +11,9 @@ in the same run:
    (targets: 20 + 20 under 2.5 s, 32 + 32 under 10 s, the same NRMSE to 1e-6).
 2. Heavy gravity: birch plywood at f = 5 with gravity on 12 + 12 (the previous solver needed
    862 iterations and 911 s, or --max-iter 1500).
-3. Friction that follows the deployment: 12 + 12 at --friction stuck, deployed from flat
-   against the surface start (target: within 3x), and at --friction 0 the two states.
+3. Friction that follows the deployment: 12 + 12 deployed from flat along the paper's path (two
+   corners pulled apart, then the supports fixed) against the surface start (target: within
+   3x) at --friction 0 (the same state), plywood-plywood (0.273) and stuck (1.0).
 4. ``egg simulate`` as a user runs it (fresh process, no pictures) on 20 + 20, against
    ``egg --version`` (start-up alone).
 Prints its figures; writes nothing outside benchmarks/out/.
@@ -101,8 +102,8 @@ def main() -> None:
     print(f"   {r['seconds']:.2f} s in {r['iterations']} iterations, converged {r['converged']}, "
           f"NRMSE {1e3 * r['nrmse']:.3f} mm", flush=True)
 
-    print("\n3. deployment from flat against the surface start, 12 + 12")
-    for friction in ("stuck", 0.0):
+    print("\n3. deployment from flat (the paper's path) against the surface start, 12 + 12")
+    for friction in (0.0, "plywood-plywood", "stuck"):
         surf = run_one({"design": str(layout(12)), "friction": friction, "init": "surface"})
         flat = run_one({"design": str(layout(12)), "friction": friction, "init": "flat"})
         dp = float(np.max(np.linalg.norm(np.array(surf["points"]) - np.array(flat["points"]), axis=1)))

@@ -1,17 +1,27 @@
-"""Continuation from the flat grid to the anchored state (TOG 2020, Section 5; SCF 2020,
-Section 3: "pre-bend the grid, fix it to the supports, then deploy").
+"""Deployment from the flat grid along the paper's path (TOG 2020, Section 5; SCF 2020, Section 3:
+"pulling two corners of the planar grid apart and applying some additional bending", "fix it
+to the supports").
 
 1. Every lamella is laid out straight as in the planar state (``member.plane``), the two
-   families one thickness apart, and the flat grid is placed over the supports by the rigid
-   motion that best fits its support points to the design's (Kabsch, :func:`egg.fit.fit`). Sliding ends start at the
-   hole (``from``, the planar position of the connection).
+   families one thickness apart. The flat grid is placed by the rigid motion that best fits its
+   anchored points to the design's (:func:`egg.fit.fit`, weighted: the two pulled corners 1,
+   the others :data:`PLACEMENT_WEIGHT`). Sliding ends start at their hole (``from``, the
+   planar position of the connection).
 2. The grid is pre-bent: every vertex is moved a fraction ``prebend`` of the way to its
    position on the design surface, which decides the buckling direction.
-3. The supports are pulled from there (the pre-bent grid itself, not an equilibrium of it) to
-   their design point and tangent plane in ``steps`` steps; each step is an equilibrium (no
-   gravity) to the path tolerance
-   (``tol.sim_path_force_rel``; the anchored solve that follows is exact); a step that went
-   through is doubled, a failed one halved (down to 1/64), as the gravity ramp.
+3. Two corners are anchored and pulled apart: of the four corners the two farthest apart in
+   the flat grid (:func:`pulled_corners`), moved from where they are to their design point and
+   tangent plane; every other anchor is free (stage "deploying: two corners pulled").
+4. The grid is fixed on its supports: the other anchors are pulled from where the deployed
+   grid holds them to their design point and tangent plane, the corners holding (stage
+   "fixing the supports").
+
+Each stage (:func:`pull`) is first tried all the way in one step (``steps`` = 1; a failed step
+is halved down to 1/64, a step that went through doubled) and solved without gravity to the
+deployment tolerance ``tol.sim_deploy_force_rel`` (1e-2 of the force scale: tighter moves the
+state by less than 1e-6 mm on the pavilion at mu = 1, 1e-1 moves it by 4 mm); the anchored
+solve that follows is exact. Every solve shares the system's Hessian pattern and symbolic
+analysis and starts from the last state (``z0``, ``frames``).
 """
 
 from __future__ import annotations
@@ -52,9 +62,10 @@ def flat_positions(model, system) -> np.ndarray:
     return x
 
 
-def flat_continuation(model, system, options, steps: int = 8, stages=None, progress=None,
+def flat_continuation(model, system, options, steps: int = 1, stages=None, progress=None,
                       prebend: float = 0.1):
-    """Run the flat-to-anchored continuation; returns (z, frames) of the anchored grid."""
+    """Deploy the flat grid along the paper's path (module doc), recording every step in
+    ``stages``; returns (z, frames) of the grid fixed on its supports, without gravity."""
     stages = [] if stages is None else stages
     design, f = model.design, model.scale
     conns = design.connection_by_id

@@ -3,10 +3,10 @@
 Continuation (TOG 2020, Section 5, "brings the flat grid to the anchored state"):
 
 1. ``init="surface"`` starts every lamella on its geodesic of the design surface and solves the
-   anchored grid without gravity; ``init="flat"`` starts from the planar (flat) layout placed
-   over the supports and pulls the supports from there to their design position and tangent
-   plane in ``flat_steps`` steps (each an equilibrium), pre-bent towards the design (the
-   deployment, :mod:`egg.sim.flat`). ``init="auto"`` (default) deploys from flat when the
+   anchored grid without gravity; ``init="flat"`` deploys the planar (flat) layout along the
+   paper's path (:mod:`egg.sim.flat`): pre-bent, two diagonal corners anchored and pulled apart
+   to their design position, then the grid fixed on its supports, each stage an equilibrium
+   (first tried in ``flat_steps`` steps, default 1). ``init="auto"`` (default) deploys from flat when the
    pseudo-friction mu is above :data:`FLAT_ABOVE_MU` (the paper's 0.1) and the design has at
    least 3 supports, and starts on the surface otherwise: at mu <= 0.1 both starts reach the
    same state (measured on the pavilion: 1e-5 mm apart at mu = 0 and 0.1), above it the
