@@ -9,10 +9,10 @@ import pytest
 from egg.cli import main
 from egg.contracts import design as design_contract
 from egg.contracts.design import cylinder_grid
-from egg.sim.anchors import support_reactions
 from egg.sim.document import sim_document
 from egg.sim.flat import pulled_corners
 from egg.sim.model import corner_connections
+from egg.sim.reactions import support_reactions
 from egg.sim.simulate import simulate
 
 PATH = ["deploying: two corners pulled: 100% of the way", "fixing the supports: 100% of the way",

@@ -37,17 +37,3 @@ def anchor_terms(terms, system, z: np.ndarray, frame: dict, targets: dict | None
     energy = 0.5 * np.sum(w * res**2)
     g = np.einsum("kr,kr,kri->ki", w, res, jac)
     terms.add("supports", energy, k["idx"], g, gauss_newton(jac, w))
-
-
-def support_reactions(system, z: np.ndarray, frames) -> np.ndarray:
-    """(k, 3) force (N) each support exerts on the grid in state ``z`` (reference frames
-    ``frames``, a :class:`~egg.sim.energy.FrameState`): R = -dE_a/dq = 2 l1 (q_a - q). At an
-    equilibrium they balance the weight: sum R = -m g (zero without gravity)."""
-    from .energy import frame_at
-
-    anc = system.anchors
-    if len(anc["end"]) == 0:
-        return np.zeros((0, 3))
-    k = end_kinematics(system, z, frame_at(system, z, frames), anc["end"])
-    hp = anc["has_point"][:, None].astype(float)
-    return 2 * anc["lambda1"][:, None] * (anc["point"] - k["q"]) * hp
