@@ -14,9 +14,10 @@ in the same run:
 3. Friction that follows the deployment: 12 + 12 deployed from flat along the paper's path (two
    corners pulled apart, then the supports fixed) against the surface start (target: within
    3x) at --friction 0 (the same state), plywood-plywood (0.273) and stuck (1.0).
-4. ``egg simulate`` as a user runs it (fresh process, no pictures) on 20 + 20, against
+4. ``egg simulate`` as a user runs it (fresh process, no pictures) on 20 + 20, and on 12 + 12 at
+   --friction stuck from the surface and by default (deployed from flat), against
    ``egg --version`` (start-up alone).
-Prints its figures; writes nothing outside benchmarks/out/.
+Prints its figures; writes nothing outside benchmarks/out/. ``--only 1,3`` runs those parts.
 """
 
 from __future__ import annotations
@@ -76,60 +77,70 @@ def run_one(args: dict) -> dict:
     return json.loads(done.stdout.strip().splitlines()[-1])
 
 
-def main() -> None:
+def main(parts=(1, 2, 3, 4)) -> None:
     import numpy as np
 
     OUT.mkdir(parents=True, exist_ok=True)
     print(f"machine: {os.cpu_count()} cores, load average {os.getloadavg()[0]:.1f}")
     results = {}
-    print("\n1. equilibrium of the pavilion k + k, 50 points, no gravity: defaults against the previous solver")
-    for k in (8, 12, 20, 32):
-        path = str(layout(k))
-        new = run_one({"design": path})
-        old = run_one({"design": path, "options": PREVIOUS})
-        dn = abs(new["nrmse"] - old["nrmse"])
-        dp = float(np.max(np.linalg.norm(np.array(new["points"]) - np.array(old["points"]), axis=1)))
-        results[f"{k}+{k}"] = {"new": {k_: v for k_, v in new.items() if k_ != "points"},
-                               "previous": {k_: v for k_, v in old.items() if k_ != "points"}}
-        print(f"   {k:2d}+{k:<2d} {new['ndof']:6d} DOFs: {new['seconds']:6.2f} s in {new['iterations']:3d} iterations "
-              f"(previous {old['seconds']:6.2f} s in {old['iterations']:3d}): {old['seconds'] / new['seconds']:5.1f}x; "
-              f"NRMSE {1e3 * new['nrmse']:.6f} mm, difference {dn:.1e} m, nodes within {dp:.1e} m; "
-              f"converged {new['converged']}/{old['converged']}", flush=True)
+    if 1 in parts:
+        print("\n1. equilibrium of the pavilion k + k, 50 points, no gravity: defaults against the previous solver")
+        for k in (8, 12, 20, 32):
+            path = str(layout(k))
+            new = run_one({"design": path})
+            old = run_one({"design": path, "options": PREVIOUS})
+            dn = abs(new["nrmse"] - old["nrmse"])
+            dp = float(np.max(np.linalg.norm(np.array(new["points"]) - np.array(old["points"]), axis=1)))
+            results[f"{k}+{k}"] = {"new": {k_: v for k_, v in new.items() if k_ != "points"},
+                                   "previous": {k_: v for k_, v in old.items() if k_ != "points"}}
+            print(f"   {k:2d}+{k:<2d} {new['ndof']:6d} DOFs: {new['seconds']:6.2f} s in {new['iterations']:3d} iterations "
+                  f"(previous {old['seconds']:6.2f} s in {old['iterations']:3d}): {old['seconds'] / new['seconds']:5.1f}x; "
+                  f"NRMSE {1e3 * new['nrmse']:.6f} mm, difference {dn:.1e} m, nodes within {dp:.1e} m; "
+                  f"converged {new['converged']}/{old['converged']}", flush=True)
 
-    print("\n2. heavy gravity: birch plywood, f = 5, with gravity, 12 + 12")
-    r = run_one({"design": str(layout(12)), "scale": 5.0, "gravity": True, "material": "birch-plywood"})
-    results["birch f=5 gravity"] = {k_: v for k_, v in r.items() if k_ != "points"}
-    print(f"   {r['seconds']:.2f} s in {r['iterations']} iterations, converged {r['converged']}, "
-          f"NRMSE {1e3 * r['nrmse']:.3f} mm", flush=True)
+    if 2 in parts:
+        print("\n2. heavy gravity: birch plywood, f = 5, with gravity, 12 + 12")
+        r = run_one({"design": str(layout(12)), "scale": 5.0, "gravity": True, "material": "birch-plywood"})
+        results["birch f=5 gravity"] = {k_: v for k_, v in r.items() if k_ != "points"}
+        print(f"   {r['seconds']:.2f} s in {r['iterations']} iterations, converged {r['converged']}, "
+              f"NRMSE {1e3 * r['nrmse']:.3f} mm", flush=True)
 
-    print("\n3. deployment from flat (the paper's path) against the surface start, 12 + 12")
-    for friction in (0.0, "plywood-plywood", "stuck"):
-        surf = run_one({"design": str(layout(12)), "friction": friction, "init": "surface"})
-        flat = run_one({"design": str(layout(12)), "friction": friction, "init": "flat"})
-        dp = float(np.max(np.linalg.norm(np.array(surf["points"]) - np.array(flat["points"]), axis=1)))
-        results[f"flat vs surface, friction {friction}"] = {"surface": surf["seconds"], "flat": flat["seconds"],
-                                                            "nodes_apart_m": dp}
-        print(f"   friction {friction!s:5}: flat {flat['seconds']:.2f} s ({flat['iterations']} iterations), surface "
-              f"{surf['seconds']:.2f} s ({surf['iterations']}): {flat['seconds'] / surf['seconds']:.1f}x; NRMSE "
-              f"{1e3 * flat['nrmse']:.3f} / {1e3 * surf['nrmse']:.3f} mm, nodes up to {1e3 * dp:.4f} mm apart",
-              flush=True)
+    if 3 in parts:
+        print("\n3. deployment from flat (the paper's path) against the surface start, 12 + 12")
+        for friction in (0.0, "plywood-plywood", "stuck"):
+            surf = run_one({"design": str(layout(12)), "friction": friction, "init": "surface"})
+            flat = run_one({"design": str(layout(12)), "friction": friction, "init": "flat"})
+            dp = float(np.max(np.linalg.norm(np.array(surf["points"]) - np.array(flat["points"]), axis=1)))
+            results[f"flat vs surface, friction {friction}"] = {"surface": surf["seconds"], "flat": flat["seconds"],
+                                                                "nodes_apart_m": dp}
+            print(f"   friction {friction!s:5}: flat {flat['seconds']:.2f} s ({flat['iterations']} iterations), surface "
+                  f"{surf['seconds']:.2f} s ({surf['iterations']}): {flat['seconds'] / surf['seconds']:.1f}x; NRMSE "
+                  f"{1e3 * flat['nrmse']:.3f} / {1e3 * surf['nrmse']:.3f} mm, nodes up to {1e3 * dp:.4f} mm apart",
+                  flush=True)
 
-    print("\n4. `egg simulate` from a fresh process (no pictures), 20 + 20")
-    egg = [str(Path(sys.executable).parent / "egg")]
-    times = {}
-    for name, cmd in (("egg --version", egg + ["--version"]),
-                      ("egg simulate", egg + ["simulate", str(layout(20)), "--no-pictures",
-                                              "--out", str(OUT / "sim_20x20.json")])):
-        t0 = time.perf_counter()
-        subprocess.run(cmd, capture_output=True, check=False, env={**os.environ, "PYTHONPATH": str(ROOT.parent)})
-        times[name] = time.perf_counter() - t0
-        print(f"   {name:<14} {times[name]:6.2f} s", flush=True)
-    results["commands"] = times
+    if 4 in parts:
+        print("\n4. `egg simulate` from a fresh process (no pictures), 20 + 20")
+        egg = [str(Path(sys.executable).parent / "egg")]
+        times = {}
+        stuck = ["simulate", str(layout(12)), "--friction", "stuck", "--no-pictures", "--force"]
+        for name, cmd in (("egg --version", egg + ["--version"]),
+                          ("egg simulate", egg + ["simulate", str(layout(20)), "--no-pictures",
+                                                  "--out", str(OUT / "sim_20x20.json")]),
+                          ("12+12 stuck, --init surface", egg + stuck + ["--init", "surface", "--out",
+                                                                        str(OUT / "stuck_surface.json")]),
+                          ("12+12 stuck, default (flat)", egg + stuck + ["--out", str(OUT / "stuck_auto.json")])):
+            t0 = time.perf_counter()
+            subprocess.run(cmd, capture_output=True, check=False, env={**os.environ, "PYTHONPATH": str(ROOT.parent)})
+            times[name] = time.perf_counter() - t0
+            print(f"   {name:<28} {times[name]:6.2f} s", flush=True)
+        results["commands"] = times
     (OUT / "results.json").write_text(json.dumps(results, indent=1))
 
 
 if __name__ == "__main__":
     if len(sys.argv) == 3 and sys.argv[1] == "--one":
         print(json.dumps(one(json.loads(sys.argv[2]))))
+    elif len(sys.argv) == 3 and sys.argv[1] == "--only":
+        main(tuple(int(p) for p in sys.argv[2].split(",")))
     else:
         main()
