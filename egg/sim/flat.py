@@ -116,8 +116,8 @@ def flat_continuation(model, system, options, steps: int = 1, stages=None, progr
     z, frames, ok = pull(system, z, frames, pulled, pulled, options, steps, stages, progress,
                          "deploying: two corners pulled")
     if ok and not pulled.all():
-        z, frames, ok = pull(system, z, frames, np.ones_like(pulled), ~pulled, options, steps, stages, progress,
-                             "fixing the supports")
+        z, frames, _ = pull(system, z, frames, np.ones_like(pulled), ~pulled, options, steps, stages, progress,
+                            "fixing the supports")
     return z, frames
 
 
