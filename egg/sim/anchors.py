@@ -15,7 +15,8 @@ from .connections import end_kinematics
 
 
 def anchor_terms(terms, system, z: np.ndarray, frame: dict, targets: dict | None = None) -> None:
-    """Add E_a of every support. ``targets`` may override point/normal (continuation)."""
+    """Add E_a of every support. ``targets`` may override point/normal (continuation) and
+    give ``active`` (one bool per anchor): an inactive anchor holds nothing (weight 0)."""
     anc = system.anchors
     if len(anc["end"]) == 0:
         return
@@ -31,6 +32,8 @@ def anchor_terms(terms, system, z: np.ndarray, frame: dict, targets: dict | None
     res = np.concatenate([r1, r2], 1)
     w = np.concatenate([np.repeat(2 * anc["lambda1"][:, None], 3, 1),
                         np.repeat(2 * anc["lambda2"][:, None], 3, 1)], 1)
+    if tg.get("active") is not None:
+        w = w * np.asarray(tg["active"], float)[:, None]
     energy = 0.5 * np.sum(w * res**2)
     g = np.einsum("kr,kr,kri->ki", w, res, jac)
     terms.add("supports", energy, k["idx"], g, gauss_newton(jac, w))
