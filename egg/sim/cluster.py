@@ -62,10 +62,25 @@ def check_address(address: str, allow_insecure: bool = False) -> str:
                         "address, or --allow-insecure-scheduler on a network you trust")
 
 
+NO_TLS = ("{address}: no TLS certificates are configured for Dask; set distributed.comm.tls (client "
+          "certificate, key and CA) in the Dask configuration")
+
+
+def tls_configured() -> bool:
+    """Whether the Dask configuration names a client certificate and a CA (``distributed.comm.tls``):
+    without them a ``tls://`` scheduler cannot be reached, so that is said before any connection."""
+    import dask.config
+
+    tls = dask.config.get("distributed.comm.tls", default={}) or {}
+    return bool((tls.get("client") or {}).get("cert") and tls.get("ca-file"))
+
+
 def connect(address: str, timeout: float = 10.0, allow_insecure: bool = False):
     """A ``distributed.Client`` on the scheduler at ``address`` (``timeout`` seconds to connect)."""
     address = check_address(address, allow_insecure)
     distributed = distributed_module()
+    if address.startswith(("tls://", "wss://")) and not tls_configured():
+        raise EggValueError(NO_TLS.format(address=address))
     try:
         return distributed.Client(address, timeout=f"{timeout}s")
     except EggError:
@@ -74,8 +89,7 @@ def connect(address: str, timeout: float = 10.0, allow_insecure: bool = False):
         if "ssl" not in str(exc).lower():
             raise EggValueError(f"{address} does not answer as a Dask scheduler (TypeError); check the address "
                                 "and port") from None
-        raise EggValueError(f"{address}: no TLS certificates are configured for Dask; set distributed.comm.tls "
-                            "(client certificate, key and CA) in the Dask configuration") from None
+        raise EggValueError(NO_TLS.format(address=address)) from None
     except (OSError, TimeoutError):
         raise EggValueError(f"cannot reach the Dask scheduler at {address} within {timeout:g} s; check the "
                             "address and that the scheduler runs") from None
