@@ -59,14 +59,31 @@ class SidedCurve:
     tree: cKDTree
     closed: bool = False
 
-    def project(self, query: np.ndarray):
+    @property
+    def longest(self) -> float:
+        """The longest segment (m)."""
+        return float(np.max(np.diff(self.cum), initial=0.0))
+
+    def project(self, query: np.ndarray, reach: float = np.inf):
         """Nearest points of the curve to ``query (k, 3)``.
 
         Returns ``(s, distance, offset)``: arc length of the nearest point, distance to it and
-        the signed offset along ``inward`` (the side).
+        the signed offset along ``inward`` (the side). Points whose nearest curve point (vertex)
+        is ``reach`` (m) or farther are not projected: ``s`` NaN, ``distance`` inf, ``offset`` 0.
         """
+        k = len(query)
+        s, d, off = np.full(k, np.nan), np.full(k, np.inf), np.zeros(k)
+        _, j = self.tree.query(query, distance_upper_bound=reach)
+        near = j < len(self.points)
+        if near.all():
+            return self._project(query, j)
+        if near.any():
+            s[near], d[near], off[near] = self._project(query[near], j[near])
+        return s, d, off
+
+    def _project(self, query: np.ndarray, j: np.ndarray):
+        """:meth:`project` of points whose nearest curve vertices are ``j``."""
         pts, n = self.points, len(self.points)
-        _, j = self.tree.query(query)
         if self.closed:  # the segments before and after vertex j, around the loop
             j = j % (n - 1)
             seg = np.concatenate([(j - 1) % (n - 1), j])
@@ -116,7 +133,12 @@ def first_crossings(paths: list[np.ndarray], curve: SidedCurve, eps: float = 0.0
     then exactly in the windows where it changes.
     """
     coarse = [np.unique(np.concatenate([np.arange(0, len(p), stride), [len(p) - 1]])) for p in paths]
-    _, _, off_c = curve.project(np.concatenate([p[c] for p, c in zip(paths, coarse)]))
+    # a genuine crossing has both ends within 1.01 segment lengths of the curve, so the coarse
+    # points around it lie within (stride + 1) path segments of it and one curve segment of a
+    # curve vertex: points farther away need no projection (their side changes nothing)
+    longest = max((float(np.max(np.linalg.norm(np.diff(p, axis=0), axis=1), initial=0.0)) for p in paths), default=0.0)
+    reach = (stride + 1) * 1.01 * longest + curve.longest + 1e-12
+    _, _, off_c = curve.project(np.concatenate([p[c] for p, c in zip(paths, coarse)]), reach)
     bounds = np.cumsum([0] + [len(c) for c in coarse])
     windows, owners = [], []
     for k, (p, c) in enumerate(zip(paths, coarse)):
@@ -128,7 +150,7 @@ def first_crossings(paths: list[np.ndarray], curve: SidedCurve, eps: float = 0.0
     result: list = [None] * len(paths)
     if not windows:
         return result
-    s, d, off = curve.project(np.concatenate([paths[k][w] for k, w in zip(owners, windows)]))
+    s, d, off = curve.project(np.concatenate([paths[k][w] for k, w in zip(owners, windows)]), reach)
     start = 0
     for k, window in zip(owners, windows):
         sl = slice(start, start + len(window))

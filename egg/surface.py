@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
+from . import obj
 from .boundary import edge_keys
 from .errors import EggFileError, MeshError
 from .tolerances import tol
@@ -148,7 +149,7 @@ def load(path: str, units: str = "m", component: str | None = None, refine: floa
     raw = file.read_bytes()
     if not raw.strip():
         raise EggFileError(f"{file}: the file is empty; export the surface again")
-    vertices, faces = _read_mesh(file)
+    vertices, faces = _read_mesh(file, raw)
     vertices = vertices * length_scale(units)
     surf = from_arrays(vertices, faces, path=str(file.resolve()), sha256=hashlib.sha256(raw).hexdigest(),
                        component=component, refine=refine, smooth=smooth)
@@ -169,7 +170,12 @@ def load_recorded(record: dict) -> Surface:
     return surf
 
 
-def _read_mesh(file: Path):
+def _read_mesh(file: Path, raw: bytes):
+    """Vertices and faces of a mesh file (its own units): plain OBJ files by :mod:`egg.obj`,
+    everything else by trimesh (without processing, so the arrays are the file's)."""
+    plain = obj.read_plain(raw) if file.suffix.lower() == ".obj" else None
+    if plain is not None:
+        return plain
     import trimesh
 
     try:
