@@ -30,6 +30,12 @@ The documents: egg.contracts.camera (egg.camera/1), egg.contracts.report (egg.de
 egg.contracts.tags (egg.tags/1, egg.board/1 and the tag family table).
 """
 
-from .commands import run_board, run_calibrate, run_check, run_tags, run_watch
-
 __all__ = ["run_board", "run_calibrate", "run_check", "run_tags", "run_watch"]
+
+
+def __getattr__(name):  # PEP 562: `egg --help` and `egg layout` import deploy_assist.cli, not the commands
+    if name in __all__:
+        from . import commands
+
+        return getattr(commands, name)
+    raise AttributeError(f"module 'deploy_assist' has no attribute {name!r}")

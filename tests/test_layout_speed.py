@@ -1,0 +1,89 @@
+"""Invariants of the fast paths of issue 12 item 6 (no timings here: see benchmarks/bench_layout.py).
+
+- egg.obj reads plain OBJ files into exactly the arrays trimesh reads, and declines anything else;
+- the crossing tests that skip far points find the same crossings as projecting every point;
+- `egg --help` and the layout command's plugins load without numpy, scipy or trimesh.
+"""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+import trimesh
+
+from egg import examples, obj, polylines
+
+
+def _trimesh_arrays(path):
+    mesh = trimesh.load(path, process=False, force="mesh")
+    return np.asarray(mesh.vertices, dtype=float), np.asarray(mesh.faces, dtype=np.int64)
+
+
+@pytest.mark.parametrize("newline", [b"\n", b"\r\n"])
+def test_plain_obj_reads_what_trimesh_reads(tmp_path, newline):
+    v, f = examples.grid_mesh(examples.get("pavilion").shape, examples.get("pavilion").domain, (9, 7))
+    path = tmp_path / "grid.obj"
+    trimesh.Trimesh(v, f, process=False).export(path)
+    raw = path.read_bytes().replace(b"\n", newline)
+    raw = b"# exported\nmtllib x.mtl\no grid\n" + raw.split(b"\n", 1)[1] if newline == b"\n" else raw
+    path.write_bytes(raw)
+    vertices, faces = obj.read_plain(raw)
+    tv, tf = _trimesh_arrays(path)
+    assert np.array_equal(vertices, tv) and np.array_equal(faces, tf)
+    assert faces.dtype == np.int64 and faces.min() == 0 and faces.max() == len(vertices) - 1
+
+
+@pytest.mark.parametrize("text", [
+    "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nf 1 2 3 4\n",  # a quad: trimesh triangulates it
+    "v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 1\nf 1//1 2//1 3//1\n",  # normal ids
+    "v 0 0 0\nv 1 0 0\nv 0 1 0\nf -3 -2 -1\n",  # negative (relative) ids
+    "v 0 0 0 1 0 0\nv 1 0 0 1 0 0\nv 0 1 0 1 0 0\nf 1 2 3\n",  # vertex colours
+    "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\nv 1 1 0\nf 2 4 3\n",  # interleaved blocks
+    "g a\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n",  # groups
+    "v 0 0 0\nv 1 0 0\nv 0 1 0\n",  # no faces
+])
+def test_anything_but_plain_obj_is_left_to_trimesh(text):
+    assert obj.read_plain(text.encode()) is None
+
+
+def _all_points_crossings(paths, curve, stride=8):
+    """first_crossings with every point projected (no reach): the reference."""
+    far = polylines.SidedCurve(curve.points, curve.cum, curve.inward, curve.tree, curve.closed)
+    far.project = lambda q, reach=np.inf: polylines.SidedCurve.project(curve, q)  # type: ignore[method-assign]
+    return polylines.first_crossings(paths, far, stride=stride)
+
+
+def test_crossings_skip_far_points_without_changing_them():
+    rng = np.random.default_rng(3)
+    x = np.linspace(0.0, 1.0, 200)
+    curve = polylines.sided_curve(np.c_[x, 0.3 + 0.05 * np.sin(7 * x), 0 * x], np.tile([0.0, 0.0, 1.0], (200, 1)))
+    paths = []
+    for _ in range(60):  # wiggly paths from below, some reaching the curve and crossing it, some not
+        start, end = rng.uniform([0, -0.5], [1, 0.0]), rng.uniform([0, 0.0], [1, 0.8])
+        t = np.linspace(0.0, 1.0, rng.integers(20, 400))[:, None]
+        p = start + t * (end - start) + 0.002 * rng.standard_normal((len(t), 2))
+        paths.append(np.c_[p, np.zeros(len(t))])
+    got = polylines.first_crossings(paths, curve)
+    want = _all_points_crossings(paths, curve)
+    assert sum(w is not None for w in want) > 10 and sum(w is None for w in want) > 5
+    for g, w in zip(got, want):
+        assert (g is None) == (w is None)
+        if g is not None:
+            assert g[0] == w[0] and g[1] == pytest.approx(w[1], abs=1e-12) and g[2] == pytest.approx(w[2], abs=1e-12)
+
+
+def test_project_beyond_reach_reports_far_points():
+    curve = polylines.sided_curve(np.array([[0.0, 0, 0], [1.0, 0, 0]]), np.array([[0, 0, 1.0]] * 2))
+    s, d, off = curve.project(np.array([[0.5, 0.1, 0], [0.5, -3.0, 0]]), reach=1.0)
+    assert s[0] == pytest.approx(0.5) and d[0] == pytest.approx(0.1) and off[0] == pytest.approx(0.1)
+    assert np.isnan(s[1]) and d[1] == np.inf and off[1] == 0.0
+
+
+def test_help_loads_no_heavy_library():
+    code = ("import sys, egg.cli as c; c.build_parser(); "
+            "print(sorted(m for m in ('numpy', 'scipy', 'trimesh', 'potpourri3d', 'matplotlib') if m in sys.modules))")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert done.stdout.strip() == "[]"
