@@ -151,43 +151,57 @@ def first_crossings(paths: list[np.ndarray], curve: SidedCurve, eps: float = 0.0
     if not windows:
         return result
     s, d, off = curve.project(np.concatenate([paths[k][w] for k, w in zip(owners, windows)]), reach)
-    start = 0
+    hits, start = [], 0
     for k, window in zip(owners, windows):
         sl = slice(start, start + len(window))
         start += len(window)
-        result[k] = _first_in_window(paths[k], window, s[sl], d[sl], off[sl], eps, curve)
+        first = _first_in_window(paths[k], window, s[sl], d[sl], off[sl], eps)
+        if first is not None:
+            hits.append((k, *first))
+    if hits:
+        ks, seg_end, guess = (np.array(x) for x in zip(*hits))
+        ends = np.array([paths[k][i] for k, i in zip(ks, seg_end)])
+        starts = np.array([paths[k][i - 1] for k, i in zip(ks, seg_end)])
+        t, s_curve = _segment_crossings(starts, ends, curve, guess)
+        for k, i, tk, sk in zip(ks, seg_end, t, s_curve):
+            result[k] = int(i), float(tk), float(sk)
     return result
 
 
-def _first_in_window(path, window, s, d, off, eps, curve: SidedCurve):
+def _first_in_window(path, window, s, d, off, eps):
+    """The first genuine side change in a window of path points: ``(i, s_guess)``, the path
+    segment ``i-1 .. i`` and the curve's arc length near it, or None."""
     seg_len = np.linalg.norm(path[window] - path[np.maximum(window - 1, 0)], axis=1)
     for w in np.nonzero(((off[:-1] > eps) != (off[1:] > eps)) & (np.diff(window) == 1))[0] + 1:
         reach = seg_len[w] * 1.01 + 1e-12
         if d[w] > reach or d[w - 1] > reach:
             continue
-        i = int(window[w])
-        t, s_curve = _segment_crossing(path[i - 1], path[i], curve, 0.5 * (s[w - 1] + s[w]))
-        return i, t, s_curve
+        return int(window[w]), 0.5 * (s[w - 1] + s[w])
     return None
 
 
-def _segment_crossing(a: np.ndarray, b: np.ndarray, curve: SidedCurve, s_guess: float):
-    """Exact crossing of the path segment a-b with the curve near arc length ``s_guess``.
+def _segment_crossings(a: np.ndarray, b: np.ndarray, curve: SidedCurve, s_guess: np.ndarray):
+    """Exact crossings of the path segments ``a-b (m, 3)`` with the curve near arc lengths
+    ``s_guess (m,)``.
 
     Both polylines run through the mesh faces, so where they cross they share a face and the
     two straight segments meet (to rounding) in 3D: take the closest pair of points between a-b
-    and the nearby curve segments. Returns (t on a-b, arc length on the curve).
+    and the 7 curve segments around ``s_guess``. Returns (t on a-b, arc length on the curve),
+    each ``(m,)``.
     """
-    j0 = int(np.clip(np.searchsorted(curve.cum, s_guess) - 1, 0, len(curve.points) - 2))
-    js = np.arange(max(j0 - 3, 0), min(j0 + 4, len(curve.points) - 1))
-    c0, c1 = curve.points[js], curve.points[js + 1]
-    u, v = b - a, c1 - c0
-    w0 = a - c0
-    uu, uv, vv = u @ u, v @ u, np.einsum("ij,ij->i", v, v)
-    wu, wv = w0 @ u, np.einsum("ij,ij->i", w0, v)
+    last = len(curve.points) - 2
+    j0 = np.clip(np.searchsorted(curve.cum, s_guess) - 1, 0, last)
+    js = np.clip(j0[:, None] + np.arange(-3, 4), 0, last)  # (m, 7); repeats at the ends change no minimum
+    c0 = curve.points[js]
+    u, v = b - a, curve.points[js + 1] - c0
+    w0 = a[:, None, :] - c0
+    uu, uv, vv = (u * u).sum(1)[:, None], np.einsum("mjk,mk->mj", v, u), (v * v).sum(2)
+    wu, wv = np.einsum("mjk,mk->mj", w0, u), (w0 * v).sum(2)
     den = np.maximum(uu * vv - uv**2, 1e-300)
     t = np.clip((uv * wv - vv * wu) / den, 0, 1)
     r = np.clip((uu * wv - uv * wu) / den, 0, 1)
-    gap = np.linalg.norm((a + t[:, None] * u) - (c0 + r[:, None] * v), axis=1)
-    k = int(np.argmin(gap))
-    return float(t[k]), float(curve.cum[js[k]] + r[k] * (curve.cum[js[k] + 1] - curve.cum[js[k]]))
+    gap = np.linalg.norm((a[:, None, :] + t[..., None] * u[:, None, :]) - (c0 + r[..., None] * v), axis=2)
+    k = np.argmin(gap, axis=1)
+    rows = np.arange(len(a))
+    j = js[rows, k]
+    return t[rows, k], curve.cum[j] + r[rows, k] * (curve.cum[j + 1] - curve.cum[j])
