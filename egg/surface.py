@@ -6,6 +6,7 @@ Coordinates are metres inside; ``units`` scales the file's numbers on loading.
 
 from __future__ import annotations
 
+import gc
 import hashlib
 from dataclasses import dataclass, field
 from functools import cached_property
@@ -238,5 +239,7 @@ def from_arrays(vertices, faces, path: str = "<arrays>", sha256: str = "", compo
         from .smoothing import taubin
 
         vertices = taubin(vertices, np.asarray(faces), smooth)
+    del mesh
+    gc.collect(1)  # a trimesh mesh sits in a reference cycle (mesh.visual.mesh): free its caches now
     return Surface(np.ascontiguousarray(vertices, dtype=float), np.ascontiguousarray(faces, dtype=np.int64),
                    path=path, sha256=sha256)
