@@ -190,6 +190,20 @@ def _read_mesh(file: Path, raw: bytes):
     return vertices, faces
 
 
+def face_components(edge_of: np.ndarray, count: int) -> np.ndarray:
+    """Connected-component label of each of ``count`` faces, faces joined across shared edges;
+    ``edge_of (3 count,)`` is the edge id of edge k of face i at row 3i + k (every edge in at
+    most two faces). Labels follow the lowest face of each component, as in trimesh."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    order = np.argsort(edge_of, kind="stable")
+    pair = np.nonzero(edge_of[order[1:]] == edge_of[order[:-1]])[0]
+    a, b = order[pair] // 3, order[pair + 1] // 3
+    graph = coo_matrix((np.ones(len(a), dtype=np.int8), (a, b)), shape=(count, count))
+    return connected_components(graph, directed=False)[1]
+
+
 def from_arrays(vertices, faces, path: str = "<arrays>", sha256: str = "", component: str | None = None,
                 refine: float | None = None, smooth: int | None = None) -> Surface:
     """Validate arrays and make a :class:`Surface` (metres), refined (``refine``, m) and then
@@ -214,15 +228,16 @@ def from_arrays(vertices, faces, path: str = "<arrays>", sha256: str = "", compo
     degenerate |= (faces[:, 0] == faces[:, 1]) | (faces[:, 1] == faces[:, 2]) | (faces[:, 0] == faces[:, 2])
     if degenerate.any():
         raise MeshError(f"{path}: {degenerate.sum()} degenerate (zero-area) faces, first face {np.argmax(degenerate)}; remove them (in trimesh: mesh.update_faces(mesh.area_faces > {tol.degenerate_area_rel:g} * mesh.area_faces.mean()); mesh.remove_unreferenced_vertices(), the test used here) or remesh")
-    directed = np.asarray(mesh.edges, dtype=np.int64)
-    _, counts = np.unique(edge_keys(np.sort(directed, axis=1), len(vertices)), return_counts=True)
+    directed = np.asarray(mesh.edges, dtype=np.int64)  # row 3i + k: edge k of face i
+    _, edge_of, counts = np.unique(edge_keys(np.sort(directed, axis=1), len(vertices)), return_inverse=True,
+                                   return_counts=True)
     if (counts > 2).any():
         raise MeshError(f"{path}: {(counts > 2).sum()} non-manifold edges (shared by more than two faces); make the surface a single sheet in the modeller")
     _, dcounts = np.unique(edge_keys(directed, len(vertices)), return_counts=True)
     if (dcounts > 1).any():
         raise MeshError(f"{path}: the faces are not consistently oriented ({(dcounts > 1).sum()} edges run the same way in two faces); "
                         "unify the normals in the modeller (or trimesh.repair.fix_winding)")
-    labels = trimesh.graph.connected_component_labels(mesh.face_adjacency, node_count=len(faces))
+    labels = face_components(edge_of, len(faces))
     pieces = np.bincount(labels)
     if len(pieces) > 1:
         if component != "largest":

@@ -87,3 +87,18 @@ def test_help_loads_no_heavy_library():
             "print(sorted(m for m in ('numpy', 'scipy', 'trimesh', 'potpourri3d', 'matplotlib') if m in sys.modules))")
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert done.stdout.strip() == "[]"
+
+
+def test_face_components_are_trimesh_labels():
+    from egg.boundary import edge_keys
+    from egg.surface import face_components
+
+    pieces = [trimesh.creation.icosphere(1).apply_translation([3.0 * i, 0, 0]) for i in range(3)]
+    pieces.append(trimesh.creation.box())
+    mesh = trimesh.util.concatenate(pieces)
+    mesh = trimesh.Trimesh(mesh.vertices, mesh.faces[np.random.default_rng(1).permutation(len(mesh.faces))],
+                           process=False)
+    directed = np.asarray(mesh.edges, dtype=np.int64)
+    _, edge_of = np.unique(edge_keys(np.sort(directed, axis=1), len(mesh.vertices)), return_inverse=True)
+    want = trimesh.graph.connected_component_labels(mesh.face_adjacency, node_count=len(mesh.faces))
+    assert np.array_equal(face_components(edge_of, len(mesh.faces)), want) and want.max() == 3
