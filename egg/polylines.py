@@ -59,14 +59,31 @@ class SidedCurve:
     tree: cKDTree
     closed: bool = False
 
-    def project(self, query: np.ndarray):
+    @property
+    def longest(self) -> float:
+        """The longest segment (m)."""
+        return float(np.max(np.diff(self.cum), initial=0.0))
+
+    def project(self, query: np.ndarray, reach: float = np.inf):
         """Nearest points of the curve to ``query (k, 3)``.
 
         Returns ``(s, distance, offset)``: arc length of the nearest point, distance to it and
-        the signed offset along ``inward`` (the side).
+        the signed offset along ``inward`` (the side). Points whose nearest curve point (vertex)
+        is ``reach`` (m) or farther are not projected: ``s`` NaN, ``distance`` inf, ``offset`` 0.
         """
+        k = len(query)
+        s, d, off = np.full(k, np.nan), np.full(k, np.inf), np.zeros(k)
+        _, j = self.tree.query(query, distance_upper_bound=reach)
+        near = j < len(self.points)
+        if near.all():
+            return self._project(query, j)
+        if near.any():
+            s[near], d[near], off[near] = self._project(query[near], j[near])
+        return s, d, off
+
+    def _project(self, query: np.ndarray, j: np.ndarray):
+        """:meth:`project` of points whose nearest curve vertices are ``j``."""
         pts, n = self.points, len(self.points)
-        _, j = self.tree.query(query)
         if self.closed:  # the segments before and after vertex j, around the loop
             j = j % (n - 1)
             seg = np.concatenate([(j - 1) % (n - 1), j])
@@ -116,7 +133,12 @@ def first_crossings(paths: list[np.ndarray], curve: SidedCurve, eps: float = 0.0
     then exactly in the windows where it changes.
     """
     coarse = [np.unique(np.concatenate([np.arange(0, len(p), stride), [len(p) - 1]])) for p in paths]
-    _, _, off_c = curve.project(np.concatenate([p[c] for p, c in zip(paths, coarse)]))
+    # a genuine crossing has both ends within 1.01 segment lengths of the curve, so the coarse
+    # points around it lie within (stride + 1) path segments of it and one curve segment of a
+    # curve vertex: points farther away need no projection (their side changes nothing)
+    longest = max((float(np.max(np.linalg.norm(np.diff(p, axis=0), axis=1), initial=0.0)) for p in paths), default=0.0)
+    reach = (stride + 1) * 1.01 * longest + curve.longest + 1e-12
+    _, _, off_c = curve.project(np.concatenate([p[c] for p, c in zip(paths, coarse)]), reach)
     bounds = np.cumsum([0] + [len(c) for c in coarse])
     windows, owners = [], []
     for k, (p, c) in enumerate(zip(paths, coarse)):
@@ -128,44 +150,58 @@ def first_crossings(paths: list[np.ndarray], curve: SidedCurve, eps: float = 0.0
     result: list = [None] * len(paths)
     if not windows:
         return result
-    s, d, off = curve.project(np.concatenate([paths[k][w] for k, w in zip(owners, windows)]))
-    start = 0
+    s, d, off = curve.project(np.concatenate([paths[k][w] for k, w in zip(owners, windows)]), reach)
+    hits, start = [], 0
     for k, window in zip(owners, windows):
         sl = slice(start, start + len(window))
         start += len(window)
-        result[k] = _first_in_window(paths[k], window, s[sl], d[sl], off[sl], eps, curve)
+        first = _first_in_window(paths[k], window, s[sl], d[sl], off[sl], eps)
+        if first is not None:
+            hits.append((k, *first))
+    if hits:
+        ks, seg_end, guess = (np.array(x) for x in zip(*hits))
+        ends = np.array([paths[k][i] for k, i in zip(ks, seg_end)])
+        starts = np.array([paths[k][i - 1] for k, i in zip(ks, seg_end)])
+        t, s_curve = _segment_crossings(starts, ends, curve, guess)
+        for k, i, tk, sk in zip(ks, seg_end, t, s_curve):
+            result[k] = int(i), float(tk), float(sk)
     return result
 
 
-def _first_in_window(path, window, s, d, off, eps, curve: SidedCurve):
+def _first_in_window(path, window, s, d, off, eps):
+    """The first genuine side change in a window of path points: ``(i, s_guess)``, the path
+    segment ``i-1 .. i`` and the curve's arc length near it, or None."""
     seg_len = np.linalg.norm(path[window] - path[np.maximum(window - 1, 0)], axis=1)
     for w in np.nonzero(((off[:-1] > eps) != (off[1:] > eps)) & (np.diff(window) == 1))[0] + 1:
         reach = seg_len[w] * 1.01 + 1e-12
         if d[w] > reach or d[w - 1] > reach:
             continue
-        i = int(window[w])
-        t, s_curve = _segment_crossing(path[i - 1], path[i], curve, 0.5 * (s[w - 1] + s[w]))
-        return i, t, s_curve
+        return int(window[w]), 0.5 * (s[w - 1] + s[w])
     return None
 
 
-def _segment_crossing(a: np.ndarray, b: np.ndarray, curve: SidedCurve, s_guess: float):
-    """Exact crossing of the path segment a-b with the curve near arc length ``s_guess``.
+def _segment_crossings(a: np.ndarray, b: np.ndarray, curve: SidedCurve, s_guess: np.ndarray):
+    """Exact crossings of the path segments ``a-b (m, 3)`` with the curve near arc lengths
+    ``s_guess (m,)``.
 
     Both polylines run through the mesh faces, so where they cross they share a face and the
     two straight segments meet (to rounding) in 3D: take the closest pair of points between a-b
-    and the nearby curve segments. Returns (t on a-b, arc length on the curve).
+    and the 7 curve segments around ``s_guess``. Returns (t on a-b, arc length on the curve),
+    each ``(m,)``.
     """
-    j0 = int(np.clip(np.searchsorted(curve.cum, s_guess) - 1, 0, len(curve.points) - 2))
-    js = np.arange(max(j0 - 3, 0), min(j0 + 4, len(curve.points) - 1))
-    c0, c1 = curve.points[js], curve.points[js + 1]
-    u, v = b - a, c1 - c0
-    w0 = a - c0
-    uu, uv, vv = u @ u, v @ u, np.einsum("ij,ij->i", v, v)
-    wu, wv = w0 @ u, np.einsum("ij,ij->i", w0, v)
+    last = len(curve.points) - 2
+    j0 = np.clip(np.searchsorted(curve.cum, s_guess) - 1, 0, last)
+    js = np.clip(j0[:, None] + np.arange(-3, 4), 0, last)  # (m, 7); repeats at the ends change no minimum
+    c0 = curve.points[js]
+    u, v = b - a, curve.points[js + 1] - c0
+    w0 = a[:, None, :] - c0
+    uu, uv, vv = (u * u).sum(1)[:, None], np.einsum("mjk,mk->mj", v, u), (v * v).sum(2)
+    wu, wv = np.einsum("mjk,mk->mj", w0, u), (w0 * v).sum(2)
     den = np.maximum(uu * vv - uv**2, 1e-300)
     t = np.clip((uv * wv - vv * wu) / den, 0, 1)
     r = np.clip((uu * wv - uv * wu) / den, 0, 1)
-    gap = np.linalg.norm((a + t[:, None] * u) - (c0 + r[:, None] * v), axis=1)
-    k = int(np.argmin(gap))
-    return float(t[k]), float(curve.cum[js[k]] + r[k] * (curve.cum[js[k] + 1] - curve.cum[js[k]]))
+    gap = np.linalg.norm((a[:, None, :] + t[..., None] * u[:, None, :]) - (c0 + r[..., None] * v), axis=2)
+    k = np.argmin(gap, axis=1)
+    rows = np.arange(len(a))
+    j = js[rows, k]
+    return t[rows, k], curve.cum[j] + r[rows, k] * (curve.cum[j + 1] - curve.cum[j])
