@@ -7,6 +7,10 @@ spacing, the default supports): ``egg layout``, then ``egg optimize --budget BUD
 simulated with the same settings in the same run (the ``untuned`` figure the command records:
 ``egg simulate`` of the input). Target (issue 16): at the default number of supports the tuned
 NRMSE at least 30% lower than the untuned, and the pavilion search within 10 minutes.
+Before that, the warm start (issue 16, round 2): on the pavilion, the first ``MOVES`` support moves
+of the default supports, each simulated from the design surface and warm-started from the
+default supports' equilibrium, interleaved, without and with gravity (search settings: 25 and 50
+points); the ratio of the summed wall times is the speed-up.
 Prints one line per example and a JSON summary; writes nothing outside benchmarks/out/.
 """
 
@@ -23,6 +27,41 @@ ROOT = Path(__file__).resolve().parent
 OUT = ROOT / "out" / "bench_optimize"
 EGG = [sys.executable, "-m", "egg.cli"]
 EXAMPLES = ("pavilion", "archway", "saddle")
+MOVES = 8
+
+
+def warm_start(design_path: Path) -> dict:
+    """Cold against warm-started simulations of support moves (module doc): seconds, solver
+    iterations and the largest NRMSE difference (mm), per gravity setting."""
+    from egg import design_space as space
+    from egg import evaluation
+    from egg.contracts import design as design_contract
+    from egg.optimize import job_of
+    from egg.sim.document import sim_document
+
+    design = design_contract.read(design_path)
+    ids = tuple(s.connection for s in design.supports)
+    moves = space.support_moves(space.boundary_loop(design), ids, space.corner_ids(design))[:MOVES]
+    out = {}
+    for gravity in (False, True):
+        job = job_of(design, gravity, "paper", 50 if gravity else 25, 300)
+        base = evaluation.design_of(job, space.Candidate(alpha=float(design.alpha)))
+        start = evaluation.simulate_outcome(job, base).result
+        seconds, iterations, nrmse = {}, {}, {}
+        for x in moves:
+            moved = space.with_supports(base, x)
+            for warm in (False, True):
+                t0 = time.perf_counter()
+                o = evaluation.simulate_outcome(job, moved, initial=start if warm else None)
+                seconds[warm] = seconds.get(warm, 0.0) + time.perf_counter() - t0
+                iterations[warm] = iterations.get(warm, 0) + o.iterations
+                nrmse.setdefault(warm, []).append(sim_document(o).deviation.nrmse)
+        out["gravity" if gravity else "no gravity"] = {
+            "moves": len(moves), "cold_s": round(seconds[False], 2), "warm_s": round(seconds[True], 2),
+            "speed_up": round(seconds[False] / seconds[True], 2),
+            "cold_iterations": iterations[False], "warm_iterations": iterations[True],
+            "largest_nrmse_difference_mm": round(1e3 * max(abs(a - b) for a, b in zip(nrmse[False], nrmse[True])), 4)}
+    return out
 
 
 def run(cmd: list[str]) -> float:
@@ -38,6 +77,11 @@ def main() -> int:
     names = sys.argv[2:] or list(EXAMPLES)
     OUT.mkdir(parents=True, exist_ok=True)
     summary = {}
+    if "pavilion" in names:
+        design = OUT / "pavilion.json"
+        run(EGG + ["layout", "example:pavilion", "--out", str(design), "--force"])
+        summary["warm_start"] = warm_start(design)
+        print("warm start:", json.dumps(summary["warm_start"]), flush=True)
     for name in names:
         design, tuned = OUT / f"{name}.json", OUT / f"{name}-tuned.json"
         run(EGG + ["layout", f"example:{name}", "--out", str(design), "--force"])

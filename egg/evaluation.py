@@ -7,7 +7,10 @@ which returns an :class:`Evaluation`. Candidates run in parallel through the sam
 ``egg scale`` (:mod:`egg.sim.scaling`): a process pool on this machine, or the workers of a Dask
 scheduler (:mod:`egg.sim.cluster`). Every worker process keeps the patch check (geodesic quad,
 distance maps: the slow part of a layout) and its last few layouts, so a candidate that only
-moves the supports is simulated without a new layout.
+moves the supports is simulated without a new layout. Such a candidate has the same degrees of
+freedom as the last one simulated on that layout (the supports are anchors, not DOFs), so its
+simulation is warm-started from that equilibrium (``egg.sim.simulate.simulate(...,
+initial=)``) instead of from the design surface.
 """
 
 from __future__ import annotations
@@ -29,6 +32,8 @@ from .progress import report
 
 #: layouts a worker remembers (the supports stage re-uses one layout for many candidates)
 LAYOUT_CACHE = 8
+#: warm-start candidates that share a layout from the last equilibrium on it (module doc)
+WARM_START = True
 
 
 @dataclass(frozen=True)
@@ -59,8 +64,9 @@ class Job:
 class Evaluation:
     """The simulated deviation of a candidate: ``nrmse``, ``mean``, ``max`` (m), whether the
     simulation ``converged``, the ``alpha`` (rad) and ``supports`` (connection ids) it used, the
-    wall time in seconds, and the ``error`` (one line) when it could not be laid out or
-    simulated."""
+    wall time in seconds, whether the simulation started ``warm`` (from the equilibrium of an
+    earlier candidate on the same layout), and the ``error`` (one line) when it could not be
+    laid out or simulated."""
 
     candidate: Candidate
     nrmse: float
@@ -71,6 +77,7 @@ class Evaluation:
     supports: tuple[int, ...]
     seconds: float
     error: str | None = None
+    warm: bool = False
 
     def score(self, goal: str) -> float:
         """The objective (m): NRMSE or max deviation; infinite when it failed or did not converge."""
@@ -81,6 +88,8 @@ class Evaluation:
 
 _PATCHES: dict = {}
 _LAYOUTS: OrderedDict = OrderedDict()
+#: per layout key, the solver result of the last converged simulation on that layout
+_STATES: OrderedDict = OrderedDict()
 #: a Dask worker runs several candidates in threads of one process: one layout at a time
 _LOCK = threading.RLock()
 
@@ -129,33 +138,63 @@ def design_of(job: Job, cand: Candidate) -> Design:
     return design if cand.supports is None else with_supports(design, cand.supports)
 
 
-def simulate_design(job: Job, design: Design, points: int | None = None):
+def simulate_design(job: Job, design: Design, points: int | None = None, initial=None):
     """The :class:`~egg.contracts.sim.Sim` of ``design`` with the job's settings (``points``
-    overrides the job's)."""
+    overrides the job's); ``initial``: a warm start (:func:`simulate_outcome`)."""
     from .sim.document import sim_document
+
+    return sim_document(simulate_outcome(job, design, points, initial))
+
+
+def simulate_outcome(job: Job, design: Design, points: int | None = None, initial=None):
+    """The :class:`~egg.sim.simulate.Outcome` of ``design`` with the job's settings, warm-started
+    from the solver result ``initial`` of a model with the same DOFs when given (None: from the
+    design surface)."""
     from .sim.simulate import simulate
     from .sim.solver import SolverOptions
 
     surf = patch_of(job)[0] if job.patch_key in _PATCHES else None
-    out = simulate(design, gravity=job.gravity, friction=job.friction, points=points or job.points,
-                   options=SolverOptions(max_iter=job.max_iter),
-                   surface=None if surf is None else (surf.vertices, surf.faces))
-    return sim_document(out)
+    return simulate(design, gravity=job.gravity, friction=job.friction, points=points or job.points,
+                    options=SolverOptions(max_iter=job.max_iter),
+                    surface=None if surf is None else (surf.vertices, surf.faces), initial=initial)
 
 
-def evaluate(job: Job, cand: Candidate) -> Evaluation:
-    """Lay out and simulate one candidate. A candidate that has no exact layout or whose
-    simulation fails is an evaluation with an ``error``, not an exception (the search goes on)."""
+def evaluate(job: Job, cand: Candidate, warm: bool | None = None) -> Evaluation:
+    """Lay out and simulate one candidate, warm-started (``warm``; None: :data:`WARM_START`) from
+    the last converged equilibrium this process found on the same layout. A candidate that has
+    no exact layout or whose simulation fails is an evaluation with an ``error``, not an
+    exception (the search goes on)."""
+    from .sim.document import sim_document
+
     t0 = time.perf_counter()
+    key = (job.patch_key, job.counts, job.points, job.gravity, job.friction, cand.layout_key)
+    warm = WARM_START if warm is None else warm
     try:
         design = design_of(job, cand)
-        sim = simulate_design(job, design)
+        with _LOCK:
+            initial = _STATES.get(key) if warm else None
+        try:
+            out = simulate_outcome(job, design, initial=initial)
+        except EggError:
+            if initial is None:
+                raise
+            initial, out = None, simulate_outcome(job, design)
+        if initial is not None and not out.converged:  # a warm start never costs convergence
+            initial, out = None, simulate_outcome(job, design)
+        sim = sim_document(out)
     except EggError as exc:
         return Evaluation(cand, math.inf, math.inf, math.inf, False, math.nan, (), time.perf_counter() - t0,
                           " ".join(str(exc).split()))
+    if sim.converged:
+        with _LOCK:
+            _STATES[key] = out.result
+            _STATES.move_to_end(key)
+            while len(_STATES) > LAYOUT_CACHE:
+                _STATES.popitem(last=False)
     d = sim.deviation
     return Evaluation(cand, d.nrmse, d.mean, d.max, sim.converged, float(design.alpha),
-                      tuple(s.connection for s in design.supports), time.perf_counter() - t0)
+                      tuple(s.connection for s in design.supports), time.perf_counter() - t0,
+                      warm=initial is not None)
 
 
 class Runner:

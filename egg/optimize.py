@@ -15,6 +15,9 @@ a coordinate (compass) search (Kolda, Lewis and Torczon, SIAM Review 45, 2003):
 4. spacing: the two coefficients of each family's spacing function stepped by +-h, h halved
    when no step improves;
 
+candidates that only move supports share their layout, hence the model's DOFs, and are
+warm-started from the last equilibrium on it (:mod:`egg.evaluation`);
+
 stages 2-4 repeat until a round improves nothing or 75% of the budget is spent. The rest of the
 budget draws the trade-off: the deviation against the number of supports (the best set found
 for each count, removing and adding one support at a time from the chosen set) and against alpha
@@ -45,6 +48,10 @@ SEARCH_SHARE = 0.75
 SEARCH_POINTS = 25
 #: an evaluation improves on the best when its score is lower by this share
 IMPROVEMENT = 1e-3
+#: the first round's step of the spacing coefficients: on the archway, a = -0.2 for family 1
+#: (close to the monotone limit 0.75 / pi = 0.239) lowered the NRMSE by 12% at alpha 66 deg, which
+#: steps of 0.08 reach only after three rounds of 8 candidates
+FIRST_SPACING_STEP = 0.16
 
 
 @dataclass
@@ -146,7 +153,7 @@ def search(s: Search, keep=(), thicknesses=()) -> Evaluation:
         if "supports" not in keep:
             improved |= supports_stage(s)
         if "spacing" not in keep:
-            improved |= spacing_stage(s, step=0.08 if first else 0.04)
+            improved |= spacing_stage(s, step=FIRST_SPACING_STEP if first else FIRST_SPACING_STEP / 4)
         s.rounds.append(s.best.score(s.goal))
         first = False
         if not improved:
@@ -332,7 +339,8 @@ def run_optimize(design: str | Path | Design, *, out: str | Path | None = None, 
             report(progress, "optimize: final simulations", 2, 2)
             record = {
                 "goal": goal, "budget_s": float(budget), "seconds": round(time.monotonic() - started, 3),
-                "evaluations": runner.count, "rounds": s.rounds,
+                "evaluations": runner.count,
+                "warm_started": sum(1 for e in runner.seen.values() if e.warm), "rounds": s.rounds,
                 "settings": {"gravity": bool(gravity), "friction": friction, "points": int(points), "scale": 1.0,
                              "max_iter": int(max_iter), "search_points": int(search_points)},
                 "tuned": {**s.best.candidate.to_dict(), "alpha": tuned.alpha,

@@ -218,3 +218,22 @@ def test_tuned_design_inside_its_pictures_folder_is_replaced_on_a_re_run(saddle,
                      **SEARCH)
     manifest = json.loads((folder / ".egg-manifest.json").read_text())
     assert "tuned.json" in manifest["files"] and "front_supports.png" in manifest["files"]
+
+
+def test_warm_start_reproduces_a_cold_simulation(saddle):
+    """A candidate that only moves a support is warm-started from the equilibrium of the one
+    before it on the same layout; its deviation is that of a simulation from the design surface
+    (the elastic equilibrium of the moved supports), computed without any warm start."""
+    _, path = saddle
+    design = design_contract.read(path)
+    job = job_of(design, False, "paper", 12, 300)
+    ids = tuple(s.connection for s in design.supports)
+    moved = support_moves(boundary_loop(design), ids, corner_ids(design))[0]
+    first = evaluate(job, Candidate(alpha=float(design.alpha), supports=ids), warm=True)
+    warm = evaluate(job, Candidate(alpha=float(design.alpha), supports=moved), warm=True)
+    cold = evaluate(job, Candidate(alpha=float(design.alpha), supports=moved), warm=False)
+    assert first.converged and warm.converged and cold.converged
+    assert warm.warm and not cold.warm
+    assert warm.supports == cold.supports == moved
+    assert warm.nrmse == pytest.approx(cold.nrmse, rel=1e-3)
+    assert warm.max == pytest.approx(cold.max, rel=1e-3)
