@@ -25,6 +25,7 @@ from dataclasses import dataclass, replace
 
 from . import cladding, planar_patch
 from . import surface as surface_mod
+from .contracts import design as design_contract
 from .contracts.design import Design
 from .design_space import UNIFORM, Candidate, member_starts, with_supports
 from .errors import EggError
@@ -108,7 +109,8 @@ def patch_of(job: Job):
 
 def design_of(job: Job, cand: Candidate) -> Design:
     """The exact layout of ``cand`` (:func:`egg.pipeline.layout_design` with the patch check
-    re-used and, for a spacing other than uniform, the members' start positions given)."""
+    re-used and, for a spacing other than uniform, the members' start positions given), as the
+    design contract reads it back (raises its one-line error when it refuses the layout)."""
     from .pipeline import layout_design
 
     with _LOCK:
@@ -131,6 +133,10 @@ def design_of(job: Job, cand: Candidate) -> Design:
                                       starts=starts)
             if starts is not None:
                 design = replace(design, spacing="tuned")
+            # as design.json holds it, read back through the contract: a layout the contract refuses
+            # (e.g. a connection a few micrometres past its member's end near the domain's edge) is
+            # no candidate
+            design = design_contract.from_dict(design.to_dict())
             _LAYOUTS[key] = design
             while len(_LAYOUTS) > LAYOUT_CACHE:
                 _LAYOUTS.popitem(last=False)
