@@ -62,15 +62,47 @@ class PatchCheck:
         if self.holes:
             more = f" ({len(self.holes)} holes; the largest named)" if len(self.holes) > 1 else ""
             return self.holes[0].message() + more
+        if self.developable and self.noise_is_the_cause():
+            inj = self.injectivity
+            return (f"the mesh's noise (RMS {1000 * inj.noise:.2g} mm from the curvature fits) gives "
+                    f"{inj.noise_curvature:.2g} of the patch's integrated |K| = {inj.total_abs_curvature:.2g} rad, so "
+                    f"its curvature cannot be told from noise; {SMOOTH_FIX}")
         if self.developable:
             a = np.degrees(self.criterion.development_angle())
             return (f"the patch is developable (integrated |K| = {self.injectivity.total_abs_curvature:.2g} rad): it "
                     f"unrolls flat at alpha = {a:.1f} deg, so the criterion (e - e_bar)(f - f_bar) < 0 degenerates "
                     "and no elastic geodesic grid can encode its shape; choose a doubly curved patch")
         if self.domain is None:
-            return (f"no feasible alpha: {self.scan.main_reason()}; move the corners so that the patch is a "
-                    "convex geodesic quad over a doubly curved region")
+            fix = self.fix() or ("move the corners so that the patch is a convex geodesic quad over a doubly curved "
+                                 "region")
+            return f"no feasible alpha: {self.scan.main_reason()}; {fix}"
         return None
+
+    def noise_is_the_cause(self) -> bool:
+        """Whether the mesh's noise, not its shape, dominates the fitted curvature: the noise's
+        part of the integrated |K| is more than 1/``tol.developable_noise_factor`` of it and
+        the patch is curved beyond ``tol.developable_total_curvature``."""
+        inj = self.injectivity
+        return (inj.total_abs_curvature >= tol.developable_total_curvature
+                and tol.developable_noise_factor * inj.noise_curvature > inj.total_abs_curvature)
+
+    def fix(self) -> str | None:
+        """The fix that works where members cannot be laid out, from the cause the check sees:
+        noise (:meth:`noise_is_the_cause`) asks for ``--smooth``, shooting fans that fold over
+        (a region that shortest geodesics avoid, such as a peak) for ``--split auto``; None
+        where neither is seen (the member's own message names ``--refine`` or ``--alpha``)."""
+        if self.noise_is_the_cause():
+            return SMOOTH_FIX
+        if self.folds:
+            return SPLIT_FIX
+        return None
+
+
+#: the fix named where noise is the cause (Taubin smoothing, :mod:`egg.smoothing`)
+SMOOTH_FIX = (f"smooth the scan with --smooth {tol.smooth_iterations} (Taubin) and run again")
+#: the fix named where shortest geodesics fold over a region (a peak): modules split across it
+SPLIT_FIX = ("shortest geodesics fold over part of the patch (see egg check's coverage), so no single grid "
+             "covers it: lay it out as modules with --split auto")
 
 
 def patch_offsets(surface: Surface, patch: geodesic_patch.GeodesicPatch) -> np.ndarray:
@@ -170,14 +202,21 @@ def layout(surface: Surface, corners, alpha: float | str = "auto", members: tupl
             raise InfeasiblePatchError(f"family {fam} has no cladding function at this alpha; use --alpha auto")
     report(progress, "exact members", 0, 2)
     starts = starts or {}
-    fam0 = mem.layout_family(surface, patch, curves[0], quad, members[0], spacing, 0, starts.get(0))
-    report(progress, "exact members", 1, 2)
-    fam1 = mem.layout_family(surface, patch, curves[1], quad, members[1], spacing, len(fam0), starts.get(1))
+    try:
+        fam0 = mem.layout_family(surface, patch, curves[0], quad, members[0], spacing, 0, starts.get(0))
+        report(progress, "exact members", 1, 2)
+        fam1 = mem.layout_family(surface, patch, curves[1], quad, members[1], spacing, len(fam0), starts.get(1))
+    except InfeasiblePatchError as exc:
+        fix = check.fix()
+        if fix is None:
+            raise
+        raise InfeasiblePatchError(f"{exc}; the cause: {fix}") from None
     report(progress, "exact members", 2, 2)
     by_id = {m.id: m for m in fam0 + fam1}
     connections = conn.connect(surface, fam0, fam1)
     notches = notch_mod.notches(connections, by_id, notch_tolerance)
-    ids = sup.default_supports(by_id, connections) if supports is None else list(supports)
+    radius = curvature.fit_radius(surface, float(patch.lengths.mean()))
+    ids = sup.default_supports(by_id, connections, surface, radius) if supports is None else list(supports)
     ids = sorted((set(ids) | set(add_supports)) - set(remove_supports))
     support_list = sup.supports(surface, connections, ids)
     size = float(np.ptp(np.vstack(patch.sides), axis=0).max())

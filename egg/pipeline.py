@@ -252,20 +252,25 @@ def write_pictures(result: layout.Layout, folder: OutputFolder, prefix: str = ""
 
 
 def run_check(surface, corners=None, *, units: str = "m", refine: float | None = None,
-              component: str | None = None, smooth: int | None = None, out: str | Path | None = None, pictures: str | Path | None = None,
+              component: str | None = None, smooth: int | None = None, members: tuple[int, int] = (5, 5),
+              out: str | Path | None = None, pictures: str | Path | None = None,
               force: bool = False, progress: Progress | None = None) -> check_contract.Check:
     """``egg check``: the feasibility report of a patch, without a layout.
 
     The convex geodesic quad, the diagonal criterion over alpha and the feasible alpha domain, the
     Gaussian curvature and the injectivity bound pi/sqrt(K_max), and the coverage by shortest
     geodesics. Arguments as for :func:`run_layout` (``refine`` in metres, ``smooth`` Taubin
-    iterations). ``out``: where to write
+    iterations). ``feasible`` means that the layout of ``members`` (counts of family 0 and 1,
+    as ``egg layout --members``) at alpha auto exists: the check runs that cheap part of the
+    layout, and a failure's ``problem`` names the fix (``--smooth``, ``--split auto``,
+    ``--refine``). ``out``: where to write
     the ``egg.check/1`` report (None: not written); ``pictures``: a folder for criterion.png and
     coverage.png. Returns the :class:`~egg.contracts.check.Check`; an infeasible patch is a
     report with ``feasible`` false and the ``problem`` (exit code 1 on the command line), not an
     error.
     """
     refine = length_value(refine, "refine")
+    counts = _members(members)
     if out is not None:
         check_output(out, check_contract.SCHEMA, force)
     inputs = [p for p in (surface, out) if isinstance(p, (str, Path))]
@@ -274,7 +279,7 @@ def run_check(surface, corners=None, *, units: str = "m", refine: float | None =
         check = layout.check_patch(surf, corners_m, progress=progress)
         patch = check.patch
         cover = cov_mod.diagnose(surf, patch, layout.inside_patch(surf, patch), check.maps, progress=progress)
-        report = check_report(surf, check, cover, layout.trial_problem(surf, corners_m, check))
+        report = check_report(surf, check, cover, layout.trial_problem(surf, corners_m, check, counts))
         if out is not None:
             write_output_json(out, report.to_dict(), force=force)
         if folder is not None:

@@ -51,6 +51,9 @@ class Tolerances:
     #: won by the widest; widths within this too (mirror intervals told apart only by mesh noise):
     #: the lowest
     alpha_tie: float = 0.02
+    #: Taubin iterations the errors suggest where noise is the cause (``--smooth``): enough for
+    #: 1 mm noise on a 12 mm grid (the noise measured by the curvature fits falls 3.6x)
+    smooth_iterations: int = 10
 
     # -- simulation (egg/sim) ------------------------------------------------------------------
     #: residual force at equilibrium, relative to the structure's force scale max(weight, B1/L^2)
