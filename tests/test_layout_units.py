@@ -1,5 +1,6 @@
 import math
 
+import numpy as np
 import pytest
 
 from egg.errors import EggValueError
@@ -59,3 +60,31 @@ def test_issue12_python_api_takes_angles_and_lengths_as_strings_with_units():
     b = pipeline.run_layout(surf, corners, alpha=math.radians(64), members=(4, 4), width=0.02)
     assert a.alpha == pytest.approx(b.alpha) and a.lamella.width == pytest.approx(0.02)
     assert [m.length for m in a.members] == pytest.approx([m.length for m in b.members])
+
+
+def test_issue12_run_check_returns_what_egg_check_prints_with_corners_in_the_given_units(tmp_path, capsys):
+    import re
+
+    import trimesh
+
+    from egg import examples, pipeline
+    from egg.cli import main
+
+    v, f = examples.mesh("dome", (41, 41))
+    mesh = tmp_path / "dome_mm.stl"
+    trimesh.Trimesh(1000 * v, f, process=False).export(mesh)
+    corners_mm = [[1000 * x for x in c] for c in examples.get("dome").corners]
+    report = pipeline.run_check(str(mesh), corners_mm, units="mm")
+    assert report.feasible and report.coverage.family_shares is not None
+    assert np.allclose(report.corners, np.array(corners_mm) / 1000, atol=0.02)  # corners snapped nearby, in metres
+    code = main(["check", str(mesh), "--units", "mm", "--corners", *(",".join(f"{x:.4f}" for x in c) for c in corners_mm)])
+    printed = capsys.readouterr().out
+    assert code == 0
+    shown = [float(x) for x in re.search(r"coverage: ([\d.]+)% .*family 0 alone leaves ([\d.]+)%, family 1 ([\d.]+)%",
+                                         printed).groups()]
+    assert shown == pytest.approx([round(100 * report.coverage.uncovered_share, 1),
+                                   *(round(100 * s, 1) for s in report.coverage.family_shares)])
+    assert f"{report.k_max:.4g}" in printed
+    # the same corners in metres, read as millimetres, lie far from the surface: refused, not snapped
+    with pytest.raises(EggValueError, match=r"corner 0 .* from the surface.*--units mm"):
+        pipeline.run_check(str(mesh), examples.get("dome").corners, units="mm")
