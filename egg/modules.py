@@ -87,8 +87,9 @@ def auto_splits(surface: Surface, patch: geodesic_patch.GeodesicPatch, coverage:
     around that by up to 8% of the side length. The module boundary is the *shortest* geodesic
     between the two split points (SCF 2020 asks for shortest-geodesic sides), which need not
     pass exactly over the peak, so every candidate is judged by its modules: all feasible
-    first, then the least uncovered area, then the fewest folding fans. Returns the candidate
-    splits whose modules are convex geodesic quads, best first."""
+    first, then the least uncovered area, then the fewest folding fans (:func:`score`). Returns
+    ``(score, split)`` for the candidate splits whose modules are convex geodesic quads, best
+    first."""
     if not coverage.regions:
         return []
     x = np.asarray(coverage.regions[0].worst)
@@ -107,18 +108,25 @@ def auto_splits(surface: Surface, patch: geodesic_patch.GeodesicPatch, coverage:
         pb = polylines.point_at(side_b, np.clip(t0 + db, 0.1, 0.9) * patch.lengths[b])[0]
         try:
             split = parse_splits(surface, patch, [(pa, pb)])
-            corner_sets = module_corners(node_grid(patch, split)).values()
-            score = [0, 0.0, 0]
-            for cs in corner_sets:
-                ch, c = _module_check(surface, cs, {} if cache is None else cache)
-                score[0] += ch.problem() is not None
-                score[1] += c.uncovered_share
-                score[2] += len(ch.maps[0].folds) + len(ch.maps[1].folds)
+            ranked.append((score(surface, node_grid(patch, split), cache), k, split))
         except InfeasiblePatchError:
             continue
-        ranked.append((tuple(score), k, split))
     report(progress, "searching split lines", len(candidates), len(candidates))
-    return [split for _, _, split in sorted(ranked)]
+    return [(sc, split) for sc, _, split in sorted(ranked, key=lambda r: r[:2])]
+
+
+def score(surface: Surface, nodes: list[list[int]], cache: dict | None = None) -> tuple[int, float, int]:
+    """How well the modules of a node grid cover the patch, lower is better: the number of
+    modules with a problem, the summed uncovered area share of every family of every module
+    (per family, so a region covered by one family but not the other counts), and the number
+    of folding fans. Raises InfeasiblePatchError where a module is no convex geodesic quad."""
+    problems, uncovered, folds = 0, 0.0, 0
+    for cs in module_corners(nodes).values():
+        ch, c = _module_check(surface, cs, {} if cache is None else cache)
+        problems += ch.problem() is not None
+        uncovered += float(sum(c.family_shares))
+        folds += len(ch.maps[0].folds) + len(ch.maps[1].folds)
+    return problems, uncovered, folds
 
 
 def _side_position_distance(patch, k, x) -> float:
@@ -193,21 +201,23 @@ def layout_modules(surface: Surface, corners, splits="auto", members: tuple[int,
         raise InfeasiblePatchError("--split auto found no uncovered region to split over; lay out the patch as "
                                    "it is, or give the split points yourself")
     cache: dict = {}  # module checks, shared by the search and the layouts
-    ranked = auto_splits(surface, parent.patch, single, progress, cache)
-    problems = []
-    for chosen in ranked:  # the best-scored split whose modules can all be laid out
-        try:
-            return layout_grid(surface, parent.patch, node_grid(parent.patch, chosen), members, single, chosen,
-                               progress=progress, cache=cache, **dict(options))
-        except InfeasiblePatchError as exc:
-            problems.append(str(exc))
-    # a steep peak: four modules meeting at its top, whose sides run from the top outwards
+    ranked = [(sc, node_grid(parent.patch, split), split)
+              for sc, split in auto_splits(surface, parent.patch, single, progress, cache)]
+    # four modules meeting at the top of a peak, whose sides run from the top outwards: ranked
+    # with the split lines by the same score, so it wins where a line leaves the top uncovered
+    lines, problems = len(ranked), []
+    star = _star_nodes(surface, parent.patch, single)
     try:
-        return layout_grid(surface, parent.patch, _star_nodes(surface, parent.patch, single), members, single, [],
-                           progress=progress, cache=cache, **dict(options))
+        ranked.append((score(surface, star, cache), star, []))
     except InfeasiblePatchError as exc:
         problems.append(str(exc))
-    raise InfeasiblePatchError(f"none of the {len(ranked)} usable split lines, nor four modules meeting at the peak, "
+    for _, nodes, chosen in sorted(ranked, key=lambda r: r[0]):  # the best whose modules can all be laid out
+        try:
+            return layout_grid(surface, parent.patch, nodes, members, single, chosen, progress=progress, cache=cache,
+                               **dict(options))
+        except InfeasiblePatchError as exc:
+            problems.append(str(exc))
+    raise InfeasiblePatchError(f"none of the {lines} usable split lines, nor four modules meeting at the peak, "
                                f"gives modules that can be laid out ({problems[0]}); give the split points "
                                "yourself with --split or --module-grid, or refine the mesh")
 

@@ -50,7 +50,8 @@ def test_split_modules_satisfy_the_conditions(peak_modules):
 
 @pytest.mark.xfail(strict=True, reason="issue 12: coverage per family shows that family 0 of the module holding the "
                    "peak top (running beside the split) still leaves it uncovered; a split whose boundary runs over the "
-                   "top needs a module corner there (e.g. --module-grid 2 2 with its centre on the peak)")
+                   "top needs a module corner there: --split auto ranks that star (4 modules) by per-family coverage "
+                   "and takes it, but this test gives one split line by hand")
 def test_split_covers_what_the_single_patch_leaves_uncovered(peak_modules):
     for cov in peak_modules.coverage_modules:
         assert not cov.regions
@@ -102,13 +103,17 @@ def test_egg_layout_split_auto_writes_modules_and_module_designs(tmp_path, capsy
     out = tmp_path / "design.json"
     assert main(["layout", "example:peak", "--split", "auto", "--members", "8", "6", "--out", str(out)]) == 0
     doc = json.loads(out.read_text())
-    assert doc["schema"] == "egg.modules/1" and len(doc["modules"]) == 2
+    assert doc["schema"] == "egg.modules/1"
     assert doc["coverage"]["single_patch"]["regions"]
-    # coverage per family (issue 12): what a module leaves is named with the family leaving it
-    assert all(r["family"] in (0, 1) for m in doc["coverage"]["modules"] for r in m["regions"])
-    # the modules are laid out jointly: the members crossing the split start where they end
-    (shared,) = doc["shared_lamellas"]
-    assert shared["max_offset"] < 1e-6
+    # the split search ranks by per-family coverage (issue 12, item 5): a line past the top leaves
+    # it to one family of one module (family 0: 3.8% of it), four modules meeting at the top leave nothing
+    assert len(doc["modules"]) == 4
+    for m in doc["coverage"]["modules"]:
+        assert not m["regions"] and m["uncovered_share"] == 0.0
+    # the modules are laid out jointly: the members crossing a shared lamella start where they end;
+    # around the top the four lamellas close a loop, so the last one cannot match both neighbours
+    offsets = sorted(s["max_offset"] for s in doc["shared_lamellas"])
+    assert len(offsets) == 4 and offsets[2] < 1e-6 and offsets[3] < 2e-3
     for name, module in zip(doc["module_files"], doc["modules"]):
         design = json.loads((tmp_path / name).read_text())
         assert design["schema"] == "egg.design/1"
