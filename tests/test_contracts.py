@@ -79,9 +79,24 @@ def test_every_problem_is_reported_at_once(cylinder):
 
 def test_positions_within_a_micrometre_of_the_end_are_on_the_member(cylinder):
     raw = json.loads(cylinder.read_text())
-    raw["connections"][4]["s_plane"][0] = 0.4 + 0.8e-6    # 0.8 um beyond a 0.4 m member: rounding
+    raw["connections"][4]["s"][0] = 0.4 + 0.8e-6          # 0.8 um beyond a 0.4 m member: rounding
     D.from_dict(raw)
-    raw["connections"][4]["s_plane"][0] = 0.4 + 5e-6      # 5 um: a real error
+    raw["connections"][4]["s"][0] = 0.4 + 5e-6            # 5 um on the surface: a real error
+    with pytest.raises(EggValueError, match="outside member"):
+        D.from_dict(raw)
+
+
+def test_planar_positions_may_overshoot_by_the_accepted_length_mismatch(cylinder):
+    """The planar member equals the geodesic's length only to condition (i)'s accepted
+    tolerance (2e-5 relative: 8 um on a 0.4 m member), so its end connection may lie that much
+    beyond ``length``, and no more."""
+    from egg.tolerances import tol
+
+    raw = json.loads(cylinder.read_text())
+    room = tol.fab_position + tol.length_rel_fallback * 0.4
+    raw["connections"][4]["s_plane"][0] = 0.4 + 0.9 * room
+    D.from_dict(raw)
+    raw["connections"][4]["s_plane"][0] = 0.4 + 1.5 * room
     with pytest.raises(EggValueError, match="outside member"):
         D.from_dict(raw)
 

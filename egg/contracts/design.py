@@ -311,7 +311,8 @@ def from_dict(doc: dict, where: str = "design.json") -> Design:
 
     Checked: the contract's fields and types, finite numbers, integer ids, unique ids, members
     and connections that refer to each other, positions within their member (to
-    ``tol.fab_position``), unit normals, a positive lamella section.
+    ``tol.fab_position``; planar positions and notches also to condition (i)'s accepted length
+    mismatch, ``tol.length_rel_fallback`` x the length), unit normals, a positive lamella section.
     """
     a = Audit(where, FIX)
     a.require_fields(doc, REQUIRED)
@@ -418,8 +419,11 @@ def _cross_check(members, connections, notches, supports, a: Audit) -> tuple[Mem
             length = by_id[mid].length
             if not math.isfinite(length):
                 continue  # already reported on the member
-            for name, s in (("s_plane", c.s_plane[k]), ("s", c.s[k])):
-                a.require(-slack <= s <= length + slack,
+            # the planar member is as long as the geodesic only within condition (i)'s accepted
+            # tolerance (tol.length_rel_fallback), so its far end may lie that much beyond
+            plane_slack = slack + tol.length_rel_fallback * length
+            for name, s, room in (("s_plane", c.s_plane[k], plane_slack), ("s", c.s[k], slack)):
+                a.require(-slack <= s <= length + room,
                           f"connection {c.id} lies at {name} = {1e3 * s:.4f} mm, outside member {mid} "
                           f"(length {1e3 * length:.4f} mm)")
     for n in notches:
@@ -428,7 +432,8 @@ def _cross_check(members, connections, notches, supports, a: Audit) -> tuple[Mem
                          f"notch at connection {n.connection} on member {n.member}: they do not meet"):
             continue
         length = by_id[n.member].length
-        a.require(not math.isfinite(length) or -slack <= min(n.start, n.end) and max(n.start, n.end) <= length + slack,
+        room = slack + tol.length_rel_fallback * length  # a notch spans planar positions too
+        a.require(not math.isfinite(length) or -slack <= min(n.start, n.end) and max(n.start, n.end) <= length + room,
                   f"notch at connection {n.connection} runs {1e3 * n.start:.3f}..{1e3 * n.end:.3f} mm, "
                   f"outside member {n.member}")
     for s in supports:
