@@ -132,6 +132,9 @@ def register(subparsers) -> None:
                     "Gaussian curvature and the injectivity bound pi/sqrt(K_max), and the coverage by shortest "
                     "geodesics (regions none crosses, pairs of boundary points with two near-equal ones).")
     _add_surface_args(p)
+    p.add_argument("--members", nargs=2, type=count_arg(2, tol.max_members, "member count"), metavar=("NG", "NH"),
+                   default=(5, 5), help="member counts of the trial layout at alpha auto that a feasible verdict "
+                   "rests on (default 5 5)")
     p.add_argument("--json", type=Path, help="also write the report as JSON (egg.check/1)")
     p.add_argument("--pictures", type=Path, metavar="DIR", help="write the criterion and coverage plots into DIR")
     p.set_defaults(func=cmd_check)
@@ -196,7 +199,8 @@ def cmd_check(args) -> int:
     from .pipeline import run_check
     from .progress import stderr_progress
 
-    report = run_check(args.surface, _corners(args.corners), **_surface_options(args), out=args.json,
+    report = run_check(args.surface, _corners(args.corners), **_surface_options(args), members=tuple(args.members),
+                       out=args.json,
                        pictures=args.pictures, force=args.force, progress=stderr_progress())
     print("side lengths (m): " + ", ".join(f"{x:.4f}" for x in report.side_lengths))
     print("surface corner angles (deg): " + ", ".join(f"{math.degrees(a):.1f}" for a in report.corner_angles))
