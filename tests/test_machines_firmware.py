@@ -43,11 +43,14 @@ def firmware(tmp_path_factory):
 
 
 @contextmanager
-def controller(folder: Path, eeprom: Path | None = None, strict: bool = False):
+def controller(folder: Path, eeprom: Path | None = None, strict: bool = False, steps: Path | None = None):
     """The firmware on the master side of a pseudo-terminal; yields the terminal's path. Each call
     boots a fresh controller (position 0, G92 cleared), like a board that resets when the port
     opens; ``eeprom`` is the folder keeping its EEPROM.DAT (settings, G54) across boots (default: a
-    fresh one). ``strict``: the variant that drops RX overflow as the chip does."""
+    fresh one). ``strict``: the variant that drops RX overflow as the chip does (each drop logged
+    as an ``RXDROP`` line in ``run/drops.log``). ``steps``: the firmware's own step log (grbl-sim
+    ``-s``), one ``# block number N`` header per planner block it executed and the step counters
+    where each ended (see :func:`executed_blocks`)."""
     import tty
 
     master, slave = os.openpty()
@@ -57,8 +60,10 @@ def controller(folder: Path, eeprom: Path | None = None, strict: bool = False):
         shutil.rmtree(run, ignore_errors=True)
     run.mkdir(exist_ok=True)
     exe = "grbl_sim_strict.exe" if strict else "grbl_sim.exe"
-    proc = subprocess.Popen([str(folder / exe), "-n", "-t", "1", "-s", "/dev/null", "-b", "/dev/null"],
-                            stdin=master, stdout=master, stderr=subprocess.DEVNULL, cwd=run)
+    log = ["-s", str(steps), "-r", str(SAMPLE_S)] if steps is not None else ["-s", "/dev/null"]
+    proc = subprocess.Popen([str(folder / exe), "-n", "-t", "1", *log, "-b", "/dev/null"],
+                            stdin=master, stdout=master, stderr=subprocess.DEVNULL, cwd=run,
+                            env={**os.environ, "GRBL_DROP_LOG": str(run / "drops.log")})
     os.close(master)
     tty.setraw(slave)
     try:
@@ -317,3 +322,212 @@ def test_console_jog_set_zero_and_overrides_on_real_grbl(firmware, tmp_path, cap
             assert any("Ov:90,100,100" in line for line in link.log)
         finally:
             link.close()
+
+
+# ---------------------------------------------------------------- randomized fault injection, then --resume
+# The outside harness's check, on the real firmware: a job is streamed, a fault is injected at a line
+# drawn with a fixed seed, the job is resumed, and the FIRMWARE's own record (its step log: one header
+# per planner block it executed and the step counters where each ended) must show every move of the
+# program run exactly once across the two runs, each ending where the program says (work offset
+# included), the resume's repositioning travel aside; the beam is off by the next status report after
+# the fault.
+
+STEPS_PER_MM = 250.0  # GRBL's default $100..$102
+SAMPLE_S = 0.002  # the step log's sampling interval (firmware time)
+
+
+def head_track(steps: Path) -> list[tuple]:
+    """Where the firmware's step counters put the head (machine mm), every ``SAMPLE_S`` while a
+    block executes and at every block change, from a grbl-sim step log."""
+    out = []
+    for line in steps.read_text().splitlines():
+        if line.strip() and not line.startswith("#"):
+            out.append(tuple(int(v) / STEPS_PER_MM for v in line.split(None, 1)[1].split(",")[:3]))
+    return out
+
+
+def _circles(n=3, r=5.0, k=16):
+    """``n`` engraved polygons of ``k`` sides: many short moves, so faults land mid-path."""
+    return [[[20 + 18 * i + r * math.cos(2 * math.pi * j / k), 20 + r * math.sin(2 * math.pi * j / k)]
+             for j in range(k + 1)] for i in range(n)]
+
+
+def _path(prog, wco=(0.0, 0.0, 0.0)) -> list[tuple]:
+    """The program's moves as machine-frame points, from the power-up position (0, 0, 0)."""
+    pts = [(0.0, 0.0, 0.0)]
+    for line in prog.lines:
+        if line.motion:
+            end = tuple(e + w for e, w in zip(line.end, wco))
+            if math.dist(end, pts[-1]) > 1e-9:
+                pts.append(end)
+    return pts
+
+
+def _param(p, a, b):
+    """(distance of ``p`` from segment a-b, position along it in mm)."""
+    d = [y - x for x, y in zip(a, b)]
+    L = math.sqrt(sum(v * v for v in d))
+    t = 0.0 if L == 0 else max(0.0, min(L, sum((pi - ai) * di for pi, ai, di in zip(p, a, d)) / L))
+    return math.dist(p, [ai + t / L * di if L else ai for ai, di in zip(a, d)]), t
+
+
+def assert_path_run_once(track: list, pts: list, tol=0.02) -> None:
+    """The head's track (firmware samples, both runs one after the other on the same controller)
+    went along the program's path once, in order, from start to end: every sample lies on a segment
+    at or after the one before, never back along it (a part run twice), never jumping over path the
+    head did not travel (a move skipped), and it ends at the last point."""
+    j, along = 0, 0.0  # segment index, mm along it
+    prev = track[0]
+    cum = [0.0]
+    for a, b in zip(pts, pts[1:]):
+        cum.append(cum[-1] + math.dist(a, b))
+    for n, p in enumerate(track):
+        for k in range(j, min(j + 60, len(pts) - 1)):
+            dist, t = _param(p, pts[k], pts[k + 1])
+            if dist <= tol and (k > j or t >= along - tol):
+                break
+        else:
+            raise AssertionError(f"sample {n} at {p} is off the program's path after segment {j} "
+                                 f"({pts[j]} -> {pts[j + 1]}, {along:.3f} mm along)")
+        travelled = cum[k] + t - cum[j] - along  # along the program's path
+        assert travelled <= math.dist(prev, p) + 0.25, \
+            f"sample {n}: the head went straight from {prev} to {p}, skipping {travelled:.2f} mm of the program's path"
+        j, along, prev = k, t, p
+    assert not _far3(track[-1], pts[-1]) and j >= len(pts) - 3, (track[-1], pts[-1], j, len(pts))
+
+
+def _far3(a, b, tol=1.5 / STEPS_PER_MM):
+    return max(abs(x - y) for x, y in zip(a, b)) > tol
+
+
+def _beam_on(st) -> bool:
+    return st.base_state == "Run" and bool(st.s)
+
+
+def assert_beam_off_after(log: list[str], marker) -> None:
+    """The first status report after the fault (``marker(line)`` true) shows the beam off, or the
+    second one when the first was already asked for before the sender saw the fault."""
+    k = next(i for i, line in enumerate(log) if marker(line))
+    after = [protocol.parse_status(x) for x in log[k + 1:] if protocol.kind(x) == "status"][:2]
+    assert after and not all(_beam_on(st) for st in after), (log[k], after)
+
+
+class _Injector:
+    """``control()`` for a stream: once ``at`` lines are acknowledged, do ``action(link)`` once."""
+
+    def __init__(self, link, at, action):
+        self.link, self.at, self.action, self.streamer, self.fired = link, at, action, None, False
+
+    def observe(self, streamer):
+        self.streamer = streamer
+
+    def __call__(self):
+        if not self.fired and self.streamer is not None and self.streamer.acked >= self.at:
+            self.fired = True
+            self.action(self.link)
+        return None
+
+
+def _wait_idle(link, seconds=20.0):
+    import time
+
+    end = time.monotonic() + seconds
+    while time.monotonic() < end:
+        st = link.status()
+        if st.base_state == "Idle":
+            return st
+        time.sleep(0.1)
+    raise AssertionError("the controller did not come to rest")
+
+
+def _fault_case(firmware, tmp_path, kind, seed, strict=False):
+    """Stream a job to the real firmware, inject ``kind`` at a random line (``seed``), resume."""
+    import random
+
+    rnd = random.Random(seed)
+    eeprom = tmp_path / "eeprom"
+    soft = kind == "alarm"
+    _configure(firmware, eeprom, {**FAST, 32: 1, **({22: 1, 20: 1} if soft else {})})
+    good = _write_job(tmp_path, _circles())
+    lines = good.read_text().splitlines()
+    cuts = [i for i, l in enumerate(lines) if l.startswith("G1")]
+    at = rnd.randrange(25, len(cuts) - 10)  # after the planner (15 blocks) and RX buffer have filled
+    path = tmp_path / "faulty.gcode"
+    if kind == "error":
+        bad = lines[:cuts[at]] + [lines[cuts[at]] + " Q5"] + lines[cuts[at] + 1:]  # error:20
+    elif kind == "alarm":
+        bad = lines[:cuts[at]] + ["G1X300Y20"] + lines[cuts[at]:]  # outside the soft limits: ALARM:2
+    else:
+        bad = lines
+    path.write_text("\n".join(bad) + "\n")
+    jpath = tmp_path / "faulty.gcode.journal.json"
+    steps1 = tmp_path / "steps.log"
+    wco = (0.0, 0.0, 0.0)
+    with controller(firmware, eeprom, strict=strict, steps=steps1) as port:
+        link = session.connect(port, wake_s=1.0)
+        try:
+            if soft:
+                recovery.unlock(link)
+                assert link.command("G10L2P1X-190Y-190")[0] == "ok"  # the job inside the travel window
+                wco = (-190.0, -190.0, 0.0)
+            action = {"reset": lambda lk: lk.write(b"\x18"), "cut": lambda lk: lk.port.close()}.get(kind)
+            inject = _Injector(link, len([x for x in lines[:cuts[at]] if x and not x.startswith(";")]),
+                               action or (lambda lk: None))
+            # the soft-limit move must reach the firmware: the pre-flight would refuse the job
+            res, _ = session.stream(link, program.read(path), StreamOptions(journal=str(jpath)), control=inject,
+                                    observer=inject.observe, check_settings=not soft)
+            log = list(link.log)
+            # a reset while moving: GRBL 1.1h raises ALARM:3 at once (position may be lost), and says so
+            want = {"error": ("error",), "alarm": ("alarm",), "reset": ("reset", "alarm"), "cut": ("lost",)}[kind]
+            assert res.status in want, res.message
+            assert kind != "alarm" or res.alarm == 2
+            if kind != "cut":
+                assert res.beam_off
+                marker = {"error": lambda x: x.startswith("error:"), "alarm": lambda x: x.startswith("ALARM:"),
+                          "reset": lambda x: protocol.kind(x) == "banner"}[kind]
+                assert_beam_off_after(log, marker)
+        finally:
+            link.close()
+        path.write_text(good.read_text())  # the fix: after the resume point, so the journal still fits
+        link = session.connect(port, wake_s=1.0)
+        try:
+            if kind == "cut":
+                _wait_idle(link)  # it ran on alone with what it had
+            if soft or kind == "reset":
+                recovery.unlock(link)
+            res2, _ = session.stream(link, program.read(path), StreamOptions(journal=str(jpath)), resume=True)
+            assert res2.status == "done", res2.message
+            final = link.status().mpos  # the step log stops sampling once the planner is empty
+        finally:
+            link.close()
+    assert_path_run_once(head_track(steps1) + [final], _path(program.read(path), wco))
+    if strict:
+        drops = eeprom / "drops.log"  # GRBL_DROP_LOG of the strict firmware
+        assert not drops.is_file() or "RXDROP" not in drops.read_text(), drops.read_text()[:300]
+
+
+@pytest.mark.parametrize("kind,seed", [("error", 1), ("alarm", 2), ("reset", 3), ("cut", 4)])
+def test_fault_at_a_random_line_then_resume_runs_every_move_once_on_real_grbl(firmware, tmp_path, kind, seed):
+    _fault_case(firmware, tmp_path, kind, seed)
+
+
+def test_fault_and_resume_on_the_strict_firmware_drops_no_byte(firmware, tmp_path):
+    """The variant that drops RX overflow as the chip does: the same check, and no byte dropped."""
+    _fault_case(firmware, tmp_path, "error", 5, strict=True)
+
+
+def test_the_track_check_catches_a_part_run_twice_and_a_skipped_move():
+    """The checker itself, on made-up tracks: it must fail on a re-run and on a skip."""
+    pts = [(0.0, 0.0, 0.0), (10.0, 0.0, 0.0), (10.0, 10.0, 0.0), (0.0, 10.0, 0.0)]
+
+    def along(a, b, n=50):
+        return [tuple(x + (y - x) * i / n for x, y in zip(a, b)) for i in range(n + 1)]
+
+    good = along(pts[0], pts[1]) + along(pts[1], pts[2]) + along(pts[2], pts[3])
+    assert_path_run_once(good, pts)
+    twice = along(pts[0], pts[1]) + along(pts[1], (10.0, 5.0, 0.0)) + along((10.0, 2.0, 0.0), pts[2]) + along(pts[2], pts[3])
+    with pytest.raises(AssertionError, match="off the program's path"):
+        assert_path_run_once(twice, pts)  # back along the second move: its first part burnt twice
+    skipped = along(pts[0], pts[1]) + along(pts[1], pts[3])
+    with pytest.raises(AssertionError):
+        assert_path_run_once(skipped, pts)  # straight across: the second and third moves not run
