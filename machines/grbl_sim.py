@@ -120,6 +120,7 @@ class GrblSim:
         self.status_times: list[float] = []
         self.received: list[str] = []  # every non-empty line taken, in order
         self.resets = 0
+        self.reset_times: list[float] = []  # simulated time of every soft reset (0x18), s
         self.block_done: dict[int, float] = {}
         self.reset_after_ok = False
         self.check_position = (0.0, 0.0, 0.0)
@@ -452,6 +453,7 @@ class GrblSim:
         self.stepper_frozen = False
         self.modal = _Modal()
         self.resets += 1
+        self.reset_times.append(self.t)
         if moving or homing:
             self.alarm, self.locked = 3, True
             self.say("ALARM:3")

@@ -46,7 +46,7 @@ from .timing import longest_still_s
 
 SYNC_LINE = "G4P0"
 #: the progress watchdog fires when the head stands still in Run this long beyond the job's longest dwell (s)
-WATCHDOG_MARGIN_S = 3.0
+WATCHDOG_MARGIN_S = 0.15  # s: two status reports (>= 0.2 s apart) at one position while Run trip it
 
 
 @dataclass
@@ -135,7 +135,9 @@ class Streamer:
         self.skipped: list[dict] = []
         self.outcome: StreamResult | None = None
         self.stopping = False
-        self._wco = self.setup.work_offset  # work coordinate offset: program positions are WPos = MPos - WCO
+        # work coordinate offset (mm): program positions are WPos = MPos - WCO; None until known (a
+        # setup without $# offsets, e.g. --no-settings-check: then from the first report with WCO:)
+        self._wco = self.setup.work_offset if self.setup.offsets else None
         self.frozen = False  # after a reset or alarm the planner is flushed, not executed: stop estimating
         self.expect_banner = False
         self.all_acked = False
@@ -166,6 +168,8 @@ class Streamer:
             self.all_acked = True
 
     def _update_executed(self, st: protocol.Status) -> None:
+        if st.wco is not None:
+            self._wco = st.wco  # reported every few status reports only
         if self.frozen:
             return
         n = len(self.acked_motion)
@@ -174,9 +178,7 @@ class Streamer:
             return
         if st.bf is not None:
             k = n - (self.blocks - st.bf[0])
-        elif st.position is not None:
-            if st.wco is not None:
-                self._wco = st.wco  # reported every few status reports only
+        elif st.wpos is not None or (st.mpos is not None and self._wco is not None):
             pos = st.wpos if st.wpos is not None else tuple(m - w for m, w in zip(st.mpos, self._wco))
             window = self.acked_motion[-(self.blocks + 1):]
             k = n - self.blocks
@@ -208,7 +210,9 @@ class Streamer:
             return None
         if st.mpos is not None:
             return st.mpos
-        return tuple(w + o for w, o in zip(st.wpos, self._wco)) if st.wpos is not None else None
+        if st.wpos is None or self._wco is None:
+            return None
+        return tuple(w + o for w, o in zip(st.wpos, self._wco))
 
     def _journal(self, force: bool = False, state: str = "running", message: str = "") -> None:
         if not self.opt.journal:
@@ -224,7 +228,7 @@ class Streamer:
             last_executed_index=self.executed_index, last_sent_index=self.last_sent_index,
             last_acked_line=self.last_acked_line,
             last_executed_line=self._line_of(self.executed_index), resume_index=resume, message=message,
-            machine_position_mm=self._machine_position(), work_offset_mm=tuple(self._wco),
+            machine_position_mm=self._machine_position(), work_offset_mm=None if self._wco is None else tuple(self._wco),
             modal=" ".join(self.setup.modal), homed=self.link.homed, prefix_sha256=self.program.prefix_sha256(resume),
             skipped_lines=tuple(s["line"] for s in self.skipped if s["line"] is not None))
         journal_mod.write(self.opt.journal, rec)
@@ -324,7 +328,7 @@ class Streamer:
             return
         if now - self._still[1] > self.watchdog_s:
             still = now - self._still[1]
-            self._safe_stop(hold_s=0.3)  # a frozen stepper never ends its hold: reset after one poll
+            self._safe_stop(hold_s=0.0)  # a frozen stepper never ends its hold: reset at once (beam off now)
             self._finish_stop("stalled", f"the controller reports Run but the head has not moved for {still:.1f} s (no line "
                               f"of this job keeps it still that long): held and reset, beam off; "
                               f"{self.after.describe()}; last executed line {self._line_of(self.executed_index)}; "

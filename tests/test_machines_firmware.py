@@ -440,11 +440,28 @@ def _wait_idle(link, seconds=20.0):
     raise AssertionError("the controller did not come to rest")
 
 
+class HostTooBusy(Exception):
+    """grbl-sim's stall rescue fired (see its patch_sim.py): on a loaded host the firmware's main
+    thread was descheduled and the simulated stepper ran dry, stopping short of its target -- a
+    simulator artifact that cannot happen on the chip; the run's track says nothing about the sender."""
+
+
+def fault_case(firmware, tmp_path, kind, seed, strict=False, tries=3):
+    """:func:`_fault_case`, again on a fresh controller when the host was too busy for grbl-sim."""
+    for attempt in range(tries):
+        try:
+            return _fault_case(firmware, tmp_path / f"try{attempt}", kind, seed, strict)
+        except HostTooBusy as exc:
+            last = exc
+    pytest.skip(f"grbl-sim lost steps {tries} times on this loaded host ({last}); the track cannot be judged")
+
+
 def _fault_case(firmware, tmp_path, kind, seed, strict=False):
     """Stream a job to the real firmware, inject ``kind`` at a random line (``seed``), resume."""
     import random
 
     rnd = random.Random(seed)
+    tmp_path.mkdir(parents=True)
     eeprom = tmp_path / "eeprom"
     soft = kind == "alarm"
     _configure(firmware, eeprom, {**FAST, 32: 1, **({22: 1, 20: 1} if soft else {})})
@@ -497,9 +514,12 @@ def _fault_case(firmware, tmp_path, kind, seed, strict=False):
                 recovery.unlock(link)
             res2, _ = session.stream(link, program.read(path), StreamOptions(journal=str(jpath)), resume=True)
             assert res2.status == "done", res2.message
-            final = link.status().mpos  # the step log stops sampling once the planner is empty
+            final = _wait_idle(link).mpos  # the step log stops sampling once the planner is empty
         finally:
             link.close()
+    harness = (eeprom / "drops.log").read_text() if (eeprom / "drops.log").is_file() else ""
+    if "RESCUE" in harness:  # grbl-sim's main thread was descheduled (a loaded host): steps were lost
+        raise HostTooBusy(harness.strip().splitlines()[-1])
     assert_path_run_once(head_track(steps1) + [final], _path(program.read(path), wco))
     if strict:
         drops = eeprom / "drops.log"  # GRBL_DROP_LOG of the strict firmware
@@ -508,12 +528,12 @@ def _fault_case(firmware, tmp_path, kind, seed, strict=False):
 
 @pytest.mark.parametrize("kind,seed", [("error", 1), ("alarm", 2), ("reset", 3), ("cut", 4)])
 def test_fault_at_a_random_line_then_resume_runs_every_move_once_on_real_grbl(firmware, tmp_path, kind, seed):
-    _fault_case(firmware, tmp_path, kind, seed)
+    fault_case(firmware, tmp_path, kind, seed)
 
 
 def test_fault_and_resume_on_the_strict_firmware_drops_no_byte(firmware, tmp_path):
     """The variant that drops RX overflow as the chip does: the same check, and no byte dropped."""
-    _fault_case(firmware, tmp_path, "error", 5, strict=True)
+    fault_case(firmware, tmp_path, "error", 5, strict=True)
 
 
 def test_the_track_check_catches_a_part_run_twice_and_a_skipped_move():

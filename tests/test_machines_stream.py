@@ -120,17 +120,48 @@ def test_executed_estimate_after_a_stop_never_runs_ahead(prog, fault, report_buf
     assert res.resume_index <= res.last_executed_index + 1
 
 
-def test_watchdog_stops_a_frozen_controller(prog):
+@pytest.mark.parametrize("seed", [7, 8, 9])
+def test_watchdog_stops_a_frozen_controller_at_a_random_line_and_resume_cuts_once(prog, tmp_path, seed):
     """The steppers stop while GRBL still says Run and answers every ``?`` (the 30 s silence timeout
-    never fires): after the longest line's time the sender holds, resets and reports; beam off."""
-    fault = Fault("freeze", line=40)
-    sim, res, streamer = _run(prog, [fault])
+    never fires), at a line drawn with ``seed``: two status reports at one position while Run (the
+    job has no dwell) trip the watchdog, which resets at once: the beam is off within one status
+    poll after the first still report. Unlocked, --resume makes every cut exactly once."""
+    import random
+
+    n = random.Random(seed).randrange(25, len(prog.lines) - 20)
+    fault = Fault("freeze", line=n)
+    jpath = tmp_path / "job.gcode.journal.json"
+    opts = StreamOptions(journal=str(jpath))
+    sim = GrblSim(faults=[fault])
+    sim, res, streamer = _run(prog, options=opts, sim=sim)
     assert res.status == "stalled" and "has not moved" in res.message
     assert not sim.laser_on and not sim.planner.blocks
-    assert streamer.watchdog_s == 3.0  # the job has no dwell: 3 s of a still head in Run is a fault
-    # caught within the watchdog time plus a status poll or two after the freeze, then one poll of hold
-    assert sim.t - fault.fired_s <= streamer.watchdog_s + 2 * 0.22 + 0.3 + 0.1
+    assert streamer.watchdog_s == pytest.approx(0.15)  # the job has no dwell
+    polls = [t for t in sim.status_times if fault.fired_s < t <= sim.reset_times[0]]
+    assert len(polls) <= 2, polls  # the first report after the freeze, then the one that shows it still
+    assert sim.reset_times[0] - fault.fired_s <= 2 * 0.22 + 0.05
     assert "the controller is in Alarm (locked)" in res.message and "ALARM:3" in res.message  # reset while "moving"
+    link = session.connect(SimSerial(sim))
+    assert recovery.unlock(link).state == "Idle"
+    res2, _ = session.stream(link, prog, opts, resume=True)
+    assert res2.status == "done", res2.message
+    want = sum(math.dist(l.start[:2], l.end[:2]) for l in prog.lines if l.beam)
+    assert _cut_length(sim.toolpath) == pytest.approx(want, abs=1e-6)
+    assert all(_on_program(m, prog) for m in sim.toolpath if m.beam)
+
+
+def _on_program(move, prog, tol=1e-6) -> bool:
+    """An executed cut lies on one of the program's cutting lines."""
+    return any(math.dist(move.start[:2], move.end[:2]) <= tol or
+               (_seg_distance(move.start, l.start, l.end) <= tol and _seg_distance(move.end, l.start, l.end) <= tol)
+               for l in prog.lines if l.beam)
+
+
+def _seg_distance(p, a, b) -> float:
+    ax, ay = b[0] - a[0], b[1] - a[1]
+    L2 = ax * ax + ay * ay
+    t = 0.0 if L2 == 0 else max(0.0, min(1.0, ((p[0] - a[0]) * ax + (p[1] - a[1]) * ay) / L2))
+    return math.hypot(p[0] - a[0] - t * ax, p[1] - a[1] - t * ay)
 
 
 def test_hold_and_resume(prog):
