@@ -49,6 +49,40 @@ def jog(link: Link, dx_mm: float = 0.0, dy_mm: float = 0.0, feed_mm_min: float =
     raise EggError(f"the jog did not end within {timeout_s:g} s or was stopped; cancelled (0x85)")
 
 
+def hold_to_jog(link: Link, dx: float, dy: float, held, feed_mm_min: float = 1000.0, step_s: float = 0.05,
+                max_s: float = 30.0, timeout_s: float = 10.0) -> recovery.ControllerState:
+    """Continuous jog in the direction (``dx``, ``dy``) (any length) at ``feed_mm_min`` while
+    ``held()`` is true, then jog-cancel (0x85): the head decelerates and stops, the queued jog
+    blocks are discarded. GRBL wiki "Grbl v1.1 Jogging" (joystick method): short ``$J=`` steps of
+    ``v * step_s`` mm sent send-response, so the planner is fed and a release stops the head within
+    its deceleration distance ``v**2 / (2 a)`` plus one step. Never longer than ``max_s`` (a
+    ``held`` that never turns false), and the cancel is sent whatever happens (an exception, Ctrl-C).
+    The beam stays off (a jog never fires the laser). For a caller that sees the key or button
+    go up (a GUI, a gamepad); a plain terminal does not report key releases, so the console does
+    not offer it there. Returns the state once the head stands still."""
+    norm = (dx * dx + dy * dy) ** 0.5
+    if norm == 0 or feed_mm_min <= 0 or step_s <= 0:
+        raise EggError("hold-to-jog needs a direction and a positive feed and step time")
+    state = recovery.query(link)
+    if state.state != "Idle":
+        raise EggError(f"cannot jog: {state.describe()}")
+    step = feed_mm_min / 60.0 * step_s
+    line = f"$J=G91G21X{dx / norm * step:.3f}Y{dy / norm * step:.3f}F{feed_mm_min:g}"
+    start = link.clock()
+    try:
+        while held() and link.clock() - start < max_s:
+            status, _ = link.command(line, timeout=5.0)
+            if status != "ok":  # error:15 at the soft limits: stop there
+                break
+    finally:
+        link.write(bytes([JOG_CANCEL]))
+    end = link.clock() + timeout_s
+    while link.clock() < end:
+        if link.status().base_state == "Idle":
+            return recovery.query(link)
+    raise EggError(f"the jog did not stop within {timeout_s:g} s of the cancel (0x85); stop the machine")
+
+
 def set_zero(link: Link, axes: str = "XY") -> tuple:
     """Make the head's position the work zero of G54 on ``axes`` (``G10 L20 P1``, send-response);
     returns the new work offset (mm) from ``$#``."""

@@ -551,3 +551,37 @@ def test_the_track_check_catches_a_part_run_twice_and_a_skipped_move():
     skipped = along(pts[0], pts[1]) + along(pts[1], pts[3])
     with pytest.raises(AssertionError):
         assert_path_run_once(skipped, pts)  # straight across: the second and third moves not run
+
+
+def test_hold_to_jog_stops_on_release_on_real_grbl(firmware, tmp_path):
+    """Continuous jog while a button is held (0.6 s), jog-cancel on release: the head went the way
+    asked, stopped within its deceleration distance plus one step of where it was at the release,
+    and the controller is Idle with the beam off."""
+    import time
+
+    from machines import console
+
+    _configure(firmware, tmp_path / "eeprom", {**FAST, 32: 1})
+    with controller(firmware, tmp_path / "eeprom") as port:
+        link = session.connect(port, wake_s=1.0)
+        try:
+            t0 = time.monotonic()
+            seen = {}
+
+            def held():
+                if time.monotonic() - t0 < 0.6:
+                    return True
+                if "release" not in seen:
+                    seen["release"] = link.status().mpos
+                return False
+
+            state = console.hold_to_jog(link, 1.0, 1.0, held, feed_mm_min=3000.0)
+            st = link.status()
+        finally:
+            link.close()
+    assert state.state == "Idle" and st.s == 0
+    x, y, _ = st.mpos
+    assert x > 5 and x == pytest.approx(y, abs=0.01)  # along the diagonal asked, about 0.6 s at 50 mm/s
+    v, a = 3000.0 / 60.0, 2000.0  # mm/s; $120/$121 of FAST, mm/s^2
+    rx, ry, _ = seen["release"]
+    assert math.dist((x, y), (rx, ry)) <= v * v / (2 * a) + v * 0.05 + 0.2  # the status lags a poll at most
