@@ -120,7 +120,7 @@ def resume_start(link: Link, program: program_mod.Program, journal_path, setup: 
                 if line.motion and not _far(here, line.end):
                     return j + 1, None  # it ran on to the end of line j after the link was lost
         if rec.machine_position_mm is not None and not _far(mpos, rec.machine_position_mm):
-            return _stopped_on(program, start, rec.last_sent_index, here)
+            return _stopped_on(program, start, rec.last_sent_index, here, _on_line_mm(setup.settings))
     if not problems:
         if rec.homed and link.homed:
             return start, None
@@ -133,14 +133,24 @@ def resume_start(link: Link, program: program_mod.Program, journal_path, setup: 
     raise EggError("refusing to resume (nothing moved): " + "; ".join(problems))
 
 
-def _stopped_on(program: program_mod.Program, start: int, last_sent: int, here: tuple) -> tuple[int, tuple | None]:
+def _on_line_mm(settings: dict) -> float:
+    """How far (mm) a head stopped on a line may lie off it: ``tol.machine_on_line``, but at least
+    1.5 steps of the coarsest of X and Y (``$100``/``$101`` steps/mm): a reset mid-move stops the
+    Bresenham stepping up to a step off the straight line (seen on GRBL 1.1h: 0.002 mm off at
+    250 steps/mm, where 0.002 mm alone missed the line and the resume went back to its start)."""
+    steps = [settings[k] for k in (100, 101) if settings.get(k, 0) > 0]
+    return max(tol.machine_on_line, 1.5 / min(steps)) if steps else tol.machine_on_line
+
+
+def _stopped_on(program: program_mod.Program, start: int, last_sent: int, here: tuple,
+                on_line_mm: float = tol.machine_on_line) -> tuple[int, tuple | None]:
     """(line to resume at, where on it the head stands): the first straight move from ``start`` on
     (status reports lag the motion, so the head may be a line or two further) that the head at
-    ``here`` (work mm) lies on; at its very end the next line starts there."""
+    ``here`` (work mm) lies on within ``on_line_mm``; at its very end the next line starts there."""
     for j in range(start, min(last_sent, len(program.lines) - 1) + 1):
-        if program.stop_on(j, here, tol.machine_on_line):
+        if program.stop_on(j, here, on_line_mm):
             end = program.lines[j].end
-            if max(abs(x - y) for x, y in zip(here, end)) <= tol.machine_on_line:
+            if max(abs(x - y) for x, y in zip(here, end)) <= on_line_mm:
                 return j + 1, None
             return j, here
     return start, None
