@@ -441,9 +441,10 @@ def _wait_idle(link, seconds=20.0):
 
 
 class HostTooBusy(Exception):
-    """grbl-sim's stall rescue fired (see its patch_sim.py): on a loaded host the firmware's main
-    thread was descheduled and the simulated stepper ran dry, stopping short of its target -- a
-    simulator artifact that cannot happen on the chip; the run's track says nothing about the sender."""
+    """The track check failed on a run where grbl-sim's stall rescue fired (see its patch_sim.py:
+    on a loaded host the firmware's main thread is descheduled and the simulated stepper runs dry,
+    stopping short of its target -- impossible on the chip): that failure says nothing about the
+    sender. (A run that passes with a rescue logged still counts.)"""
 
 
 def fault_case(firmware, tmp_path, kind, seed, strict=False, tries=3):
@@ -518,9 +519,12 @@ def _fault_case(firmware, tmp_path, kind, seed, strict=False):
         finally:
             link.close()
     harness = (eeprom / "drops.log").read_text() if (eeprom / "drops.log").is_file() else ""
-    if "RESCUE" in harness:  # grbl-sim's main thread was descheduled (a loaded host): steps were lost
-        raise HostTooBusy(harness.strip().splitlines()[-1])
-    assert_path_run_once(head_track(steps1) + [final], _path(program.read(path), wco))
+    try:
+        assert_path_run_once(head_track(steps1) + [final], _path(program.read(path), wco))
+    except AssertionError:
+        if "RESCUE" in harness:  # grbl-sim's stall rescue fired: its stepper may have stopped short
+            raise HostTooBusy(harness.strip().splitlines()[-1]) from None
+        raise
     if strict:
         drops = eeprom / "drops.log"  # GRBL_DROP_LOG of the strict firmware
         assert not drops.is_file() or "RXDROP" not in drops.read_text(), drops.read_text()[:300]
