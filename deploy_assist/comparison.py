@@ -44,7 +44,9 @@ def classify(distance: float | None, sigma: float | None, tolerance: float) -> s
     """The verdict of a node at ``distance`` (m) from its target, known to ``sigma`` (m, 1 sigma)."""
     if distance is None:
         return "unmeasured"
-    sigma = 0.0 if sigma is None or not np.isfinite(sigma) else sigma
+    if sigma is not None and not np.isfinite(sigma):
+        return "uncertain"  # the views could not tell how well they fix the node
+    sigma = 0.0 if sigma is None else sigma
     if sigma > tol.deploy_uncertain_fraction * tolerance:
         return "uncertain"
     k = tol.deploy_verdict_sigmas

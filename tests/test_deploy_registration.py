@@ -96,7 +96,8 @@ def test_design_shape_registration_below_four_supports_and_a_bad_support():
 @pytest.mark.parametrize("distance,sigma,verdict", [
     (0.0071, 0.0113, "uncertain"),  # the example: 7.1 +- 11.3 mm is not "ok"
     (0.0103, 0.0009, "borderline"),  # 10.3 +- 0.9 mm against 10 mm is not "off"
-    (0.0125, 0.0009, "off"), (0.0075, 0.0009, "ok"), (None, None, "unmeasured")])
+    (0.0125, 0.0009, "off"), (0.0075, 0.0009, "ok"), (None, None, "unmeasured"),
+    (0.0005, float("nan"), "uncertain"), (0.05, float("inf"), "uncertain")])  # no sigma known: never ok or off
 def test_verdict_classes(distance, sigma, verdict):
     assert classify(distance, sigma, 0.01) == verdict
 
