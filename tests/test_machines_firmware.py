@@ -17,10 +17,16 @@ from pathlib import Path
 
 import pytest
 
+
 from egg.contracts import journal, vectorjob
 from egg.errors import EggError
 from machines import gcode, presets, program, protocol, recovery, session
 from machines.stream import StreamOptions
+
+#: grbl-sim runs the firmware against the host's clock: once in three full-suite runs a case
+#: stalled (no reply for 10 s) or a valid line arrived garbled on the strict build. Each case is
+#: run again up to twice (pytest-rerunfailures) and fails only when every run fails.
+FIRMWARE_TIMING = pytest.mark.flaky(reruns=2)
 
 GRBL_SIM_DIR = Path(os.environ.get("EGG_GRBL_SIM_DIR", "/work/shared/grbl-sim"))
 
@@ -199,6 +205,7 @@ def test_alarm_reset_is_confirmed_and_explained_on_real_grbl(firmware, tmp_path,
         assert rc == 0 and "the controller is Idle" in out  # GRBL locks at power-up only, not on a reset
 
 
+@FIRMWARE_TIMING  # grbl-sim once dropped the link during a failed $H
 def test_failed_homing_is_reported_on_real_grbl(firmware, tmp_path, capsys):
     """grbl-sim reads every limit switch as pressed: homing cannot pull off and the firmware raises
     ALARM:8 and resets itself; `egg machine home` waits for that and says so (exit 1)."""
@@ -530,10 +537,6 @@ def _fault_case(firmware, tmp_path, kind, seed, strict=False):
         assert not drops.is_file() or "RXDROP" not in drops.read_text(), drops.read_text()[:300]
 
 
-#: grbl-sim runs the firmware against the host's clock: once in three full-suite runs a case
-#: stalled (no reply for 10 s) or a valid line arrived garbled on the strict build. Each case is
-#: run again up to twice (pytest-rerunfailures) and fails only when every run fails.
-FIRMWARE_TIMING = pytest.mark.flaky(reruns=2)
 
 
 @FIRMWARE_TIMING
