@@ -17,7 +17,6 @@ from pathlib import Path
 
 import pytest
 
-
 from egg.contracts import journal, vectorjob
 from egg.errors import EggError
 from machines import gcode, presets, program, protocol, recovery, session
