@@ -11,11 +11,13 @@ in the same run:
    (targets: 20 + 20 under 2.5 s, 32 + 32 under 10 s, the same NRMSE to 1e-6).
 2. Heavy gravity: birch plywood at f = 5 with gravity on 12 + 12 (the previous solver needed
    862 iterations and 911 s, or --max-iter 1500).
-3. Friction that follows the deployment: 12 + 12 deployed from flat along the paper's path (two
-   corners pulled apart, then the supports fixed) against the surface start (target: within
-   3x) at --friction 0 (the same state), plywood-plywood (0.273) and stuck (1.0).
-4. ``egg simulate`` as a user runs it (fresh process, no pictures) on 20 + 20, and on 12 + 12 at
-   --friction stuck from the surface and by default (deployed from flat), against
+3. Friction that follows the deployment (``--only 3``): ``egg simulate --init flat`` (deployed
+   along the paper's path: two corners pulled apart, then the supports fixed) against
+   ``--init surface`` (target: within 3x, in Newton iterations and in wall time of the whole
+   command, each a fresh process, no pictures) at --friction 0 (the same state),
+   plywood-plywood (0.273) and stuck (1.0), on the 12 + 12 pavilion and the archway
+   (``egg layout example:archway``).
+4. ``egg simulate`` as a user runs it (fresh process, no pictures) on 20 + 20, against
    ``egg --version`` (start-up alone).
 Prints its figures; writes nothing outside benchmarks/out/. ``--only 1,3`` runs those parts.
 """
@@ -44,6 +46,35 @@ def layout(k: int) -> Path:
         if rc != 0:
             raise SystemExit(f"egg layout failed for {k} x {k} members")
     return path
+
+
+def example(name: str) -> Path:
+    """design.json of ``egg layout example:NAME`` (default flags), made once."""
+    from egg.cli import main
+
+    path = OUT / f"{name}.json"
+    if not path.is_file() and main(["layout", f"example:{name}", "--out", str(path)]) != 0:
+        raise SystemExit(f"egg layout failed for example:{name}")
+    return path
+
+
+def simulate_command(design: Path, friction: str, init: str) -> dict:
+    """``egg simulate`` as a user runs it (fresh process, no pictures), timed as a whole, and
+    what its sim.json says: iterations (and per stage), convergence, NRMSE, node points."""
+    from egg.contracts.sim import read
+
+    out = OUT / f"{design.stem}_{friction}_{init}.json"
+    cmd = [str(Path(sys.executable).parent / "egg"), "simulate", str(design), "--friction", friction,
+           "--init", init, "--no-pictures", "--force", "--out", str(out)]
+    t0 = time.perf_counter()
+    done = subprocess.run(cmd, capture_output=True, text=True, env={**os.environ, "PYTHONPATH": str(ROOT.parent)})
+    seconds = time.perf_counter() - t0
+    if done.returncode not in (0, 1):
+        raise SystemExit(f"{' '.join(cmd)} failed: {done.stderr.strip().splitlines()[-1:]}")
+    sim = read(out)
+    return {"command_seconds": seconds, "solve_seconds": sim.seconds, "iterations": sim.iterations,
+            "per_stage": [st.iterations for st in sim.stages], "converged": sim.converged,
+            "nrmse": sim.deviation.nrmse, "points": sim.node_points}
 
 
 def one(args: dict) -> dict:
@@ -106,29 +137,30 @@ def main(parts=(1, 2, 3, 4)) -> None:
               f"NRMSE {1e3 * r['nrmse']:.3f} mm", flush=True)
 
     if 3 in parts:
-        print("\n3. deployment from flat (the paper's path) against the surface start, 12 + 12")
-        for friction in (0.0, "plywood-plywood", "stuck"):
-            surf = run_one({"design": str(layout(12)), "friction": friction, "init": "surface"})
-            flat = run_one({"design": str(layout(12)), "friction": friction, "init": "flat"})
-            dp = float(np.max(np.linalg.norm(np.array(surf["points"]) - np.array(flat["points"]), axis=1)))
-            results[f"flat vs surface, friction {friction}"] = {"surface": surf["seconds"], "flat": flat["seconds"],
-                                                                "nodes_apart_m": dp}
-            print(f"   friction {friction!s:5}: flat {flat['seconds']:.2f} s ({flat['iterations']} iterations), surface "
-                  f"{surf['seconds']:.2f} s ({surf['iterations']}): {flat['seconds'] / surf['seconds']:.1f}x; NRMSE "
-                  f"{1e3 * flat['nrmse']:.3f} / {1e3 * surf['nrmse']:.3f} mm, nodes up to {1e3 * dp:.4f} mm apart",
-                  flush=True)
+        print("\n3. `egg simulate --init flat` (the paper's path) against `--init surface`, whole commands, no gravity")
+        for name, path in (("pavilion 12+12", layout(12)), ("archway", example("archway"))):
+            for friction in ("0", "plywood-plywood", "stuck"):
+                runs = {init: simulate_command(path, friction, init) for init in ("surface", "flat")}
+                surf, flat = runs["surface"], runs["flat"]
+                dp = float(np.max(np.linalg.norm(np.array(surf["points"]) - np.array(flat["points"]), axis=1)))
+                results[f"{name}, friction {friction}"] = {
+                    init: {k_: v for k_, v in r.items() if k_ != "points"} for init, r in runs.items()} | {
+                    "nodes_apart_m": dp}
+                print(f"   {name:14} friction {friction:15}: flat {flat['command_seconds']:5.2f} s, "
+                      f"{flat['iterations']:3d} iterations {flat['per_stage']}; surface "
+                      f"{surf['command_seconds']:5.2f} s, {surf['iterations']:3d}: "
+                      f"{flat['command_seconds'] / surf['command_seconds']:.2f}x time, "
+                      f"{flat['iterations'] / surf['iterations']:.2f}x iterations; NRMSE "
+                      f"{1e3 * flat['nrmse']:.3f} / {1e3 * surf['nrmse']:.3f} mm, nodes {1e3 * dp:.4f} mm apart; "
+                      f"converged {flat['converged']}/{surf['converged']}", flush=True)
 
     if 4 in parts:
         print("\n4. `egg simulate` from a fresh process (no pictures), 20 + 20")
         egg = [str(Path(sys.executable).parent / "egg")]
         times = {}
-        stuck = ["simulate", str(layout(12)), "--friction", "stuck", "--no-pictures", "--force"]
         for name, cmd in (("egg --version", egg + ["--version"]),
-                          ("egg simulate", egg + ["simulate", str(layout(20)), "--no-pictures",
-                                                  "--out", str(OUT / "sim_20x20.json")]),
-                          ("12+12 stuck, --init surface", egg + stuck + ["--init", "surface", "--out",
-                                                                        str(OUT / "stuck_surface.json")]),
-                          ("12+12 stuck, default (flat)", egg + stuck + ["--out", str(OUT / "stuck_auto.json")])):
+                          ("egg simulate", egg + ["simulate", str(layout(20)), "--no-pictures", "--force",
+                                                  "--out", str(OUT / "sim_20x20.json")])):
             t0 = time.perf_counter()
             subprocess.run(cmd, capture_output=True, check=False, env={**os.environ, "PYTHONPATH": str(ROOT.parent)})
             times[name] = time.perf_counter() - t0

@@ -8,6 +8,7 @@ from egg.cli import main
 from egg.contracts import design as design_contract
 from egg.contracts import scaling as scaling_contract
 from egg.contracts.design import cylinder_grid
+from egg.contracts.scaling import Case
 from egg.errors import EggValueError
 from egg.sim.scaling import parse_factors, run_case, run_study, summarise
 
@@ -104,3 +105,25 @@ def test_broken_design_fails_before_any_work(design):
     broken = design_contract.from_dict(doc)
     with pytest.raises(EggValueError, match="no supports"):
         run_study(broken, [1.0], ["limewood"], workers=1)
+
+
+def test_materials_are_ranked_by_the_change_self_weight_makes_issue_13():
+    """The ranking at f = 5 is by |NRMSE with gravity / NRMSE without - 1| (the collapse
+    criterion's measure): a material whose shape without gravity lies nearer the design (here
+    "birch-plywood", 2.0 mm) but which sags more (+20%) ranks below ones that sag less, and so
+    does one that self-weight pulls nearer the design by more (-30%, "beech")."""
+    def case(m, f, g, nrmse):
+        return Case(m, f, g, True, 10, nrmse, nrmse, 2 * nrmse, 1e6, 0, "converged", 1.0, 0.0, False)
+
+    rows = [case("birch-plywood", 5.0, False, 2.0e-3), case("birch-plywood", 5.0, True, 2.4e-3),
+            case("poplar-plywood", 5.0, False, 2.3e-3), case("poplar-plywood", 5.0, True, 2.5e-3),
+            case("limewood", 5.0, False, 2.2e-3), case("limewood", 5.0, True, 2.25e-3),
+            case("beech", 5.0, False, 3.0e-3), case("beech", 5.0, True, 2.1e-3)]
+    s = summarise(rows, compare_at=5.0)
+    assert s.ranking == ("limewood", "poplar-plywood", "birch-plywood", "beech")
+    assert s.material("birch-plywood").gravity_change(5.0) == pytest.approx(0.2)
+    assert s.material("beech").gravity_change(5.0) == pytest.approx(-0.3)
+    # a material whose run without gravity failed is not ranked
+    rows[4] = Case("limewood", 5.0, False, False, 300, float("nan"), float("nan"), float("nan"), float("nan"), 0,
+                   "iteration limit reached", 1.0)
+    assert summarise(rows, compare_at=5.0).ranking == ("poplar-plywood", "birch-plywood", "beech")

@@ -8,6 +8,7 @@ modulus in m^2/s^2, times in seconds. A failed case has NaN figures, written as 
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
@@ -78,13 +79,24 @@ class MaterialSummary:
     nrmse_at_compare: float | None
     unconverged: tuple[float, ...] = ()
 
+    def gravity_change(self, f: float) -> float | None:
+        """NRMSE with gravity over NRMSE without at factor f, minus 1: the relative change
+        self-weight makes to the deviation (negative where it pulls the grid nearer the design;
+        None when either is missing or not finite, or the gravity run did not converge)."""
+        if f in self.unconverged:
+            return None
+        g, ng = self.nrmse_gravity.get(f), self.nrmse_no_gravity.get(f)
+        ok = g is not None and ng is not None and math.isfinite(g) and math.isfinite(ng) and ng > 0
+        return g / ng - 1.0 if ok else None
+
 
 @dataclass(frozen=True)
 class Scaling:
     """An ``egg.scaling/1`` document: the ``design`` studied (path + sha256, None in memory), the
     ``factors``, every ``cases`` row, the ``materials`` summaries, the ``collapse_ratio``, the
-    factor ``compare_at`` at which materials are ranked (``ranking``, best NRMSE first), and
-    ``pictures`` name -> file name in the study folder."""
+    factor ``compare_at`` at which materials are ranked (``ranking``, best first: the smallest
+    change self-weight makes to the deviation, ``abs`` of :meth:`MaterialSummary.gravity_change`),
+    and ``pictures`` name -> file name in the study folder."""
 
     design: FileRef | None
     factors: tuple[float, ...]

@@ -3,7 +3,8 @@
     E_a = l1 |q - q_a|^2 + l2 |m - m_a|^2
 
 q is the rod's point at the support, m its material normal m1, q_a and m_a the support's
-point and the unit normal of its tangent plane. Gauss-Newton Hessian (exact when satisfied).
+point and the unit normal of its tangent plane. Gauss-Newton Hessian, plus the correction
+through u and theta of :func:`egg.sim.connections.end_second_derivatives`.
 """
 
 from __future__ import annotations
@@ -11,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from .assembly import gauss_newton
-from .connections import end_kinematics
+from .connections import end_kinematics, end_second_derivatives
 
 
 def anchor_terms(terms, system, z: np.ndarray, frame: dict, targets: dict | None = None) -> None:
@@ -37,3 +38,4 @@ def anchor_terms(terms, system, z: np.ndarray, frame: dict, targets: dict | None
     energy = 0.5 * np.sum(w * res**2)
     g = np.einsum("kr,kr,kri->ki", w, res, jac)
     terms.add("supports", energy, k["idx"], g, gauss_newton(jac, w))
+    terms.add_correction("supports", k["idx"], end_second_derivatives(k, w[:, :3] * r1, w[:, 3:] * r2))

@@ -15,6 +15,11 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.sparse as sp
 
+#: the end of the names of Hessian blocks that complete a term's positive semi-definite
+#: (Gauss-Newton or projected) Hessian towards the exact one: the solver adds them near
+#: equilibrium (:func:`egg.sim.solver.solve`)
+CORRECTION = " correction"
+
 
 @dataclass
 class Terms:
@@ -45,10 +50,21 @@ class Terms:
         if h_loc is not None and self.want_hessian:
             self.blocks.append((name, idx, h_loc))
 
-    def hessian(self) -> sp.csr_matrix:
-        """The assembled symmetric Hessian (ndof, ndof) as CSR."""
+    def add_correction(self, name: str, idx: np.ndarray, h_loc: np.ndarray) -> None:
+        """Add the blocks (no energy, no gradient) that make term ``name``'s Hessian exact,
+        kept apart as ``name + CORRECTION``."""
+        if self.want_hessian and idx.size:
+            self.blocks.append((name + CORRECTION, idx, h_loc))
+
+    def semidefinite_blocks(self, keep: tuple = ()) -> list:
+        """The blocks without the corrections (except those of the terms in ``keep``): the
+        Gauss-Newton and projected Hessian, positive semi-definite."""
+        return [b for b in self.blocks if not b[0].endswith(CORRECTION) or b[0][: -len(CORRECTION)] in keep]
+
+    def hessian(self, blocks: list | None = None) -> sp.csr_matrix:
+        """The assembled symmetric Hessian (ndof, ndof) as CSR (of ``blocks``, default all)."""
         rows, cols, vals = [], [], []
-        for _, idx, h in self.blocks:
+        for _, idx, h in self.blocks if blocks is None else blocks:
             m = idx.shape[1]
             r = np.repeat(idx, m, axis=1).ravel()
             c = np.tile(idx, (1, m)).ravel()

@@ -131,7 +131,10 @@ def scale_command(args) -> int:
         print(f"{m.material:>16}: E/rho = {m.specific_modulus / 1e6:5.1f}e6 m^2/s^2, "
               + (f"collapsed at f = {col:g}" if col is not None else f"no collapse up to f = {max(factors):g}")
               + (f"; did NOT converge at f = {', '.join(f'{f:g}' for f in m.unconverged)}" if m.unconverged else ""))
-    print(f"ranking at f = {study.compare_at:g}: {', '.join(study.ranking)}")
+    f5 = study.compare_at
+    print(f"ranking at f = {f5:g} by the change self-weight makes to the NRMSE: " + ", ".join(
+        f"{m} ({100 * study.material(m).gravity_change(f5):+.2f}%, {1e3 * study.material(m).nrmse_at_compare:.3f} mm)"
+        for m in study.ranking))
     print(f"wrote {args.out}/scaling.json, scaling.csv, {', '.join(study.pictures.values())}")
     bad = study.failed
     collapsed = [m.material for m in study.materials if m.collapse_factor is not None]

@@ -8,7 +8,9 @@ TOG 2020, Section 5, energy E_q. A connection joins the point q_a of rod a and q
 where m is the material normal m1 at the point (a C1 blend of neighbouring edges, see
 :func:`end_kinematics`) and t the distance of the two centrelines (the thickness). Rotation about the screw is free. (The paper writes the same
 with the angle between the normals; |m_a - m_b|^2 = 2 - 2 cos(angle) ~ angle^2 is smooth.)
-Hessian: Gauss-Newton, exact at a satisfied connection.
+Hessian: Gauss-Newton, plus a correction block (used by the solver near equilibrium) with
+the second derivatives of q and m through u and theta times the screw forces
+(:func:`end_second_derivatives`).
 """
 
 from __future__ import annotations
@@ -69,7 +71,45 @@ def end_kinematics(system, z: np.ndarray, frame: dict, end_ids: np.ndarray) -> d
         Jm[:, :, 18 + sl] = W[:, sl, None] * m2[ed]
     Jm[:, :, 21] = np.where(slide, np.einsum("ks,ksi->ki", dW, m1[edge3]), 0.0)
     idx = _stencil(system, edge3, u_dof)
-    return {"q": q, "m": m, "idx": idx, "Jq": Jq, "Jm": Jm, "edge": ends["first_edge"][end_ids] + j, "beta": beta, "u": u}
+    ddWq = 0.5 * np.stack([-6 * beta + 4, 18 * beta - 10, -18 * beta + 8, 6 * beta - 2], 1)
+    return {"q": q, "m": m, "idx": idx, "Jq": Jq, "Jm": Jm, "edge": ends["first_edge"][end_ids] + j, "beta": beta, "u": u,
+            "second": {"W": W, "dW": dW, "dWq": dWq, "slide": slide[:, 0],
+                       "ddq": np.einsum("ks,ksi->ki", ddWq, x[vq]),
+                       "ddm": m1[edge3[:, 0]] - 2 * m1[edge3[:, 1]] + m1[edge3[:, 2]],
+                       "m1": m1[edge3], "m2": m2[edge3], "t": t[edge3], "length": length[edge3]}}
+
+
+def end_second_derivatives(kin: dict, c_q: np.ndarray, c_m: np.ndarray) -> np.ndarray:
+    """(k, 22, 22): c_q . d2 q + c_m . d2 m over the stencil of :func:`end_kinematics` (``kin``),
+    for force vectors c_q, c_m (k, 3) (a residual times its weight): the terms Gauss-Newton
+    leaves out, through u (the curve's and the blend's second derivatives, and their mixed
+    derivatives with the positions and the twist angles) and through theta (d2 m1/dtheta2 =
+    -m1, d m2/dx under time-parallel transport); the x-x derivatives of m are left out."""
+    sd = kin["second"]
+    k = len(c_q)
+    H = np.zeros((k, 22, 22))
+    slide = sd["slide"].astype(float)
+    H[:, 21, 21] = slide * (np.einsum("ki,ki->k", c_q, sd["ddq"]) + np.einsum("ki,ki->k", c_m, sd["ddm"]))
+    for sl, col in enumerate((0, 6, 9, 15)):  # the curve's points
+        H[:, 21, col:col + 3] += slide[:, None] * sd["dWq"][:, sl, None] * c_q
+    for sl in range(3):
+        m1, m2, t, ln = sd["m1"][:, sl], sd["m2"][:, sl], sd["t"][:, sl], sd["length"][:, sl]
+        ct = np.einsum("ki,ki->k", c_m, t) / ln
+        first, second = slice(6 * sl, 6 * sl + 3), slice(6 * sl + 3, 6 * sl + 6)
+        du_x = slide[:, None] * sd["dW"][:, sl, None] * (-ct[:, None] * m1)  # d2 m / du dx_second
+        H[:, 21, second] += du_x
+        H[:, 21, first] -= du_x
+        H[:, 21, 18 + sl] += slide * sd["dW"][:, sl] * np.einsum("ki,ki->k", c_m, m2)
+        H[:, 18 + sl, 18 + sl] -= sd["W"][:, sl] * np.einsum("ki,ki->k", c_m, m1)
+        th_x = sd["W"][:, sl, None] * (-ct[:, None] * m2)  # d2 m / dtheta dx_second
+        H[:, 18 + sl, second] += th_x
+        H[:, 18 + sl, first] -= th_x
+    upper = H.copy()
+    diag = np.einsum("kii->ki", upper).copy()
+    H = upper + upper.transpose(0, 2, 1)
+    idx = np.arange(22)
+    H[:, idx, idx] = diag
+    return H
 
 
 def _edges_around(system, end_ids: np.ndarray, j: np.ndarray) -> np.ndarray:
@@ -141,6 +181,11 @@ def connection_terms(terms, system, z: np.ndarray, frame: dict) -> None:
     h = gauss_newton(jac, w)
     idx = np.concatenate([a["idx"], b["idx"]], 1)
     terms.add("connections", energy, idx, g, h)
+    w1, w2 = 2 * l1, 2 * l2
+    corr = np.zeros_like(h)
+    corr[:, :22, :22] = end_second_derivatives(a, w1 * (r2 - r1), -t * w1 * r1 + w2 * r3)
+    corr[:, 22:, 22:] = end_second_derivatives(b, w1 * (r1 - r2), t * w1 * r2 - w2 * r3)
+    terms.add_correction("connections", idx, corr)
 
 
 def connection_gaps(system, z: np.ndarray, frame: dict) -> np.ndarray:

@@ -17,11 +17,13 @@ to the supports").
    "fixing the supports").
 
 Each stage (:func:`pull`) is first tried all the way in one step (``steps`` = 1; a failed step
-is halved down to 1/64, a step that went through doubled) and solved without gravity to the
-deployment tolerance ``tol.sim_deploy_force_rel`` (1e-2 of the force scale: tighter moves the
-state by less than 1e-6 mm on the pavilion at mu = 1, 1e-1 moves it by 4 mm); the anchored
-solve that follows is exact. Every solve shares the system's Hessian pattern and symbolic
-analysis and starts from the last state (``z0``, ``frames``).
+is halved down to 1/64, a step that went through doubled) and solved without gravity: the
+two corners to ``tol.sim_pull_force_rel`` (1e2 of the force scale: the grid held at two
+corners is a floppy mechanism, and its slow last drift, 60 of 109 Newton iterations on the
+archway before the screws' Hessian correction, does not change where the support stage takes it up to mu = 0.273), the supports to
+``tol.sim_deploy_force_rel`` (1e-2); the anchored solve that follows is exact. Every solve
+shares the system's Hessian pattern and symbolic analysis and starts from the last state
+(``z0``, ``frames``).
 """
 
 from __future__ import annotations
@@ -114,10 +116,10 @@ def flat_continuation(model, system, options, steps: int = 1, stages=None, progr
     # tangent plane (the grid deploys), then the other supports fixed
     pulled = np.isin(model.anchor_connections, corners)
     z, frames, ok = pull(system, z, frames, pulled, pulled, options, steps, stages, progress,
-                         "deploying: two corners pulled")
+                         "deploying: two corners pulled", tol.sim_pull_force_rel)
     if ok and not pulled.all():
         z, frames, _ = pull(system, z, frames, np.ones_like(pulled), ~pulled, options, steps, stages, progress,
-                            "fixing the supports")
+                            "fixing the supports", tol.sim_deploy_force_rel)
     return z, frames
 
 
@@ -136,12 +138,12 @@ def pulled_corners(model) -> list[int]:
     return [ids[i], ids[j]]
 
 
-def pull(system, z, frames, active, moving, options, steps, stages, progress, label):
+def pull(system, z, frames, active, moving, options, steps, stages, progress, label, gtol):
     """Pull the ``moving`` anchors (bool per anchor) from where their rod points are in state z
     to their design point and tangent plane, the ``active`` anchors holding (the others
     free), in steps: the first 1/``steps`` of the way, a failed one halved (down to 1/64), a step that
-    went through doubled; each step is an equilibrium without gravity to the path tolerance
-    (``tol.sim_path_force_rel``). Returns (z, frames, every step converged)."""
+    went through doubled; each step is an equilibrium without gravity to the residual force
+    ``gtol`` (relative to the force scale). Returns (z, frames, every step converged)."""
     fr = frame_at(system, z, frames)
     start = end_kinematics(system, z, fr, system.anchors["end"])
     m0 = start["m"] / np.linalg.norm(start["m"], axis=1)[:, None]
@@ -155,7 +157,7 @@ def pull(system, z, frames, active, moving, options, steps, stages, progress, la
                 "normal": n / np.maximum(np.linalg.norm(n, axis=1), 1e-12)[:, None]}
 
     done, step = 0.0, 1.0 / max(steps, 1)
-    options = replace(options, gtol=max(options.gtol, tol.sim_deploy_force_rel))  # the final solve is exact
+    options = replace(options, gtol=max(options.gtol, gtol))  # the final solve is exact
     while done < 1.0 - tol.sim_continuation_done:
         s = min(1.0, done + step)
         trial = solve(system, z0=z, frames=frames, options=options, load=0.0, targets=targets(s))

@@ -176,9 +176,11 @@ def cholmod_available() -> bool:
     return True
 
 
-def newton_direction(pattern: HessianPattern, vals: np.ndarray, g: np.ndarray, damping: float):
+def newton_direction(pattern: HessianPattern, vals: np.ndarray, g: np.ndarray, damping: float,
+                     shift: bool = True):
     """(d, damping): d solves (H + damping D) d = -g with the smallest damping >= the given one
-    (0, or 1e-8 raised tenfold) for which the Cholesky factorisation exists."""
+    (0, or 1e-8 raised tenfold) for which the Cholesky factorisation exists. ``shift=False``:
+    only the given damping is tried, and d is None when H + damping D is not positive definite."""
     dscale = diagonal_scale(vals[pattern.diag_pos])
     while damping <= DAMPING_GIVE_UP:
         shifted = vals
@@ -190,6 +192,8 @@ def newton_direction(pattern: HessianPattern, vals: np.ndarray, g: np.ndarray, d
             d = cholmod_solve(factor, -g)
             if np.all(np.isfinite(d)) and float(g @ d) < 0:
                 return d, damping
+        if not shift:
+            return None, damping
         damping = max(DAMPING_START, damping * DAMPING_GROWTH)
     return -g / dscale, damping
 

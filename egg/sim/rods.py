@@ -15,10 +15,14 @@ rods", 2018, Section 7):
 with l_i the rest Voronoi length. kappa1 bends the lamella out of its plane (towards m1, the
 easy axis, B1 = E w h^3 / 12), kappa2 in its plane (B2 = E h w^3 / 12).
 
-Hessians: stretching is exact (including the geometric stiffness of compressed edges, which a
-buckling problem needs); bending and twisting are Gauss-Newton (``J^T W J`` of the residuals
-kappa - kappa_bar and m - m_bar). The neglected terms are of relative size (turning angle per
-edge)^2 and the line search keeps every accepted step a descent step.
+Hessians: stretching is exact; with ``project=True`` the negative geometric stiffness of
+compressed edges goes into a separate correction block (:meth:`egg.sim.assembly.Terms.add_correction`)
+that the solver adds only in its Newton regime. Bending and twisting are Gauss-Newton
+(``J^T W J`` of the residuals kappa - kappa_bar and m - m_bar) plus a correction block with the
+terms through theta that Gauss-Newton leaves out: the moments B/l (kappa - kappa_bar) times
+d2 kappa / dx dtheta and d2 kappa / dtheta^2 (from dm1/dtheta = m2, dm2/dtheta = -m1). Those
+set the stiffness of the soft twist modes of a deployed grid; the remaining x-x terms
+(d2 kappa / dx2, the reference twist's second derivative) are left out.
 """
 
 from __future__ import annotations
@@ -47,13 +51,19 @@ def stretch_terms(terms: Terms, x: np.ndarray, edges: np.ndarray, rest: np.ndarr
     ge = (k * (length - rest))[:, None] * t
     tt = np.einsum("ki,kj->kij", t, t)
     geo = 1.0 - rest / length
-    if project:
-        geo = np.maximum(geo, 0.0)
-    he = k[:, None, None] * (tt + geo[:, None, None] * (np.eye(3) - tt))
+    kept = np.maximum(geo, 0.0) if project else geo
+
+    def block(c):  # the edge block of the 6 x 6 vertex stencil
+        return np.concatenate([np.concatenate([c, -c], 2), np.concatenate([-c, c], 2)], 1)
+
+    perp = np.eye(3) - tt
     idx = np.concatenate([3 * edges[:, :1] + np.arange(3), 3 * edges[:, 1:] + np.arange(3)], 1)
     g_loc = np.concatenate([-ge, ge], 1)
-    h_loc = np.concatenate([np.concatenate([he, -he], 2), np.concatenate([-he, he], 2)], 1)
-    terms.add("stretch", energy, idx, g_loc, h_loc)
+    terms.add("stretch", energy, idx, g_loc, block(k[:, None, None] * (tt + kept[:, None, None] * perp)))
+    dropped = geo < kept
+    if np.any(dropped):  # the projected part, used near equilibrium
+        kd = (k * (geo - kept))[dropped, None, None]
+        terms.add_correction("stretch", idx[dropped], block(kd * perp[dropped]))
 
 
 def bend_twist_state(t, length, m1, m2, bend_edges):
@@ -87,14 +97,27 @@ def bend_twist_state(t, length, m1, m2, bend_edges):
     def to_x(de, df):  # e = x_b - x_a, f = x_c - x_b
         return np.concatenate([-de, de - df, df], 1)
 
+    # second derivatives through theta (dm1/dtheta = m2, dm2/dtheta = -m1): the x-theta columns
+    # are the theta derivatives of dk/de, dk/df above, the theta-theta entries diagonal
+    def x_theta(kb_m, m):  # kb_m = kb . m (b,), m (b, 3): d/dtheta of (-k tt +- t x m / chi)
+        return to_x((0.5 * kb_m[:, None] * tt - np.cross(tf, m) / chi) / le,
+                    (0.5 * kb_m[:, None] * tt + np.cross(te, m) / chi) / lf)
+
+    kb_m1 = np.stack([_dot(kb, m1e), _dot(kb, m1f)], 1)
+    kb_m2 = np.stack([_dot(kb, m2e), _dot(kb, m2f)], 1)
     return {
         "kb": kb,
         "kappa": np.stack([k1, k2], 1),
         "dk1": to_x(dk1_de, dk1_df),
         "dk2": to_x(dk2_de, dk2_df),
         "dtw": to_x(dtw_de, dtw_df),
-        "dk1_dth": np.stack([-0.5 * _dot(kb, m1e), -0.5 * _dot(kb, m1f)], 1),
-        "dk2_dth": np.stack([-0.5 * _dot(kb, m2e), -0.5 * _dot(kb, m2f)], 1),
+        "dk1_dth": -0.5 * kb_m1,
+        "dk2_dth": -0.5 * kb_m2,
+        # (b, 9, 2): d2 kappa / dx dtheta^(e, f); (b, 2): d2 kappa / dtheta^2 (theta^e, theta^f)
+        "d2k1_dxdth": np.stack([x_theta(kb_m1[:, 0], m1e), x_theta(kb_m1[:, 1], m1f)], 2),
+        "d2k2_dxdth": np.stack([x_theta(kb_m2[:, 0], m2e), x_theta(kb_m2[:, 1], m2f)], 2),
+        "d2k1_dth2": -0.5 * kb_m2,
+        "d2k2_dth2": 0.5 * kb_m1,
     }
 
 
@@ -129,3 +152,13 @@ def bend_twist_terms(terms: Terms, state: dict, twist: np.ndarray, bends: np.nda
         [(3 * bends[:, :, None] + np.arange(3)).reshape(nb, 9), theta_offset + bend_edges], 1)
     terms.add("bend", energy_b)
     terms.add("twist", energy_t, idx, g_loc, h_loc)
+    # the terms Gauss-Newton leaves out that involve theta: the bending moments times the
+    # second derivatives of the curvatures through the material frame
+    mom1, mom2 = (w1 * r1)[:, None], (w2 * r2)[:, None]  # N m
+    curv = np.zeros_like(h_loc)
+    xth = mom1[:, :, None] * state["d2k1_dxdth"] + mom2[:, :, None] * state["d2k2_dxdth"]
+    curv[:, :9, 9:] = xth
+    curv[:, 9:, :9] = xth.transpose(0, 2, 1)
+    thth = mom1 * state["d2k1_dth2"] + mom2 * state["d2k2_dth2"]
+    curv[:, 9, 9], curv[:, 10, 10] = thth[:, 0], thth[:, 1]
+    terms.add_correction("bend", idx, curv)

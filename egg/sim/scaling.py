@@ -185,14 +185,22 @@ def run_study(design: Design, factors, materials, gravity_modes=(False, True), f
 
 def summarise(rows: list[Case], collapse_ratio: float = 3.0, compare_at: float | None = None,
               design=None) -> Scaling:
-    """The study's document: per material NRMSE curves and collapse factor; materials ranked by
-    their NRMSE with gravity at ``compare_at`` (default 5 if studied, else the largest factor)."""
+    """The study's document: per material NRMSE curves and collapse factor; materials ranked at
+    ``compare_at`` (default 5 if studied, else the largest factor) by how much self-weight
+    changes the deviation, |NRMSE with gravity / NRMSE without - 1|
+    (:meth:`MaterialSummary.gravity_change`; the collapse criterion's measure), smallest first:
+    what the specific modulus E / rho governs (SCF 2020, Section 5). Not by the NRMSE with
+    gravity alone: it also carries the material's shape without gravity, which depends on G / E
+    (birch plywood across the grain twists 3 times stiffer relative to its bending than
+    limewood) and can outweigh the self-weight at f = 5; and not by the signed change: on a
+    grid that springs up without gravity (the archway) self-weight first pulls it nearer the
+    design, the more the softer the material."""
     from .. import materials as mat_table
 
     mats = list(dict.fromkeys(r.material for r in rows))
     factors = sorted({r.scale for r in rows})
     compare_at = compare_at if compare_at is not None else (5.0 if 5.0 in factors else factors[-1])
-    summaries = []
+    summaries, changes = [], {}
     for m in mats:
         mt = mat_table.get(m)
         curve: dict[float, dict[str, Case]] = {}
@@ -211,13 +219,15 @@ def summarise(rows: list[Case], collapse_ratio: float = 3.0, compare_at: float |
             if collapse is None and (g.lost_support or (ref and g.nrmse > collapse_ratio * ref)):
                 collapse = f
         at = curve.get(compare_at, {}).get("gravity")
+        at_ng = curve.get(compare_at, {}).get("no_gravity")
+        if at is not None and at_ng is not None and at.converged and at_ng.converged:
+            changes[m] = abs(at.nrmse / at_ng.nrmse - 1.0) if at_ng.nrmse > 0 else math.nan
         summaries.append(MaterialSummary(
             m, mt.E, mt.density, mt.specific_modulus, mt.bending_strength, collapse,
             {f: c["gravity"].nrmse for f, c in sorted(curve.items()) if "gravity" in c},
             {f: c["no_gravity"].nrmse for f, c in sorted(curve.items()) if "no_gravity" in c},
             at.nrmse if at is not None and at.converged and math.isfinite(at.nrmse) else None, tuple(unconverged)))
-    ranking = tuple(m.material for m in sorted((s for s in summaries if s.nrmse_at_compare is not None),
-                                               key=lambda s: s.nrmse_at_compare))
+    ranking = tuple(sorted((m for m, c in changes.items() if math.isfinite(c)), key=changes.get))
     return Scaling(design, tuple(factors), tuple(rows), tuple(summaries), collapse_ratio, compare_at, ranking)
 
 

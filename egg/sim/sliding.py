@@ -115,7 +115,7 @@ BETA_CLAMP = 0.05
 
 def pseudo_friction_smoothed(beta: np.ndarray, mu: float, eps: float):
     """E_p / w with the vertex spike smoothed (see BETA_CLAMP): value, slope and curvature
-    (negative on the hump; the solver's damping handles an indefinite Hessian)."""
+    (negative on the hump: :func:`sliding_terms` keeps that part apart as a correction)."""
     d = BETA_CLAMP
     b = np.minimum(beta, 1.0 - beta)      # distance to the nearer vertex
     sgn = np.where(beta <= 0.5, 1.0, -1.0)
@@ -140,4 +140,10 @@ def sliding_terms(terms, u: np.ndarray, dof: np.ndarray, lo: np.ndarray, hi: np.
     energy = np.sum(weight * (ep + el + eh))
     g = weight * (gp + gl - gh)
     h = weight * (hp + hl + hh)
-    terms.add("sliding", energy, dof[:, None], g[:, None], h[:, None, None])
+    # the hump at a vertex (h < 0) is left out of the Hessian far from equilibrium (a shift of
+    # the whole matrix would be needed instead) and added near it (a correction)
+    kept = np.maximum(h, 0.0)
+    terms.add("sliding", energy, dof[:, None], g[:, None], kept[:, None, None])
+    hump = h < kept
+    if np.any(hump):
+        terms.add_correction("sliding", dof[hump, None], (h - kept)[hump, None, None])

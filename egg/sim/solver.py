@@ -1,14 +1,26 @@
 """Static equilibrium by a damped Newton method with a line search (TOG 2020, Section 5).
 
 Each iteration solves (H + lambda D) d = -g on the free DOFs (:mod:`egg.sim.linear`): H is the
-sparse Hessian (stretching exact, with the negative geometric stiffness of compressed edges
-dropped by default, ``project_stretch``, which tames the stiff axial terms far from
-equilibrium; Gauss-Newton for bending, twisting, connections and supports; exact for the
-sliding terms), scattered into a fixed pattern and factorised by CHOLMOD's supernodal Cholesky;
-D is its diagonal and lambda a Levenberg-Marquardt shift, raised tenfold whenever the
-factorisation finds H + lambda D not positive definite (the inertia fallback) and lowered after
-full steps. A backtracking Armijo line search on the energy follows; steps that would turn an
-edge by more than ``max_turn`` radians are shortened first. The energy never rises: every
+sparse Hessian, scattered into a fixed pattern and factorised by CHOLMOD's supernodal Cholesky.
+Far from equilibrium H is positive semi-definite by construction: stretching exact but with
+the negative geometric stiffness of compressed edges dropped (``project_stretch``, which tames
+the stiff axial terms), Gauss-Newton for bending, twisting, connections and supports, the
+sliding terms exact but without the negative curvature of the friction hump at a vertex. After
+a full, undamped step (the Newton regime) the dropped parts are added back (``curvature``: the
+compressed edges, the hump, for bending the moments times the second derivatives of the
+curvatures through theta, :func:`egg.sim.rods.bend_twist_terms`, for screws and supports
+their forces times the second derivatives of the points and normals through u and theta,
+:func:`egg.sim.connections.end_second_derivatives`), when H stays positive
+definite: the Gauss-Newton Hessian alone converges only linearly where the grid is soft (we
+measured the generalised eigenvalues of H_true against H between 0.37 and 1.66 at the mu = 1
+equilibrium of the 6 + 6 pavilion deployed from flat, 20 points, and 0.88 to 1.09 completed), so
+the tail of a solve took tens of iterations. D is the diagonal of H and lambda a
+Levenberg-Marquardt shift, raised tenfold whenever the factorisation finds H + lambda D not
+positive definite (the inertia fallback) and lowered after full steps. A backtracking Armijo
+line search on the energy follows; steps that would turn an edge by more than ``max_turn``
+radians are shortened first, and a sliding end is kept within half its distance to the notch
+bound it moves towards (the barrier is infinite there: before, one end at its bound halved the
+whole step five or six times while the flat grid deployed). The energy never rises: every
 accepted step lowers it by the Armijo amount, except at the very end, where the predicted
 decrease is below the round-off of the energy (1e-13 |E|): there a full step is accepted if it
 lowers the residual force and the energy does not rise beyond that round-off.
@@ -32,6 +44,10 @@ from .connections import connection_stencils
 from .energy import FrameState, evaluate, initial_frames
 from .linear import FACTORIZATIONS, HessianPattern, cholmod_available, newton_direction, superlu_direction
 
+#: the corrections the previous solver (``factorization="superlu"``) had in its Hessian: the
+#: exact stretching (with ``project_stretch=False``) and sliding terms, Gauss-Newton bending
+PREVIOUS_EXACT = ("stretch", "sliding")
+
 
 @dataclass(frozen=True)
 class SolverOptions:
@@ -44,6 +60,7 @@ class SolverOptions:
     min_step: float = 1e-10
     damping0: float = 0.0
     project_stretch: bool = True  # drop the negative geometric stiffness of compressed edges
+    curvature: bool = True  # in the Newton regime, the exact Hessian (see the module doc)
     factorization: str = "cholmod"  # or "superlu", the previous solver (see egg.sim.linear)
 
 
@@ -106,6 +123,20 @@ def _step_cap(system, fr, z, dz, opts) -> float:
     return cap
 
 
+def _inside_notches(system, z: np.ndarray, z_try: np.ndarray) -> np.ndarray:
+    """z_try with every sliding coordinate kept within half its distance to the notch bound
+    it moves towards (the barrier E_n is infinite at the bound): a step that would carry an
+    end out of its notch moves that end only, instead of shortening the whole step."""
+    slide = system.ends["u_dof"] >= 0
+    if not np.any(slide):
+        return z_try
+    dof = system.ends["u_dof"][slide]
+    u, lo, hi = z[dof], system.ends["lo"][slide], system.ends["hi"][slide]
+    out = z_try.copy()
+    out[dof] = np.clip(z_try[dof], u - 0.5 * (u - lo), u + 0.5 * (hi - u))
+    return out
+
+
 def hessian_pattern(system) -> HessianPattern:
     """The :class:`~egg.sim.linear.HessianPattern` of ``system``, made by its first solve and
     kept on it (``system.linear``): every stage of a continuation shares one symbolic analysis."""
@@ -144,15 +175,19 @@ def solve(system, z0: np.ndarray | None = None, frames: FrameState | None = None
     converged = False
     it = 0
     res = residual_force(system, terms.grad)
+    newton = False  # the last step was a full, undamped one: the curvature blocks may be used
     for it in range(1, opts.max_iter + 1):
         if res <= tol:
             converged, status, it = True, "converged", it - 1
             break
         g = terms.grad
-        if cholmod:
-            d_free, damping = newton_direction(pattern, pattern.values(terms.blocks), g[free], damping)
-        else:
-            d_free, damping = superlu_direction(terms.hessian(), g, free, damping)
+        d_free = None
+        if cholmod and opts.curvature and newton:
+            d_free, _ = newton_direction(pattern, pattern.values(terms.blocks), g[free], 0.0, shift=False)
+        if d_free is None and cholmod:
+            d_free, damping = newton_direction(pattern, pattern.values(terms.semidefinite_blocks()), g[free], damping)
+        elif d_free is None:
+            d_free, damping = superlu_direction(terms.hessian(terms.semidefinite_blocks(PREVIOUS_EXACT)), g, free, damping)
         dz = np.zeros(system.ndof)
         dz[free] = d_free
         slope = float(g @ dz)
@@ -170,13 +205,14 @@ def solve(system, z0: np.ndarray | None = None, frames: FrameState | None = None
                 accepted = True
                 alpha = opts.min_step / 2  # skip the energy line search below
         while not accepted and alpha >= opts.min_step:
-            z_try = z + alpha * dz
+            z_try = _inside_notches(system, z, z + alpha * dz) if cholmod else z + alpha * dz
             t_terms, t_fr, t_state = at(z_try)
             e_try = t_terms.energy
             if np.isfinite(e_try) and e_try <= energy + opts.armijo * alpha * slope:
                 accepted = True
                 break
             alpha *= 0.5
+        newton = accepted and (alpha >= 1.0 or alpha < opts.min_step) and damping == 0.0
         if not accepted:
             status = "line search failed (no energy decrease along the Newton direction)"
             if damping < 1e10:
