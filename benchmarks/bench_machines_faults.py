@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import json
 import os
-import subprocess
 import sys
 import tempfile
 import time
@@ -31,7 +30,7 @@ def main() -> int:
     seeds = int(sys.argv[1]) if len(sys.argv) > 1 else 5
     work = Path(tempfile.mkdtemp(prefix="egg-faults-"))
     build = Path(os.environ.get("EGG_GRBL_SIM_DIR", "/work/shared/grbl-sim")) / "build.sh"
-    subprocess.run(["bash", str(build), str(work / "grbl")], check=True, capture_output=True)
+    fw.build_firmware(build, work / "grbl")  # build.sh, then the harness fix of the serial rings
     tally: dict[str, dict[str, int]] = {}
     for kind, strict in [("error", False), ("alarm", False), ("reset", False), ("cut", False), ("error", True)]:
         name = kind + ("-strict" if strict else "")

@@ -98,6 +98,7 @@ def register(subparsers) -> None:
     c.add_argument("--reset", action="store_true", help="confirmed soft reset first")
     lock_args(c)
     c.add_argument("--jog", nargs=2, type=length_arg(), metavar=("DX", "DY"), help=f"jog the head by DX DY, beam off ({LENGTH_HELP})")
+    c.add_argument("--keys", action="store_true", help="hold-to-jog with the arrow keys on this terminal (q quits)")
     c.add_argument("--jog-feed", type=feed_arg(), default=1000.0, help=f"jog feed, {FEED_HELP} (default 1000)")
     c.add_argument("--set-zero", metavar="AXES", help="make the head's position the work zero (G54) on AXES, e.g. XY")
     c.set_defaults(func=_console)
@@ -287,6 +288,51 @@ class _ctrl_c_aborts:
             signal.signal(signal.SIGINT, self.old)
 
 
+class _TerminalKeys:
+    """Key presses from this terminal without Enter (cbreak mode, restored on exit): arrow keys as
+    ``up``/``down``/``left``/``right`` (with auto-repeat while held), ``q`` as ``quit``."""
+
+    def __init__(self, wanted: bool):
+        self.wanted, self.saved = wanted, None
+
+    def __enter__(self):
+        if not self.wanted:
+            return self
+        if not is_terminal(sys.stdin):
+            from egg.errors import EggValueError
+
+            raise EggValueError("--keys needs a terminal on standard input (it reads the arrow keys); use --jog DX DY")
+        import termios
+        import tty
+
+        self.saved = termios.tcgetattr(sys.stdin.fileno())
+        tty.setcbreak(sys.stdin.fileno())
+        sys.stderr.write("hold an arrow key to jog, q to quit\n")
+        return self
+
+    def next_key(self, timeout):
+        import os
+        import select
+
+        from .console import ARROWS
+
+        fd = sys.stdin.fileno()
+        if not select.select([fd], [], [], timeout)[0]:
+            return None
+        data = os.read(fd, 1)
+        if data == b"\x1b":  # an escape sequence: the rest follows at once
+            while select.select([fd], [], [], 0.01)[0] and len(data) < 3:
+                data += os.read(fd, 1)
+        text = data.decode(errors="replace")
+        return "quit" if text in ("q", "Q", "\x04") else ARROWS.get(text, text)
+
+    def __exit__(self, *exc):
+        if self.saved is not None:
+            import termios
+
+            termios.tcsetattr(sys.stdin.fileno(), termios.TCSADRAIN, self.saved)
+
+
 def _status(args) -> int:
     from .commands import run_status
 
@@ -315,9 +361,11 @@ def _console(args) -> int:
     from .commands import run_console
 
     jog = tuple(v * 1000.0 for v in args.jog) if args.jog else None  # length_arg gives metres
-    doc = run_console(args.port, baud=args.baud, wake_s=args.wake, list_ports=args.list_ports, jog_mm=jog,
-                      jog_feed_mm_min=args.jog_feed, set_zero=args.set_zero, reset=args.reset, unlock=args.unlock,
-                      home=args.home)
+    with _TerminalKeys(args.keys) as keys:
+        doc = run_console(args.port, baud=args.baud, wake_s=args.wake, list_ports=args.list_ports, jog_mm=jog,
+                          jog_feed_mm_min=args.jog_feed, set_zero=args.set_zero, reset=args.reset, unlock=args.unlock,
+                          home=args.home, keys=keys.next_key if args.keys else None,
+                          on_stop=lambda st: print(f"{st.describe()}", file=sys.stderr))
     for p in doc.get("ports", []):
         print(f"{p['device']}\t{p['description']}\t{p['hwid']}")
     if "ports" in doc and not doc["ports"]:

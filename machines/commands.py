@@ -303,11 +303,13 @@ def run_recover(port, action: str, *, baud: int = 115200, wake_s: float = 2.0) -
 
 def run_console(port=None, *, baud: int = 115200, wake_s: float = 2.0, list_ports: bool = False,
                 jog_mm: tuple | None = None, jog_feed_mm_min: float = 1000.0, set_zero: str | None = None,
-                reset: bool = False, unlock: bool = False, home: bool = False) -> dict:
+                reset: bool = False, unlock: bool = False, home: bool = False, keys=None, on_stop=None) -> dict:
     """``egg machine console``: the technician's chores through the same safe link, in this order:
     ``list_ports`` (no port needed), a confirmed ``reset``, ``home`` or ``unlock``, a jog by
-    ``jog_mm`` = (dx, dy) mm at ``jog_feed_mm_min`` (beam off), ``set_zero`` on those axes (e.g.
-    "XY": the head's position becomes G54's work zero). Returns what was done, the state after it
+    ``jog_mm`` = (dx, dy) mm at ``jog_feed_mm_min`` (beam off), hold-to-jog with the arrow keys
+    from ``keys`` (a ``next_key(timeout)`` of a terminal, :func:`machines.console.key_jog`, until
+    ``quit``; ``on_stop(state)`` after each jog), ``set_zero`` on those axes (e.g. "XY": the head's
+    position becomes G54's work zero). Returns what was done, the state after it
     (``controller``), the position and the work offset (mm)."""
     from . import console
 
@@ -315,7 +317,7 @@ def run_console(port=None, *, baud: int = 115200, wake_s: float = 2.0, list_port
     if list_ports:
         doc["ports"] = console.list_ports()
     if port is None:
-        if jog_mm or set_zero or reset or unlock or home:
+        if jog_mm or set_zero or reset or unlock or home or keys:
             raise EggValueError("give --port for the controller to act on")
         return {**doc, "ok": True}
     link = session.connect(port, baud=baud, wake_s=wake_s, reset=reset)
@@ -324,6 +326,8 @@ def run_console(port=None, *, baud: int = 115200, wake_s: float = 2.0, list_port
         if jog_mm:
             console.jog(link, jog_mm[0], jog_mm[1], jog_feed_mm_min)
             doc["jog_mm"] = list(jog_mm)
+        if keys is not None:
+            console.key_jog(link, keys, feed_mm_min=jog_feed_mm_min, on_stop=on_stop)
         if set_zero:
             doc["set_zero"] = set_zero
         setup = preflight.read_setup(link, {})

@@ -57,9 +57,9 @@ def hold_to_jog(link: Link, dx: float, dy: float, held, feed_mm_min: float = 100
     ``v * step_s`` mm sent send-response, so the planner is fed and a release stops the head within
     its deceleration distance ``v**2 / (2 a)`` plus one step. Never longer than ``max_s`` (a
     ``held`` that never turns false), and the cancel is sent whatever happens (an exception, Ctrl-C).
-    The beam stays off (a jog never fires the laser). For a caller that sees the key or button
-    go up (a GUI, a gamepad); a plain terminal does not report key releases, so the console does
-    not offer it there. Returns the state once the head stands still."""
+    The beam stays off (a jog never fires the laser). ``held`` may watch a button going up (a
+    GUI, a gamepad) or a terminal's key repeats stopping (:class:`KeyRepeats`, :func:`key_jog`).
+    Returns the state once the head stands still."""
     norm = (dx * dx + dy * dy) ** 0.5
     if norm == 0 or feed_mm_min <= 0 or step_s <= 0:
         raise EggError("hold-to-jog needs a direction and a positive feed and step time")
@@ -81,6 +81,81 @@ def hold_to_jog(link: Link, dx: float, dy: float, held, feed_mm_min: float = 100
         if link.status().base_state == "Idle":
             return recovery.query(link)
     raise EggError(f"the jog did not stop within {timeout_s:g} s of the cancel (0x85); stop the machine")
+
+
+#: arrow keys as a terminal sends them (ANSI/VT100 cursor keys), and the jog direction of each
+ARROWS = {"\x1b[A": "up", "\x1b[B": "down", "\x1b[C": "right", "\x1b[D": "left",
+          "\x1bOA": "up", "\x1bOB": "down", "\x1bOC": "right", "\x1bOD": "left"}
+DIRECTIONS = {"up": (0.0, 1.0), "down": (0.0, -1.0), "right": (1.0, 0.0), "left": (-1.0, 0.0)}
+#: a terminal's key auto-repeat interval assumed until two repeats have been measured (s): X11's
+#: and Windows' defaults are 25-33 repeats a second
+REPEAT_S = 0.04
+
+
+class KeyRepeats:
+    """Whether a key is still held, from a terminal's key stream: terminals report presses and
+    auto-repeats, never releases, so the key counts as released when no repeat came for
+    ``1.5 x`` the repeat interval (measured from the repeats themselves, ``REPEAT_S`` until then;
+    the delay before the first repeat, 250-600 ms, is not an interval; repeats read together count
+    as one, so a caller slower than the repeats gets a release time of its own pace). ``next_key(timeout)``
+    returns a key name (``up``, ``down``, ``left``, ``right``, ``quit``, ...) or None after
+    ``timeout`` seconds. Another key ends the hold and is kept in ``pending``."""
+
+    def __init__(self, next_key, key: str, clock, repeat_s: float = REPEAT_S):
+        self.next_key, self.key, self.clock = next_key, key, clock
+        self.last = clock()
+        self.intervals: list[float] = []
+        self.repeat_s = repeat_s
+        self.pending: str | None = None
+        self.repeats = 0
+
+    @property
+    def release_s(self) -> float:
+        """No repeat for this long (s) means the key went up."""
+        measured = sorted(self.intervals[-5:])
+        interval = measured[len(measured) // 2] if measured else self.repeat_s
+        return 1.5 * min(max(interval, 0.01), 0.2)
+
+    def held(self) -> bool:
+        got = 0
+        while self.pending is None:
+            key = self.next_key(0.0)
+            if key is None:
+                break
+            if key != self.key:
+                self.pending = key
+                return False
+            got += 1
+        now = self.clock()
+        if got:  # one interval per look: repeats read together came while the caller was busy
+            if self.repeats:
+                self.intervals.append(now - self.last)
+            self.repeats += got
+            self.last = now
+        return self.pending is None and now - self.last <= self.release_s
+
+
+def key_jog(link: Link, next_key, feed_mm_min: float = 1000.0, repeat_s: float = REPEAT_S,
+            on_stop=None) -> recovery.ControllerState:
+    """Jog with the arrow keys of a terminal until ``quit`` (or ``next_key`` returns ``"quit"``):
+    while an arrow key is held (its auto-repeats keep coming, :class:`KeyRepeats`) the head runs
+    that way in short ``$J=`` increments of one repeat interval each (:func:`hold_to_jog`, the
+    GRBL wiki's method), and when the repeats stop it is cancelled (0x85): it stops within its
+    deceleration distance plus what it runs in 1.5 repeat intervals. A tap moves one increment
+    (the terminal's delay before auto-repeat is longer than the release time); holding on then
+    runs on after that delay. ``on_stop(state)`` is told where it stood after each jog."""
+    state = recovery.query(link)
+    key = next_key(None)
+    while key not in (None, "quit"):
+        if key in DIRECTIONS:
+            keys = KeyRepeats(next_key, key, link.clock, repeat_s)
+            state = hold_to_jog(link, *DIRECTIONS[key], keys.held, feed_mm_min=feed_mm_min, step_s=repeat_s)
+            if on_stop:
+                on_stop(state)
+            key = keys.pending if keys.pending is not None else next_key(None)
+        else:
+            key = next_key(None)
+    return state
 
 
 def set_zero(link: Link, axes: str = "XY") -> tuple:

@@ -23,6 +23,12 @@ from . import protocol
 STATUS_INTERVAL_S = 0.22
 
 
+def build_info_line(line: str) -> bool:
+    """A line of the answer to ``$I``: ``[VER:..]``/``[OPT:..]`` (GRBL 1.1), ``[0.9j.20160303:]``
+    (0.9): in brackets, and not one of the ``[MSG:..]`` a boot or an alarm pushes."""
+    return line.startswith("[") and not line.startswith("[MSG:")
+
+
 class LinkLost(EggError):
     """The serial connection broke (cable pulled, controller off, socket closed)."""
 
@@ -143,7 +149,7 @@ class Link:
                     self.info.banner, self.info.version = line, protocol.banner_version(line)
                 answered = answered or kind in ("banner", "ok")
         self.flush_input()
-        status, lines = self.command("$I", timeout=5.0)
+        status, lines = self.command("$I", timeout=5.0, reply=build_info_line)
         for line in lines:
             opt = protocol.parse_opt(line)
             if opt:
@@ -160,14 +166,21 @@ class Link:
                            "and that it runs GRBL")
         return self.info
 
-    def command(self, line: str, timeout: float = 5.0) -> tuple[str, list[str]]:
-        """Send-response: send one line, wait for its ``ok``/``error:N``; returns (status, other lines)."""
+    def command(self, line: str, timeout: float = 5.0, reply=None) -> tuple[str, list[str]]:
+        """Send-response: send one line, wait for its ``ok``/``error:N``; returns (status, other lines).
+
+        ``reply(line)``: true for a line of the command's own answer, which comes before its ``ok``
+        (``$I``: :func:`build_info_line`). An ``ok`` before such a line answers something sent earlier
+        -- the wake-up's empty lines of a controller that booted late -- and is skipped, so that
+        every ``ok`` after this command is counted against the right line."""
         self.write((line + "\n").encode())
         end = self.clock() + timeout
         got = []
         while self.clock() < end:
             for r in self.read_lines(0.02):
                 k = protocol.kind(r)
+                if k == "ok" and reply is not None and not any(map(reply, got)):
+                    continue  # not the answer to this command
                 if k == "ok":
                     return "ok", got
                 if k == "error":
@@ -177,10 +190,11 @@ class Link:
                 got.append(r)
         return "timeout", got
 
-    def poll(self) -> bool:
-        """Send ``?`` unless one went out less than STATUS_INTERVAL_S ago (GRBL: at most 5 Hz); True if sent."""
+    def poll(self, interval: float = STATUS_INTERVAL_S) -> bool:
+        """Send ``?`` unless one went out less than ``interval`` ago (GRBL: at most 5 Hz while
+        streaming; faster only for the moments of a stop); True if sent."""
         now = self.clock()
-        if now - self._last_query < STATUS_INTERVAL_S:
+        if now - self._last_query < interval:
             return False
         self._last_query = now
         self.write(b"?")
@@ -227,6 +241,21 @@ class Link:
         status, _ = self.command(f"${key}={value:g}", timeout=5.0)
         if status != "ok":
             raise EggError(f"the controller refused ${key}={value:g} ({status}); it must be idle and unlocked")
+
+    def reopen(self) -> bool:
+        """Open the port again after the connection broke (the same device path or socket);
+        True when it is open again. Ports without ``open()`` (the simulator's) cannot be."""
+        if getattr(self.port, "open", None) is None:
+            return False
+        self.close()
+        try:
+            self.port.open()
+        except (OSError, ValueError):  # serial.SerialException subclasses IOError
+            return False
+        self._buf.clear()
+        self._timeout = None  # the next read sets it again
+        self._unanswered = 0
+        return True
 
     def close(self) -> None:
         try:

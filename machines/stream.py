@@ -47,6 +47,11 @@ from .timing import longest_still_s
 SYNC_LINE = "G4P0"
 #: the progress watchdog fires when the head stands still in Run this long beyond the job's longest dwell (s)
 WATCHDOG_MARGIN_S = 0.15  # s: two status reports (>= 0.2 s apart) at one position while Run trip it
+#: status queries during a stop's feed hold (s): the reset follows within this of the head standing
+HOLD_POLL_S = 0.05
+#: a controller still in Run this long after the feed hold, or holding without moving, has not taken
+#: it or is frozen (s); GRBL takes a hold within a millisecond, grbl-sim on a loaded host in about 0.1 s
+HOLD_IGNORED_S = 1.0
 
 
 @dataclass
@@ -345,6 +350,14 @@ class Streamer:
             self._last_poll = now
 
     # ------------------------------------------------------------- stopping
+    def _answered(self, kind: str) -> None:
+        """While stopping: an ``ok``/``error`` answers the oldest line in flight (an ok: it ran)."""
+        if kind in ("ok", "error") and self.sent:
+            n, e = self.sent.popleft()
+            self.inflight -= n
+            if kind == "ok":
+                self._acked_entry(e)
+
     def _drain(self, seconds: float, until) -> bool:
         """Read replies for up to ``seconds``, polling status; True when ``until(line)`` matched."""
         end = self.link.clock() + seconds
@@ -355,11 +368,7 @@ class Streamer:
                 if k == "status":
                     self.status = protocol.parse_status(line)
                     self._update_executed(self.status)
-                elif k in ("ok", "error") and self.sent:
-                    n, e = self.sent.popleft()
-                    self.inflight -= n
-                    if k == "ok":
-                        self._acked_entry(e)
+                self._answered(k)
                 if until(line):
                     return True
         return False
@@ -412,11 +421,67 @@ class Streamer:
             self.link.command("M5", timeout=2.0)
 
     def _safe_stop(self, hold_s: float = 10.0) -> None:
-        """Feed hold, wait (up to ``hold_s``) for the stop (decelerating keeps the position), then soft reset."""
+        """Feed hold at once, then soft reset as soon as the head stands (decelerating keeps the
+        position; in laser mode GRBL switches the beam off when the hold completes, and M4's power
+        falls with the speed meanwhile). The hold is watched with status queries every
+        HOLD_POLL_S; a controller that ignores the hold (still in Run) or whose head does not move
+        while holding (frozen), for HOLD_IGNORED_S, is reset then, and any after ``hold_s``: a
+        reset while moving makes GRBL raise ALARM:3 (position maybe lost), which the report says."""
         self.stopping = True
         self.link.write(b"!")
-        self._drain(hold_s, lambda l: protocol.kind(l) == "status" and protocol.parse_status(l).state in ("Hold:0", "Idle", "Alarm", "Check"))
+        now = self.link.clock()
+        end, still = now + hold_s, (None, now)
+        while self.link.clock() < end:
+            self.link.poll(HOLD_POLL_S)
+            for line in self.link.read_lines(0.01):
+                k = protocol.kind(line)
+                self._answered(k)
+                if k != "status":
+                    continue
+                self.status = st = protocol.parse_status(line)
+                self._update_executed(st)
+                if st.state in ("Hold:0", "Idle", "Alarm", "Check") or st.base_state not in ("Hold", "Run"):
+                    end = -math.inf  # it stands
+                elif st.base_state == "Run" and self.link.clock() - now > HOLD_IGNORED_S:
+                    end = -math.inf  # still running: the hold was not taken
+                elif st.position != still[0]:
+                    still = (st.position, self.link.clock())
+                elif self.link.clock() - still[1] > HOLD_IGNORED_S:
+                    end = -math.inf  # holding but not moving: frozen
         self._reset_and_wait()
+
+    def _lost(self, exc: LinkLost) -> StreamResult:
+        """The link broke: the controller may run on with its buffered moves, beam on. Open the
+        port again at once (a socket or a device that is still there) and stop it (hold, reset:
+        beam off); when that fails, the operator must stop it at the machine."""
+        where = (f"last acknowledged line {self.last_acked_line}, last executed line "
+                 f"{self._line_of(self.executed_index)}")
+        self.frozen = True  # what ran from here on is found from the head's position at --resume
+        before = self.status
+        if self.link.reopen():
+            try:
+                self.sent.clear()
+                self.inflight = 0
+                self._safe_stop()
+            except (LinkLost, _Stop):
+                self.after = None
+            if self.after is not None and self.outcome is None and not self._fresh_boot(before):
+                return self._result("lost", f"{exc}: {where}; opened the port again at once and stopped the controller "
+                                    f"(hold, reset: beam off); {self.after.describe()}; then --resume")
+            self.after, self.status = None, before  # not the controller that ran the job: keep what it last said
+        if self.outcome is not None:  # the reset failed (ResetFailed): its report stands
+            return self.outcome
+        return self._result("lost", f"{exc}: {where}; the controller may still run up to {self.blocks} buffered "
+                            "moves: stop it at the machine (reset/e-stop) if it is moving, then --resume", beam_off=False)
+
+    def _fresh_boot(self, before: protocol.Status | None) -> bool:
+        """After reconnecting: the controller that answered stands at machine zero although the
+        last report before the loss was elsewhere -- a board that reset when the port opened, or
+        a server that started a new controller for the new connection (the old one may run on)."""
+        st = self.after.status if self.after is not None else None
+        last = before.mpos if before is not None else None
+        return (st is not None and st.mpos is not None and last is not None
+                and max(map(abs, st.mpos)) == 0.0 and max(map(abs, last)) > 0.01)
 
     def abort(self) -> None:
         self._safe_stop()
@@ -478,10 +543,7 @@ class Streamer:
         except _Stop:
             pass
         except LinkLost as exc:
-            self.outcome = self._result(
-                "lost", f"{exc}: last acknowledged line {self.last_acked_line}, last executed line "
-                f"{self._line_of(self.executed_index)}; the controller may still run up to {self.blocks} buffered "
-                "moves: stop it at the machine (reset/e-stop) if it is moving, then --resume", beam_off=False)
+            self.outcome = self._lost(exc)
         if self.opt.check_mode and self.outcome.status == "checked":
             self.expect_banner = True
             try:

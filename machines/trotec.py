@@ -131,6 +131,8 @@ def operator_steps(job: VectorJob, material: MaterialPreset, seg: SegmentInfo, t
     steps += [f"Trotec Ruby: import the job's PDF (or SVG) from the queue folder and choose the material "
               f"'{template}'; JobControl: open the PDF and print it to the Trotec driver with the material "
               f"'{template}' (JobControl takes jobs from the driver, not from a folder).",
+              "No import file exists for Trotec's material database (none is documented): type the rows of "
+              "material-sheet.csv into the material's colour table once, then save it as the template.",
               "In the material, every colour of ticket.json is a vector process ('cut' effect) with the power, speed, "
               "frequency and passes listed there, in the listed order (labels and marks, holes, then outlines); "
               "set none of them to raster engraving.",
@@ -166,11 +168,34 @@ def job_files(job: VectorJob, material: MaterialPreset, machine: MachineProfile,
         "schema": "egg.trotecjob/1", "job": job.name, "machine": machine.id, "bed_mm": list(job.bed_mm),
         "material": material.id, "material_template": template, "thickness_mm": material.thickness_mm,
         "segment": {"panel": seg.panel, "index": seg.index, "count": seg.count, "feed_offset_mm": seg.feed_offset_mm},
-        "colours": colours, "files": {"svg": f"{name}.svg", "pdf": f"{name}.pdf", "steps": "steps.txt"},
+        "colours": colours, "files": {"svg": f"{name}.svg", "pdf": f"{name}.pdf", "steps": "steps.txt",
+                                      "material_sheet": "material-sheet.csv"},
         "steps": steps, "warning": material.warning}
     return {f"{name}.svg": svg_text(job), f"{name}.pdf": pdf_bytes(job),
             "steps.txt": "\n".join(f"{i + 1}. {s}" for i, s in enumerate(steps)) + "\n",
-            "ticket.json": json.dumps(ticket, indent=2) + "\n"}
+            "ticket.json": json.dumps(ticket, indent=2) + "\n", "material-sheet.csv": material_sheet(colours, template)}
+
+
+#: columns of the material sheet, in the order the operator types them
+SHEET_FIELDS = ("template", "order", "colour", "layer", "process", "mode", "power_pct", "speed_pct", "speed_mm_min",
+                "frequency_hz", "ppi", "passes", "air", "focus_mm")
+
+
+def material_sheet(colours: list[dict], template: str) -> str:
+    """The colour table as CSV, one row per colour in processing order, for typing into the
+    material template of Trotec's software by hand: no import format for its material database
+    is documented. ``ppi`` is the pulse frequency as pulses per inch at the process speed
+    (f / (v / 25.4 mm), for a driver set to PPI instead of Hz)."""
+    import csv
+
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, SHEET_FIELDS, lineterminator="\n")
+    w.writeheader()
+    for c in colours:
+        ppi = c["frequency_hz"] * 25.4 * 60.0 / c["speed_mm_min"] if c["speed_mm_min"] > 0 else ""
+        w.writerow({**{k: c[k] for k in SHEET_FIELDS if k in c}, "template": template,
+                    "ppi": round(ppi) if ppi != "" else "", "air": "on" if c["air"] else "off"})
+    return buf.getvalue()
 
 
 def write_job(job: VectorJob, material: MaterialPreset, machine: MachineProfile, out_dir: str | Path,

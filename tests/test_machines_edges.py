@@ -246,3 +246,32 @@ def test_simulate_gcode_uses_the_machine_its_header_names(tmp_path):
     warned = []
     assert machines.run_simulate(other, warn=warned.append)["machine"] == "grbl-laser"
     assert warned and "nowhere-9000" in warned[0]
+
+
+def test_key_repeats_count_as_held_until_a_repeat_is_missed():
+    """Terminals report no key release: the key is up when no repeat came for 1.5 repeat
+    intervals (measured from the repeats); another key ends the hold and is kept."""
+    from machines.console import REPEAT_S, KeyRepeats
+
+    t = [0.0]
+    stream = []
+
+    def next_key(timeout):
+        return stream.pop(0) if stream and t[0] >= 0 else None
+
+    keys = KeyRepeats(next_key, "right", lambda: t[0])
+    assert keys.held() and keys.release_s == pytest.approx(1.5 * REPEAT_S)
+    t[0] = 1.5 * REPEAT_S + 0.001
+    assert not keys.held()  # no repeat yet: a tap
+    for k in range(6):  # repeats every 30 ms
+        t[0] = 1.0 + 0.03 * k
+        stream.append("right")
+        assert keys.held()
+    assert keys.release_s == pytest.approx(0.045)
+    t[0] += 0.044
+    assert keys.held()
+    t[0] += 0.002
+    assert not keys.held()  # 46 ms without a repeat: released
+    stream.append("up")
+    keys.last = t[0]
+    assert not keys.held() and keys.pending == "up"

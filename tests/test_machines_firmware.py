@@ -20,12 +20,8 @@ import pytest
 from egg.contracts import journal, vectorjob
 from egg.errors import EggError
 from machines import gcode, presets, program, protocol, recovery, session
+from machines.link import STATUS_INTERVAL_S
 from machines.stream import StreamOptions
-
-#: grbl-sim runs the firmware against the host's clock: once in three full-suite runs a case
-#: stalled (no reply for 10 s) or a valid line arrived garbled on the strict build. Each case is
-#: run again up to twice (pytest-rerunfailures) and fails only when every run fails.
-FIRMWARE_TIMING = pytest.mark.flaky(reruns=2)
 
 GRBL_SIM_DIR = Path(os.environ.get("EGG_GRBL_SIM_DIR", "/work/shared/grbl-sim"))
 
@@ -41,10 +37,60 @@ def firmware(tmp_path_factory):
     if missing:
         pytest.skip(f"cannot build the real GRBL firmware: {', '.join(missing)} not installed")
     out = tmp_path_factory.mktemp("grbl")
-    done = subprocess.run(["bash", str(build), str(out)], capture_output=True, text=True, timeout=600)
-    if done.returncode != 0 or not (out / "grbl_sim.exe").is_file():
-        pytest.skip(f"building the real GRBL firmware failed (see {out / 'build.log'}): {done.stderr.strip()[-200:]}")
+    try:
+        build_firmware(build, out)
+    except subprocess.CalledProcessError as exc:
+        pytest.skip(f"building the real GRBL firmware failed (see {out / 'build.log'}): {(exc.stderr or '').strip()[-200:]}")
     return out
+
+
+#: what :func:`serialise_harness` changes in a grbl-sim build (a marker, so it is applied once)
+HARNESS_MARK = "egg: serial rings ordered"
+
+
+def build_firmware(build: Path, out: Path) -> Path:
+    """``build.sh OUT`` (grbl-sim from the unchanged GRBL sources), then :func:`serialise_harness`."""
+    subprocess.run(["bash", str(build), str(out)], capture_output=True, text=True, timeout=600, check=True)
+    serialise_harness(out)
+    return out
+
+
+def serialise_harness(out: Path) -> None:
+    """Close a race of the grbl-sim harness in its serial rings (GRBL sources untouched).
+
+    grbl-sim runs GRBL's serial interrupt handlers on a second OS thread, concurrently with the
+    firmware's main loop. GRBL's ``serial.c`` writes a byte into a ring and then advances the
+    head; on the AVR nothing can run between the two (an ISR is atomic to the main loop), but
+    gcc -O3 on x86 emits the head store *before* the byte store (``objdump -d serial.o``: in
+    ``interrupt_SERIAL_RX`` and ``serial_write``). The reader on the other thread can then take
+    the slot before the byte arrives and gets the byte of 129 bytes earlier: a line the sender
+    sent correctly reaches the parser garbled (``error:1``/``2``/``20``, or a silently wrong
+    coordinate) with no RX overflow, and a reply loses a character (a lost ``ok``, then "no reply
+    for 10 s"). Measured before this fix: 1 garbled line in 40 fault cases on the strict build.
+    Fix: ``serial.c`` compiled at ``-O0`` (stores in source order; x86 keeps store order), and
+    the harness's UART sends while the TX ring holds bytes instead of reading ``UDRIE0``, a
+    register bit the two threads read-modify-write (a lost set leaves the reply in the ring)."""
+    g = out / "src" / "grbl"
+    for name in ("grbl-sim", "grbl-sim-strict"):
+        mk = g / name / "Makefile"
+        text = mk.read_text()
+        if HARNESS_MARK in text:
+            continue
+        rule = "\t$(COMPILE) -include serial_hooks.h -c $< -o $@"
+        se = g / name / "serial.c"
+        uart = se.read_text()
+        drain = "void simulate_write_interrupt(){\n  while (UCSR0B & (1<<UDRIE0)){"
+        assert rule in text and drain in uart, f"unexpected grbl-sim sources in {g / name}"
+        mk.write_text(text.replace(rule, f"\t$(COMPILE) -O0 -include serial_hooks.h -c $< -o $@  # {HARNESS_MARK}"))
+        se.write_text(uart.replace(drain, f"/* {HARNESS_MARK} */\nextern volatile uint8_t serial_tx_buffer_head, "
+                                          "serial_tx_buffer_tail;\nvoid simulate_write_interrupt(){\n"
+                                          "  while (serial_tx_buffer_tail != serial_tx_buffer_head){"))
+    run = {"shell": True, "capture_output": True, "text": True, "timeout": 600, "check": True}
+    subprocess.run("rm -f ../serial.o serial.o grbl_sim.exe && make main", cwd=g / "grbl-sim", **run)
+    subprocess.run("rm -f serial.o grbl_sim_strict.exe && make main EXTRA=-DSTRICT_RX SIM_EXE_NAME=grbl_sim_strict.exe",
+                   cwd=g / "grbl-sim-strict", **run)
+    for exe in ("grbl-sim/grbl_sim.exe", "grbl-sim-strict/grbl_sim_strict.exe"):
+        shutil.copy(g / exe, out)
 
 
 @contextmanager
@@ -204,7 +250,6 @@ def test_alarm_reset_is_confirmed_and_explained_on_real_grbl(firmware, tmp_path,
         assert rc == 0 and "the controller is Idle" in out  # GRBL locks at power-up only, not on a reset
 
 
-@FIRMWARE_TIMING  # grbl-sim once dropped the link during a failed $H
 def test_failed_homing_is_reported_on_real_grbl(firmware, tmp_path, capsys):
     """grbl-sim reads every limit switch as pressed: homing cannot pull off and the firmware raises
     ALARM:8 and resets itself; `egg machine home` waits for that and says so (exit 1)."""
@@ -406,16 +451,54 @@ def _far3(a, b, tol=1.5 / STEPS_PER_MM):
     return max(abs(x - y) for x, y in zip(a, b)) > tol
 
 
-def _beam_on(st) -> bool:
-    return st.base_state == "Run" and bool(st.s)
+class Timed:
+    """Every line read on ``link`` and every write to it, with the link's clock: (t, "R"|"W", data);
+    :meth:`mark` adds an event of the test's own (the cut)."""
+
+    def __init__(self, link):
+        self.events, self.link = [], link
+        read, write = link.read_lines, link.write
+
+        def timed_read(timeout=0.01):
+            lines = read(timeout)
+            self.events.extend((link.clock(), "R", x) for x in lines)
+            return lines
+
+        def timed_write(data):
+            self.events.append((link.clock(), "W", data))
+            return write(data)
+
+        link.read_lines, link.write = timed_read, timed_write
+
+    def mark(self, what):
+        self.events.append((self.link.clock(), what, None))
 
 
-def assert_beam_off_after(log: list[str], marker) -> None:
-    """The first status report after the fault (``marker(line)`` true) shows the beam off, or the
-    second one when the first was already asked for before the sender saw the fault."""
-    k = next(i for i, line in enumerate(log) if marker(line))
-    after = [protocol.parse_status(x) for x in log[k + 1:] if protocol.kind(x) == "status"][:2]
-    assert after and not all(_beam_on(st) for st in after), (log[k], after)
+def stop_reaction(events, fault) -> float:
+    """Seconds (link clock) from the fault (the first event ``fault(kind, data)`` accepts) to the
+    first stop byte the sender wrote after it (feed hold ``!`` or reset ``0x18``); raises if none."""
+    t0 = next(t for t, k, d in events if fault(k, d))
+    return next(t for t, k, d in events if t >= t0 and k == "W" and d in (b"!", b"\x18")) - t0
+
+
+def beam_off_shown(events, fault) -> bool:
+    """After the fault the firmware showed the beam off: its banner (a reset switches spindle and
+    laser off first), an ``ALARM:N`` (GRBL stops the beam before it reports one), or a status
+    report in ``Hold:0`` (GRBL 1.1h's DISABLE_LASER_DURING_HOLD), ``Idle`` or ``Alarm``."""
+    t0 = next(t for t, k, d in events if fault(k, d))
+    return any(t >= t0 and k == "R" and (protocol.kind(d) in ("banner", "alarm") or (
+        protocol.kind(d) == "status" and protocol.parse_status(d).state in ("Hold:0", "Idle", "Alarm")))
+        for t, k, d in events)
+
+
+def laser_when_stopped(steps: Path) -> int:
+    """The firmware's laser PWM value (grbl-sim's step log, 4th column: the spindle OCR register
+    while its output is on, else 0) in the last sample of the first run (the samples before the
+    longest pause in firmware time: the reconnection)."""
+    rows = [line.split() for line in steps.read_text().splitlines() if line.strip() and not line.startswith("#")]
+    times = [float(r[0]) for r in rows]
+    gap = max(range(1, len(rows)), key=lambda i: times[i] - times[i - 1])
+    return int(rows[gap - 1][-1])
 
 
 class _Injector:
@@ -494,29 +577,35 @@ def _fault_case(firmware, tmp_path, kind, seed, strict=False):
                 recovery.unlock(link)
                 assert link.command("G10L2P1X-190Y-190")[0] == "ok"  # the job inside the travel window
                 wco = (-190.0, -190.0, 0.0)
-            action = {"reset": lambda lk: lk.write(b"\x18"), "cut": lambda lk: lk.port.close()}.get(kind)
+            timed = Timed(link)
+
+            def cut(lk):
+                timed.mark("cut")
+                lk.port.close()
+
+            action = {"reset": lambda lk: lk.write(b"\x18"), "cut": cut}.get(kind)
             inject = _Injector(link, len([x for x in lines[:cuts[at]] if x and not x.startswith(";")]),
                                action or (lambda lk: None))
             # the soft-limit move must reach the firmware: the pre-flight would refuse the job
             res, _ = session.stream(link, program.read(path), StreamOptions(journal=str(jpath)), control=inject,
                                     observer=inject.observe, check_settings=not soft)
-            log = list(link.log)
             # a reset while moving: GRBL 1.1h raises ALARM:3 at once (position may be lost), and says so
             want = {"error": ("error",), "alarm": ("alarm",), "reset": ("reset", "alarm"), "cut": ("lost",)}[kind]
             assert res.status in want, res.message
             assert kind != "alarm" or res.alarm == 2
-            if kind != "cut":
-                assert res.beam_off
-                marker = {"error": lambda x: x.startswith("error:"), "alarm": lambda x: x.startswith("ALARM:"),
-                          "reset": lambda x: protocol.kind(x) == "banner"}[kind]
-                assert_beam_off_after(log, marker)
+            assert res.beam_off, res.message  # the cut link too: the port is opened again and the controller stopped
+            fault = {"error": lambda k, d: k == "R" and d.startswith("error:"), "alarm": lambda k, d: k == "R" and d.startswith("ALARM:"),
+                     "reset": lambda k, d: k == "W" and d == b"\x18", "cut": lambda k, d: k == "cut"}[kind]
+            # the sender stops the machine before its next status poll (it does not wait for one) ...
+            assert stop_reaction(timed.events, fault) <= STATUS_INTERVAL_S
+            assert beam_off_shown(timed.events, fault)  # ... and the firmware shows the beam off
         finally:
             link.close()
         path.write_text(good.read_text())  # the fix: after the resume point, so the journal still fits
         link = session.connect(port, wake_s=1.0)
         try:
             if kind == "cut":
-                _wait_idle(link)  # it ran on alone with what it had
+                _wait_idle(link)  # stopped by the sender once it had opened the port again
             if soft or kind == "reset":
                 recovery.unlock(link)
             res2, _ = session.stream(link, program.read(path), StreamOptions(journal=str(jpath)), resume=True)
@@ -531,6 +620,8 @@ def _fault_case(firmware, tmp_path, kind, seed, strict=False):
         if "RESCUE" in harness:  # grbl-sim's stall rescue fired: its stepper may have stopped short
             raise HostTooBusy(harness.strip().splitlines()[-1]) from None
         raise
+    if kind in ("error", "cut"):  # held, then reset: the firmware's own laser output was off when the head stood
+        assert laser_when_stopped(steps1) == 0
     if strict:
         drops = eeprom / "drops.log"  # GRBL_DROP_LOG of the strict firmware
         assert not drops.is_file() or "RXDROP" not in drops.read_text(), drops.read_text()[:300]
@@ -538,13 +629,11 @@ def _fault_case(firmware, tmp_path, kind, seed, strict=False):
 
 
 
-@FIRMWARE_TIMING
 @pytest.mark.parametrize("kind,seed", [("error", 1), ("alarm", 2), ("reset", 3), ("cut", 4)])
 def test_fault_at_a_random_line_then_resume_runs_every_move_once_on_real_grbl(firmware, tmp_path, kind, seed):
     fault_case(firmware, tmp_path, kind, seed)
 
 
-@FIRMWARE_TIMING
 def test_fault_and_resume_on_the_strict_firmware_drops_no_byte(firmware, tmp_path):
     """The variant that drops RX overflow as the chip does: the same check, and no byte dropped."""
     fault_case(firmware, tmp_path, "error", 5, strict=True)
@@ -599,3 +688,59 @@ def test_hold_to_jog_stops_on_release_on_real_grbl(firmware, tmp_path):
     v, a = 3000.0 / 60.0, 2000.0  # mm/s; $120/$121 of FAST, mm/s^2
     rx, ry, _ = seen["release"]
     assert math.dist((x, y), (rx, ry)) <= v * v / (2 * a) + v * 0.05 + 0.2  # the status lags a poll at most
+
+
+def test_arrow_key_repeats_jog_and_stop_after_the_last_repeat_on_real_grbl(firmware, tmp_path):
+    """A terminal's key stream has presses and auto-repeats, no release: a tap of the right arrow
+    (one increment), then, once that jog has ended, the key held: repeats every 40 ms for 0.6 s,
+    then nothing; ``q`` later. The head went right only, and stopped within v^2/2a plus what it
+    runs in the release time (1.5 repeat intervals) of where it was at the last repeat read;
+    Idle, beam off."""
+    import time
+
+    from machines import console
+
+    _configure(firmware, tmp_path / "eeprom", {**FAST, 32: 1})
+    with controller(firmware, tmp_path / "eeprom") as port:
+        link = session.connect(port, wake_s=1.0)
+        try:
+            events, seen = [], {}
+
+            def next_key(timeout):
+                if "tap" not in seen:
+                    seen["tap"] = True
+                    return "right"
+                if "held" not in seen:  # once the tap's jog has ended, the key goes down again and stays down
+                    if timeout is not None:
+                        time.sleep(timeout)
+                        return None
+                    seen["held"] = time.monotonic()
+                    events.extend([(0.04 * k, "right") for k in range(1, 16)] + [(1.5, "quit")])
+                    return "right"
+                while True:
+                    now = time.monotonic() - seen["held"]
+                    if events and events[0][0] <= now:
+                        _, key = events.pop(0)
+                        if len(events) == 1:
+                            seen["last repeat"] = link.status().mpos
+                        return key
+                    wait = events[0][0] - now if events else 1.0
+                    if timeout is not None and timeout < wait:
+                        time.sleep(timeout)
+                        return None
+                    time.sleep(wait)
+
+            stops = []
+            state = console.key_jog(link, next_key, feed_mm_min=3000.0, on_stop=stops.append)
+            st = link.status()
+        finally:
+            link.close()
+    v, a = 3000.0 / 60.0, 2000.0  # mm/s; $120/$121 of FAST, mm/s^2
+    run_on = v * v / (2 * a) + v * 1.5 * console.REPEAT_S  # deceleration + the release time's travel, mm
+    assert state.state == "Idle" and st.s == 0 and len(stops) >= 2
+    tap = stops[0].status.mpos[0]
+    assert 0 <= tap <= run_on + 0.01  # the tap: at most a short move, stopped by the missing repeat
+    x, y, _ = st.mpos
+    assert x > tap + 3 and abs(y) < 1e-6  # then held: right only, on and on
+    overrun = x - seen["last repeat"][0]
+    assert 0 <= overrun <= run_on + v * STATUS_INTERVAL_S  # the status at the last repeat lags up to a poll

@@ -461,3 +461,39 @@ def test_framing_at_low_power_for_a_diode_laser():
 
     with pytest.raises(EggError, match=r"framing power 20 % is out of range"):
         machines.run_frame("x.gcode", SimSerial(GrblSim()), power_pct=20.0)
+
+
+class _LateBoot(SimSerial):
+    """A controller that says nothing for ``boot_s`` after the port opens (a slow bootloader, or
+    grbl-sim on a loaded host: 6 s measured), then all at once: the banner, the ``ok`` of every
+    wake-up line and whatever else was asked meanwhile. Input is taken all along."""
+
+    def __init__(self, sim, boot_s):
+        super().__init__(sim)
+        self.boot_s = boot_s
+
+    def read(self, size=1):
+        if self.sim.t < self.boot_s:
+            self._pull()
+            self.sim.advance(min(self.timeout or 0.05, self.boot_s - self.sim.t))
+            return b""
+        return super().read(size)
+
+    def reset_input_buffer(self):
+        if self.sim.t >= self.boot_s:  # nothing was sent yet: there is nothing to flush
+            super().reset_input_buffer()
+
+
+def test_late_boot_replies_do_not_shift_the_character_counting(prog):
+    """The wake-up's ``ok`` replies arrive after the sender gave up waiting and asked ``$I``:
+    taken for ``$I``'s answer, every later ``ok`` would be counted against the wrong line and
+    character counting would overfill the 128-byte RX buffer (a dropped byte: a garbled line, or
+    an ``ok`` waited for forever). ``$I``'s own ``ok`` comes after its ``[VER:]``/``[OPT:]``."""
+    sim = GrblSim()
+    link = session.connect(_LateBoot(sim, boot_s=7.0), wake_s=1.0)
+    assert link.info.options == "[OPT:V,15,128]"
+    status, lines = link.command("$G")
+    assert status == "ok" and any(x.startswith("[GC:") for x in lines)  # in step: $G's own ok
+    res, _ = session.stream(link, prog, StreamOptions())
+    assert res.status == "done", res.message
+    assert sim.dropped == 0 and res.acked == len(prog.lines) + 1

@@ -101,3 +101,27 @@ def test_steps_name_the_push_and_the_mark_positions(tmp_path):
     foil = presets.material("ptfe-foil-0.1mm")
     first = trotec.operator_steps(job, foil, trotec.SegmentInfo(), "t")[0]
     assert first.startswith("WARNING") and "PTFE" in first
+
+
+def test_material_sheet_has_every_colour_with_the_process_table_values(tmp_path):
+    """The sheet the operator types into Trotec's material template (no import format is
+    documented): read back with the csv module, each row matches the process table, in the
+    colours' processing order, and PPI is the frequency per inch of travel at that speed."""
+    import csv
+
+    job, folder = _write(tmp_path)
+    mat, mach = presets.material(job.material), presets.machine("trotec-speedy-500")
+    rows = list(csv.DictReader((folder / "material-sheet.csv").read_text().splitlines()))
+    ticket = json.loads((folder / "ticket.json").read_text())
+    assert [r["colour"] for r in rows] == [c["colour"] for c in ticket["colours"]]
+    assert [r["layer"] for r in rows] == [c["layer"] for c in ticket["colours"]]
+    for r in rows:
+        proc = mat.process(r["process"])
+        assert r["template"] == f"egg {mat.id}" and r["mode"] == "vector"
+        assert float(r["power_pct"]) == proc.power_pct and int(r["passes"]) == proc.passes
+        assert float(r["speed_mm_min"]) == proc.speed_mm_min
+        assert float(r["speed_pct"]) == pytest.approx(min(100.0, 100.0 * proc.speed_mm_min / mach.max_feed_mm_min), abs=1e-3)
+        assert float(r["frequency_hz"]) == proc.frequency_hz and r["air"] == ("on" if proc.air else "off")
+        inches_per_s = proc.speed_mm_min / 60.0 / 25.4
+        assert int(r["ppi"]) == round(proc.frequency_hz / inches_per_s)
+    assert "material-sheet.csv" in (folder / "steps.txt").read_text()
