@@ -1,5 +1,5 @@
-"""Benchmark of inverse design (run as ``python benchmarks/bench_optimize.py [BUDGET] [EXAMPLE ...]``;
-not a test).
+"""Benchmark of inverse design (run as ``python benchmarks/bench_optimize.py [BUDGET] [EXAMPLE ...]
+[--no-warm-start]``; not a test).
 
 For the pavilion, the archway and the saddle (egg.examples, default options: alpha auto, uniform
 spacing, the default supports): ``egg layout``, then ``egg optimize --budget BUDGET`` (default
@@ -11,13 +11,18 @@ Before that, the warm start (issue 16, round 2): on the pavilion, the first ``MO
 of the default supports, each simulated from the design surface and warm-started from the
 default supports' equilibrium, interleaved, without and with gravity (search settings: 25 and 50
 points); the ratio of the summed wall times is the speed-up.
-Prints one line per example and a JSON summary; writes nothing outside benchmarks/out/.
+When the search changed the lamella thickness (the default search tries the stocks of the
+design's material), the line also gives the shares: the input's layout at the tuned thickness
+against the input (thickness alone), and the tuned design against that (the layout).
+Prints one line per example, with the load average, and a JSON summary; writes nothing outside
+benchmarks/out/.
 """
 
 from __future__ import annotations
 
 import json
 import math
+import os
 import subprocess
 import sys
 import time
@@ -64,6 +69,11 @@ def warm_start(design_path: Path) -> dict:
     return out
 
 
+def load() -> str:
+    """The 1, 5 and 15 minute load averages (the machine is shared: report them with every time)."""
+    return " ".join(f"{x:.1f}" for x in os.getloadavg())
+
+
 def run(cmd: list[str]) -> float:
     start = time.perf_counter()
     done = subprocess.run(cmd, cwd=ROOT.parent, capture_output=True, text=True)
@@ -73,11 +83,12 @@ def run(cmd: list[str]) -> float:
 
 
 def main() -> int:
-    budget = sys.argv[1] if len(sys.argv) > 1 else "10min"
-    names = sys.argv[2:] or list(EXAMPLES)
+    args = [a for a in sys.argv[1:] if a != "--no-warm-start"]
+    budget = args[0] if args else "10min"
+    names = args[1:] or list(EXAMPLES)
     OUT.mkdir(parents=True, exist_ok=True)
     summary = {}
-    if "pavilion" in names:
+    if "pavilion" in names and "--no-warm-start" not in sys.argv:
         design = OUT / "pavilion.json"
         run(EGG + ["layout", "example:pavilion", "--out", str(design), "--force"])
         summary["warm_start"] = warm_start(design)
@@ -89,7 +100,7 @@ def main() -> int:
         r = json.loads(tuned.read_text())["optimize"]
         t, u = r["tuned"], r["untuned"]
         summary[name] = {
-            "seconds": round(seconds, 1), "evaluations": r["evaluations"],
+            "seconds": round(seconds, 1), "load": load(), "evaluations": r["evaluations"],
             "untuned_nrmse_mm": round(1e3 * u["deviation"]["nrmse"], 3),
             "tuned_nrmse_mm": round(1e3 * t["deviation"]["nrmse"], 3),
             "untuned_max_mm": round(1e3 * u["deviation"]["max"], 2),
@@ -97,12 +108,24 @@ def main() -> int:
             "lower_by": round(100 * r["improvement"], 1), "supports": len(t["supports"]),
             "alpha_deg": [round(math.degrees(u["alpha"]), 2), round(math.degrees(t["alpha"]), 2)],
             "spacing_warp": t["spacing_warp"], "target_30pct": r["improvement"] >= 0.30,
+            "written": r["written"], "thickness_mm": [1e3 * u["thickness"], 1e3 * t["thickness"]],
+            "untuned_midsurface_mm": round(1e3 * u["deviation_midsurface"]["nrmse"], 3),
+            "tuned_midsurface_mm": round(1e3 * t["deviation_midsurface"]["nrmse"], 3),
         }
+        if "shares" in r:  # the thickness changed: how much the thickness alone gives, and the layout
+            summary[name].update({
+                "untuned_at_tuned_thickness_nrmse_mm": round(
+                    1e3 * r["shares"]["untuned_at_tuned_thickness"]["deviation"]["nrmse"], 3),
+                "lower_by_thickness": round(100 * r["shares"]["thickness"], 1),
+                "lower_by_layout": round(100 * r["shares"]["layout"], 1)})
         s = summary[name]
         print(f"{name:>9}: NRMSE {s['untuned_nrmse_mm']:.3f} -> {s['tuned_nrmse_mm']:.3f} mm "
               f"({s['lower_by']:.1f}% lower), max {s['untuned_max_mm']:.2f} -> {s['tuned_max_mm']:.2f} mm, "
               f"{s['supports']} supports, alpha {s['alpha_deg'][0]} -> {s['alpha_deg'][1]} deg, "
-              f"{s['evaluations']} candidates, {s['seconds']:.0f} s whole command", flush=True)
+              f"thickness {s['thickness_mm'][0]:g} -> {s['thickness_mm'][1]:g} mm"
+              + (f" (thickness alone {s['lower_by_thickness']:.1f}%, layout at that thickness {s['lower_by_layout']:.1f}%)"
+                 if "lower_by_layout" in s else "")
+              + f", {s['evaluations']} candidates, {s['seconds']:.0f} s whole command, load {load()}", flush=True)
     print(json.dumps(summary, indent=1))
     return 0
 

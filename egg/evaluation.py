@@ -27,7 +27,7 @@ from . import cladding, planar_patch
 from . import surface as surface_mod
 from .contracts import design as design_contract
 from .contracts.design import Design
-from .design_space import UNIFORM, Candidate, member_starts, with_supports
+from .design_space import Candidate, member_starts, with_supports
 from .errors import EggError
 from .progress import report
 
@@ -67,7 +67,8 @@ class Evaluation:
     simulation ``converged``, the ``alpha`` (rad) and ``supports`` (connection ids) it used, the
     wall time in seconds, whether the simulation started ``warm`` (from the equilibrium of an
     earlier candidate on the same layout), and the ``error`` (one line) when it could not be
-    laid out or simulated."""
+    laid out or simulated, and whether a member ``breaks`` (its bending stress above the
+    material's strength)."""
 
     candidate: Candidate
     nrmse: float
@@ -79,6 +80,8 @@ class Evaluation:
     seconds: float
     error: str | None = None
     warm: bool = False
+    #: some member's peak bending stress E kappa h / 2 exceeds the material's strength
+    breaks: bool = False
 
     def score(self, goal: str) -> float:
         """The objective (m): NRMSE or max deviation; infinite when it failed or did not converge."""
@@ -120,7 +123,7 @@ def design_of(job: Job, cand: Candidate) -> Design:
             surf, check = patch_of(job)
             alpha = "auto" if cand.alpha is None else float(cand.alpha)
             starts = None
-            if cand.warp != UNIFORM:
+            if not cand.uniform:
                 at = cladding.choose_alpha(check.scan) if cand.alpha is None else float(cand.alpha)
                 quad = planar_patch.corners(check.patch.lengths, at)
                 starts = {}
@@ -200,7 +203,7 @@ def evaluate(job: Job, cand: Candidate, warm: bool | None = None) -> Evaluation:
     d = sim.deviation
     return Evaluation(cand, d.nrmse, d.mean, d.max, sim.converged, float(design.alpha),
                       tuple(s.connection for s in design.supports), time.perf_counter() - t0,
-                      warm=initial is not None)
+                      warm=initial is not None, breaks=bool(sim.breaking))
 
 
 class Runner:
@@ -219,20 +222,37 @@ class Runner:
         return self
 
     def __exit__(self, *exc):
-        if self.pool is not None:
-            self.pool.shutdown(cancel_futures=True)
-            self.pool = None
+        self.stop_pool()
 
-    def map(self, candidates, step: str, deadline: float | None = None) -> list[Evaluation]:
+    def stop_pool(self) -> None:
+        """Shut the process pool down without waiting for the candidates still running: their
+        worker processes are ended (a candidate whose simulation runs long would otherwise hold
+        the command past its budget). The next batch starts a new pool."""
+        if self.pool is None:
+            return
+        # the pool's worker processes (concurrent.futures keeps them by pid; Python 3.14 has terminate_workers)
+        procs = list((getattr(self.pool, "_processes", None) or {}).values())
+        self.pool.shutdown(wait=False, cancel_futures=True)
+        for proc in procs:
+            if proc.is_alive():
+                proc.terminate()
+        for proc in procs:
+            proc.join(timeout=10)
+        self.pool = None
+
+    def map(self, candidates, step: str, deadline: float | None = None, hard: float | None = None,
+            enough=None) -> list[Evaluation]:
         """The evaluations of ``candidates`` in order (each new one run once). After
-        ``deadline`` (time.monotonic) no new candidate is started: those not evaluated by then
-        are left out of the list."""
+        ``deadline`` (time.monotonic) no new candidate is started; those still running are
+        waited for until ``hard`` (None: ``deadline``), then their workers are ended; those not
+        evaluated are left out of the list. ``enough``: a test of an evaluation; once one passes
+        it, no new candidate of the batch starts (an opportunistic poll)."""
         todo = [c for c in dict.fromkeys(candidates) if c not in self.seen]
         if deadline is not None and time.monotonic() > deadline:
             todo = []
         done = 0
         report(self.progress, f"optimize: {step}", 0, max(len(todo), 1))
-        for cand, ev in self._run(todo, deadline):
+        for cand, ev in self._run(todo, deadline, deadline if hard is None else max(hard, deadline), enough):
             self.seen[cand] = ev
             done += 1
             self.count += 1
@@ -241,7 +261,7 @@ class Runner:
             report(self.progress, f"optimize: {step}", len(todo), len(todo))
         return [self.seen[c] for c in candidates if c in self.seen]
 
-    def _run(self, todo, deadline):
+    def _run(self, todo, deadline, hard, enough):
         if not todo:
             return
 
@@ -256,26 +276,39 @@ class Runner:
             futures = [self.client.submit(evaluate, self.scattered, c, pure=False) for c in todo]
             which = {f.key: c for f, c in zip(futures, todo)}
             for fut in as_completed(futures):
-                yield which[fut.key], fut.result()
-                if late():
-                    self.client.cancel(futures)
+                ev = fut.result()
+                yield which[fut.key], ev
+                if late() or (enough is not None and enough(ev)):
+                    self.client.cancel([f for f in futures if not f.done()])
                     return
             return
         if self.workers == 1 or len(todo) == 1:
             for c in todo:
                 if late():
                     return
-                yield c, evaluate(self.job, c)
+                ev = evaluate(self.job, c)
+                yield c, ev
+                if enough is not None and enough(ev):
+                    return
             return
         if self.pool is None:
             patch_of(self.job)  # computed here once: the forked workers inherit it
             self.pool = ProcessPoolExecutor(max_workers=self.workers)
+        from concurrent.futures import TimeoutError as FuturesTimeout
         from concurrent.futures import as_completed as pool_completed
 
         futures = {self.pool.submit(evaluate, self.job, c): c for c in todo}
-        for fut in pool_completed(futures):
-            yield futures[fut], fut.result()
-            if late():
-                for other in futures:
-                    other.cancel()
-                return
+        timeout = None if hard is None else max(0.0, hard - time.monotonic())
+        try:
+            for fut in pool_completed(futures, timeout=timeout):
+                if fut.cancelled():
+                    continue
+                ev = fut.result()
+                yield futures[fut], ev
+                if late() or (enough is not None and enough(ev)):
+                    for other in futures:
+                        other.cancel()  # those not started yet; the running ones are still collected
+        except FuturesTimeout:
+            pass
+        if any(not f.done() for f in futures):  # the hard deadline passed with candidates still running
+            self.stop_pool()

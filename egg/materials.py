@@ -49,3 +49,12 @@ def get(material_id: str) -> Material:
             f"unknown material {material_id!r}; choose one of {', '.join(sorted(materials))}"
         )
     return materials[material_id]
+
+
+def stock_thicknesses(material_id: str) -> tuple[float, ...]:
+    """The lamella thicknesses (m) one can buy in ``material_id``: those of the sheet stocks
+    (panel presets, fab/data/panels.toml, the one table of stocks that `egg fab` nests on) of
+    that material, thinnest first; () when none is listed."""
+    from fab.presets import panels
+
+    return tuple(sorted({round(p.thickness_mm / 1000.0, 6) for p in panels().values() if p.material == material_id}))

@@ -6,6 +6,7 @@ from __future__ import annotations
 import argparse
 import math
 import re
+import sys
 from pathlib import Path
 
 from .units import count_arg, positive_length
@@ -47,7 +48,8 @@ def register(subparsers) -> None:
         description="Search the layouts of the design's surface (alpha in the feasible domain, a smooth member "
         "spacing per family, the supports, optionally the lamella thickness among given stocks), lay out and "
         "simulate each, and write the one whose simulated grid deviates least, with the trade-off against the "
-        "number of supports and alpha. Exit 0 done, 1 the tuned design's simulation did not converge, 2 bad input.")
+        "number of supports and alpha. Exit 0 done; 1 the tuned design's final simulation did not converge or did "
+        "not deviate less than the input (the input design is written then); 2 bad input.")
     p.add_argument("design", type=Path, help="design.json written by `egg layout`")
     p.add_argument("--out", type=Path, required=True,
                    help="the tuned design.json; an existing file must be an egg.design/1 document (else --force)")
@@ -56,20 +58,22 @@ def register(subparsers) -> None:
     p.add_argument("--supports", nargs="+", metavar="N", default=None,
                    help="N: exactly N supports (corners included; default: as many as the design has); "
                    "max N: at most N")
-    p.add_argument("--keep", nargs="+", choices=("alpha", "spacing", "supports"), default=(),
+    p.add_argument("--keep", nargs="+", choices=("alpha", "spacing", "supports", "thickness"), default=(),
                    help="leave these as the design has them")
     p.add_argument("--budget", type=parse_duration, default=600.0,
                    help="time for the search: 10min (default), 90s, 1h; a bare number is seconds "
                    "(the final simulations come on top)")
-    p.add_argument("--thickness", nargs="+", type=positive_length(0.1), default=(), metavar="LENGTH",
-                   help="lamella thicknesses of stocks to try besides the design's, e.g. 1mm 3mm (bare: mm)")
+    p.add_argument("--thickness", nargs="+", type=positive_length(0.1), default=None, metavar="LENGTH",
+                   help="lamella thicknesses to try besides the design's, e.g. 1mm 3mm (bare: mm; at most 1/5 of "
+                   "the width); default: the sheet stocks of the design's material (fab/data/panels.toml); "
+                   "--keep thickness tries none")
     p.add_argument("--gravity", action="store_true", help="simulate with self-weight (-z, 9.80665 m/s^2)")
     p.add_argument("--friction", default="paper",
                    help="pseudo-friction mu of sliding notches, as for `egg simulate` (default paper)")
     p.add_argument("--points", type=count_arg(MIN_POINTS, MAX_POINTS, kind="--points"), default=50,
                    help="vertices on the longest member for the tuned and untuned simulations (default 50)")
     p.add_argument("--search-points", type=count_arg(MIN_POINTS, MAX_POINTS, kind="--search-points"), default=None,
-                   help="vertices on the longest member for the candidates (default 25; with --gravity as --points)")
+                   help="vertices on the longest member for the candidates (default: as --points)")
     p.add_argument("--max-iter", type=count_arg(1, MAX_ITER, kind="--max-iter"), default=300,
                    help="Newton iterations per stage (default 300)")
     add_cluster_flags(p)
@@ -106,9 +110,19 @@ def optimize_command(args) -> int:
                          force=args.force, progress=stderr_progress())
     r = tuned.extra["optimize"]
     t, u = r["tuned"], r["untuned"]
+    if r["written"] == "untuned":
+        x = r["rejected"]
+        print(f"egg optimize: the tuned design's final simulation (NRMSE {1e3 * x['deviation']['nrmse']:.3f} mm, max "
+              f"{1e3 * x['deviation']['max']:.2f} mm{'' if x['converged'] else ', not converged'}) is no better than "
+              f"the input's ({1e3 * u['deviation']['nrmse']:.3f} mm, {1e3 * u['deviation']['max']:.2f} mm): wrote the "
+              f"input design to {args.out}; try a longer --budget or other --supports", file=sys.stderr)
+        return 1
     print(f"{args.out}: NRMSE {1e3 * t['deviation']['nrmse']:.3f} mm (untuned {1e3 * u['deviation']['nrmse']:.3f}"
           f" mm, {100 * r['improvement']:.1f}% lower), max {1e3 * t['deviation']['max']:.2f} mm "
           f"(untuned {1e3 * u['deviation']['max']:.2f} mm); alpha {math.degrees(t['alpha']):.2f} deg, "
-          f"{len(t['supports'])} supports, {r['evaluations']} candidates in {r['seconds']:.0f} s"
+          f"{len(t['supports'])} supports"
+          + (f", thickness {1e3 * t['thickness']:g} mm (untuned {1e3 * u['thickness']:g} mm)"
+             if t["thickness"] != u["thickness"] else "")
+          + f", {r['evaluations']} candidates in {r['seconds']:.0f} s"
           + (f"; pictures in {pictures}" if pictures is not None else ""))
     return 0 if t["converged"] else 1

@@ -27,16 +27,18 @@ from egg.design_space import (
     resize_supports,
     support_moves,
     warp,
+    warp_steps,
 )
 from egg.errors import EggValueError
-from egg.evaluation import Runner, design_of, evaluate
+from egg.evaluation import Evaluation, Runner, design_of, evaluate
 from egg.members import positions
-from egg.optimize import job_of, run_optimize
+from egg.optimize import Search, better, job_of, refine_stage, run_optimize, stock_choices
 from egg.pipeline import run_layout
 from egg.sim import run_simulate
 from egg.sim.deviation import surface_distances
 
-SEARCH = dict(budget=6.0, workers=1, points=20, search_points=12)
+#: the budget leaves room for some candidates after the untuned one on a loaded machine (11 s seen)
+SEARCH = dict(budget=20.0, workers=1, points=20, search_points=12)
 
 
 @pytest.fixture(scope="module")
@@ -143,6 +145,16 @@ def test_spacing_function_uniform_is_the_layouts_uniform_spacing():
     assert warp([0.0, 1.0], (0.2, -0.1)) == pytest.approx([0.0, 1.0])
     assert is_monotone((0.2, 0.05)) and np.all(np.diff(warp(t, (0.2, 0.05))) > 0)
     assert not is_monotone((0.0, 0.3))              # 1 - 0.6 pi < 0 at t = 1/2: members would cross
+    # w'(t) = 1 + 3 pi c cos(3 pi t) for the third term alone: its least value 1 - 3 pi |c| >= 1/4
+    limit = 0.75 / (3 * np.pi)
+    assert is_monotone((0.0, 0.0, 0.99 * limit)) and not is_monotone((0.0, 0.0, -1.01 * limit))
+    assert warp([0.25, 0.5], (0.0, 0.0, 0.05)) == pytest.approx([0.25 + 0.05 * np.sin(0.75 * np.pi), 0.45])
+    steps = warp_steps(((0.0, 0.0, 0.0), (0.2, 0.0, 0.0)), 0.05)
+    # steps of 0.05 / k; w'(1) = 1 - 0.2 pi + 2 pi c_2 - 3 pi c_3 = 0.37 for family 1 drops below 1/4 with
+    # c_1 + 0.05, c_2 - 0.025 and c_3 + 0.05 / 3: those three are left out
+    assert len(steps) == 2 * 6 - 3
+    assert ((0.0, 0.0, 0.0), (0.2, 0.025, 0.0)) in steps and ((0.0, 0.0, 0.0), (0.2, -0.025, 0.0)) not in steps
+    assert all(is_monotone(f) for w in steps for f in w)
 
 
 def test_support_moves_stay_on_the_boundary_and_keep_the_corners(saddle):
@@ -203,11 +215,12 @@ def test_budget_units():
 def test_cli_writes_the_tuned_design(saddle, tmp_path):
     out = tmp_path / "tuned.json"
     run = subprocess.run([sys.executable, "-m", "egg.cli", "optimize", str(saddle[1]), "--out", str(out),
-                          "--budget", "3s", "--workers", "1", "--points", "20", "--search-points", "12",
-                          "--keep", "spacing", "alpha"], capture_output=True, text=True)
+                          "--budget", "20s", "--workers", "1", "--points", "20",
+                          "--keep", "spacing", "alpha", "supports"], capture_output=True, text=True)
     assert run.returncode == 0, run.stderr
     doc = json.loads(out.read_text())
-    assert doc["schema"] == design_contract.SCHEMA and doc["optimize"]["tuned"]["spacing_warp"] == [[0, 0], [0, 0]]
+    assert doc["schema"] == design_contract.SCHEMA
+    assert doc["optimize"]["tuned"]["spacing_warp"] == [[0, 0, 0], [0, 0, 0]]
     assert (tmp_path / "tuned-optimize" / "front_supports.png").is_file()
 
 
@@ -215,7 +228,7 @@ def test_tuned_design_inside_its_pictures_folder_is_replaced_on_a_re_run(saddle,
     folder = tmp_path / "optimize"                     # as `egg demo` runs it
     for _ in range(2):
         run_optimize(saddle[1], out=folder / "tuned.json", pictures=folder, keep=("alpha", "spacing", "supports"),
-                     **SEARCH)
+                     **dict(SEARCH, budget=6.0))
     manifest = json.loads((folder / ".egg-manifest.json").read_text())
     assert "tuned.json" in manifest["files"] and "front_supports.png" in manifest["files"]
 
@@ -237,3 +250,124 @@ def test_warm_start_reproduces_a_cold_simulation(saddle):
     assert warm.supports == cold.supports == moved
     assert warm.nrmse == pytest.approx(cold.nrmse, rel=1e-3)
     assert warm.max == pytest.approx(cold.max, rel=1e-3)
+
+
+class Sim:
+    """The part of a sim.json the final comparison reads."""
+
+    def __init__(self, nrmse, converged=True, breaking=(), largest=None):
+        self.converged, self.breaking = converged, tuple(breaking)
+        self.deviation = type("D", (), {"nrmse": nrmse, "max": 3 * nrmse if largest is None else largest})()
+
+
+def test_a_tuned_design_counts_only_when_its_final_simulation_is_better_issue16():
+    assert better(Sim(1.0), Sim(2.0), "nrmse")
+    assert not better(Sim(2.0), Sim(2.0), "nrmse")                      # equal is not better
+    assert not better(Sim(1.0, converged=False), Sim(2.0), "nrmse")
+    assert not better(Sim(1.0, breaking=[3]), Sim(2.0), "nrmse")         # a member that breaks
+    assert better(Sim(1.0, breaking=[3]), Sim(2.0, breaking=[3]), "nrmse")
+    assert not better(Sim(1.0, largest=9.0), Sim(2.0, largest=6.0), "max")
+
+
+def test_no_better_design_found_writes_the_input_and_exits_1_issue16(saddle, tmp_path):
+    """With every choice kept, the search can only re-lay out the input: its final simulation is
+    not lower, so the command writes the input design (not a tuned one), says so, exits 1."""
+    _, design = saddle
+    out = tmp_path / "tuned.json"
+    run = subprocess.run([sys.executable, "-m", "egg.cli", "optimize", str(design), "--out", str(out),
+                          "--budget", "3s", "--workers", "1", "--points", "20", "--no-pictures",
+                          "--keep", "alpha", "spacing", "supports", "thickness"], capture_output=True, text=True)
+    assert run.returncode == 1, run.stderr
+    assert "no better than the input" in run.stderr and len(run.stderr.strip().splitlines()[-1]) > 0
+    base, doc = design_contract.read(design), design_contract.read(out)
+    record = doc.extra["optimize"]
+    assert record["written"] == "untuned" and record["improvement"] == 0.0
+    assert record["rejected"]["deviation"]["nrmse"] >= record["untuned"]["deviation"]["nrmse"]
+    assert doc.to_dict()["members"] == base.to_dict()["members"]
+    assert doc.alpha == base.alpha and doc.lamella == base.lamella
+    sim = run_simulate(out, points=20)
+    assert sim.deviation.nrmse == pytest.approx(record["tuned"]["deviation"]["nrmse"], rel=1e-9)
+
+
+def test_stock_thicknesses_follow_the_papers_rule(saddle):
+    base = design_contract.read(saddle[1])
+    assert base.lamella.material == "limewood" and base.lamella.thickness > 0.001
+    assert stock_choices(base, None, ())[0] == (0.001,)                  # limewood-1mm, fab/data/panels.toml
+    assert stock_choices(base, None, ("thickness",)) == ((), [])
+    from dataclasses import replace
+
+    narrow = replace(base, lamella=replace(base.lamella, width=0.004, thickness=0.0004))
+    kept, skipped = stock_choices(narrow, None, ())
+    assert kept == () and skipped[0]["thickness"] == 0.001              # 1 mm > 4 mm / 5
+    with pytest.raises(EggValueError, match="1/5 of the lamella width"):
+        stock_choices(narrow, (0.001,), ())
+
+
+def test_tuned_thickness_shares_reproduce_independently_issue16(saddle, tuned):
+    """The default search tries the 1 mm stock; when it takes it, the share of the thickness is
+    the input's layout simulated at that thickness, and the layout's share is the rest."""
+    record = design_contract.read(tuned).extra["optimize"]
+    assert record["thickness_choices"][1:] == [0.001]
+    assert record["written"] == "tuned"
+    assert record["tuned"]["deviation"]["nrmse"] < record["untuned"]["deviation"]["nrmse"]
+    if record["tuned"]["thickness"] == record["untuned"]["thickness"]:
+        assert "shares" not in record
+        return
+    from dataclasses import replace
+
+    base = design_contract.read(saddle[1])
+    thin = replace(base, lamella=replace(base.lamella, thickness=record["tuned"]["thickness"]))
+    sim = run_simulate(thin, points=record["settings"]["points"])
+    shares = record["shares"]
+    assert sim.deviation.nrmse == pytest.approx(shares["untuned_at_tuned_thickness"]["deviation"]["nrmse"], rel=1e-9)
+    assert 1 - record["improvement"] == pytest.approx((1 - shares["thickness"]) * (1 - shares["layout"]), rel=1e-9)
+
+
+def test_pattern_search_finds_the_minimum_of_a_smooth_bowl():
+    """The pattern search over alpha and the spacing coefficients, on a quadratic bowl whose
+    minimum is known (alpha 0.9 rad, family 1's first coefficient -0.12), from uniform spacing."""
+    target = {"alpha": 0.9, "c": -0.12}
+
+    class Bowl:
+        seen: dict = {}
+
+        def map(self, cands, step, deadline=None, hard=None, enough=None):
+            out = []
+            for c in cands:
+                if out and enough is not None and enough(out[-1]):
+                    break
+                w = c.warp
+                f = ((c.alpha - target["alpha"]) / 0.1) ** 2 + ((w[1][0] - target["c"]) / 0.05) ** 2 + sum(
+                    (x / 0.05) ** 2 for fam in w for x in fam) - (w[1][0] / 0.05) ** 2
+                out.append(Evaluation(c, 1e-3 * (1 + f), 0.0, 2e-3, True, c.alpha, c.supports, 0.0))
+            return out
+
+    start = Candidate(alpha=0.7, supports=(1, 2, 3, 4))
+    first = Bowl().map([start], "start")[0]
+    s = Search(Bowl(), "nrmse", first, (0.35, 1.45), [], (1, 2, 3, 4), 4, 4, math.inf)
+    assert refine_stage(s, (), steps=(1 / 32, 0.02), halvings=3)
+    assert s.best.alpha == pytest.approx(0.9, abs=(1.1 / 32) / 8)     # the last step
+    assert s.best.candidate.warp[1][0] == pytest.approx(-0.12, abs=0.02 / 8)
+    assert max(abs(x) for k, fam in enumerate(s.best.candidate.warp) for j, x in enumerate(fam) if (k, j) != (1, 0)) < 1e-9
+
+
+def test_candidates_still_running_at_the_deadline_are_ended(saddle):
+    """The process pool's workers of candidates still running when the deadline passes are
+    ended, so that a long simulation cannot hold the command past its budget; the batch returns
+    what finished, and the next batch starts a new pool."""
+    import multiprocessing
+    import time
+
+    d = design_contract.read(saddle[1])
+    job = job_of(d, False, "paper", 20, 300)
+    lo, hi = d.alpha_range
+    cands = [Candidate(alpha=float(lo + f * (hi - lo))) for f in (0.3, 0.4, 0.5, 0.6)]
+    with Runner(job, workers=2) as runner:
+        runner.map([cands[0]], "warm-up")                                # one candidate: run in this process
+        deadline = time.monotonic() + 0.2                                # far shorter than a layout and simulation
+        got = runner.map(cands[1:], "test", deadline)
+        assert runner.pool is None and len(got) < 3
+        assert not multiprocessing.active_children()                    # the workers were ended and joined
+        again = runner.map(cands[1:3], "test")                          # the next batch runs on a new pool
+        assert runner.pool is not None
+    assert len(again) == 2 and all(e.converged for e in again)
