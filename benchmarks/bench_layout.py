@@ -1,19 +1,23 @@
 """Layout speed and memory: the whole ``egg layout`` command in a fresh process against 100
 heat-method distance solves (potpourri3d) measured in the same run (issue 12, item 6).
 
-Run: ``.venv/bin/python benchmarks/bench_layout.py [--vertices 50000] [--members 20 20]``.
+Run: ``.venv/bin/python benchmarks/bench_layout.py [--vertices 50000] [--members 20 20] [--runs 3]``.
 It writes the pavilion (the bumps) at about ``--vertices`` vertices as an OBJ file, then, each in
 a fresh process, times (a) ``egg layout FILE --corners ... --members NG NH`` from start to exit
 and (b) the reference: reading the same OBJ, building ``MeshHeatMethodDistanceSolver`` and 100
-``compute_distance`` calls from vertices spread over the mesh. Prints both, their ratio (target
-<= 0.6 at 50k vertices, 20 + 20 members) and the peak resident memory of the layout process
-(target < 3 GB at 1M vertices).
+``compute_distance`` calls from vertices spread over the mesh (timed inside its process). With
+``--runs N`` the two alternate N times. Prints both as wall time and as CPU time (user + system:
+on a shared, loaded machine the CPU time of a process varies less than its wall time), their
+ratios (target <= 0.6 at 50k vertices, 20 + 20 members; the median over the runs), the load
+average and the peak resident memory of the layout process (target < 3 GB at 1M vertices).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -25,25 +29,35 @@ import sys, time
 import numpy as np, trimesh, potpourri3d as pp3d
 mesh = trimesh.load(sys.argv[1], process=False, force="mesh")
 v, f = np.asarray(mesh.vertices), np.asarray(mesh.faces)
-start = time.perf_counter()
+start, cpu = time.perf_counter(), time.process_time()
 solver = pp3d.MeshHeatMethodDistanceSolver(v, f)
 for k in np.linspace(0, len(v) - 1, 100).astype(int):
     solver.compute_distance(int(k))
-print(time.perf_counter() - start)
+print(time.perf_counter() - start, time.process_time() - cpu)
 """
 
 
-def run_timed(argv: list[str]) -> tuple[float, float, str]:
-    """Wall time (s), peak resident memory (GB: getrusage's largest finished child, so call it
-    for the process to measure before any larger one) and standard output of one fresh process."""
+#: the project this benchmark belongs to: its code is the code measured (not whatever ``-m egg.cli``
+#: would find from the current folder)
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def run_timed(argv: list[str], cwd: Path) -> tuple[float, float, float, str]:
+    """Wall time (s), CPU time (s, user + system), peak resident memory (GB: getrusage's largest
+    finished child, so call it for the process to measure before any larger one) and standard
+    output of one fresh process, run in ``cwd`` with this project first on its path."""
     import resource
 
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     start = time.perf_counter()
-    done = subprocess.run(argv, capture_output=True, text=True)
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(ROOT), *filter(None, [os.environ.get("PYTHONPATH")])])}
+    done = subprocess.run(argv, capture_output=True, text=True, cwd=cwd, env=env)
     wall = time.perf_counter() - start
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
     if done.returncode != 0:
         raise SystemExit(f"{' '.join(argv[:4])} ... failed ({done.returncode}): {done.stderr.strip()[-400:]}")
-    return wall, resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024**2, done.stdout
+    cpu = after.ru_utime + after.ru_stime - before.ru_utime - before.ru_stime
+    return wall, cpu, after.ru_maxrss / 1024**2, done.stdout
 
 
 def main() -> None:
@@ -55,6 +69,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--vertices", type=int, default=50_000)
     parser.add_argument("--members", type=int, nargs=2, default=(20, 20))
+    parser.add_argument("--runs", type=int, default=1, help="layout and reference alternately, this many times each")
     args = parser.parse_args()
     ex = examples.get("pavilion")
     u0, u1, v0, v1 = ex.domain
@@ -70,15 +85,23 @@ def main() -> None:
         out = Path(tmp) / "design.json"
         layout_argv = [sys.executable, "-m", "egg.cli", "layout", str(mesh), "--corners", *corners,
                        "--members", *map(str, args.members), "--out", str(out)]
-        wall, rss, _ = run_timed(layout_argv)  # first: the peak memory is then this process's
-        reference_wall, _, printed = run_timed([sys.executable, "-c", REFERENCE, str(mesh)])
-        reference = float(printed.strip().splitlines()[-1])
+        load = os.getloadavg()[0]
+        print(f"surface: {len(v)} vertices, {len(f)} faces; {args.members[0]} + {args.members[1]} members; "
+              f"load average {load:.2f}")
+        walls, cpus = [], []
+        for run in range(args.runs):
+            wall, cpu, rss, _ = run_timed(layout_argv, Path(tmp))  # first: the peak memory is then this process's
+            _, _, _, printed = run_timed([sys.executable, "-c", REFERENCE, str(mesh)], Path(tmp))
+            ref_wall, ref_cpu = map(float, printed.strip().splitlines()[-1].split())
+            walls.append(wall / ref_wall)
+            cpus.append(cpu / ref_cpu)
+            print(f"run {run + 1}: egg layout (fresh process) {wall:.2f} s wall, {cpu:.2f} s CPU, peak RSS {rss:.2f} GB; "
+                  f"100 heat solves incl. factorisation {ref_wall:.2f} s wall, {ref_cpu:.2f} s CPU; "
+                  f"ratios {walls[-1]:.2f} wall, {cpus[-1]:.2f} CPU")
         doc = json.loads(out.read_text())
-    print(f"surface: {len(v)} vertices, {len(f)} faces; {args.members[0]} + {args.members[1]} members "
-          f"({len(doc['members'])} written)")
-    print(f"egg layout (fresh process, wall): {wall:.2f} s, peak RSS {rss:.2f} GB")
-    print(f"reference: 100 heat solves incl. factorisation {reference:.2f} s (its process: {reference_wall:.2f} s)")
-    print(f"ratio egg layout / 100 heat solves: {wall / reference:.2f} (target <= 0.6)")
+    print(f"{len(doc['members'])} members written; load average {load:.2f} before, {os.getloadavg()[0]:.2f} after")
+    print(f"ratio egg layout / 100 heat solves (median of {args.runs}): {statistics.median(walls):.2f} wall, "
+          f"{statistics.median(cpus):.2f} CPU (target <= 0.6)")
 
 
 if __name__ == "__main__":

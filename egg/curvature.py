@@ -9,8 +9,9 @@ Two estimates of K:
   squares to the vertices within a ball of radius r around sample points (the quadric fitting
   of Panozzo et al. 2010, which libigl's ``principal_curvature`` implements; here on a sample of
   the patch, vectorised, with r tied to the patch size). It gives K, the principal curvatures,
-  the RMS residual of the fit (the mesh's noise level) and the standard deviation of K that
-  this noise causes, from the covariance of the fitted coefficients.
+  the RMS residual of the fit, the standard deviation of K that this noise causes (from the
+  covariance of the fitted coefficients), and the mesh's noise level: the spread of the heights
+  about a cubic fitted over the same ball, which the shape's misfit hardly reaches.
 
 Shortest geodesics are unique when every geodesic of the patch is shorter than pi / sqrt(K_max)
 (SCF 2020, Eq. 1, after do Carmo 1992): a sufficient, not a necessary, condition. K_max and the
@@ -19,6 +20,7 @@ developable test use the fitted estimate.
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass
 
 import numpy as np
@@ -57,10 +59,17 @@ class FittedCurvature:
     K_sigma: np.ndarray
     residual: np.ndarray
     radius: float
+    #: ``(k,)`` standard deviation (m) of the neighbours about a cubic fit (NaN: too few)
+    cubic_sigma: np.ndarray | None = None
 
     @property
     def noise(self) -> float:
-        """The mesh's noise level (m): the median RMS residual of the fits."""
+        """The mesh's noise level (m): the median standard deviation about cubic fits over the
+        same balls (the quadric's residual also holds the shape's misfit: 49 um on a clean
+        10 mm grid of the pavilion, where the cubic's is 3 um); where there are too few
+        neighbours for cubics, the median RMS residual of the quadric fits."""
+        if self.cubic_sigma is not None and np.any(np.isfinite(self.cubic_sigma)):
+            return float(np.nanmedian(self.cubic_sigma))
         return float(np.median(self.residual)) if len(self.residual) else 0.0
 
 
@@ -78,12 +87,7 @@ def fitted(surface: Surface, index: np.ndarray, radius: float, neighbours: int =
     their normal equations."""
     index = np.asarray(index, dtype=int)
     v, normals = surface.vertices, surface.vertex_normals
-    balls = surface.vertex_tree.query_ball_point(v[index], radius)
-    near = np.zeros((len(index), neighbours), dtype=int)
-    used = np.zeros((len(index), neighbours), dtype=bool)
-    for j, ball in enumerate(balls):
-        pick = ball if len(ball) <= neighbours else [ball[k] for k in np.linspace(0, len(ball) - 1, neighbours).astype(int)]
-        near[j, :len(pick)], used[j, :len(pick)] = pick, True
+    near, used = _spread(surface.vertex_tree.query_ball_point(v[index], radius), neighbours)
     n = normals[index] / np.linalg.norm(normals[index], axis=1, keepdims=True)
     helper = np.where(np.abs(n[:, :1]) < 0.9, [[1.0, 0.0, 0.0]], [[0.0, 1.0, 0.0]])
     e1 = np.cross(n, helper)
@@ -111,7 +115,41 @@ def fitted(surface: Surface, index: np.ndarray, radius: float, neighbours: int =
     var = sigma2 * np.einsum("mi,mij,mj->m", grad, inverse[:, :3, :3], grad)
     rms = np.sqrt(np.einsum("mk,mk->m", res, res) / count)
     return FittedCurvature(index[ok], k[:, 0], k[:, 1], k[:, 0] * k[:, 1], np.sqrt(np.maximum(var, 0.0)), rms,
-                           float(radius))
+                           float(radius), _cubic_sigma(x[ok] / radius, y[ok] / radius, z, used[ok]))
+
+
+def _cubic_sigma(x: np.ndarray, y: np.ndarray, z: np.ndarray, used: np.ndarray) -> np.ndarray:
+    """Standard deviation (m) of the heights ``z (m, k)`` about a cubic height function of the
+    in-plane coordinates ``x, y`` (scaled to the ball), with the fit's 10 degrees of freedom
+    taken off: the mesh's noise. The shape's own misfit falls with a higher power of the radius
+    than for the quadric, while white noise does not fall; NaN where fewer than 16 neighbours."""
+    A = np.stack([np.ones_like(x), x, y, x * x, x * y, y * y, x**3, x * x * y, x * y * y, y**3], axis=-1)
+    A = A * used[..., None]
+    count = used.sum(axis=1)
+    normal_matrix = np.einsum("mki,mkj->mij", A, A)
+    good = (count >= 16) & (np.linalg.cond(normal_matrix) < 1e12)
+    sigma = np.full(len(z), np.nan)
+    coef = np.linalg.solve(normal_matrix[good], np.einsum("mki,mk->mi", A[good], z[good])[..., None])[..., 0]
+    res = z[good] - np.einsum("mki,mi->mk", A[good], coef)
+    sigma[good] = np.sqrt(np.einsum("mk,mk->m", res, res) / (count[good] - 10))
+    return sigma
+
+
+def _spread(balls, neighbours: int) -> tuple[np.ndarray, np.ndarray]:
+    """``(near (k, neighbours) int, used (k, neighbours) bool)``: the vertex ids of each ball (a
+    list of ids), all of them when there are at most ``neighbours``, else ``neighbours`` of them
+    spread evenly over the list (at ``np.linspace(0, len - 1, neighbours)``, truncated)."""
+    sizes = np.array([len(b) for b in balls], dtype=int)
+    flat = np.fromiter(itertools.chain.from_iterable(balls), dtype=int, count=int(sizes.sum()))
+    cols = np.arange(neighbours)
+    spread = cols[None, :] * ((sizes - 1) / max(neighbours - 1, 1))[:, None]  # np.linspace's own arithmetic
+    if neighbours > 1:
+        spread[:, -1] = sizes - 1
+    pos = np.where((sizes > neighbours)[:, None], spread.astype(int), cols[None, :])
+    used = cols[None, :] < np.minimum(sizes, neighbours)[:, None]
+    first = np.cumsum(sizes) - sizes
+    near = np.where(used, flat[np.minimum(first[:, None] + pos, max(len(flat) - 1, 0))] if len(flat) else 0, 0)
+    return near, used
 
 
 def sample(inside: np.ndarray, count: int) -> np.ndarray:
@@ -133,7 +171,7 @@ class InjectivityCheck:
     total_abs_curvature: float
     #: the part of ``total_abs_curvature`` (rad) the mesh's noise alone would give
     noise_curvature: float = 0.0
-    #: the mesh's noise level (m, RMS residual of the quadric fits) and the fits' radius (m)
+    #: the mesh's noise level (m, the spread about cubic fits: :attr:`FittedCurvature.noise`) and the fits' radius (m)
     noise: float = 0.0
     fit_radius: float = 0.0
 

@@ -65,11 +65,14 @@ def from_layout(result) -> Design:
             "k_max": check.injectivity.k_max, "k_max_at": check.injectivity.where,
             "injectivity_bound": check.injectivity.bound,
             "longest_member": float(max(m.length for m in result.members)),
-            # the mesh's noise (RMS residual of the curvature fits, m), the fits' radius (m), and
+            # the mesh's noise (spread about cubic fits over the curvature balls, m), the fits' radius (m), and
             # the integrated |K| (rad) against the part the noise alone gives (the developable test)
             "mesh_noise": check.injectivity.noise, "curvature_fit_radius": check.injectivity.fit_radius,
             "total_abs_curvature": check.injectivity.total_abs_curvature,
             "noise_total_curvature": check.injectivity.noise_curvature,
+            # condition (i)'s accepted mismatch of a member of length L: max(relative * L, absolute),
+            # absolute being the mesh's noise (m)
+            "length_tolerance": result.length_tolerance.to_dict(),
         },
         warnings=tuple(result.warnings),
         alpha_intervals=tuple((float(a), float(b)) for a, b in check.intervals),

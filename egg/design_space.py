@@ -7,7 +7,7 @@ Section 3.2):
 - alpha, the rest angle of the planar quad at corner 0, anywhere in the feasible domain;
 - the member placement: a smooth, monotone spacing function per family over the mean boundary
   arc length t = (u1 / L_start + u2 / L_end) / 2 (the parameter of :func:`egg.members.positions`),
-  with the member counts fixed;
+  w(t) = t + sum_k c_k sin(k pi t) for k = 1 .. :data:`TERMS`, with the member counts fixed;
 - the support set: connection ids on the boundary members (the four corners are always held);
 - the lamella thickness, among the stocks a designer names.
 
@@ -26,14 +26,17 @@ from .contracts.design import Design, Support
 #: the smallest slope the spacing function t -> w(t) may have: members at most 1/0.25 = 4 times
 #: closer than uniform
 MIN_SLOPE = 0.25
+#: sine terms of the spacing function per family: k = 1 moves the members towards one end,
+#: k = 2 towards (or away from) both ends, k = 3 towards the middle and both ends at once
+TERMS = 3
 #: zero spacing coefficients: uniform spacing
-UNIFORM = ((0.0, 0.0), (0.0, 0.0))
+UNIFORM = ((0.0,) * TERMS, (0.0,) * TERMS)
 
 
 @dataclass(frozen=True)
 class Candidate:
     """One layout to try. ``alpha`` (rad; None: alpha auto), ``warp`` per family the
-    coefficients (a, b) of the spacing function w(t) = t + a sin(pi t) + b sin(2 pi t),
+    coefficients (c_1, ..., c_K) of the spacing function w(t) = t + sum_k c_k sin(k pi t),
     ``supports`` connection ids (None: the layout's default supports), ``thickness`` (m; None:
     the design's)."""
 
@@ -41,6 +44,11 @@ class Candidate:
     warp: tuple[tuple[float, float], tuple[float, float]] = UNIFORM
     supports: tuple[int, ...] | None = None
     thickness: float | None = None
+
+    @property
+    def uniform(self) -> bool:
+        """True when both families are spaced uniformly (all coefficients 0)."""
+        return not any(c for f in self.warp for c in f)
 
     @property
     def layout_key(self) -> tuple:
@@ -53,19 +61,32 @@ class Candidate:
 
 
 def warp(t: np.ndarray, coefficients) -> np.ndarray:
-    """The spacing function w(t) = t + a sin(pi t) + b sin(2 pi t) on t in [0, 1]
-    (w(0) = 0, w(1) = 1)."""
-    a, b = coefficients
+    """The spacing function w(t) = t + sum_k c_k sin(k pi t) on t in [0, 1] (w(0) = 0, w(1) = 1);
+    ``coefficients`` (c_1, c_2, ...)."""
     t = np.asarray(t, float)
-    return t + a * np.sin(np.pi * t) + b * np.sin(2 * np.pi * t)
+    return t + sum(c * np.sin((k + 1) * np.pi * t) for k, c in enumerate(coefficients))
 
 
 def is_monotone(coefficients) -> bool:
-    """True when w'(t) = 1 + a pi cos(pi t) + 2 b pi cos(2 pi t) >= :data:`MIN_SLOPE` on [0, 1]."""
-    a, b = coefficients
-    t = np.linspace(0.0, 1.0, 201)
-    slope = 1 + a * np.pi * np.cos(np.pi * t) + 2 * b * np.pi * np.cos(2 * np.pi * t)
-    return bool(slope.min() >= MIN_SLOPE)
+    """True when w'(t) = 1 + sum_k c_k k pi cos(k pi t) >= :data:`MIN_SLOPE` on [0, 1]."""
+    t = np.linspace(0.0, 1.0, 401)
+    slope = 1 + sum(c * (k + 1) * np.pi * np.cos((k + 1) * np.pi * t) for k, c in enumerate(coefficients))
+    return bool(np.min(slope) >= MIN_SLOPE)
+
+
+def warp_steps(coefficients, step: float, terms=None) -> list[tuple[tuple[float, ...], ...]]:
+    """The spacing coefficients one compass step away from ``coefficients`` (per family a tuple):
+    each coefficient c_k (of the families and terms in ``terms``, (family, index) pairs; None:
+    all) moved by +-``step`` / k, the same change of the slope w' for every term, keeping only
+    monotone spacing functions (:func:`is_monotone`)."""
+    out = []
+    for fam, k in terms if terms is not None else [(f, k) for f in (0, 1) for k in range(len(coefficients[f]))]:
+        for sign in (1, -1):
+            new = [list(f) for f in coefficients]
+            new[fam][k] = round(new[fam][k] + sign * step / (k + 1), 6)
+            if is_monotone(new[fam]):
+                out.append(tuple(tuple(f) for f in new))
+    return out
 
 
 def member_starts(u1: np.ndarray, u2: np.ndarray, count: int, coefficients) -> np.ndarray:

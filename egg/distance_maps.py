@@ -126,18 +126,29 @@ class Hit:
 
 def fire(surface: Surface, frame: FamilyFrame, origin: Origin, thetas, reach: float) -> list[Hit]:
     """Shoot from ``origin`` at the angles ``thetas`` (rad from the start side's tangent)."""
-    thetas = np.atleast_1d(np.asarray(thetas, dtype=float))
-    directions = np.cos(thetas)[:, None] * origin.t + np.sin(thetas)[:, None] * origin.b
-    shots = geodesics.shoot(surface, [(origin.face, origin.bary)], directions, reach, frame.chain)
+    return fire_many(surface, frame, [origin], [thetas], reach)[0]
+
+
+def fire_many(surface: Surface, frame: FamilyFrame, starts: list[Origin], thetas: list, reach: float) -> list[list[Hit]]:
+    """:func:`fire` from each origin of ``starts`` at its own angles ``thetas[k]``, all shots
+    traced and cut at the boundary together (one crossing test for them all)."""
+    thetas = [np.atleast_1d(np.asarray(t, dtype=float)) for t in thetas]
+    directions = [np.cos(t)[:, None] * o.t + np.sin(t)[:, None] * o.b for o, t in zip(starts, thetas)]
+    faces = [(o.face, o.bary) for o, t in zip(starts, thetas) for _ in t]
+    shots = geodesics.shoot(surface, faces, np.concatenate(directions), reach, frame.chain) if faces else []
     lo, hi = frame.end_range
     before, after = ("last", "first") if frame.family == 0 else ("first", "last")
-    hits = []
-    for theta, shot in zip(thetas, shots):
-        if shot.s_target is None:
-            hits.append(Hit(float(theta), "miss", np.nan, shot.length, shot))
-            continue
-        where = before if shot.s_target < lo else after if shot.s_target > hi else "end"
-        hits.append(Hit(float(theta), where, frame.end_param(shot.s_target), shot.length, shot))
+    hits, k = [], 0
+    for row in thetas:
+        hits.append([])
+        for theta in row:
+            shot = shots[k]
+            k += 1
+            if shot.s_target is None:
+                hits[-1].append(Hit(float(theta), "miss", np.nan, shot.length, shot))
+                continue
+            where = before if shot.s_target < lo else after if shot.s_target > hi else "end"
+            hits[-1].append(Hit(float(theta), where, frame.end_param(shot.s_target), shot.length, shot))
     return hits
 
 
@@ -172,21 +183,28 @@ class DistanceMap:
     doubles: list = field(default_factory=list)
 
 
-def _bracket(surface, frame, origin, reach, lo: Hit, hi: Hit, steps: int) -> tuple[Hit, Hit]:
-    """Bisect between a hit on the end side and one off it; returns (inside, outside)."""
-    inside, outside = (lo, hi) if lo.where == "end" else (hi, lo)
+def _brackets(surface, frame, starts: list[Origin], reach, pairs: list[tuple[Hit, Hit]], steps: int) -> list[Hit]:
+    """Bisect between a hit on the end side and one off it, for each origin of ``starts`` and
+    its pair of hits, all origins together; returns the last hit on the end side of each."""
+    inside = [a if a.where == "end" else b for a, b in pairs]
+    outside = [b if a.where == "end" else a for a, b in pairs]
     for _ in range(steps):
-        mid = fire(surface, frame, origin, 0.5 * (inside.theta + outside.theta), reach)[0]
-        if mid.where == "end":
-            inside = mid
-        else:
-            outside = mid
-    return inside, outside
+        mids = fire_many(surface, frame, starts, [0.5 * (i.theta + o.theta) for i, o in zip(inside, outside)], reach)
+        for k, (mid,) in enumerate(mids):
+            if mid.where == "end":
+                inside[k] = mid
+            else:
+                outside[k] = mid
+    return inside
 
 
 def surface_map(surface: Surface, patch: GeodesicPatch, family: int, rows: int = 14, cols: int = 48,
                 coarse: int = 10, fine: int = 24, progress: Progress | None = None) -> DistanceMap:
-    """Sample D(u1, u2) for one family on ``rows`` interior start points and ``cols`` end points."""
+    """Sample D(u1, u2) for one family on ``rows`` interior start points and ``cols`` end points.
+
+    Each start point shoots a coarse fan across the patch (a fan 8 times denser where no shot
+    of it lands on the end side), bisects the angles where the fan enters and leaves the end
+    side, and shoots a fine fan between them; every stage fires from all start points at once."""
     frame = family_frame(surface, patch, family)
     reach = 0.55 * float(patch.lengths.sum())
     u1 = np.linspace(0, frame.start_length, rows + 2)[1:-1]
@@ -195,19 +213,34 @@ def surface_map(surface: Surface, patch: GeodesicPatch, family: int, rows: int =
     theta = np.full((rows, cols), np.nan)
     turning = np.full((rows, cols), np.nan)
     folds, doubles = [], []
-    for i, origin in enumerate(origins(surface, frame, u1)):
-        report(progress, f"distance map, family {family}", i, rows)
-        for n in (coarse, 8 * coarse):  # a narrow view of the end side needs a denser fan
-            hits = fire(surface, frame, origin, np.linspace(0, np.pi, n + 2)[1:-1], reach)
-            on_end = [k for k, h in enumerate(hits) if h.where == "end"]
-            if on_end:
-                break
-        else:
+    report(progress, f"distance map, family {family}", 0, rows)
+    starts = origins(surface, frame, u1)
+    fans = fire_many(surface, frame, starts, [np.linspace(0, np.pi, coarse + 2)[1:-1]] * rows, reach)
+    missed = [i for i, hits in enumerate(fans) if not any(h.where == "end" for h in hits)]
+    if missed:  # a narrow view of the end side needs a denser fan
+        dense = np.linspace(0, np.pi, 8 * coarse + 2)[1:-1]
+        for i, hits in zip(missed, fire_many(surface, frame, [starts[i] for i in missed], [dense] * len(missed), reach)):
+            fans[i] = hits
+    for i, hits in enumerate(fans):
+        if not any(h.where == "end" for h in hits):
             raise_no_hits(family, u1[i])
+    # where each fan enters and leaves the end side: bisected unless the fan's first or last shot
+    ends = []  # (row, hit on the end side, neighbour off it) per bracket to bisect
+    edge_hits = {}
+    for i, hits in enumerate(fans):
+        on_end = [k for k, h in enumerate(hits) if h.where == "end"]
         k0, k1 = on_end[0], on_end[-1]
-        lo_in = hits[k0] if k0 == 0 else _bracket(surface, frame, origin, reach, hits[k0], hits[k0 - 1], 7)[0]
-        hi_in = hits[k1] if k1 == len(hits) - 1 else _bracket(surface, frame, origin, reach, hits[k1], hits[k1 + 1], 7)[0]
-        fan = fire(surface, frame, origin, np.linspace(lo_in.theta, hi_in.theta, fine), reach)
+        for side, k, out in (("lo", k0, k0 - 1), ("hi", k1, k1 + 1)):
+            if k == (0 if side == "lo" else len(hits) - 1):
+                edge_hits[i, side] = hits[k]
+            else:
+                ends.append(((i, side), hits[k], hits[out]))
+    bisected = _brackets(surface, frame, [starts[i] for (i, _), _, _ in ends], reach, [(a, b) for _, a, b in ends], 7)
+    edge_hits.update({key: hit for (key, _, _), hit in zip(ends, bisected)})
+    fine_fans = fire_many(surface, frame, starts,
+                          [np.linspace(edge_hits[i, "lo"].theta, edge_hits[i, "hi"].theta, fine) for i in range(rows)],
+                          reach)
+    for i, fan in enumerate(fine_fans):
         fan = [h for h in fan if h.where == "end"]
         v = np.array([h.u2 for h in fan])
         values = np.array([[h.length, h.theta, total_turning(h.shot.points)] for h in fan])
@@ -228,7 +261,7 @@ def surface_map(surface: Surface, patch: GeodesicPatch, family: int, rows: int =
             with np.errstate(invalid="ignore"):
                 near = np.nonzero(lengths[1] - lengths[0] < tol.double_path_rel * lengths[0])[0]
             doubles += [(float(u1[i]), float(u2[j])) for j in near]
-    report(progress, f"distance map, family {family}", rows, rows)
+        report(progress, f"distance map, family {family}", i + 1, rows)
     return DistanceMap(family, u1, u2, D, theta, turning, folds, doubles)
 
 

@@ -1,7 +1,8 @@
 """Geodesics on the design surface, through geometry-central (potpourri3d).
 
 - :func:`shortest_path`: the shortest geodesic between two mesh vertices (edge-flip solver,
-  started from the Dijkstra path, so it is the global shortest path in practice).
+  started from the Dijkstra path, so it is the global shortest path in practice; run on a band
+  of faces around that path, :mod:`egg.geodesic_band`).
 - :func:`shoot`: the straightest geodesic from a surface point in a tangent direction (the
   geodesic tracer, ~0.1 ms), cut where it first crosses a target curve. Shooting is how the
   distance maps and the exact members are computed (TOG 2020, Section 4).
@@ -13,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import polylines
+from . import geodesic_band, polylines
 from .surface import Surface
 
 
@@ -23,7 +24,7 @@ def shortest_path(surface: Surface, v0: int, v1: int) -> np.ndarray:
     Always solved from the lower vertex id, so the path from v1 to v0 is exactly this one
     reversed (neighbouring modules share their common side point for point)."""
     a, b = sorted((int(v0), int(v1)))
-    path = np.asarray(surface.edge_flip.find_geodesic_path(a, b), dtype=float)
+    path = geodesic_band.shortest_path(surface, a, b)
     return path if a == int(v0) else path[::-1].copy()
 
 

@@ -25,7 +25,7 @@ from . import supports as sup
 from .errors import InfeasiblePatchError
 from .progress import Progress, report
 from .surface import Surface
-from .tolerances import tol
+from .tolerances import LengthTolerance, tol
 
 
 @dataclass
@@ -171,17 +171,33 @@ class Layout:
     warnings: list[str]
     #: the feasible interval (rad) that ``alpha`` lies in
     alpha_range: tuple[float, float] = (np.nan, np.nan)
+    #: condition (i)'s accepted length mismatch (:class:`egg.tolerances.LengthTolerance`)
+    length_tolerance: LengthTolerance = field(default_factory=LengthTolerance)
 
 
-def layout(surface: Surface, corners, alpha: float | str = "auto", members: tuple[int, int] = (12, 12),
-           spacing: str = "uniform", width: float | None = None, thickness: float | None = None,
-           material: str = "limewood", add_supports=(), remove_supports=(), supports: list[int] | None = None,
-           notch_tolerance: float = tol.notch, starts: dict | None = None, check: PatchCheck | None = None,
-           progress: Progress | None = None) -> Layout:
-    """Compute the EGG layout. ``alpha`` in radians or "auto"; ``members`` = (n_g, n_h) counts
-    including the boundary members; lengths in metres. ``starts`` = {family: u1 array} fixes
-    the inner members' start positions of a family (modules); ``check`` reuses a patch check.
-    Raises InfeasiblePatchError with the reason."""
+@dataclass
+class Plan:
+    """What the members of a patch are solved on: its ``check``, ``alpha`` (rad) in the feasible
+    interval ``alpha_range`` (rad), the planar quad ``quad (4, 2)`` (m) and the cladding curves
+    of both families at alpha."""
+
+    check: PatchCheck
+    alpha: float
+    alpha_range: tuple[float, float]
+    quad: np.ndarray
+    curves: dict
+
+    @property
+    def tolerance(self) -> LengthTolerance:
+        """Condition (i)'s accepted mismatch: ``tol.length_rel_fallback`` of a member's length,
+        or the mesh's noise level where that is larger (issue 12, item 2)."""
+        return LengthTolerance(tol.length_rel_fallback, float(self.check.injectivity.noise))
+
+
+def plan(surface: Surface, corners, alpha: float | str = "auto", check: PatchCheck | None = None,
+         progress: Progress | None = None) -> Plan:
+    """Check the patch (or reuse ``check``), choose alpha (rad or "auto") and find the cladding
+    curves; raises InfeasiblePatchError with the reason."""
     check = check_patch(surface, corners, progress=progress) if check is None else check
     problem = check.problem()
     if problem:
@@ -193,25 +209,53 @@ def layout(surface: Surface, corners, alpha: float | str = "auto", members: tupl
         raise InfeasiblePatchError(
             f"alpha = {np.degrees(alpha):.1f} deg is outside the feasible domain {shown} deg; pick one inside "
             "or use --alpha auto")
-    alpha_range = check.scan.interval_of(alpha)
     patch = check.patch
     quad = planar_patch.corners(patch.lengths, alpha)
     curves = {fam: cladding.curve(check.maps[fam], quad, patch.lengths) for fam in (0, 1)}
     for fam in (0, 1):
         if not np.all(np.isfinite(curves[fam].u2)):
             raise InfeasiblePatchError(f"family {fam} has no cladding function at this alpha; use --alpha auto")
+    return Plan(check, float(alpha), check.scan.interval_of(alpha), quad, curves)
+
+
+def layout(surface: Surface, corners, alpha: float | str = "auto", members: tuple[int, int] = (12, 12),
+           spacing: str = "uniform", width: float | None = None, thickness: float | None = None,
+           material: str = "limewood", add_supports=(), remove_supports=(), supports: list[int] | None = None,
+           notch_tolerance: float = tol.notch, starts: dict | None = None, check: PatchCheck | None = None,
+           progress: Progress | None = None) -> Layout:
+    """Compute the EGG layout. ``alpha`` in radians or "auto"; ``members`` = (n_g, n_h) counts
+    including the boundary members; lengths in metres. ``starts`` = {family: u1 array} fixes
+    the inner members' start positions of a family (modules); ``check`` reuses a patch check.
+    Raises InfeasiblePatchError with the reason."""
+    p = plan(surface, corners, alpha, check, progress)
     report(progress, "exact members", 0, 2)
     starts = starts or {}
     try:
-        fam0 = mem.layout_family(surface, patch, curves[0], quad, members[0], spacing, 0, starts.get(0))
+        fam0 = mem.layout_family(surface, p.check.patch, p.curves[0], p.quad, members[0], spacing, 0, starts.get(0),
+                                 p.tolerance)
         report(progress, "exact members", 1, 2)
-        fam1 = mem.layout_family(surface, patch, curves[1], quad, members[1], spacing, len(fam0), starts.get(1))
+        fam1 = mem.layout_family(surface, p.check.patch, p.curves[1], p.quad, members[1], spacing, len(fam0),
+                                 starts.get(1), p.tolerance)
     except InfeasiblePatchError as exc:
-        fix = check.fix()
-        if fix is None:
-            raise
-        raise InfeasiblePatchError(f"{exc}; the cause: {fix}") from None
+        raise with_fix(exc, p.check) from None
     report(progress, "exact members", 2, 2)
+    return assemble(surface, p, fam0, fam1, spacing, width=width, thickness=thickness, material=material,
+                    add_supports=add_supports, remove_supports=remove_supports, supports=supports,
+                    notch_tolerance=notch_tolerance)
+
+
+def with_fix(exc: InfeasiblePatchError, check: PatchCheck) -> InfeasiblePatchError:
+    """A member solver's error with the fix the patch check sees (:meth:`PatchCheck.fix`)."""
+    fix = check.fix()
+    return exc if fix is None else InfeasiblePatchError(f"{exc}; the cause: {fix}")
+
+
+def assemble(surface: Surface, p: Plan, fam0: list, fam1: list, spacing: str = "uniform",
+             width: float | None = None, thickness: float | None = None, material: str = "limewood",
+             add_supports=(), remove_supports=(), supports: list[int] | None = None,
+             notch_tolerance: float = tol.notch) -> Layout:
+    """The layout of solved members: their connections, notches, supports, lamella and warnings."""
+    check, patch = p.check, p.check.patch
     by_id = {m.id: m for m in fam0 + fam1}
     connections = conn.connect(surface, fam0, fam1)
     notches = notch_mod.notches(connections, by_id, notch_tolerance)
@@ -224,8 +268,8 @@ def layout(surface: Surface, corners, alpha: float | str = "auto", members: tupl
     longest = max(m.length for m in by_id.values())
     inj = dataclasses.replace(check.injectivity, longest=longest, unique=longest < check.injectivity.bound)
     warnings = ([] if inj.unique else [inj.message()]) + check.folds + section.warnings()
-    return Layout(surface, check, float(alpha), quad, curves, fam0 + fam1, connections, notches, support_list,
-                  section, notch_tolerance, spacing, warnings, alpha_range)
+    return Layout(surface, check, p.alpha, p.quad, p.curves, fam0 + fam1, connections, notches, support_list,
+                  section, notch_tolerance, spacing, warnings, p.alpha_range, p.tolerance)
 
 
 def trial_problem(surface: Surface, corners, check: PatchCheck, members: tuple[int, int] = (5, 5)) -> str | None:

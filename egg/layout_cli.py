@@ -188,6 +188,10 @@ def cmd_layout(args) -> int:
         return 0
     print(f"alpha = {math.degrees(doc.alpha):.2f} deg, feasible domain {_intervals(doc.alpha_intervals)} deg",
           file=sys.stderr)
+    lt = doc.length_tolerance
+    if lt.absolute > lt.relative * min(m.length for m in doc.members):  # the noise sets condition (i)'s tolerance
+        print(f"condition (i) to the mesh's noise: lengths agree within max({lt.relative:g} x length, "
+              f"{1000 * lt.absolute:.3g} mm)", file=sys.stderr)
     for w in doc.warnings:
         print(f"warning: {w}", file=sys.stderr)
     print(f"{args.out}: {len(doc.members)} members, {len(doc.connections)} connections, "

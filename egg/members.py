@@ -27,7 +27,7 @@ from .distance_maps import FamilyFrame, Origin
 from .errors import InfeasiblePatchError
 from .geodesic_patch import GeodesicPatch
 from .surface import Surface
-from .tolerances import tol
+from .tolerances import LengthTolerance, tol
 
 
 @dataclass
@@ -145,23 +145,26 @@ def _root(f, a: float, b: float) -> float | None:
         return None
 
 
-def solve_member(surface: Surface, frame: FamilyFrame, u1: float, theta0: float, plane_quad: np.ndarray,
-                 lengths: np.ndarray, reach: float, u2_expected: float, fixed: bool = False):
-    """The exact member from start ``u1`` (m), landing near ``u2_expected`` (m, from the cladding
-    function): shoot until length and planar distance agree.
+def member_candidates(surface: Surface, frame: FamilyFrame, u1: float, theta0: float, plane_quad: np.ndarray,
+                      lengths: np.ndarray, reach: float, u2_expected: float, fixed: bool = False, nudge: bool = True,
+                      tolerance: LengthTolerance = LengthTolerance()):
+    """Exact members from start ``u1`` (m), landing near ``u2_expected`` (m, from the cladding
+    function), as ``(u1, hit)``, the most wanted first: shoot until length and planar distance
+    agree.
 
     On a mesh, geodesics passing either side of a vertex with an angle defect part ways, so
     ell(theta) can jump across the root. The start is then nudged by up to 1.2 edge lengths
-    until a member with matching lengths (to ``tol.length_rel``) is found; failing that, the
-    best one is kept if it is within ``tol.length_rel_fallback``. A ``fixed`` start (a member
-    continued from a neighbouring module, whose connection on the shared lamella should stay
-    where it is) is kept whenever its member is within ``tol.length_rel_fallback``, and nudged
-    only when it is not.
-    Returns ``(u1, hit)``.
+    (not with ``nudge=False``): first come the starts whose members match to ``tol.length_rel``,
+    in the order tried (``u1`` itself first), then the others whose mismatch is within
+    ``tolerance`` (:class:`~egg.tolerances.LengthTolerance`: ``tol.length_rel_fallback`` of the
+    length, or the mesh's noise), best first. A ``fixed`` start (a member continued from a
+    neighbouring module, whose connection on the shared lamella should stay where it is) comes
+    first whenever its member is within ``tolerance``. Raises :class:`InfeasiblePatchError`
+    once no (further) member fits.
     """
     step = 0.15 * surface.mean_edge_length
-    best = None
-    for k in range(17):
+    later = []
+    for k in range(17 if nudge else 1):
         du = (k + 1) // 2 * step * (1 if k % 2 else -1)
         u = u1 if k == 0 else float(np.clip(u1 + du, step, frame.start_length - step))
         origin = distance_maps.origins(surface, frame, np.array([u]))[0]
@@ -169,19 +172,23 @@ def solve_member(surface: Surface, frame: FamilyFrame, u1: float, theta0: float,
         if found is None:
             continue
         hit, residual = found
-        if best is None or residual < best[2]:
-            best = (u, hit, residual)
-        if residual <= (tol.length_rel_fallback if fixed and k == 0 else tol.length_rel) * hit.length:
-            return u, hit
-    if best is None:
+        if residual <= (tolerance.of(hit.length) if fixed and k == 0 else tol.length_rel * hit.length):
+            yield u, hit
+        else:
+            later.append((residual, k, u, hit))
+    later.sort(key=lambda c: c[:2])
+    for residual, _, u, hit in later:
+        if residual <= tolerance.of(hit.length):
+            yield u, hit
+    if not later:
         raise InfeasiblePatchError(
             f"no member of family {frame.family} from {u1:.3f} m has matching lengths on surface and plane; "
             "try another --alpha inside the reported domain")
-    if best[2] <= tol.length_rel_fallback * best[1].length:
-        return best[0], best[1]
+    residual, _, u, hit = later[0]
     raise InfeasiblePatchError(
-        f"member of family {frame.family} at {u1:.3f} m: surface and plane lengths differ by {best[2]:.2e} m "
-        "whatever its start; refine the mesh (--refine) so geodesics pass smaller vertex defects")
+        f"member of family {frame.family} at {u1:.3f} m: surface and plane lengths differ by {residual:.2e} m "
+        f"{'whatever its start' if nudge else 'from this start'} (accepted: {tolerance.of(hit.length):.2e} m); "
+        "refine the mesh (--refine) so geodesics pass smaller vertex defects")
 
 
 def predicted_angles(clad: CladdingCurve, corner_angles: np.ndarray, u1: np.ndarray) -> np.ndarray:
@@ -196,35 +203,85 @@ def predicted_angles(clad: CladdingCurve, corner_angles: np.ndarray, u1: np.ndar
     return np.interp(u1, u, theta)
 
 
+@dataclass
+class Candidate:
+    """A member that could come next in a :class:`FamilySolver`: its start ``u1`` (m), the
+    shot ``hit`` and the angle (rad) predicted for it."""
+
+    u1: float
+    hit: distance_maps.Hit
+    predicted: float
+
+
+class FamilySolver:
+    """The members of one family of a patch, solved one after another from its first boundary
+    member: each inner member from its own predicted angle, corrected by how far the last one
+    turned from its prediction, and never crossing the last one on the end side.
+
+    ``candidates(u1)`` offers members from a start without taking one, ``take`` keeps one,
+    ``finish`` adds the last boundary member: so the members of neighbouring modules that
+    continue each other can be chosen together (:mod:`egg.modules`)."""
+
+    def __init__(self, surface: Surface, patch: GeodesicPatch, clad: CladdingCurve, quad: np.ndarray, first_id: int,
+                 tolerance: LengthTolerance = LengthTolerance()):
+        self.surface, self.patch, self.clad, self.quad, self.tolerance = surface, patch, clad, quad, tolerance
+        self.frame = distance_maps.family_frame(surface, patch, clad.family)
+        self.reach = 0.55 * float(patch.lengths.sum())
+        a, b = distance_maps.FAMILY_SIDES[clad.family]["plane_start"]
+        c, _ = distance_maps.FAMILY_SIDES[clad.family]["plane_end"]
+        self.corner_angles = patch.angles[[a, b]]
+        self.members = [Member(first_id, clad.family, True, 0.0, 0.0, self.frame.first, quad[[a, c]])]
+        self.correction = 0.0  # how far the last member solved turned from its prediction (rad)
+
+    def candidates(self, u1: float, fixed: bool = False, nudge: bool = True):
+        """:func:`member_candidates` from ``u1`` (m) as :class:`Candidate`; the state is unchanged."""
+        th = float(predicted_angles(self.clad, self.corner_angles, np.array([u1]))[0])
+        u2 = float(np.interp(u1, self.clad.u1, self.clad.u2))
+        for u, hit in member_candidates(self.surface, self.frame, float(u1), th + self.correction, self.quad,
+                                        self.patch.lengths, self.reach, u2, fixed, nudge, self.tolerance):
+            yield Candidate(u, hit, th)
+
+    def crosses(self, cand: Candidate) -> bool:
+        """Whether the candidate would meet the last member on the end side or before it."""
+        return cand.hit.u2 <= self.members[-1].u2
+
+    def take(self, cand: Candidate) -> Member:
+        """Keep ``cand`` as the next member."""
+        if self.crosses(cand):
+            raise InfeasiblePatchError(
+                f"members {self.members[-1].id} and {self.members[-1].id + 1} of family {self.clad.family} cross on "
+                f"the end side (at {cand.hit.u2:.3f} m); give fewer members (--members) or refine the mesh (--refine)")
+        self.correction = cand.hit.theta - cand.predicted
+        start, end = distance_maps.planar_ends(self.quad, self.clad.family, np.array([cand.u1]),
+                                               np.array([cand.hit.u2]), self.patch.lengths)
+        member = Member(self.members[-1].id + 1, self.clad.family, False, cand.u1, float(cand.hit.u2),
+                        cand.hit.shot.points, np.array([start[0], end[0]]))
+        self.members.append(member)
+        return member
+
+    def solve(self, u1: float, fixed: bool = False) -> Member:
+        """Take the most wanted member from ``u1`` (m)."""
+        return self.take(next(self.candidates(u1, fixed)))
+
+    def finish(self) -> list[Member]:
+        """All members, the last boundary member added, ordered from first to last."""
+        _, b = distance_maps.FAMILY_SIDES[self.clad.family]["plane_start"]
+        _, d = distance_maps.FAMILY_SIDES[self.clad.family]["plane_end"]
+        self.members.append(Member(self.members[-1].id + 1, self.clad.family, True, self.frame.start_length,
+                                   self.frame.end_length, self.frame.last, self.quad[[b, d]]))
+        return self.members
+
+
 def layout_family(surface: Surface, patch: GeodesicPatch, clad: CladdingCurve, quad: np.ndarray, count: int,
-                  spacing: str, first_id: int, starts: np.ndarray | None = None) -> list[Member]:
+                  spacing: str, first_id: int, starts: np.ndarray | None = None,
+                  tolerance: LengthTolerance = LengthTolerance()) -> list[Member]:
     """All members of one family, boundary members included, ordered from first to last.
 
     ``starts`` (m) fixes the start positions u1 of the inner members (then ``count`` is
-    ``len(starts) + 2``): a module continues the members of its neighbour across their common
-    boundary lamella."""
-    frame = distance_maps.family_frame(surface, patch, clad.family)
-    spec = distance_maps.FAMILY_SIDES[clad.family]
-    a, b = spec["plane_start"]
-    c, d = spec["plane_end"]
-    ls, le = frame.start_length, frame.end_length
-    reach = 0.55 * float(patch.lengths.sum())
+    ``len(starts) + 2``), each nudged only where its member does not match within
+    ``tolerance``."""
+    solver = FamilySolver(surface, patch, clad, quad, first_id, tolerance)
     u1s = positions(clad, count, spacing) if starts is None else np.asarray(starts, dtype=float)
-    count = len(u1s) + 2
-    theta0 = predicted_angles(clad, patch.angles[[a, b]], u1s)
-    u2s = np.interp(u1s, clad.u1, clad.u2)
-    members = [Member(first_id, clad.family, True, 0.0, 0.0, frame.first, quad[[a, c]])]
-    correction = 0.0  # how far the last member solved turned from its prediction (rad)
-    for k, (u1, th, u2) in enumerate(zip(u1s, theta0, u2s)):
-        u1, hit = solve_member(surface, frame, float(u1), float(th + correction), quad, patch.lengths, reach, float(u2),
-                               fixed=starts is not None)
-        if hit.u2 <= members[-1].u2:
-            raise InfeasiblePatchError(
-                f"members {members[-1].id} and {first_id + k + 1} of family {clad.family} cross on the end side "
-                f"(at {hit.u2:.3f} m); give fewer members (--members) or refine the mesh (--refine)")
-        correction = hit.theta - th
-        start, end = distance_maps.planar_ends(quad, clad.family, np.array([u1]), np.array([hit.u2]), patch.lengths)
-        members.append(Member(first_id + k + 1, clad.family, False, u1, float(hit.u2), hit.shot.points,
-                              np.array([start[0], end[0]])))
-    members.append(Member(first_id + count - 1, clad.family, True, ls, le, frame.last, quad[[b, d]]))
-    return members
+    for u1 in u1s:
+        solver.solve(float(u1), fixed=starts is not None)
+    return solver.finish()

@@ -4,9 +4,10 @@
 A split is a shortest geodesic from a point P on one side to a point Q on the opposite side.
 Splits of one direction cut the patch into a row (or column) of modules; a grid of corner
 points cuts it into a grid. Each module is a convex geodesic quad with shortest-geodesic sides,
-laid out on its own. Neighbours share their common boundary lamella (a boundary member, so it
-has no notches) and the supports on it: the members that cross it continue from one module
-into the next at the same positions.
+with its own alpha and planar quad. Neighbours share their common boundary lamella (a boundary
+member, so it has no notches) and the supports on it: the members that cross it continue from
+one module into the next at the same positions, the modules' members being solved jointly
+(:func:`layout_grid`).
 """
 
 from __future__ import annotations
@@ -17,10 +18,11 @@ import numpy as np
 
 from . import coverage as cov_mod
 from . import geodesic_patch, polylines
+from . import members as mem
 from .contracts import modules as contract
 from .contracts.check import Region
 from .errors import InfeasiblePatchError
-from .layout import Layout, check_patch, inside_patch, layout
+from .layout import Layout, assemble, check_patch, inside_patch, plan
 from .progress import Progress, report
 from .surface import Surface
 from .tolerances import tol
@@ -259,19 +261,24 @@ def layout_corner_grid(surface: Surface, points, shape: tuple[int, int], members
 
 def layout_grid(surface: Surface, parent: geodesic_patch.GeodesicPatch, nodes: list[list[int]],
                 members: tuple[int, int], single: cov_mod.Coverage, splits: list[Split],
-                progress: Progress | None = None, cache: dict | None = None, **options) -> ModularLayout:
-    """Lay out the modules of a corner grid, from corner 0 outwards, row by row.
+                progress: Progress | None = None, cache: dict | None = None, spacing: str = "uniform",
+                width: float | None = None, thickness: float | None = None, material: str = "limewood",
+                notch_tolerance: float = tol.notch) -> ModularLayout:
+    """Lay out the modules of a corner grid jointly, so that shared connections coincide.
 
-    Each module continues the members of its left neighbour (family 1, across their common
-    side) and of its lower neighbour (family 0) from where they end, so the shared lamellas
-    carry the same connections in both. Member counts are for the whole patch, shared out in
-    proportion to the modules' widths and heights (at least 3 per module)."""
+    A member crossing a shared lamella continues in the next module from the very point where it
+    ends: the members of a family form chains across the modules of a column (family 0) or a row
+    (family 1), each chain free only at its start on the parent's side 0 or 3. Each chain is
+    solved as one (:func:`_solve_chain`): a start of the first member (nudged off mesh vertices
+    as a lone member would be) is kept only when every continuation, from exactly where the
+    previous piece ends, meets conditions (i) and (ii) in its own module. Where no start does,
+    the continuation is nudged instead and the gap is warned about, naming the lamella. Member
+    counts are for the whole patch, shared out in proportion to the modules' widths and heights
+    (at least 3 per module)."""
     from . import lamella as lam
 
     size = float(np.ptp(np.vstack(parent.sides), axis=0).max())
-    section = lam.size(size, options.pop("width", None), options.pop("thickness", None),
-                       options.pop("material", "limewood"))
-    options.update(width=section.width, thickness=section.thickness, material=section.material)
+    section = lam.size(size, width, thickness, material)
     a, b = len(nodes) - 1, len(nodes[0]) - 1
     corner = module_corners(nodes)
     cells = list(corner)
@@ -286,31 +293,82 @@ def layout_grid(surface: Surface, parent: geodesic_patch.GeodesicPatch, nodes: l
     heights = np.array([checks[0, j].patch.lengths[3] for j in range(b)])
     n0 = np.maximum(3, np.round(members[0] * widths / widths.sum()).astype(int))  # family 0, per column
     n1 = np.maximum(3, np.round(members[1] * heights / heights.sum()).astype(int))  # family 1, per row
+    plans, solvers = {}, {}
+    for k, (i, j) in enumerate(cells):
+        try:
+            plans[i, j] = plan(surface, corner[i, j], check=checks[i, j])
+        except InfeasiblePatchError as exc:
+            raise InfeasiblePatchError(f"module {k}: {exc}") from None
+        for fam, first in ((0, 0), (1, int(n0[i]))):
+            p = plans[i, j]
+            solvers[i, j, fam] = mem.FamilySolver(surface, p.check.patch, p.curves[fam], p.quad, first, p.tolerance)
+    chains = [(0, [(i, j) for j in range(b)], int(n0[i])) for i in range(a)]
+    chains += [(1, [(i, j) for i in range(a)], int(n1[j])) for j in range(b)]
+    for done, (fam, chain, count) in enumerate(chains):
+        report(progress, "members across the modules", done, len(chains))
+        first = solvers[chain[0] + (fam,)]
+        for u1 in mem.positions(first.clad, count, spacing):
+            try:
+                _solve_chain([solvers[c + (fam,)] for c in chain], float(u1))
+            except InfeasiblePatchError as exc:
+                raise InfeasiblePatchError(f"family {fam} across modules "
+                                           f"{', '.join(str(j * a + i) for i, j in chain)}: {exc}") from None
+    report(progress, "members across the modules", len(chains), len(chains))
     results, shared = {}, []
     for k, (i, j) in enumerate(cells):
-        report(progress, "modules", k, len(cells))
-        starts = {}
+        results[i, j] = assemble(surface, plans[i, j], solvers[i, j, 0].finish(), solvers[i, j, 1].finish(), spacing,
+                                 width=section.width, thickness=section.thickness, material=section.material,
+                                 notch_tolerance=notch_tolerance)
         if i:
-            starts[1] = np.array([m.u2 for m in results[i - 1, j].members if m.family == 1 and not m.boundary])
+            shared.append(_shared(results[i - 1, j], results[i, j], k - 1, k, 0))
         if j:
-            starts[0] = np.array([m.u2 for m in results[i, j - 1].members if m.family == 0 and not m.boundary])
-        res = layout(surface, corner[i, j], members=(int(n0[i]), int(n1[j])), starts=starts or None,
-                     check=checks[i, j], **options)
-        results[i, j] = res
-        if i:
-            shared.append(_shared(results[i - 1, j], res, k - 1, k, 0))
-        if j:
-            shared.append(_shared(results[i, j - 1], res, k - a, k, 1))
-    report(progress, "modules", len(cells), len(cells))
+            shared.append(_shared(results[i, j - 1], results[i, j], k - a, k, 1))
     ordered = [results[c] for c in cells]
     coverages = [coverage[c] for c in cells]
     warnings = [f"module {k}: {m}" for k, c in enumerate(coverages) for m in c.messages()]
     for s in shared:
         if s.max_offset > tol.shared_offset:
-            warnings.append(f"modules {s.modules[0]} and {s.modules[1]}: connections on their shared lamella are up to "
-                            f"{1000 * s.max_offset:.2f} mm apart (members were nudged off mesh vertices)")
+            warnings.append(f"modules {s.modules[0]} and {s.modules[1]}: on their shared lamella (member "
+                            f"{s.members[0]} of module {s.modules[0]}, member {s.members[1]} of module "
+                            f"{s.modules[1]}) connections are up to {1000 * s.max_offset:.2f} mm apart: no member "
+                            "across it matches its lengths in both modules from the same point; refine the mesh "
+                            "(--refine) for exact shared connections")
     return ModularLayout(surface, parent, splits, ordered, shared, _shared_supports(ordered), single,
                          coverages, warnings, nodes)
+
+
+def _solve_chain(solvers: list, u1: float) -> None:
+    """Solve one member continued across modules (``solvers``: its family's
+    :class:`~egg.members.FamilySolver` in each module, in order) from start ``u1`` (m) in the
+    first module. Every piece after the first starts exactly where the previous one ends (the
+    same point of the shared lamella, the same boundary coordinate on both sides of it); the
+    first piece's start is tried in the order a lone member would be (nudged off mesh vertices)
+    until all pieces meet condition (i) within their module's tolerance without crossing their
+    neighbours. If no start gives that, the first piece a lone member would take is kept and each
+    continuation is nudged (its connection on the shared lamella then moves: warned by
+    :func:`layout_grid`)."""
+
+    def attempt(level: int, u: float, free: bool):
+        solver = solvers[level]
+        try:
+            for cand in solver.candidates(u, nudge=free):
+                if solver.crosses(cand):
+                    continue
+                rest = [] if level == len(solvers) - 1 else attempt(level + 1, float(cand.hit.u2), False)
+                if rest is not None:
+                    return [cand] + rest
+        except InfeasiblePatchError:
+            pass
+        return None
+
+    found = attempt(0, u1, True)
+    if found is not None:
+        for solver, cand in zip(solvers, found):
+            solver.take(cand)
+        return
+    start = u1
+    for k, solver in enumerate(solvers):
+        start = solver.solve(start, fixed=k > 0).u2
 
 
 def _shared(a: Layout, b: Layout, ia: int, ib: int, along: int) -> SharedLamella:

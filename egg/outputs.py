@@ -24,7 +24,7 @@ import sys
 from pathlib import Path
 
 from .errors import EggFileError
-from .files import write_atomic
+from .files import json_text, write_atomic
 
 MANIFEST = ".egg-manifest.json"
 MANIFEST_SCHEMA = "egg.manifest/1"
@@ -90,7 +90,7 @@ def check_output(path: str | os.PathLike, schema: str | None = None, force: bool
 
 def write_output_json(path: str | os.PathLike, document: dict, force: bool = False) -> Path:
     """:func:`write_output` of a JSON document (its ``schema`` guards an existing file)."""
-    return write_output(path, json.dumps(document, indent=2) + "\n", schema=document.get("schema"), force=force)
+    return write_output(path, json_text(document) + "\n", schema=document.get("schema"), force=force)
 
 
 def _schema_of(path: Path) -> str | None:

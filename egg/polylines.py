@@ -129,55 +129,54 @@ def first_crossings(paths: list[np.ndarray], curve: SidedCurve, eps: float = 0.0
     Returns one entry per path, ``None`` or ``(i, t, s_curve)``: the crossing lies on segment
     ``i-1 .. i`` of the path at fraction ``t``, and at arc length ``s_curve`` on the curve. Only
     genuine crossings count: both path points must lie within one segment length of the curve
-    (far from it, the side of the nearest point can flip where that point jumps). The side is first tested on every ``stride``-th point of all paths at once (one projection),
-    then exactly in the windows where it changes.
+    (far from it, the side of the nearest point can flip where that point jumps). The side is
+    tested on every ``stride``-th point of each path (and its last point): a crossing counts
+    only inside a stretch between two such points whose sides differ, the first genuine side
+    change there. The points of all paths are projected together, the coarse ones first.
     """
-    coarse = [np.unique(np.concatenate([np.arange(0, len(p), stride), [len(p) - 1]])) for p in paths]
+    count = np.array([len(p) for p in paths])
+    result: list = [None] * len(paths)
+    if count.sum() == 0:
+        return result
+    points = np.concatenate(paths)
+    first = np.concatenate([[0], np.cumsum(count)[:-1]])  # index of each path's first point
+    owner = np.repeat(np.arange(len(paths)), count)
+    local = np.arange(len(points)) - first[owner]
+    seg = np.zeros(len(points))  # seg[w]: length of the path segment w-1 .. w (0 at a path's start)
+    seg[1:] = np.linalg.norm(np.diff(points, axis=0), axis=1)
+    seg[local == 0] = 0.0
     # a genuine crossing has both ends within 1.01 segment lengths of the curve, so the coarse
     # points around it lie within (stride + 1) path segments of it and one curve segment of a
-    # curve vertex: points farther away need no projection (their side changes nothing)
-    longest = max((float(np.max(np.linalg.norm(np.diff(p, axis=0), axis=1), initial=0.0)) for p in paths), default=0.0)
-    reach = (stride + 1) * 1.01 * longest + curve.longest + 1e-12
-    _, _, off_c = curve.project(np.concatenate([p[c] for p, c in zip(paths, coarse)]), reach)
-    bounds = np.cumsum([0] + [len(c) for c in coarse])
-    windows, owners = [], []
-    for k, (p, c) in enumerate(zip(paths, coarse)):
-        off = off_c[bounds[k]:bounds[k + 1]]
-        flips = np.nonzero((off[:-1] > eps) != (off[1:] > eps))[0]
-        if len(flips):
-            windows.append(np.unique(np.concatenate([np.arange(c[f], c[f + 1] + 1) for f in flips])))
-            owners.append(k)
-    result: list = [None] * len(paths)
-    if not windows:
+    # curve vertex: points farther away need no projection
+    reach = (stride + 1) * 1.01 * float(seg.max()) + curve.longest + 1e-12
+    # the side of every coarse point (each stride-th point of a path, and its last one) ...
+    last = (count - 1)[owner]
+    coarse = (local % stride == 0) | (local == last)
+    side = np.zeros(len(points), dtype=bool)
+    side[coarse] = curve.project(points[coarse], reach)[2] > eps
+    # ... tells the stretches lo .. hi between coarse points that change side: the segments
+    # w-1 .. w inside them (w >= 1) are the candidates, whose points are projected exactly
+    w = np.nonzero(local > 0)[0]
+    lo = first[owner[w]] + (local[w] - 1) // stride * stride
+    hi = first[owner[w]] + np.minimum(-(-local[w] // stride) * stride, last[w])
+    w = w[side[lo] != side[hi]]
+    if len(w) == 0:
         return result
-    s, d, off = curve.project(np.concatenate([paths[k][w] for k, w in zip(owners, windows)]), reach)
-    hits, start = [], 0
-    for k, window in zip(owners, windows):
-        sl = slice(start, start + len(window))
-        start += len(window)
-        first = _first_in_window(paths[k], window, s[sl], d[sl], off[sl], eps)
-        if first is not None:
-            hits.append((k, *first))
-    if hits:
-        ks, seg_end, guess = (np.array(x) for x in zip(*hits))
-        ends = np.array([paths[k][i] for k, i in zip(ks, seg_end)])
-        starts = np.array([paths[k][i - 1] for k, i in zip(ks, seg_end)])
-        t, s_curve = _segment_crossings(starts, ends, curve, guess)
-        for k, i, tk, sk in zip(ks, seg_end, t, s_curve):
-            result[k] = int(i), float(tk), float(sk)
+    exact = np.union1d(w - 1, w)
+    s, d = np.full(len(points), np.nan), np.full(len(points), np.inf)
+    s[exact], d[exact], off = curve.project(points[exact], reach)
+    side[exact] = off > eps
+    reach_w = seg[w] * 1.01 + 1e-12
+    genuine = (side[w - 1] != side[w]) & (d[w] <= reach_w) & (d[w - 1] <= reach_w)
+    w = w[genuine]
+    if len(w) == 0:
+        return result
+    ks, at = np.unique(owner[w], return_index=True)  # w is sorted: the first per path
+    w = w[at]
+    t, s_curve = _segment_crossings(points[w - 1], points[w], curve, 0.5 * (s[w - 1] + s[w]))
+    for k, i, tk, sk in zip(ks, local[w], t, s_curve):
+        result[k] = int(i), float(tk), float(sk)
     return result
-
-
-def _first_in_window(path, window, s, d, off, eps):
-    """The first genuine side change in a window of path points: ``(i, s_guess)``, the path
-    segment ``i-1 .. i`` and the curve's arc length near it, or None."""
-    seg_len = np.linalg.norm(path[window] - path[np.maximum(window - 1, 0)], axis=1)
-    for w in np.nonzero(((off[:-1] > eps) != (off[1:] > eps)) & (np.diff(window) == 1))[0] + 1:
-        reach = seg_len[w] * 1.01 + 1e-12
-        if d[w] > reach or d[w - 1] > reach:
-            continue
-        return int(window[w]), 0.5 * (s[w - 1] + s[w])
-    return None
 
 
 def _segment_crossings(a: np.ndarray, b: np.ndarray, curve: SidedCurve, s_guess: np.ndarray):

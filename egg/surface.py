@@ -65,6 +65,28 @@ class Surface:
         return _geometry_central(pp3d.EdgeFlipGeodesicSolver, self)
 
     @cached_property
+    def edge_graph(self):
+        """The mesh edges as a sparse graph (scipy CSR, ``(n, n)``) weighted by their lengths (m):
+        each face's three half-edges once (both directions of an inner edge of an oriented mesh)."""
+        from scipy.sparse import csr_matrix
+
+        i = self.faces.ravel()
+        j = np.roll(self.faces, -1, axis=1).ravel()
+        n = len(self.vertices)
+        return csr_matrix((np.linalg.norm(self.vertices[i] - self.vertices[j], axis=1), (i, j)), shape=(n, n))
+
+    def edge_predecessors(self, source: int) -> np.ndarray:
+        """Predecessor of every vertex on the shortest edge paths from ``source`` (Dijkstra over
+        :attr:`edge_graph`; -9999 where unreached), kept for the next path from ``source``."""
+        from scipy.sparse.csgraph import dijkstra
+
+        cache = self.__dict__.setdefault("_edge_predecessors", {})
+        if source not in cache:
+            cache[source] = dijkstra(self.edge_graph, directed=False, indices=int(source),
+                                     return_predecessors=True)[1].astype(np.int32)
+        return cache[source]
+
+    @cached_property
     def vertex_tree(self):
         from scipy.spatial import cKDTree
 

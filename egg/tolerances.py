@@ -38,6 +38,13 @@ class Tolerances:
     max_members: int = 200
     #: a corner or split point farther than this many mean edge lengths from the surface is refused
     snap_edges: float = 3.0
+    #: the band of faces a shortest geodesic is straightened on (egg.geodesic_band): its radius
+    #: around the Dijkstra path, at least this many mean edges ...
+    band_edges: float = 4.0
+    #: ... and this share of the path's length
+    band_rel: float = 0.06
+    #: the geodesic must stay this many mean edges from the band's border, else the band grows
+    band_clearance: float = 2.0
     #: radius of the quadric fits for curvature, relative to the patch's mean side length
     curvature_fit_rel: float = 0.04
     #: ... and at least this many mean edge lengths
@@ -61,10 +68,17 @@ class Tolerances:
     #: residual force of the intermediate stages of a continuation (deployment from flat, gravity
     #: below full load), relative to the same force scale: the path, not yet the equilibrium
     sim_path_force_rel: float = 1e-3
-    #: residual force of the deployment stages from flat (two corners pulled, supports fixed),
-    #: relative to the same force scale: close enough that the sliding ends settle (measured on
-    #: the pavilion: the deployed state moves by less than 1e-3 mm against 1e-3, see docs/sim.md)
+    #: residual force of the deployment stage "fixing the supports" from flat, relative to the
+    #: same force scale: close enough that the sliding ends settle (measured on the pavilion: the
+    #: deployed state moves by less than 1e-3 mm against 1e-3, see docs/sim.md)
     sim_deploy_force_rel: float = 1e-2
+    #: residual force of the stage "two corners pulled" from flat, relative to the same force
+    #: scale (its pull starts at ~1e7 of it): the grid held at two corners alone is a floppy
+    #: mechanism whose last drift towards equilibrium the support stage overrides; 1e-2 took
+    #: 109 Newton iterations on the archway and 140 on the saddle, 1e2 47 and 7 (measured
+    #: before the screws' Hessian correction), and 1e2 leaves
+    #: the end state the same to 1e-6 mm up to mu = 0.273 (see docs/sim.md)
+    sim_pull_force_rel: float = 1e2
     #: points of a member's polyline closer than this (m at f = 1, scaled with f) are one point
     sim_duplicate_point: float = 1e-12
     #: an arc-length position within this (m; notch padding: m at f = 1, scaled with f) of a
@@ -129,3 +143,22 @@ class Tolerances:
 
 
 tol = Tolerances()
+
+
+@dataclass(frozen=True)
+class LengthTolerance:
+    """Condition (i)'s accepted mismatch |ell - ell_bar| (m) of a member of length ell (m):
+    ``max(relative * ell, absolute)``, where ``absolute`` is the mesh's noise level (m, the RMS
+    residual of the curvature fits, :attr:`egg.curvature.InjectivityCheck.noise`): a scan's
+    geodesic lengths are not known better than its noise. Recorded in design.json as
+    ``checks.length_tolerance``."""
+
+    relative: float = tol.length_rel_fallback
+    absolute: float = 0.0
+
+    def of(self, length: float) -> float:
+        """The accepted mismatch (m) for a member ``length`` m long."""
+        return max(self.relative * length, self.absolute)
+
+    def to_dict(self) -> dict:
+        return {"relative": float(self.relative), "absolute": float(self.absolute)}

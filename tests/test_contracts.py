@@ -101,6 +101,25 @@ def test_planar_positions_may_overshoot_by_the_accepted_length_mismatch(cylinder
         D.from_dict(raw)
 
 
+def test_issue12_planar_overshoot_follows_the_recorded_length_tolerance(cylinder):
+    """A layout on a noisy mesh records condition (i)'s tolerance as max(relative L, absolute)
+    with the mesh's noise as absolute; the reader allows that much beyond a member's end, no more."""
+    from egg.tolerances import LengthTolerance, tol
+
+    raw = json.loads(cylinder.read_text())
+    raw.setdefault("checks", {})["length_tolerance"] = {"relative": 2e-5, "absolute": 1e-4}
+    room = tol.fab_position + 1e-4  # 1e-4 m is more than 2e-5 of the 0.4 m member
+    raw["connections"][4]["s_plane"][0] = 0.4 + 0.9 * room
+    assert D.from_dict(raw).length_tolerance == LengthTolerance(2e-5, 1e-4)
+    raw["connections"][4]["s_plane"][0] = 0.4 + 1.5 * room
+    with pytest.raises(EggValueError, match="outside member"):
+        D.from_dict(raw)
+    raw["connections"][4]["s_plane"][0] = 0.4
+    raw["checks"]["length_tolerance"] = {"relative": -1, "absolute": "0.1"}
+    with pytest.raises(EggValueError, match=r"relative is -1, must not be negative.*absolute is '0.1', not a number"):
+        D.from_dict(raw)
+
+
 @pytest.mark.parametrize("content, message", [
     ("[1, 2]", "a JSON list"), ('{"schema": "egg.sim/1"}', "not an egg.design/1"),
     ('{"schema": "egg.design/2"}', "this toolkit reads 'egg.design/1'"), ("{", "not valid JSON"),

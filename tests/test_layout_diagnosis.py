@@ -99,7 +99,7 @@ def test_issue12_egg_check_runs_the_cheap_part_of_the_layout(monkeypatch):
     def no_member(*args, **kwargs):
         raise InfeasiblePatchError("member of family 0 at 0.100 m: surface and plane lengths differ; refine the mesh")
 
-    monkeypatch.setattr(members, "solve_member", no_member)  # a patch whose members cannot be solved
+    monkeypatch.setattr(members, "member_candidates", no_member)  # a patch whose members cannot be solved
     report = pipeline.run_check(surf, corners)
     assert not report.feasible
     assert "no layout exists at alpha auto" in report.problem and "refine the mesh" in report.problem

@@ -3,6 +3,7 @@ leaves uncovered; neighbours share their common lamella exactly; mirror splits g
 layouts; every module satisfies conditions (i) and (ii) and the grid topology."""
 
 import json
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -110,14 +111,127 @@ def test_egg_layout_split_auto_writes_modules_and_module_designs(tmp_path, capsy
     assert len(doc["modules"]) == 4
     for m in doc["coverage"]["modules"]:
         assert not m["regions"] and m["uncovered_share"] == 0.0
-    # the modules are laid out jointly: the members crossing a shared lamella start where they end;
-    # around the top the four lamellas close a loop, so the last one cannot match both neighbours
-    offsets = sorted(s["max_offset"] for s in doc["shared_lamellas"])
-    assert len(offsets) == 4 and offsets[2] < 1e-6 and offsets[3] < 2e-3
+    # the modules are laid out jointly (issue 12, item 5): on all four shared lamellas around the
+    # top the connections of both neighbours coincide, measured on the written document alone
+    shared = coinciding_lamellas(doc)
+    assert len(shared) == 4
+    assert sorted((a, b) for a, b, _, _, _ in shared) == [(0, 1), (0, 2), (1, 3), (2, 3)]
+    for a, b, ma, mb, gap in shared:
+        assert gap < 1e-6, (a, b, gap)
+    assert max(s["max_offset"] for s in doc["shared_lamellas"]) < 1e-6
+    assert not any("apart" in w for w in doc["warnings"])
     for name, module in zip(doc["module_files"], doc["modules"]):
         design = json.loads((tmp_path / name).read_text())
         assert design["schema"] == "egg.design/1"
         assert len(design["connections"]) == len(module["connections"])
+
+
+def coinciding_lamellas(doc: dict) -> list:
+    """The shared lamellas of a modules document found from its module designs alone: pairs of
+    boundary members of two modules with the same polyline (either way round), each with the
+    largest distance (m) between a connection on one and the nearest connection on the other.
+    Also checks that both carry the same number of connections, at the same arc lengths, equal
+    on surface and plane (condition (ii)), and no notch."""
+    mods = doc["modules"]
+    found = []
+    for a in range(len(mods)):
+        for b in range(a + 1, len(mods)):
+            for ma in (m for m in mods[a]["members"] if m["boundary"]):
+                pa = np.array(ma["surface"])
+                for mb in (m for m in mods[b]["members"] if m["boundary"]):
+                    pb = np.array(mb["surface"])
+                    if len(pa) != len(pb) or not (np.allclose(pa, pb, atol=1e-9) or np.allclose(pa, pb[::-1], atol=1e-9)):
+                        continue
+                    on = []
+                    for mod, m in ((mods[a], ma), (mods[b], mb)):
+                        cs = [c for c in mod["connections"] if m["id"] in c["members"]]
+                        k = [c["members"].index(m["id"]) for c in cs]
+                        s = np.array([c["s"][i] for c, i in zip(cs, k)])
+                        assert np.allclose(s, [c["s_plane"][i] for c, i in zip(cs, k)], atol=1e-9)
+                        assert not any(n["member"] == m["id"] for n in mod["notches"])
+                        on.append((np.array([c["point"] for c in cs]), np.sort(s)))
+                    (xa, sa), (xb, sb) = on
+                    assert len(xa) == len(xb) >= 3
+                    same_way = np.allclose(pa, pb, atol=1e-9)
+                    assert np.allclose(sa, sb if same_way else np.sort(polyline_length(pb) - sb), atol=1e-6)
+                    gap = max(np.linalg.norm(xb - x, axis=1).min() for x in xa)
+                    found.append((a, b, ma["id"], mb["id"], float(gap)))
+    return found
+
+
+def polyline_length(points: np.ndarray) -> float:
+    return float(np.linalg.norm(np.diff(points, axis=0), axis=1).sum())
+
+
+def test_issue12_hand_given_split_over_the_peak_shares_exact_connections(tmp_path):
+    out = tmp_path / "split.json"
+    assert main(["layout", "example:peak", "--split", "0.02,-0.45,0", "-0.03,0.45,0", "--members", "8", "6",
+                 "--out", str(out)]) == 0
+    doc = json.loads(out.read_text())
+    (shared,) = coinciding_lamellas(doc)
+    assert shared[:2] == (0, 1) and shared[4] < 1e-6
+    assert doc["shared_lamellas"][0]["members"] == list(shared[2:4])
+
+
+def test_issue12_a_gap_on_a_shared_lamella_is_measured_and_named(monkeypatch):
+    """Where a continued member cannot start where its neighbour ends (here forced: every
+    continuation 1 mm further along), the gap is measured and the warning names the lamella."""
+    surf, corners = example_surface("saddle", (61, 61))
+
+    def nudged(solvers, u1):
+        start = u1
+        for k, solver in enumerate(solvers):
+            start = solver.solve(start + (1e-3 if k else 0.0)).u2
+
+    monkeypatch.setattr(modules, "_solve_chain", nudged)
+    res = modules.layout_modules(surf, corners, [((0.0, -0.4, 0.0), (0.0, 0.4, 0.0))], members=(7, 5))
+    (shared,) = res.shared
+    assert shared.max_offset == pytest.approx(1e-3, rel=0.05)
+    (warning,) = [w for w in res.warnings if "apart" in w]
+    assert f"member {shared.members[0]} of module 0" in warning and f"member {shared.members[1]} of module 1" in warning
+    assert "1.0" in warning and "--refine" in warning
+
+
+class _Piece:
+    """A stand-in for one module's member solver: from a start u, it offers the members whose
+    ends ``ends(u)`` gives, and accepts a fixed start only where ``fits(u)``."""
+
+    def __init__(self, ends, fits=lambda u: True):
+        self.ends, self.fits, self.taken, self.solved, self.last = ends, fits, [], [], -1.0
+
+    def candidates(self, u, fixed=False, nudge=True):
+        if not nudge and not self.fits(u):
+            raise InfeasiblePatchError("no member from this start")
+        for end in self.ends(u) if nudge else self.ends(u)[:1]:
+            yield SimpleNamespace(u1=u, hit=SimpleNamespace(u2=end))
+
+    def crosses(self, cand):
+        return cand.hit.u2 <= self.last
+
+    def take(self, cand):
+        self.taken.append((cand.u1, cand.hit.u2))
+        self.last = cand.hit.u2
+        return SimpleNamespace(u2=cand.hit.u2)
+
+    def solve(self, u, fixed=False):
+        self.solved.append((u, fixed))
+        return self.take(next(self.candidates(u, fixed)))
+
+
+def test_issue12_a_chain_takes_the_first_start_whose_continuations_all_fit():
+    # the first module offers ends 0.30, 0.31, 0.32 (nudged starts); the second module's member
+    # fits only from 0.32, the third from wherever the second ends
+    first = _Piece(lambda u: [0.30, 0.31, 0.32])
+    second = _Piece(lambda u: [u + 0.1], fits=lambda u: u > 0.315)
+    third = _Piece(lambda u: [u + 0.1])
+    modules._solve_chain([first, second, third], 0.2)
+    assert first.taken == [(0.2, 0.32)]
+    assert second.taken == [(0.32, pytest.approx(0.42))] and third.taken[0][0] == pytest.approx(0.42)
+    # where no start fits, the first piece a lone member takes is kept and the rest nudged
+    first, second = _Piece(lambda u: [0.30, 0.31]), _Piece(lambda u: [u + 0.1], fits=lambda u: False)
+    modules._solve_chain([first, second], 0.2)
+    assert first.taken == [(0.2, 0.30)] and second.solved == [(0.30, True)]
+    assert second.taken == [(0.30, pytest.approx(0.40))]
 
 
 def test_corner_grid_of_two_by_two_modules():
@@ -179,7 +293,7 @@ def test_auto_split_of_a_steep_peak_meets_at_its_top():
     assert np.linalg.norm(top[:2]) < 0.02 and top[2] > 0.29  # the modules meet at the top
     for cov in res.coverage_modules:
         assert not cov.regions
-    for s in res.shared:
-        assert s.max_offset < 2e-3
+    for s in res.shared:  # laid out jointly: the shared connections coincide (issue 12, item 5)
+        assert s.max_offset < 1e-6
     for r in res.modules:
         check_module(r)

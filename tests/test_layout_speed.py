@@ -75,6 +75,46 @@ def test_crossings_skip_far_points_without_changing_them():
             assert g[0] == w[0] and g[1] == pytest.approx(w[1], abs=1e-12) and g[2] == pytest.approx(w[2], abs=1e-12)
 
 
+def _windowed_crossings(paths, curve, stride):
+    """The crossing test path by path, as it was before it was vectorised: the sides of every
+    stride-th point, then each stretch that changes side point by point (the reference)."""
+    result = []
+    for p in paths:
+        coarse = np.unique(np.concatenate([np.arange(0, len(p), stride), [len(p) - 1]]))
+        side = curve.project(p[coarse])[2] > 0
+        window = [i for f in np.nonzero(side[:-1] != side[1:])[0] for i in range(coarse[f] + 1, coarse[f + 1] + 1)]
+        hit = None
+        for w in sorted(set(window)):
+            s, d, off = curve.project(p[[w - 1, w]])
+            reach = np.linalg.norm(p[w] - p[w - 1]) * 1.01 + 1e-12
+            if (off[0] > 0) != (off[1] > 0) and d.max() <= reach:
+                t, s_curve = polylines._segment_crossings(p[[w - 1]], p[[w]], curve, np.array([s.mean()]))
+                hit = (w, float(t[0]), float(s_curve[0]))
+                break
+        result.append(hit)
+    return result
+
+
+@pytest.mark.parametrize("stride", [1, 3, 8])
+def test_crossings_of_many_paths_at_once_are_those_path_by_path(stride):
+    rng = np.random.default_rng(stride)
+    x = np.linspace(0.0, 1.0, 150)
+    curve = polylines.sided_curve(np.c_[x, 0.3 + 0.05 * np.sin(9 * x), 0 * x], np.tile([0.0, 0.0, 1.0], (150, 1)))
+    paths = []
+    for _ in range(80):  # some cross once, some twice within a stretch, some never; 1 to 300 points
+        start, end = rng.uniform([0, -0.5], [1, 0.0]), rng.uniform([0, 0.0], [1, 0.8])
+        t = np.linspace(0.0, 1.0, rng.integers(1, 300))[:, None]
+        p = start + t * (end - start) + rng.choice([0.0005, 0.01]) * rng.standard_normal((len(t), 2))
+        paths.append(np.c_[p, np.zeros(len(t))])
+    got = polylines.first_crossings(paths, curve, stride=stride)
+    want = _windowed_crossings(paths, curve, stride)
+    assert sum(w is not None for w in want) > 20 and sum(w is None for w in want) > 5
+    for g, w in zip(got, want):
+        assert (g is None) == (w is None)
+        if g is not None:
+            assert g[0] == w[0] and g[1] == pytest.approx(w[1], abs=1e-12) and g[2] == pytest.approx(w[2], abs=1e-12)
+
+
 def test_project_beyond_reach_reports_far_points():
     curve = polylines.sided_curve(np.array([[0.0, 0, 0], [1.0, 0, 0]]), np.array([[0, 0, 1.0]] * 2))
     s, d, off = curve.project(np.array([[0.5, 0.1, 0], [0.5, -3.0, 0]]), reach=1.0)
@@ -102,3 +142,57 @@ def test_face_components_are_trimesh_labels():
     _, edge_of = np.unique(edge_keys(np.sort(directed, axis=1), len(mesh.vertices)), return_inverse=True)
     want = trimesh.graph.connected_component_labels(mesh.face_adjacency, node_count=len(mesh.faces))
     assert np.array_equal(face_components(edge_of, len(mesh.faces)), want) and want.max() == 3
+
+
+def test_shots_fired_together_are_the_shots_fired_one_by_one():
+    """The distance maps fire all their start points' shots together (one crossing test for a
+    batch): each shot lands exactly where it lands fired alone."""
+    from egg import distance_maps, geodesic_patch, surface
+
+    ex = examples.get("pavilion")
+    surf = surface.from_arrays(*examples.grid_mesh(ex.shape, ex.domain, (61, 43)))
+    patch = geodesic_patch.build(surf, ex.corners)
+    frame = distance_maps.family_frame(surf, patch, 1)
+    starts = distance_maps.origins(surf, frame, np.linspace(0.05, 0.5, 4))
+    thetas = [np.linspace(0.1, 3.0, 9), [0.3], np.linspace(1.0, 2.0, 5), np.array([1.5, 0.2])]
+    together = distance_maps.fire_many(surf, frame, starts, thetas, 1.5)
+    wheres = set()
+    for origin, angles, hits in zip(starts, thetas, together):
+        alone = [distance_maps.fire(surf, frame, origin, a, 1.5)[0] for a in angles]
+        for a, b in zip(hits, alone):
+            assert (a.theta, a.where, a.length) == (b.theta, b.where, b.length)
+            assert np.array_equal(a.shot.points, b.shot.points) and (np.isnan(a.u2) and np.isnan(b.u2) or a.u2 == b.u2)
+            wheres.add(a.where)
+    assert {"end", "first", "last"} <= wheres  # shots landing on the end side and on both boundary members
+
+
+def test_json_text_holds_the_values_of_json_dumps():
+    import json
+
+    from egg.files import json_text
+
+    doc = {"schema": "x/1", "a": [], "b": {}, "c": [[], [1, 2.5]], 3: True, None: [None, "x", False],
+           "members": [{"id": 0, "surface": [[0.1, 0.2, 0.3], [1e-300, -0.0, 1.5e17]], "u": (1, 2)}],
+           "nested": {"deep": {"deeper": [{"k": [float("nan"), float("inf")]}]}}, "s": "é\n\"q\""}
+    text = json_text(doc)
+    assert text == json_text(json.loads(text))
+    assert json.dumps(json.loads(text), sort_keys=True) == json.dumps(json.loads(json.dumps(doc)), sort_keys=True)
+    lines = text.splitlines()
+    assert lines[0] == "{" and lines[-1] == "}" and '  "schema": "x/1",' in lines
+    # the items of the document's lists are one line each; so is a list of points
+    assert '    {"id": 0, "surface": [[0.1, 0.2, 0.3], [1e-300, -0.0, 1.5e+17]], "u": [1, 2]}' in lines
+    assert '  "c": [[], [1, 2.5]],' in lines
+
+
+@pytest.mark.parametrize("neighbours", [1, 5, 64])
+def test_curvature_neighbours_spread_as_linspace_picks_them(neighbours):
+    """The fits' neighbours, picked for all balls at once, are those picked ball by ball at
+    np.linspace(0, len - 1, neighbours) (all of a ball with fewer)."""
+    from egg.curvature import _spread
+
+    rng = np.random.default_rng(neighbours)
+    balls = [list(rng.permutation(5000)[:rng.integers(0, 400)]) for _ in range(60)] + [[]]
+    near, used = _spread(balls, neighbours)
+    for j, ball in enumerate(balls):
+        pick = ball if len(ball) <= neighbours else [ball[k] for k in np.linspace(0, len(ball) - 1, neighbours).astype(int)]
+        assert near[j, :len(pick)].tolist() == pick and used[j].sum() == len(pick) and not near[j, len(pick):].any()

@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from ..files import write_json
-from ..tolerances import tol
+from ..tolerances import LengthTolerance, tol
 from .audit import Audit
 from .document import TOOLKIT, FileRef, load, rounded
 
@@ -162,6 +162,12 @@ class Design:
 
     def member(self, member_id: int) -> Member:
         return self.member_by_id[member_id]
+
+    @property
+    def length_tolerance(self) -> LengthTolerance:
+        """Condition (i)'s accepted mismatch as the layout recorded it (``checks.length_tolerance``;
+        documents without it: ``tol.length_rel_fallback`` of the length)."""
+        return _length_tolerance(self.checks, Audit("design", FIX))
 
     @property
     def member_by_id(self) -> dict[int, Member]:
@@ -312,7 +318,8 @@ def from_dict(doc: dict, where: str = "design.json") -> Design:
     Checked: the contract's fields and types, finite numbers, integer ids, unique ids, members
     and connections that refer to each other, positions within their member (to
     ``tol.fab_position``; planar positions and notches also to condition (i)'s accepted length
-    mismatch, ``tol.length_rel_fallback`` x the length), unit normals, a positive lamella section.
+    mismatch as recorded in ``checks.length_tolerance``, and no more), unit normals, a positive
+    lamella section.
     """
     a = Audit(where, FIX)
     a.require_fields(doc, REQUIRED)
@@ -334,7 +341,8 @@ def from_dict(doc: dict, where: str = "design.json") -> Design:
                       a.number(lam.get("thickness"), "lamella.thickness", positive=True),
                       a.text(lam.get("material", ""), "lamella.material"))
     a.require(bool(members), "has no members")
-    members = _cross_check(members, connections, notches, supports, a)
+    checks = a.mapping(doc.get("checks") or {}, "checks")
+    members = _cross_check(members, connections, notches, supports, _length_tolerance(checks, a), a)
     a.raise_if_any()
     pc = doc.get("plane_corners")
     return Design(
@@ -343,7 +351,7 @@ def from_dict(doc: dict, where: str = "design.json") -> Design:
         plane_corners=None if pc is None else a.array(pc, (4, 2), "plane_corners"),
         spacing=str(doc.get("spacing", "uniform")),
         notch_tolerance=a.number(doc.get("notch_tolerance", tol.notch), "notch_tolerance", nonnegative=True),
-        checks=dict(doc.get("checks") or {}), warnings=tuple(str(w) for w in doc.get("warnings") or ()),
+        checks=dict(checks), warnings=tuple(str(w) for w in doc.get("warnings") or ()),
         toolkit=str(doc.get("toolkit", doc.get("version", ""))),
         extra={k: v for k, v in doc.items() if k not in FIELDS and k != "version"}, alpha_intervals=intervals)
 
@@ -397,9 +405,24 @@ def _support(s, i: int, a: Audit) -> Support:
                    a.array(s.get("point"), (3,), f"supports[{i}].point"), normal)
 
 
-def _cross_check(members, connections, notches, supports, a: Audit) -> tuple[Member, ...]:
-    """Ids unique, references resolved, positions inside their members. Members that list no
-    connections get them in order of planar position."""
+def _length_tolerance(checks: dict, a: Audit) -> LengthTolerance:
+    """``checks.length_tolerance`` (``{"relative", "absolute"}``: a member of length L matches
+    condition (i) within max(relative L, absolute), absolute in m); documents written before it
+    was recorded: the fixed ``tol.length_rel_fallback``."""
+    rec = checks.get("length_tolerance")
+    if rec is None:
+        return LengthTolerance()
+    rec = a.mapping(rec, "checks.length_tolerance")
+    return LengthTolerance(
+        a.number(rec.get("relative"), "checks.length_tolerance.relative", tol.length_rel_fallback, nonnegative=True),
+        a.number(rec.get("absolute", 0.0), "checks.length_tolerance.absolute", 0.0, nonnegative=True))
+
+
+def _cross_check(members, connections, notches, supports, length_tolerance: LengthTolerance,
+                 a: Audit) -> tuple[Member, ...]:
+    """Ids unique, references resolved, positions inside their members (planar positions within
+    ``length_tolerance`` beyond the end). Members that list no connections get them in order of
+    planar position."""
     ids = [m.id for m in members]
     for dup in sorted({x for x in ids if ids.count(x) > 1}):
         a.add(f"member id {dup} is used twice")
@@ -420,8 +443,8 @@ def _cross_check(members, connections, notches, supports, a: Audit) -> tuple[Mem
             if not math.isfinite(length):
                 continue  # already reported on the member
             # the planar member is as long as the geodesic only within condition (i)'s accepted
-            # tolerance (tol.length_rel_fallback), so its far end may lie that much beyond
-            plane_slack = slack + tol.length_rel_fallback * length
+            # tolerance (as recorded), so its far end may lie that much beyond
+            plane_slack = slack + length_tolerance.of(length)
             for name, s, room in (("s_plane", c.s_plane[k], plane_slack), ("s", c.s[k], slack)):
                 a.require(-slack <= s <= length + room,
                           f"connection {c.id} lies at {name} = {1e3 * s:.4f} mm, outside member {mid} "
@@ -432,7 +455,7 @@ def _cross_check(members, connections, notches, supports, a: Audit) -> tuple[Mem
                          f"notch at connection {n.connection} on member {n.member}: they do not meet"):
             continue
         length = by_id[n.member].length
-        room = slack + tol.length_rel_fallback * length  # a notch spans planar positions too
+        room = slack + length_tolerance.of(length)  # a notch spans planar positions too
         a.require(not math.isfinite(length) or -slack <= min(n.start, n.end) and max(n.start, n.end) <= length + room,
                   f"notch at connection {n.connection} runs {1e3 * n.start:.3f}..{1e3 * n.end:.3f} mm, "
                   f"outside member {n.member}")
