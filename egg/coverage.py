@@ -59,12 +59,14 @@ class Coverage:
     uncovered_share: float = 0.0
     family_shares: tuple[float, float] = (0.0, 0.0)
 
-    def messages(self) -> list[str]:
+    def messages(self, fix: str = "lay the patch out as modules whose boundaries meet there: --split auto") -> list[str]:
+        """One line per uncovered region and one for the double paths; each region's line ends
+        with ``fix``."""
         out = []
         for r in self.regions:
             x, y, z = r.worst
             out.append(f"no shortest geodesic of family {r.family} between its sides covers {r.area * 1e4:.0f} cm^2 around "
-                       f"({x:.3f}, {y:.3f}, {z:.3f}) m (gap {1000 * r.gap:.0f} mm): use smaller patches whose boundary runs over it")
+                       f"({x:.3f}, {y:.3f}, {z:.3f}) m (gap {1000 * r.gap:.0f} mm): {fix}")
         if self.double_paths:
             d = self.double_paths[0]
             out.append(f"{len(self.double_paths)} pairs of boundary points have two near-equal shortest geodesics "

@@ -29,6 +29,8 @@ class DiagonalCriterion:
     alphas: np.ndarray
     e_bar: np.ndarray
     f_bar: np.ndarray
+    #: the patch's side lengths (m), for the planar quad between the samples
+    lengths: np.ndarray | None = None
 
     @property
     def value(self) -> np.ndarray:
@@ -39,18 +41,33 @@ class DiagonalCriterion:
         with np.errstate(invalid="ignore"):
             return self.value < 0
 
-    def development_angle(self) -> float:
-        """The alpha where |e - e_bar| + |f - f_bar| is smallest (rad)."""
-        miss = np.abs(self.e - self.e_bar) + np.abs(self.f - self.f_bar)
-        return float(self.alphas[np.nanargmin(miss)])
+    def development(self) -> tuple[float, float]:
+        """How near the patch comes to unrolling flat: the alpha (rad) where the planar quad's
+        diagonal e_bar equals e, and |f - f_bar| there (m). A developable patch unrolls with both
+        diagonals matched, so the second is 0 up to the mesh's noise; on a doubly curved patch it
+        is tens of millimetres per metre (the pavilion: 71 mm, the saddle 51 mm). Where no quad
+        of these sides matches e, the alpha of the smallest |e - e_bar| and inf."""
+        d = self.e - self.e_bar
+        cross = np.nonzero(np.sign(d[:-1]) * np.sign(d[1:]) <= 0)[0]
+        if self.lengths is None or not len(cross):
+            return float(self.alphas[np.nanargmin(np.abs(d))]), float("inf")
+        from scipy.optimize import brentq
 
-    def is_developable(self, total_abs_curvature: float, noise_curvature: float = 0.0) -> bool:
-        """A patch whose integrated |K| (rad) is negligible unrolls flat: the criterion
-        degenerates. Negligible: below ``tol.developable_total_curvature``, or on a noisy mesh
-        below ``tol.developable_noise_factor`` times the part the noise alone gives
-        (``noise_curvature``, rad), so a scanned cylinder is still a cylinder."""
-        return total_abs_curvature < max(tol.developable_total_curvature,
-                                         tol.developable_noise_factor * noise_curvature)
+        def bar(a):
+            return planar_patch.diagonals(planar_patch.corners(self.lengths, np.array([a])))
+
+        k = int(cross[0])
+        a = brentq(lambda a: self.e - bar(a)[0][0], self.alphas[k], self.alphas[k + 1], xtol=1e-12)
+        return float(a), float(abs(self.f - bar(a)[1][0]))
+
+    def is_developable(self, total_abs_curvature: float, noise: float = 0.0) -> bool:
+        """A patch that unrolls flat makes the criterion degenerate. Flat: its integrated |K|
+        (rad) is below ``tol.developable_total_curvature``, or its quad unrolls with both
+        diagonals matched (:meth:`development`) within ``tol.developable_noise_factor`` times the
+        mesh's ``noise`` (m), so a scanned cylinder is still a cylinder (the noise inflates its
+        integrated |K| but not the mismatch of its diagonals: 0.2 mm with 0.2 mm of noise)."""
+        return (total_abs_curvature < tol.developable_total_curvature
+                or self.development()[1] < tol.developable_noise_factor * noise)
 
 
 def surface_diagonals(surface: Surface, patch: GeodesicPatch) -> tuple[np.ndarray, np.ndarray]:
@@ -62,7 +79,7 @@ def surface_diagonals(surface: Surface, patch: GeodesicPatch) -> tuple[np.ndarra
 def criterion(patch: GeodesicPatch, e: float, f: float, alphas: np.ndarray) -> DiagonalCriterion:
     quads = planar_patch.corners(patch.lengths, alphas)
     e_bar, f_bar = planar_patch.diagonals(quads)
-    return DiagonalCriterion(float(e), float(f), np.asarray(alphas), e_bar, f_bar)
+    return DiagonalCriterion(float(e), float(f), np.asarray(alphas), e_bar, f_bar, np.asarray(patch.lengths, float))
 
 
 def diagonal_lengths(surface: Surface, patch: GeodesicPatch) -> tuple[float, float, list[np.ndarray]]:

@@ -17,6 +17,7 @@ import numpy as np
 
 from . import cladding, curvature, distance_maps, feasibility, geodesic_patch, planar_patch, polylines
 from . import connections as conn
+from . import coverage as cov_mod
 from . import holes as holes_mod
 from . import lamella as lam
 from . import members as mem
@@ -42,6 +43,9 @@ class PatchCheck:
     folds: list[str] = field(default_factory=list)
     #: holes of the mesh inside the patch (:class:`egg.holes.Hole`), largest first
     holes: list = field(default_factory=list)
+    #: the coverage by shortest geodesics (:class:`egg.coverage.Coverage`): measured where the
+    #: fans fold, since the fix depends on it, else on request (:func:`coverage_of`)
+    coverage: cov_mod.Coverage | None = None
 
     @property
     def warnings(self) -> list[str]:
@@ -62,16 +66,15 @@ class PatchCheck:
         if self.holes:
             more = f" ({len(self.holes)} holes; the largest named)" if len(self.holes) > 1 else ""
             return self.holes[0].message() + more
-        if self.developable and self.noise_is_the_cause():
-            inj = self.injectivity
-            return (f"the mesh's noise (RMS {1000 * inj.noise:.2g} mm from the curvature fits) gives "
-                    f"{inj.noise_curvature:.2g} of the patch's integrated |K| = {inj.total_abs_curvature:.2g} rad, so "
-                    f"its curvature cannot be told from noise; {SMOOTH_FIX}")
         if self.developable:
-            a = np.degrees(self.criterion.development_angle())
-            return (f"the patch is developable (integrated |K| = {self.injectivity.total_abs_curvature:.2g} rad): it "
-                    f"unrolls flat at alpha = {a:.1f} deg, so the criterion (e - e_bar)(f - f_bar) < 0 degenerates "
-                    "and no elastic geodesic grid can encode its shape; choose a doubly curved patch")
+            a, miss = self.criterion.development()
+            inj = self.injectivity
+            unrolls = (f"its geodesic quad unrolls flat at alpha = {np.degrees(a):.1f} deg with both diagonals matched "
+                       f"to {1000 * miss:.2g} mm, the mesh's noise being {1000 * inj.noise:.2g} mm; "
+                       if np.isfinite(miss) else "")
+            return (f"the patch is developable ({unrolls}integrated |K| = {inj.total_abs_curvature:.2g} rad), so the "
+                    "criterion (e - e_bar)(f - f_bar) < 0 degenerates and no elastic geodesic grid can encode its "
+                    "shape; choose a doubly curved patch")
         if self.domain is None:
             fix = self.fix() or ("move the corners so that the patch is a convex geodesic quad over a doubly curved "
                                  "region")
@@ -94,15 +97,19 @@ class PatchCheck:
         if self.noise_is_the_cause():
             return SMOOTH_FIX
         if self.folds:
-            return SPLIT_FIX
+            return SPLIT_FIX if self.coverage is None or self.coverage.regions else FOLD_FIX
         return None
 
 
 #: the fix named where noise is the cause (Taubin smoothing, :mod:`egg.smoothing`)
-SMOOTH_FIX = (f"smooth the scan with --smooth {tol.smooth_iterations} (Taubin) and run again")
+SMOOTH_FIX = ("the mesh's noise hides much of its curvature (egg check prints the mesh noise): smooth the scan with "
+              f"--smooth {tol.smooth_iterations} (Taubin) and run again")
 #: the fix named where shortest geodesics fold over a region (a peak): modules split across it
 SPLIT_FIX = ("shortest geodesics fold over part of the patch (see egg check's coverage), so no single grid "
              "covers it: lay it out as modules with --split auto")
+#: the fix named where they fold but every part of the patch is still crossed: nothing to split over
+FOLD_FIX = ("shortest geodesics fold over part of the patch (a peak) yet leave none of it uncovered, so modules "
+            "split over it do not help: move the corners so that the patch avoids the peak")
 
 
 def patch_offsets(surface: Surface, patch: geodesic_patch.GeodesicPatch) -> np.ndarray:
@@ -140,7 +147,7 @@ def check_patch(surface: Surface, corners, alpha_samples: int = 721, progress: P
         raise
     longest = float(max(np.nanmax(m.D) for m in maps.values()))
     inj = curvature.injectivity(surface, inside, longest, float(patch.lengths.mean()))
-    developable = crit.is_developable(inj.total_abs_curvature, inj.noise_curvature)
+    developable = crit.is_developable(inj.total_abs_curvature, inj.noise)
     scan = cladding.scan(maps, patch.lengths, crit.holds, alphas)
     folds = []
     for fam, m in maps.items():
@@ -149,7 +156,16 @@ def check_patch(surface: Surface, corners, alpha_samples: int = 721, progress: P
             folds.append(f"family {fam}: the geodesics shot from the start side fold over ({len(m.folds)} of "
                             f"{len(m.u1)} start points; worst at {u:.3f} m along it, where {1000 * jump:.0f} mm of the "
                             "opposite side is reached twice): shortest geodesics are not unique there")
-    return PatchCheck(patch, maps, crit, scan, inj, developable, folds, gaps)
+    cover = cov_mod.diagnose(surface, patch, inside, maps, progress=progress) if folds else None
+    return PatchCheck(patch, maps, crit, scan, inj, developable, folds, gaps, cover)
+
+
+def coverage_of(surface: Surface, check: PatchCheck, progress: Progress | None = None) -> cov_mod.Coverage:
+    """The coverage of a checked patch (:func:`egg.coverage.diagnose`), measured once."""
+    if check.coverage is None:
+        check.coverage = cov_mod.diagnose(surface, check.patch, inside_patch(surface, check.patch), check.maps,
+                                          progress=progress)
+    return check.coverage
 
 
 @dataclass
@@ -218,7 +234,7 @@ def plan(surface: Surface, corners, alpha: float | str = "auto", check: PatchChe
     return Plan(check, float(alpha), check.scan.interval_of(alpha), quad, curves)
 
 
-def layout(surface: Surface, corners, alpha: float | str = "auto", members: tuple[int, int] = (12, 12),
+def layout(surface: Surface, corners, alpha: float | str = "auto", members: tuple[int, int] = tol.default_members,
            spacing: str = "uniform", width: float | None = None, thickness: float | None = None,
            material: str = "limewood", add_supports=(), remove_supports=(), supports: list[int] | None = None,
            notch_tolerance: float = tol.notch, starts: dict | None = None, check: PatchCheck | None = None,
@@ -272,7 +288,8 @@ def assemble(surface: Surface, p: Plan, fam0: list, fam1: list, spacing: str = "
                   section, notch_tolerance, spacing, warnings, p.alpha_range, p.tolerance)
 
 
-def trial_problem(surface: Surface, corners, check: PatchCheck, members: tuple[int, int] = (5, 5)) -> str | None:
+def trial_problem(surface: Surface, corners, check: PatchCheck,
+                  members: tuple[int, int] = tol.default_members) -> str | None:
     """Why no layout exists, or None: :meth:`PatchCheck.problem`, and where that finds none, the
     cheap part of the layout itself (``members`` exact members per family at alpha auto), so that
     ``egg check`` calls a patch feasible only where ``egg layout`` lays it out."""

@@ -98,7 +98,7 @@ def register(subparsers) -> None:
                    help="planar angle at corner 0: auto or an angle like 95deg or 1.6rad (a bare number is degrees)")
     p.add_argument("--members", nargs=2, type=count_arg(2, tol.max_members, "member count"), metavar=("NG", "NH"),
                    help=f"member counts of family 0 and 1, boundary members included, 2..{tol.max_members} "
-                        "(default 12 12)")
+                        f"(default {tol.default_members[0]} {tol.default_members[1]})")
     p.add_argument("--spacing", choices=["uniform", "adaptive"], default="uniform",
                    help="uniform in boundary arc length, or feature-adaptive (denser where the surface bends)")
     p.add_argument("--width", type=positive_length(), metavar="LENGTH",
@@ -133,8 +133,9 @@ def register(subparsers) -> None:
                     "geodesics (regions none crosses, pairs of boundary points with two near-equal ones).")
     _add_surface_args(p)
     p.add_argument("--members", nargs=2, type=count_arg(2, tol.max_members, "member count"), metavar=("NG", "NH"),
-                   default=(5, 5), help="member counts of the trial layout at alpha auto that a feasible verdict "
-                   "rests on (default 5 5)")
+                   default=tol.default_members, help="member counts of the trial layout at alpha auto that a "
+                   f"feasible verdict rests on (default {tol.default_members[0]} {tol.default_members[1]}: egg "
+                   "layout's own, so the check predicts it)")
     p.add_argument("--json", type=Path, help="also write the report as JSON (egg.check/1)")
     p.add_argument("--pictures", type=Path, metavar="DIR", help="write the criterion and coverage plots into DIR")
     p.set_defaults(func=cmd_check)
@@ -173,7 +174,7 @@ def cmd_layout(args) -> int:
     doc = run_layout(
         args.surface, _corners(args.corners), **_surface_options(args),
         alpha=args.alpha,
-        members=tuple(args.members) if args.members else (12, 12), spacing=args.spacing, width=args.width,
+        members=tuple(args.members) if args.members else tol.default_members, spacing=args.spacing, width=args.width,
         thickness=args.thickness, material=args.material, supports=args.supports, add_supports=args.add_support,
         remove_supports=args.remove_support, notch_tolerance=args.notch_tolerance, split=_splits(args.split),
         module_grid=_module_grid(args.module_grid), out=args.out, pictures=args.pictures, force=args.force,
@@ -210,6 +211,9 @@ def cmd_check(args) -> int:
     print("surface corner angles (deg): " + ", ".join(f"{math.degrees(a):.1f}" for a in report.corner_angles))
     print(f"geodesic diagonals e = {report.diagonals[0]:.4f} m, f = {report.diagonals[1]:.4f} m")
     print(f"K_max = {report.k_max:.4g} 1/m^2, pi/sqrt(K_max) = {report.injectivity_bound:.4f} m")
+    x = report.extra
+    print(f"mesh noise: {1000 * x['mesh_noise']:.3g} mm RMS about the curvature fits, giving "
+          f"{x['noise_total_curvature']:.2g} rad of the integrated |K| = {x['total_abs_curvature']:.2g} rad")
     cover = report.coverage
     print(f"coverage: {100 * cover.uncovered_share:.1f}% of the patch is not crossed by the shortest geodesics "
           "between opposite sides of both families"

@@ -22,7 +22,7 @@ from . import members as mem
 from .contracts import modules as contract
 from .contracts.check import Region
 from .errors import InfeasiblePatchError
-from .layout import Layout, assemble, check_patch, inside_patch, plan
+from .layout import Layout, assemble, check_patch, coverage_of, plan
 from .progress import Progress, report
 from .surface import Surface
 from .tolerances import tol
@@ -76,7 +76,7 @@ def _module_check(surface: Surface, corners, cache: dict):
     key = tuple(int(c) for c in corners)
     if key not in cache:
         ch = check_patch(surface, list(key))
-        cache[key] = (ch, cov_mod.diagnose(surface, ch.patch, inside_patch(surface, ch.patch), ch.maps))
+        cache[key] = (ch, coverage_of(surface, ch))
     return cache[key]
 
 
@@ -187,14 +187,13 @@ def module_corners(nodes: list[list[int]]) -> dict:
             for j in range(b) for i in range(a)}
 
 
-def layout_modules(surface: Surface, corners, splits="auto", members: tuple[int, int] = (12, 12),
+def layout_modules(surface: Surface, corners, splits="auto", members: tuple[int, int] = tol.default_members,
                    progress: Progress | None = None, **options) -> ModularLayout:
     """Split the patch (``splits`` = "auto" or pairs of points, all across the same two sides)
     into a row or column of modules and lay out every module (:func:`layout_grid`). With
     "auto", when no split line works (a steep peak), four modules meet at the top of the peak."""
     parent = check_patch(surface, corners, progress=progress)
-    single = cov_mod.diagnose(surface, parent.patch, inside_patch(surface, parent.patch), parent.maps,
-                              progress=progress)
+    single = coverage_of(surface, parent, progress)
     if splits != "auto":
         chosen = parse_splits(surface, parent.patch, splits)
         return layout_grid(surface, parent.patch, node_grid(parent.patch, chosen), members, single, chosen,
@@ -241,7 +240,7 @@ def _star_nodes(surface: Surface, patch: geodesic_patch.GeodesicPatch, coverage:
     return [[c[0], m3, c[3]], [m0, surface.snap_to_vertex(x), m2], [c[1], m1, c[2]]]
 
 
-def layout_corner_grid(surface: Surface, points, shape: tuple[int, int], members: tuple[int, int] = (12, 12),
+def layout_corner_grid(surface: Surface, points, shape: tuple[int, int], members: tuple[int, int] = tol.default_members,
                        progress: Progress | None = None, **options) -> ModularLayout:
     """Modules from a grid of corner points given by the user: ``shape`` = (A, B) modules along
     side 0 and side 3, ``points`` the (A + 1) x (B + 1) corners (m) row by row: the first row
@@ -255,7 +254,7 @@ def layout_corner_grid(surface: Surface, points, shape: tuple[int, int], members
     nodes = [[ids[j * (a + 1) + i] for j in range(b + 1)] for i in range(a + 1)]
     outer = [nodes[0][0], nodes[a][0], nodes[a][b], nodes[0][b]]
     parent = check_patch(surface, outer, progress=progress)
-    single = cov_mod.diagnose(surface, parent.patch, inside_patch(surface, parent.patch), parent.maps)
+    single = coverage_of(surface, parent)
     return layout_grid(surface, parent.patch, nodes, members, single, [], progress=progress, **options)
 
 
@@ -325,7 +324,9 @@ def layout_grid(surface: Surface, parent: geodesic_patch.GeodesicPatch, nodes: l
             shared.append(_shared(results[i, j - 1], results[i, j], k - a, k, 1))
     ordered = [results[c] for c in cells]
     coverages = [coverage[c] for c in cells]
-    warnings = [f"module {k}: {m}" for k, c in enumerate(coverages) for m in c.messages()]
+    fix = ("put a module corner there (--module-grid through it), or use --split auto, which ranks splits by "
+           "what each family leaves uncovered")
+    warnings = [f"module {k}: {m}" for k, c in enumerate(coverages) for m in c.messages(fix)]
     for s in shared:
         if s.max_offset > tol.shared_offset:
             warnings.append(f"modules {s.modules[0]} and {s.modules[1]}: on their shared lamella (member "

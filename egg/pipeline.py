@@ -116,7 +116,7 @@ def _members(members) -> tuple[int, int]:
 
 
 def run_layout(surface, corners=None, *, units: str = "m", alpha: float | str = "auto",
-               members: tuple[int, int] = (12, 12), spacing: str = "uniform", width: float | None = None,
+               members: tuple[int, int] = tol.default_members, spacing: str = "uniform", width: float | None = None,
                thickness: float | None = None, material: str = "limewood", supports: list[int] | None = None,
                add_supports=(), remove_supports=(), notch_tolerance: float | None = None,
                refine: float | None = None, component: str | None = None, smooth: int | None = None,
@@ -252,7 +252,8 @@ def write_pictures(result: layout.Layout, folder: OutputFolder, prefix: str = ""
 
 
 def run_check(surface, corners=None, *, units: str = "m", refine: float | None = None,
-              component: str | None = None, smooth: int | None = None, members: tuple[int, int] = (5, 5),
+              component: str | None = None, smooth: int | None = None,
+              members: tuple[int, int] = tol.default_members,
               out: str | Path | None = None, pictures: str | Path | None = None,
               force: bool = False, progress: Progress | None = None) -> check_contract.Check:
     """``egg check``: the feasibility report of a patch, without a layout.
@@ -278,7 +279,7 @@ def run_check(surface, corners=None, *, units: str = "m", refine: float | None =
         surf, corners_m = load_patch(surface, corners, units, component, refine, smooth)
         check = layout.check_patch(surf, corners_m, progress=progress)
         patch = check.patch
-        cover = cov_mod.diagnose(surf, patch, layout.inside_patch(surf, patch), check.maps, progress=progress)
+        cover = layout.coverage_of(surf, check, progress)
         report = check_report(surf, check, cover, layout.trial_problem(surf, corners_m, check, counts))
         if out is not None:
             write_output_json(out, report.to_dict(), force=force)

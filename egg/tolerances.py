@@ -36,6 +36,9 @@ class Tolerances:
     member_search_angle: float = 0.02
     #: most members per family: more cannot be meant (and would run for minutes)
     max_members: int = 200
+    #: member counts per family when none are given: `egg layout`'s, and the trial layout's that
+    #: `egg check`'s feasible verdict rests on, so that the check predicts the layout
+    default_members: tuple[int, int] = (12, 12)
     #: a corner or split point farther than this many mean edge lengths from the surface is refused
     snap_edges: float = 3.0
     #: the band of faces a shortest geodesic is straightened on (egg.geodesic_band): its radius
@@ -51,8 +54,9 @@ class Tolerances:
     curvature_fit_edges: float = 4.0
     #: most vertices of a patch at which the curvature is fitted
     curvature_samples: int = 2500
-    #: a patch is developable when its integrated |K| is below this many times what the mesh's
-    #: noise alone gives (and below ``developable_total_curvature`` on a clean mesh)
+    #: a patch is developable when its quad unrolls flat with both diagonals matched within this many
+    #: times the mesh's noise (or its integrated |K| is below ``developable_total_curvature``); noise
+    #: is the cause of a failure when its part of the integrated |K| is over 1/this of it
     developable_noise_factor: float = 3.0
     #: alpha auto: feasible intervals whose best scores agree within this (relative) are a tie,
     #: won by the widest; widths within this too (mirror intervals told apart only by mesh noise):

@@ -5,7 +5,8 @@ import numpy as np
 import pytest
 from scipy.spatial import Delaunay
 
-from egg import curvature, examples, feasibility, surface
+from egg import curvature, examples, layout, surface
+from egg.tolerances import tol
 
 
 def _irregular(name, points=6000, seed=3):
@@ -58,10 +59,20 @@ def test_issue12_noise_level_is_measured():
 
 @pytest.mark.parametrize("sigma", [0.0, 2e-4])
 def test_issue12_a_noisy_cylinder_is_developable_a_noisy_sphere_is_not(sigma):
-    crit = feasibility.DiagonalCriterion(1.0, 1.0, np.zeros(1), np.zeros(1), np.zeros(1))
+    """A developable patch unrolls: at the alpha where the planar diagonal e_bar equals e, f_bar
+    equals f too. Noise inflates a scanned cylinder's integrated |K| far above
+    ``tol.developable_total_curvature`` but leaves that mismatch at the noise level; the sphere's
+    is tens of millimetres."""
     for name, resolution, developable in (("cylinder", (161, 81), True), ("dome", (101, 101), False)):
         surf = _noisy(name, sigma, resolution)
-        inside = _interior(surf, 0.12)
-        inj = curvature.injectivity(surf, inside, 1.0, size=1.0)
-        assert crit.is_developable(inj.total_abs_curvature, inj.noise_curvature) == developable, (name, sigma)
+        check = layout.check_patch(surf, list(examples.get(name).corners))
+        inj = check.injectivity
+        alpha, miss = check.criterion.development()
+        assert check.developable == developable, (name, sigma, miss)
         assert inj.noise == pytest.approx(sigma, rel=0.2, abs=2e-5)
+        if developable:
+            assert miss < max(1e-6, 3 * sigma) and np.degrees(alpha) == pytest.approx(90, abs=0.5)
+            assert (inj.total_abs_curvature > tol.developable_total_curvature) == (sigma > 0)
+            assert "developable" in check.problem()
+        else:
+            assert miss > 0.01 and check.problem() is None

@@ -67,3 +67,55 @@ def test_issue12_the_fix_is_named_only_where_its_cause_is_seen():
     v, f = examples.mesh("dome", (41, 41))
     check = layout.check_patch(surface.from_arrays(v, f), list(examples.get("dome").corners))
     assert check.fix() is None and not check.noise_is_the_cause()
+
+
+def test_issue12_check_predicts_layout_at_the_layouts_own_member_counts():
+    """The verdict rests on a trial layout with ``egg layout``'s default counts, and the counts
+    matter: on a 0.2 m peak an odd count puts the middle member of family 0 over the top, where
+    shortest geodesics fold, and no exact member exists there; an even count places none there.
+    A 0.35 m peak on a coarser mesh is the other way round. The check and the layout agree at
+    every count tried, by default and when given."""
+    cases = [(_peak(0.2, 51), True), (_peak(0.35, 41), False)]
+    for surf, lays_out_by_default in cases:
+        check = layout.check_patch(surf, PEAK_CORNERS)
+        assert check.problem() is None  # the alpha scan alone calls both feasible
+        for members in (None, (5, 5)):
+            kwargs = {} if members is None else {"members": members}
+            report = pipeline.run_check(surf, PEAK_CORNERS, **kwargs)
+            try:
+                layout.layout(surf, PEAK_CORNERS, check=check, **kwargs)
+                laid_out = True
+            except InfeasiblePatchError:
+                laid_out = False
+            assert report.feasible == laid_out, (members, report.problem)
+            if members is None:
+                assert laid_out == lays_out_by_default
+            else:
+                assert laid_out != lays_out_by_default  # 5 + 5 disagrees with 12 + 12 on both
+
+
+def test_issue12_folds_without_an_uncovered_region_do_not_ask_for_split_auto():
+    """On a coarse mesh of a steep bump the fans fold, yet every part of the patch is crossed by
+    shortest geodesics: --split auto would have nothing to split over (it says so), so the
+    error asks to move the corners instead, and a patch beside the bump lays out."""
+    def bump(x, y):
+        return 0.15 * np.exp(-((x - 0.42) ** 2 / 0.06 + (y - 0.28) ** 2 / 0.08))
+
+    def mesh(nx, ny):
+        u, w = np.meshgrid(np.linspace(0, 0.85, nx), np.linspace(0, 0.57, ny))
+        v = np.stack([u.ravel(), w.ravel(), bump(u.ravel(), w.ravel())], axis=1)
+        idx = np.arange(nx * ny).reshape(ny, nx)
+        a, b, c, d = idx[:-1, :-1].ravel(), idx[:-1, 1:].ravel(), idx[1:, 1:].ravel(), idx[1:, :-1].ravel()
+        return surface.from_arrays(v, np.concatenate([np.stack([a, b, c], 1), np.stack([a, c, d], 1)]))
+
+    def corners(x1):
+        return [(x, y, bump(x, y)) for x, y in ((0, 0), (x1, 0), (x1, 0.57), (0, 0.57))]
+
+    coarse = mesh(20, 14)
+    check = layout.check_patch(coarse, corners(0.85))
+    assert check.folds and check.coverage is not None and not check.coverage.regions
+    assert "move the corners" in check.problem() and "--split auto" not in check.problem()
+    with pytest.raises(InfeasiblePatchError, match="no uncovered region"):
+        modules.layout_modules(coarse, corners(0.85), "auto", members=(5, 5))
+    result = layout.layout(mesh(86, 58), corners(0.34))
+    assert len(result.members) == sum(tol.default_members)

@@ -49,14 +49,25 @@ def test_split_modules_satisfy_the_conditions(peak_modules):
         assert cov.family_shares[1] < 0.005
 
 
-@pytest.mark.xfail(strict=True, reason="issue 12: coverage per family shows that family 0 of the module holding the "
-                   "peak top (running beside the split) still leaves it uncovered; a split whose boundary runs over the "
-                   "top needs a module corner there: --split auto ranks that star (4 modules) by per-family coverage "
-                   "and takes it, but this test gives one split line by hand")
-def test_split_covers_what_the_single_patch_leaves_uncovered(peak_modules):
-    for cov in peak_modules.coverage_modules:
-        assert not cov.regions
-        assert cov.uncovered_share < 0.005
+def test_a_split_line_over_the_top_is_named_and_the_fix_it_names_works(peak_modules):
+    """A split line by hand through the peak's top leaves the top to family 0 of the module
+    beside it, whose members run along the split and around the top (per-family coverage, issue
+    12, item 3): the warning names that family, the place and the fix; the fix, a module corner
+    at that place, leaves nothing uncovered in any module."""
+    (region,) = [r for cov in peak_modules.coverage_modules for r in cov.regions]
+    assert region.family == 0 and np.linalg.norm(np.asarray(region.worst[:2])) < 0.03
+    (warning,) = [w for w in peak_modules.warnings if "covers" in w]
+    assert "family 0" in warning and "--module-grid" in warning and "--split auto" in warning
+    x, y, _ = region.worst
+    grid = [(-0.45, -0.45, 0), (0, -0.45, 0), (0.45, -0.45, 0), (-0.45, y, 0), tuple(region.worst), (0.45, y, 0),
+            (-0.45, 0.45, 0), (x, 0.45, 0), (0.45, 0.45, 0)]
+    surf, _ = example_surface("peak", (141, 141))
+    fixed = modules.layout_corner_grid(surf, grid, (2, 2), members=(8, 6))
+    assert len(fixed.modules) == 4
+    for cov in fixed.coverage_modules:
+        assert not cov.regions and max(cov.family_shares) < 0.005
+    for res in fixed.modules:
+        check_module(res)
 
 
 def test_neighbours_share_their_lamella_and_supports(peak_modules):
