@@ -144,6 +144,33 @@ def choose_alpha(result: AlphaScan, margin: float = 0.1, max_margin: float = np.
     return next(a for a, w in tied if w >= (1.0 - tol.alpha_tie) * widest)
 
 
+def alpha_candidates(result: AlphaScan, first: float, count: int = tol.alpha_tries,
+                     margin: float = 0.1, max_margin: float = np.radians(5.0)) -> list[float]:
+    """Where alpha auto looks when no layout exists at its choice ``first`` (rad): ``first``,
+    then the best alpha of every other interval and the quarter points of each interval's inner
+    part (kept from the edges as :func:`choose_alpha` keeps them), best score first, each at
+    least 2 deg from those before it; at most ``count``."""
+    top = np.nanmax(result.area)
+    score = (result.area / top) * (1.0 - result.skew)
+    picks = []
+    for lo, hi in result.intervals():
+        pad = min(margin * (hi - lo), max_margin)
+        inner = (result.alphas >= lo + pad) & (result.alphas <= hi - pad) & result.feasible
+        if not inner.any():
+            continue
+        a = result.alphas[inner]
+        k = int(np.argmax(np.where(inner, score, -np.inf)))
+        picks.append((float(score[k]), float(result.alphas[k])))
+        for q in (0.25, 0.5, 0.75):
+            j = int(np.argmin(np.abs(result.alphas - (a[0] + q * (a[-1] - a[0])))))
+            picks.append((float(score[j]), float(result.alphas[j])))
+    out = [float(first)]
+    for _, a in sorted(picks, key=lambda p: -p[0]):
+        if len(out) < count and all(abs(a - b) >= np.radians(2.0) for b in out):
+            out.append(a)
+    return out
+
+
 def curve(m: DistanceMap, quad: np.ndarray, lengths: np.ndarray) -> CladdingCurve:
     """The cladding function of family ``m.family`` for the planar quad ``quad (4, 2)``."""
     g = m.D - distance_maps.planar_map(quad, m.family, m.u1, m.u2, lengths)

@@ -242,22 +242,44 @@ def layout(surface: Surface, corners, alpha: float | str = "auto", members: tupl
     """Compute the EGG layout. ``alpha`` in radians or "auto"; ``members`` = (n_g, n_h) counts
     including the boundary members; lengths in metres. ``starts`` = {family: u1 array} fixes
     the inner members' start positions of a family (modules); ``check`` reuses a patch check.
-    Raises InfeasiblePatchError with the reason."""
+    Raises InfeasiblePatchError with the reason.
+
+    With alpha "auto", where no exact members exist at the chosen alpha (a member that cannot
+    match its lengths), the next candidates of :func:`egg.cladding.alpha_candidates` are tried
+    (at most ``tol.alpha_tries`` in all; not where the mesh's noise is the cause), and the
+    layout warns which alpha it took instead."""
     p = plan(surface, corners, alpha, check, progress)
-    report(progress, "exact members", 0, 2)
+    candidates = [p.alpha] if alpha != "auto" or p.check.noise_is_the_cause() else \
+        cladding.alpha_candidates(p.check.scan, p.alpha)
+    failed = []
     starts = starts or {}
-    try:
-        fam0 = mem.layout_family(surface, p.check.patch, p.curves[0], p.quad, members[0], spacing, 0, starts.get(0),
-                                 p.tolerance)
-        report(progress, "exact members", 1, 2)
-        fam1 = mem.layout_family(surface, p.check.patch, p.curves[1], p.quad, members[1], spacing, len(fam0),
-                                 starts.get(1), p.tolerance)
-    except InfeasiblePatchError as exc:
+    for a in candidates:
+        try:
+            p = p if a == p.alpha else plan(surface, corners, a, p.check, progress)
+            report(progress, "exact members", 0, 2)
+            fam0 = mem.layout_family(surface, p.check.patch, p.curves[0], p.quad, members[0], spacing, 0,
+                                     starts.get(0), p.tolerance)
+            report(progress, "exact members", 1, 2)
+            fam1 = mem.layout_family(surface, p.check.patch, p.curves[1], p.quad, members[1], spacing, len(fam0),
+                                     starts.get(1), p.tolerance)
+            break
+        except InfeasiblePatchError as exc:
+            failed.append((a, exc))
+    else:
+        exc = failed[0][1]
+        if len(failed) > 1:
+            exc = InfeasiblePatchError(f"{exc} (alpha auto also tried "
+                                       f"{', '.join(f'{np.degrees(a):.1f}' for a, _ in failed[1:])} deg)")
         raise with_fix(exc, p.check) from None
     report(progress, "exact members", 2, 2)
-    return assemble(surface, p, fam0, fam1, spacing, width=width, thickness=thickness, material=material,
-                    add_supports=add_supports, remove_supports=remove_supports, supports=supports,
-                    notch_tolerance=notch_tolerance)
+    result = assemble(surface, p, fam0, fam1, spacing, width=width, thickness=thickness, material=material,
+                      add_supports=add_supports, remove_supports=remove_supports, supports=supports,
+                      notch_tolerance=notch_tolerance)
+    if failed:
+        result.warnings.insert(0, f"alpha auto took {np.degrees(p.alpha):.2f} deg: at "
+                                  f"{', '.join(f'{np.degrees(a):.1f}' for a, _ in failed)} deg "
+                                  f"{str(failed[0][1]).split('; ')[0]}")
+    return result
 
 
 def with_fix(exc: InfeasiblePatchError, check: PatchCheck) -> InfeasiblePatchError:
@@ -284,6 +306,8 @@ def assemble(surface: Surface, p: Plan, fam0: list, fam1: list, spacing: str = "
     longest = max(m.length for m in by_id.values())
     inj = dataclasses.replace(check.injectivity, longest=longest, unique=longest < check.injectivity.bound)
     warnings = ([] if inj.unique else [inj.message()]) + check.folds + section.warnings()
+    if check.coverage is not None:  # measured where the fans fold
+        warnings += check.coverage.messages()
     return Layout(surface, check, p.alpha, p.quad, p.curves, fam0 + fam1, connections, notches, support_list,
                   section, notch_tolerance, spacing, warnings, p.alpha_range, p.tolerance)
 

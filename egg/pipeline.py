@@ -154,7 +154,9 @@ def run_layout(surface, corners=None, *, units: str = "m", alpha: float | str = 
     width, thickness = length_value(width, "width"), length_value(thickness, "thickness")
     notch_tolerance, refine = length_value(notch_tolerance, "notch_tolerance"), length_value(refine, "refine")
     if alpha != "auto" and not (isinstance(alpha, float) and 0 < alpha < np.pi):
-        raise EggValueError(f"alpha is {alpha!r}; give the angle at corner 0 in radians, between 0 and pi, or \"auto\"")
+        shown = f"{np.degrees(alpha):.6g} deg" if isinstance(alpha, float) else repr(alpha)
+        raise EggValueError(f"alpha is {shown}; give the angle at corner 0 between 0 and 180 deg (e.g. \"95deg\", or "
+                            "1.66 in radians), or \"auto\"")
     modular = split is not None or module_grid is not None
     if modular and (alpha != "auto" or supports or add_supports or remove_supports):
         raise EggValueError("with --split every module chooses its own alpha and supports; drop --alpha and the "

@@ -62,6 +62,8 @@ class Tolerances:
     #: won by the widest; widths within this too (mirror intervals told apart only by mesh noise):
     #: the lowest
     alpha_tie: float = 0.02
+    #: alphas alpha auto tries, its choice first, before it says no layout exists (``cladding.alpha_candidates``)
+    alpha_tries: int = 5
     #: Taubin iterations the errors suggest where noise is the cause (``--smooth``): enough for
     #: 1 mm noise on a 12 mm grid (the noise measured by the curvature fits falls 3.6x)
     smooth_iterations: int = 10

@@ -41,7 +41,8 @@ def _split(text, kind: str) -> tuple[float, str]:
     example = _EXAMPLES.get(kind, "a plain number, e.g. 2")
     match = _NUMBER.match(str(text))
     if not match:
-        raise EggValueError(f"cannot read {str(text).strip()!r} as a {kind}; write {example}")
+        article = "an" if kind[0] in "aeiou" else "a"
+        raise EggValueError(f"cannot read {str(text).strip()!r} as {article} {kind}; write {example}")
     value = float(match.group(1))
     if not math.isfinite(value):
         raise EggValueError(f"{str(text).strip()!r} is not a finite {kind}; write {example}")

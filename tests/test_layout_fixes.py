@@ -6,7 +6,7 @@ layout`` fails with the same members."""
 import numpy as np
 import pytest
 
-from egg import examples, layout, modules, pipeline, surface
+from egg import cladding, examples, layout, modules, pipeline, surface
 from egg.errors import InfeasiblePatchError
 from egg.tolerances import tol
 
@@ -71,27 +71,39 @@ def test_issue12_the_fix_is_named_only_where_its_cause_is_seen():
 
 def test_issue12_check_predicts_layout_at_the_layouts_own_member_counts():
     """The verdict rests on a trial layout with ``egg layout``'s default counts, and the counts
-    matter: on a 0.2 m peak an odd count puts the middle member of family 0 over the top, where
-    shortest geodesics fold, and no exact member exists there; an even count places none there.
-    A 0.35 m peak on a coarser mesh is the other way round. The check and the layout agree at
-    every count tried, by default and when given."""
-    cases = [(_peak(0.2, 51), True), (_peak(0.35, 41), False)]
-    for surf, lays_out_by_default in cases:
-        check = layout.check_patch(surf, PEAK_CORNERS)
-        assert check.problem() is None  # the alpha scan alone calls both feasible
-        for members in (None, (5, 5)):
-            kwargs = {} if members is None else {"members": members}
-            report = pipeline.run_check(surf, PEAK_CORNERS, **kwargs)
-            try:
-                layout.layout(surf, PEAK_CORNERS, check=check, **kwargs)
-                laid_out = True
-            except InfeasiblePatchError:
-                laid_out = False
-            assert report.feasible == laid_out, (members, report.problem)
-            if members is None:
-                assert laid_out == lays_out_by_default
-            else:
-                assert laid_out != lays_out_by_default  # 5 + 5 disagrees with 12 + 12 on both
+    matter: on the 0.35 m peak 12 + 12 members lay out while 5 + 5, whose middle member of each
+    family runs over the top where shortest geodesics fold, have no exact member at any alpha
+    tried. The check and the layout agree at both counts."""
+    surf = _peak()
+    check = layout.check_patch(surf, PEAK_CORNERS)
+    for members, lays_out in ((None, True), ((5, 5), False)):
+        kwargs = {} if members is None else {"members": members}
+        report = pipeline.run_check(surf, PEAK_CORNERS, **kwargs)
+        try:
+            result = layout.layout(surf, PEAK_CORNERS, check=check, **kwargs)
+            assert len(result.members) == sum(members or tol.default_members)
+            laid_out = True
+        except InfeasiblePatchError:
+            laid_out = False
+        assert report.feasible == laid_out == lays_out, (members, report.problem)
+
+
+def test_issue12_alpha_auto_tries_other_alphas_where_its_choice_has_no_layout():
+    """On a 0.2 m peak the middle member of 5 has no exact geodesic at the alpha auto scores
+    best; the next candidates are tried, the layout is made at another one and says so, and
+    every member meets condition (i) (measured on the polylines)."""
+    surf = _peak(0.2)
+    check = layout.check_patch(surf, PEAK_CORNERS)
+    first = cladding.choose_alpha(check.scan)
+    with pytest.raises(InfeasiblePatchError, match="matching lengths"):
+        layout.layout(surf, PEAK_CORNERS, alpha=first, members=(5, 5), check=check)
+    result = layout.layout(surf, PEAK_CORNERS, members=(5, 5), check=check)
+    assert abs(result.alpha - first) > np.radians(2) and check.scan.interval_of(result.alpha) is not None
+    assert result.warnings[0].startswith(f"alpha auto took {np.degrees(result.alpha):.2f} deg")
+    for m in result.members:
+        surface_length = np.linalg.norm(np.diff(m.surface, axis=0), axis=1).sum()
+        plane_length = np.linalg.norm(np.diff(m.plane, axis=0), axis=1).sum()
+        assert abs(surface_length - plane_length) <= result.length_tolerance.of(plane_length) * 1.001
 
 
 def test_issue12_folds_without_an_uncovered_region_do_not_ask_for_split_auto():
