@@ -306,7 +306,7 @@ def assemble(surface: Surface, p: Plan, fam0: list, fam1: list, spacing: str = "
     longest = max(m.length for m in by_id.values())
     inj = dataclasses.replace(check.injectivity, longest=longest, unique=longest < check.injectivity.bound)
     warnings = ([] if inj.unique else [inj.message()]) + check.folds + section.warnings()
-    if check.coverage is not None:  # measured where the fans fold
+    if check.folds and check.coverage is not None:  # measured where the fans fold
         warnings += check.coverage.messages()
     return Layout(surface, check, p.alpha, p.quad, p.curves, fam0 + fam1, connections, notches, support_list,
                   section, notch_tolerance, spacing, warnings, p.alpha_range, p.tolerance)
