@@ -128,20 +128,30 @@ def choose_alpha(result: AlphaScan, margin: float = 0.1, max_margin: float = np.
     symmetric surface, told apart only by the mesh's noise) the lowest, so a remeshed surface
     chooses as the original does."""
     best = []  # (score, alpha, width) per interval
-    top = np.nanmax(result.area)
+    score = _score(result)
     for lo, hi in result.intervals():
-        pad = min(margin * (hi - lo), max_margin)
-        inner = (result.alphas >= lo + pad) & (result.alphas <= hi - pad) & result.feasible
+        inner = _inner(result, lo, hi, margin, max_margin)
         if not inner.any():
             best.append((0.0, 0.5 * (lo + hi), hi - lo))
             continue
-        score = np.where(inner, (result.area / top) * (1.0 - result.skew), -np.inf)
-        k = int(np.argmax(score))
+        k = int(np.argmax(np.where(inner, score, -np.inf)))
         best.append((float(score[k]), float(result.alphas[k]), hi - lo))
     high = max(s for s, _, _ in best)
     tied = [(a, w) for s, a, w in best if s >= high - tol.alpha_tie * abs(high)]
     widest = max(w for _, w in tied)
     return next(a for a, w in tied if w >= (1.0 - tol.alpha_tie) * widest)
+
+
+def _score(result: AlphaScan) -> np.ndarray:
+    """alpha auto's score at every sampled alpha: compactness x evenness (:func:`choose_alpha`)."""
+    return (result.area / np.nanmax(result.area)) * (1.0 - result.skew)
+
+
+def _inner(result: AlphaScan, lo: float, hi: float, margin: float, max_margin: float) -> np.ndarray:
+    """The feasible samples of the interval [lo, hi] kept ``margin`` of its width (at most
+    ``max_margin``, rad) from either edge."""
+    pad = min(margin * (hi - lo), max_margin)
+    return (result.alphas >= lo + pad) & (result.alphas <= hi - pad) & result.feasible
 
 
 def alpha_candidates(result: AlphaScan, first: float, count: int = tol.alpha_tries,
@@ -150,12 +160,10 @@ def alpha_candidates(result: AlphaScan, first: float, count: int = tol.alpha_tri
     then the best alpha of every other interval and the quarter points of each interval's inner
     part (kept from the edges as :func:`choose_alpha` keeps them), best score first, each at
     least 2 deg from those before it; at most ``count``."""
-    top = np.nanmax(result.area)
-    score = (result.area / top) * (1.0 - result.skew)
+    score = _score(result)
     picks = []
     for lo, hi in result.intervals():
-        pad = min(margin * (hi - lo), max_margin)
-        inner = (result.alphas >= lo + pad) & (result.alphas <= hi - pad) & result.feasible
+        inner = _inner(result, lo, hi, margin, max_margin)
         if not inner.any():
             continue
         a = result.alphas[inner]
