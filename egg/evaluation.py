@@ -230,14 +230,17 @@ class Runner:
         the command past its budget). The next batch starts a new pool."""
         if self.pool is None:
             return
-        # the pool's worker processes (concurrent.futures keeps them by pid; Python 3.14 has terminate_workers)
+        # the pool's worker processes (concurrent.futures keeps them by pid; Python 3.14 has terminate_workers),
+        # ended first, so that the shutdown that waits for the pool's own thread to join them is quick
         procs = list((getattr(self.pool, "_processes", None) or {}).values())
-        self.pool.shutdown(wait=False, cancel_futures=True)
         for proc in procs:
             if proc.is_alive():
                 proc.terminate()
         for proc in procs:
-            proc.join(timeout=10)
+            proc.join(timeout=2)
+            if proc.is_alive():  # SIGTERM not taken in time: SIGKILL
+                proc.kill()
+        self.pool.shutdown(wait=True, cancel_futures=True)
         self.pool = None
 
     def map(self, candidates, step: str, deadline: float | None = None, hard: float | None = None,

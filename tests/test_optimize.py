@@ -361,13 +361,19 @@ def test_candidates_still_running_at_the_deadline_are_ended(saddle):
     d = design_contract.read(saddle[1])
     job = job_of(d, False, "paper", 20, 300)
     lo, hi = d.alpha_range
-    cands = [Candidate(alpha=float(lo + f * (hi - lo))) for f in (0.3, 0.4, 0.5, 0.6)]
+    cands = [Candidate(alpha=float(lo + f * (hi - lo))) for f in (0.3, 0.4, 0.5, 0.6, 0.35, 0.45)]
     with Runner(job, workers=2) as runner:
         runner.map([cands[0]], "warm-up")                                # one candidate: run in this process
-        deadline = time.monotonic() + 0.2                                # far shorter than a layout and simulation
-        got = runner.map(cands[1:], "test", deadline)
+        start = time.monotonic()
+        evaluate(job, cands[0], warm=False)                              # what a new candidate takes here, now
+        took = time.monotonic() - start
+        before = set(multiprocessing.active_children())                 # children of earlier tests, if any
+        deadline = time.monotonic() + 0.25 * took                        # before any of the three can finish
+        assert time.monotonic() < deadline                              # the batch starts before the deadline
+        got = runner.map(cands[1:4], "test", deadline)
+        assert time.monotonic() >= deadline                             # and waits for it before ending them
         assert runner.pool is None and len(got) < 3
-        assert not multiprocessing.active_children()                    # the workers were ended and joined
-        again = runner.map(cands[1:3], "test")                          # the next batch runs on a new pool
+        assert not set(multiprocessing.active_children()) - before      # this pool's workers were ended and joined
+        again = runner.map(cands[4:], "test")                           # two new candidates: a new pool
         assert runner.pool is not None
     assert len(again) == 2 and all(e.converged for e in again)
