@@ -30,7 +30,7 @@ class DiagonalCriterion:
     e_bar: np.ndarray
     f_bar: np.ndarray
     #: the patch's side lengths (m), for the planar quad between the samples
-    lengths: np.ndarray | None = None
+    lengths: np.ndarray
 
     @property
     def value(self) -> np.ndarray:
@@ -49,7 +49,7 @@ class DiagonalCriterion:
         of these sides matches e, the alpha of the smallest |e - e_bar| and inf."""
         d = self.e - self.e_bar
         cross = np.nonzero(np.sign(d[:-1]) * np.sign(d[1:]) <= 0)[0]
-        if self.lengths is None or not len(cross):
+        if not len(cross):
             return float(self.alphas[np.nanargmin(np.abs(d))]), float("inf")
         from scipy.optimize import brentq
 
