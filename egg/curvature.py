@@ -20,6 +20,7 @@ developable test use the fitted estimate.
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 from dataclasses import dataclass
 
@@ -98,12 +99,12 @@ def fitted(surface: Surface, index: np.ndarray, radius: float, neighbours: int =
     A = np.stack([x * x, x * y, y * y, x, y, np.ones_like(x)], axis=-1) * used[..., None]
     z = z * used
     count = used.sum(axis=1)
-    normal_matrix = np.einsum("mki,mkj->mij", A, A)
+    normal_matrix = np.swapaxes(A, 1, 2) @ A  # (k, 6, 6); matmul, as einsum would loop
     ok = (count >= 12) & (np.linalg.cond(normal_matrix) < 1e12)
     A, z, normal_matrix, count = A[ok], z[ok], normal_matrix[ok], count[ok]
     inverse = np.linalg.inv(normal_matrix)
-    coef = np.einsum("mij,mkj,mk->mi", inverse, A, z)
-    res = z - np.einsum("mki,mi->mk", A, coef)
+    coef = (inverse @ (np.swapaxes(A, 1, 2) @ z[..., None]))[..., 0]
+    res = z - (A @ coef[..., None])[..., 0]
     sigma2 = np.einsum("mk,mk->m", res, res) / np.maximum(count - 6, 1)
     a, b, c, d, e = coef[:, :5].T
     w = 1 + d * d + e * e
@@ -126,11 +127,11 @@ def _cubic_sigma(x: np.ndarray, y: np.ndarray, z: np.ndarray, used: np.ndarray) 
     A = np.stack([np.ones_like(x), x, y, x * x, x * y, y * y, x**3, x * x * y, x * y * y, y**3], axis=-1)
     A = A * used[..., None]
     count = used.sum(axis=1)
-    normal_matrix = np.einsum("mki,mkj->mij", A, A)
+    normal_matrix = np.swapaxes(A, 1, 2) @ A
     good = (count >= 16) & (np.linalg.cond(normal_matrix) < 1e12)
     sigma = np.full(len(z), np.nan)
-    coef = np.linalg.solve(normal_matrix[good], np.einsum("mki,mk->mi", A[good], z[good])[..., None])[..., 0]
-    res = z[good] - np.einsum("mki,mi->mk", A[good], coef)
+    coef = np.linalg.solve(normal_matrix[good], np.swapaxes(A[good], 1, 2) @ z[good][..., None])[..., 0]
+    res = z[good] - (A[good] @ coef[..., None])[..., 0]
     sigma[good] = np.sqrt(np.einsum("mk,mk->m", res, res) / (count[good] - 10))
     return sigma
 
@@ -174,6 +175,10 @@ class InjectivityCheck:
     #: the mesh's noise level (m, the spread about cubic fits: :attr:`FittedCurvature.noise`) and the fits' radius (m)
     noise: float = 0.0
     fit_radius: float = 0.0
+
+    def with_longest(self, longest: float) -> "InjectivityCheck":
+        """The same check for the ``longest`` geodesic (m)."""
+        return dataclasses.replace(self, longest=float(longest), unique=bool(longest < self.bound))
 
     def message(self) -> str:
         if self.unique:

@@ -16,6 +16,7 @@ import numpy as np
 
 from . import geodesic_band, polylines
 from .surface import Surface
+from .tolerances import tol
 
 
 def shortest_path(surface: Surface, v0: int, v1: int) -> np.ndarray:
@@ -47,15 +48,34 @@ def shoot(surface: Surface, starts: list[tuple[int, np.ndarray]], directions: np
 
     ``starts`` are ``(face, bary)`` surface points, ``directions (k, 3)`` tangent directions,
     ``distance`` (m) the longest walk. One start may serve all directions.
+
+    The tracer's cost grows with the distance walked, so each shot is first traced only
+    ``tol.shot_first_reach`` times as far as the farthest corner of the target's bounding box
+    from its start, and again to ``distance`` only if it walked all of that without crossing the
+    target: a longer trace begins with the shorter one, so the crossing found is the same.
     """
     if len(starts) == 1:
         starts = starts * len(directions)
-    traces = []
-    for (face, bary), d in zip(starts, np.asarray(directions, dtype=float)):
-        d = d * (distance / np.linalg.norm(d))
-        traces.append(np.asarray(surface.tracer.trace_geodesic_from_face(int(face), bary, d), dtype=float))
+    directions = np.asarray(directions, dtype=float)
+    if len(directions) == 0:
+        return []
+    faces = np.array([int(f) for f, _ in starts])
+    bary = np.array([b for _, b in starts], dtype=float)
+    points = np.einsum("kj,kjd->kd", bary, surface.vertices[surface.faces[faces]])
+    box = np.array([target.points.min(axis=0), target.points.max(axis=0)])
+    corners = np.stack(np.meshgrid(*box.T, indexing="ij"), axis=-1).reshape(-1, 3)
+    farthest = np.linalg.norm(points[:, None, :] - corners[None], axis=2).max(axis=1)
+    first = np.minimum(distance, tol.shot_first_reach * farthest)
+    traces = _trace(surface, faces, bary, directions, first)
+    hits = polylines.first_crossings(traces, target)
+    again = [k for k, (pts, hit) in enumerate(zip(traces, hits))
+             if hit is None and first[k] < distance and polylines.length(pts) >= (1 - 1e-9) * first[k]]
+    if again:
+        longer = _trace(surface, faces[again], bary[again], directions[again], np.full(len(again), distance))
+        for k, pts, hit in zip(again, longer, polylines.first_crossings(longer, target)):
+            traces[k], hits[k] = pts, hit
     shots = []
-    for pts, hit in zip(traces, polylines.first_crossings(traces, target)):
+    for pts, hit in zip(traces, hits):
         if hit is None:
             shots.append(Shot(pts, polylines.length(pts) if len(pts) > 1 else 0.0, None))
             continue
@@ -63,3 +83,11 @@ def shoot(surface: Surface, starts: list[tuple[int, np.ndarray]], directions: np
         path = polylines.truncate(pts, i - 1, pts[i - 1] + t * (pts[i] - pts[i - 1]))
         shots.append(Shot(path, polylines.length(path), s))
     return shots
+
+
+def _trace(surface: Surface, faces: np.ndarray, bary: np.ndarray, directions: np.ndarray, walk: np.ndarray):
+    """The tracer's polylines from ``faces``/``bary`` along ``directions``, each ``walk`` (m) long."""
+    tracer = surface.tracer
+    scaled = directions * (walk / np.linalg.norm(directions, axis=1))[:, None]
+    return [np.asarray(tracer.trace_geodesic_from_face(int(f), b, d), dtype=float)
+            for f, b, d in zip(faces, bary, scaled)]

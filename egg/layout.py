@@ -10,12 +10,11 @@
 
 from __future__ import annotations
 
-import dataclasses
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import cladding, curvature, distance_maps, feasibility, geodesic_patch, planar_patch, polylines
+from . import cladding, curvature, distance_maps, feasibility, geodesic_patch, parallel, planar_patch, polylines
 from . import connections as conn
 from . import coverage as cov_mod
 from . import holes as holes_mod
@@ -126,27 +125,39 @@ def inside_patch(surface: Surface, patch: geodesic_patch.GeodesicPatch) -> np.nd
 
 def check_patch(surface: Surface, corners, alpha_samples: int = 721, progress: Progress | None = None) -> PatchCheck:
     """Feasibility of the patch framed by ``corners``: the geodesic quad, the distance maps, the
-    diagonal criterion over alpha, the feasible alpha domain and the injectivity bound."""
+    diagonal criterion over alpha, the feasible alpha domain and the injectivity bound.
+
+    The steps that need nothing of each other run on two cores (:func:`egg.parallel.both`): the
+    shortest geodesics (sides and diagonals) while the tracer is built, on a surface that has
+    neither yet, and family 1's distance map while family 0's, the holes and the curvature fits
+    are computed."""
     report(progress, "boundary geodesics", 0, 1)
-    patch = geodesic_patch.build(surface, corners)
+    if "tracer" in surface.__dict__ or "edge_flip" in surface.__dict__:  # a solver to reuse: no gain in forking
+        patch, (e, f) = _patch_and_diagonals(surface, corners)
+    else:
+        _, (patch, (e, f)) = parallel.both(surface.prepare_tracing, lambda: _patch_and_diagonals(surface, corners))
     report(progress, "boundary geodesics", 1, 1)
-    e, f, _ = feasibility.diagonal_lengths(surface, patch)
     lo, hi = planar_patch.alpha_range(patch.lengths)
     if not np.isfinite(lo):
         raise InfeasiblePatchError("no convex planar quad has these side lengths; move the corners")
     alphas = np.linspace(lo, hi, alpha_samples)
     crit = feasibility.criterion(patch, e, f, alphas)
-    offsets = patch_offsets(surface, patch)
-    inside = offsets > 0
-    gaps = holes_mod.inside(surface, offsets > surface.mean_edge_length)
-    try:
-        maps = {fam: distance_maps.surface_map(surface, patch, fam, progress=progress) for fam in (0, 1)}
-    except InfeasiblePatchError:
-        if gaps:  # the shots stopped at the hole: that is the reason to name
-            raise InfeasiblePatchError(gaps[0].message()) from None
-        raise
-    longest = float(max(np.nanmax(m.D) for m in maps.values()))
-    inj = curvature.injectivity(surface, inside, longest, float(patch.lengths.mean()))
+    surface.prepare_tracing()  # built once, before the fork, for both families
+
+    def family_0_and_the_rest():
+        offsets = patch_offsets(surface, patch)
+        gaps = holes_mod.inside(surface, offsets > surface.mean_edge_length)
+        inj = curvature.injectivity(surface, offsets > 0, np.nan, float(patch.lengths.mean()))
+        return _map_or_error(surface, patch, 0, progress), offsets > 0, gaps, inj
+
+    (map0, inside, gaps, inj), map1 = parallel.both(family_0_and_the_rest,
+                                                   lambda: _map_or_error(surface, patch, 1, None))
+    for m in (map0, map1):
+        if isinstance(m, InfeasiblePatchError):  # where the shots stopped at a hole, the hole is the reason
+            raise (InfeasiblePatchError(gaps[0].message()) if gaps else m)
+    report(progress, "distance map, family 1", map1.D.shape[0], map1.D.shape[0])
+    maps = {0: map0, 1: map1}
+    inj = inj.with_longest(float(max(np.nanmax(m.D) for m in maps.values())))
     developable = crit.is_developable(inj.total_abs_curvature, inj.noise)
     scan = cladding.scan(maps, patch.lengths, crit.holds, alphas)
     folds = []
@@ -158,6 +169,20 @@ def check_patch(surface: Surface, corners, alpha_samples: int = 721, progress: P
                             "opposite side is reached twice): shortest geodesics are not unique there")
     cover = cov_mod.diagnose(surface, patch, inside, maps, progress=progress) if folds else None
     return PatchCheck(patch, maps, crit, scan, inj, developable, folds, gaps, cover)
+
+
+def _map_or_error(surface: Surface, patch, family: int, progress: Progress | None):
+    """The distance map of ``family``, or the InfeasiblePatchError that stopped it."""
+    try:
+        return distance_maps.surface_map(surface, patch, family, progress=progress)
+    except InfeasiblePatchError as exc:
+        return exc
+
+
+def _patch_and_diagonals(surface: Surface, corners) -> tuple[geodesic_patch.GeodesicPatch, tuple[float, float]]:
+    """The geodesic quad and its diagonal lengths e, f (m): the six shortest geodesics."""
+    patch = geodesic_patch.build(surface, corners)
+    return patch, feasibility.diagonal_lengths(surface, patch)[:2]
 
 
 def coverage_of(surface: Surface, check: PatchCheck, progress: Progress | None = None) -> cov_mod.Coverage:
@@ -257,11 +282,12 @@ def layout(surface: Surface, corners, alpha: float | str = "auto", members: tupl
         try:
             p = p if a == p.alpha else plan(surface, corners, a, p.check, progress)
             report(progress, "exact members", 0, 2)
-            fam0 = mem.layout_family(surface, p.check.patch, p.curves[0], p.quad, members[0], spacing, 0,
-                                     starts.get(0), p.tolerance)
-            report(progress, "exact members", 1, 2)
-            fam1 = mem.layout_family(surface, p.check.patch, p.curves[1], p.quad, members[1], spacing, len(fam0),
-                                     starts.get(1), p.tolerance)
+            first = members[0] if starts.get(0) is None else len(starts[0]) + 2  # family 1's first member id
+            fam0, fam1 = parallel.both(
+                lambda: mem.layout_family(surface, p.check.patch, p.curves[0], p.quad, members[0], spacing, 0,
+                                          starts.get(0), p.tolerance),
+                lambda: mem.layout_family(surface, p.check.patch, p.curves[1], p.quad, members[1], spacing, first,
+                                          starts.get(1), p.tolerance))
             break
         except InfeasiblePatchError as exc:
             failed.append((a, exc))
@@ -304,7 +330,7 @@ def assemble(surface: Surface, p: Plan, fam0: list, fam1: list, spacing: str = "
     size = float(np.ptp(np.vstack(patch.sides), axis=0).max())
     section = lam.size(size, width, thickness, material)
     longest = max(m.length for m in by_id.values())
-    inj = dataclasses.replace(check.injectivity, longest=longest, unique=longest < check.injectivity.bound)
+    inj = check.injectivity.with_longest(longest)
     warnings = ([] if inj.unique else [inj.message()]) + check.folds + section.warnings()
     if check.folds and check.coverage is not None:  # measured where the fans fold
         warnings += check.coverage.messages()

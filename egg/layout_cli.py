@@ -167,12 +167,30 @@ def _surface_options(args) -> dict:
     return dict(units=args.units, component=args.component, refine=args.refine, smooth=args.smooth)
 
 
+def _start_loading(args):
+    """The surface file read and checked (:func:`egg.surface.load`, its size against
+    ``--units``) in a forked child while this process imports the layout code
+    (:func:`egg.parallel.start`); the corners are checked first, as they are cheap."""
+    from . import parallel, sanity, surface
+
+    _corners(args.corners)
+    options = _surface_options(args)
+
+    def load():
+        surf = surface.load(args.surface, **options)
+        sanity.surface_size(surf, args.units)
+        return surf.prepare_geometry()
+
+    return parallel.start(load), options
+
+
 def cmd_layout(args) -> int:
+    loading, options = _start_loading(args)
     from .pipeline import run_layout
     from .progress import stderr_progress
 
     doc = run_layout(
-        args.surface, _corners(args.corners), **_surface_options(args),
+        loading.result(), _corners(args.corners), **options,
         alpha=args.alpha,
         members=tuple(args.members) if args.members else tol.default_members, spacing=args.spacing, width=args.width,
         thickness=args.thickness, material=args.material, supports=args.supports, add_supports=args.add_support,
@@ -201,10 +219,11 @@ def cmd_layout(args) -> int:
 
 
 def cmd_check(args) -> int:
+    loading, options = _start_loading(args)
     from .pipeline import run_check
     from .progress import stderr_progress
 
-    report = run_check(args.surface, _corners(args.corners), **_surface_options(args), members=tuple(args.members),
+    report = run_check(loading.result(), _corners(args.corners), **options, members=tuple(args.members),
                        out=args.json,
                        pictures=args.pictures, force=args.force, progress=stderr_progress())
     print("side lengths (m): " + ", ".join(f"{x:.4f}" for x in report.side_lengths))

@@ -113,10 +113,12 @@ def _solve_at(surface: Surface, frame: FamilyFrame, origin: Origin, theta0: floa
             found = _root(f, a, b)
             break
         step *= 1.8
-    if found is None or not usable(found) or not accurate(found):
-        # ell(theta) jumps where shots pass vertices with an angle defect, and a wide bracket
-        # may hold a root off the end side: look for a root on one of the continuous pieces
-        # between the jumps, the nearest to theta0 first
+    if found is None or not usable(found):
+        # a wide bracket may hold a root off the end side, and ell(theta) jumps where shots
+        # pass vertices with an angle defect: look for a root on one of the continuous pieces
+        # between the jumps, the nearest to theta0 first. (A root on the end side that is not
+        # accurate is a jump across the root itself: nudging the start, the caller's remedy,
+        # moves the shots off that vertex; another root from the same start would not.)
         near = min(step, tol.member_search_angle)  # stay with the member the map predicts, not another sheet
         hits = distance_maps.fire(surface, frame, origin, np.linspace(theta0 - near, theta0 + near, 33), reach)
         for h in hits:

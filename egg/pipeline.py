@@ -165,7 +165,7 @@ def run_layout(surface, corners=None, *, units: str = "m", alpha: float | str = 
         check_output(out, modules_contract.SCHEMA if modular else design_contract.SCHEMA, force)
     options = dict(members=counts, spacing=spacing, width=width, thickness=thickness, material=material,
                    notch_tolerance=tol.notch if notch_tolerance is None else float(notch_tolerance), progress=progress)
-    inputs = [p for p in (surface, out) if isinstance(p, (str, Path))]
+    inputs = _inputs(surface, out)
     with _picture_folder(pictures, "egg layout", inputs, force) as folder:
         if modular:
             return _run_modules(surface, corners, units, component, (refine, smooth), split, module_grid, out, folder,
@@ -188,6 +188,13 @@ def layout_design(surf: surface_mod.Surface, corners, **options) -> tuple[layout
         options["alpha"] = angle_value(options["alpha"])
     result = layout.layout(surf, corners, **options)
     return result, design_mod.from_layout(result)
+
+
+def _inputs(surface, out) -> list:
+    """The files a command reads or replaces: its picture folder never deletes or overwrites
+    them (a surface given as a :class:`~egg.surface.Surface` by the file it was read from)."""
+    surface = surface.path if isinstance(surface, surface_mod.Surface) else surface
+    return [p for p in (surface, out) if isinstance(p, (str, Path))]
 
 
 def _picture_folder(path, command: str, inputs, force: bool):
@@ -276,7 +283,7 @@ def run_check(surface, corners=None, *, units: str = "m", refine: float | None =
     counts = _members(members)
     if out is not None:
         check_output(out, check_contract.SCHEMA, force)
-    inputs = [p for p in (surface, out) if isinstance(p, (str, Path))]
+    inputs = _inputs(surface, out)
     with _picture_folder(pictures, "egg check", inputs, force) as folder:
         surf, corners_m = load_patch(surface, corners, units, component, refine, smooth)
         check = layout.check_patch(surf, corners_m, progress=progress)

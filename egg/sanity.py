@@ -41,10 +41,14 @@ def points_on_surface(surf: Surface, points, what: str = "corner", units: str = 
     pts = [(k, np.asarray(p, float)) for k, p in enumerate(points) if np.ndim(p) == 1]
     if not pts:
         return
-    _, _, closest = surf.locate(np.array([p for _, p in pts]))
     reach = tol.snap_edges * surf.mean_edge_length
-    for (k, p), foot in zip(pts, closest):
-        d = float(np.linalg.norm(p - foot))
+    query = np.array([p for _, p in pts])
+    near, _ = surf.vertex_tree.query(query)  # a vertex this near: on the surface, no closer look needed
+    far = near > reach
+    distance = near.copy()
+    if far.any():
+        distance[far] = np.linalg.norm(query[far] - surf.locate(query[far])[2], axis=1)
+    for (k, p), d in zip(pts, distance):
         if d > reach:
             scale = LENGTH_UNITS[units]
             shown = ",".join(f"{x / scale:g}" for x in p)

@@ -6,7 +6,6 @@ Coordinates are metres inside; ``units`` scales the file's numbers on loading.
 
 from __future__ import annotations
 
-import gc
 import hashlib
 from dataclasses import dataclass, field
 from functools import cached_property
@@ -14,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import obj
+from . import mesh_arrays, obj
 from .boundary import edge_keys
 from .errors import EggFileError, MeshError
 from .tolerances import tol
@@ -46,11 +45,13 @@ class Surface:
 
     @cached_property
     def vertex_normals(self) -> np.ndarray:
-        return np.asarray(self.mesh.vertex_normals)
+        """Unit vertex normals ``(n, 3)``, angle-weighted (:func:`egg.mesh_arrays.vertex_normals`)."""
+        return mesh_arrays.vertex_normals(self.vertices, self.faces)
 
     @cached_property
     def mean_edge_length(self) -> float:
-        return float(self.mesh.edges_unique_length.mean())
+        """The mean edge length (m)."""
+        return mesh_arrays.mean_edge_length(self.vertices, self.faces)
 
     @cached_property
     def tracer(self):
@@ -97,6 +98,20 @@ class Surface:
         from scipy.spatial import cKDTree
 
         return cKDTree(self.vertices[self.faces].mean(axis=1))
+
+    def prepare_geometry(self) -> "Surface":
+        """Compute the normals, the mean edge length and the vertex tree now rather than on first
+        use (they are kept when the surface is pickled, e.g. sent from the process that loaded it)."""
+        for name in ("vertex_normals", "mean_edge_length", "vertex_tree"):
+            getattr(self, name)
+        return self
+
+    def prepare_tracing(self) -> None:
+        """Build what shooting geodesics needs (the tracer, the face tree and closest points,
+        and :meth:`prepare_geometry`) now, once, rather than on first use."""
+        self.prepare_geometry()
+        self.tracer  # noqa: B018 - built for its cache
+        self.locate(self.vertices[:1])
 
     def locate(self, points: np.ndarray, candidates: int = 12):
         """Closest surface points: ``(faces (k,), bary (k, 3), closest (k, 3))``.
@@ -230,8 +245,6 @@ def from_arrays(vertices, faces, path: str = "<arrays>", sha256: str = "", compo
                 refine: float | None = None, smooth: int | None = None) -> Surface:
     """Validate arrays and make a :class:`Surface` (metres), refined (``refine``, m) and then
     smoothed (``smooth`` Taubin iterations) when asked. Raises :class:`MeshError`."""
-    import trimesh
-
     vertices = np.asarray(vertices, dtype=float)
     faces = np.asarray(faces, dtype=np.int64)
     if vertices.ndim != 2 or vertices.shape[1] != 3 or faces.ndim != 2 or faces.shape[1] != 3 or len(faces) == 0:
@@ -241,16 +254,13 @@ def from_arrays(vertices, faces, path: str = "<arrays>", sha256: str = "", compo
         raise MeshError(f"{path}: {bad.sum()} vertices have NaN or infinite coordinates (first: vertex {np.argmax(bad)}); fix or remove them in the modeller")
     if faces.min() < 0 or faces.max() >= len(vertices):
         raise MeshError(f"{path}: faces refer to vertices that do not exist; re-export the mesh")
-    mesh = trimesh.Trimesh(vertices, faces, process=False, validate=False)
-    mesh.merge_vertices()  # STL and some OBJ exports repeat vertices per face
-    mesh.remove_unreferenced_vertices()
-    vertices, faces = np.asarray(mesh.vertices), np.asarray(mesh.faces)
-    areas = mesh.area_faces
+    vertices, faces = mesh_arrays.merge_vertices(vertices, faces)  # STL and some OBJ exports repeat vertices per face
+    areas = mesh_arrays.face_areas(vertices, faces)
     degenerate = areas <= tol.degenerate_area_rel * max(areas.mean(), 1e-300)
     degenerate |= (faces[:, 0] == faces[:, 1]) | (faces[:, 1] == faces[:, 2]) | (faces[:, 0] == faces[:, 2])
     if degenerate.any():
         raise MeshError(f"{path}: {degenerate.sum()} degenerate (zero-area) faces, first face {np.argmax(degenerate)}; remove them (in trimesh: mesh.update_faces(mesh.area_faces > {tol.degenerate_area_rel:g} * mesh.area_faces.mean()); mesh.remove_unreferenced_vertices(), the test used here) or remesh")
-    directed = np.asarray(mesh.edges, dtype=np.int64)  # row 3i + k: edge k of face i
+    directed = faces[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2)  # row 3i + k: edge k of face i
     _, edge_of, counts = np.unique(edge_keys(np.sort(directed, axis=1), len(vertices)), return_inverse=True,
                                    return_counts=True)
     if (counts > 2).any():
@@ -264,19 +274,16 @@ def from_arrays(vertices, faces, path: str = "<arrays>", sha256: str = "", compo
     if len(pieces) > 1:
         if component != "largest":
             raise MeshError(f"{path}: the mesh has {len(pieces)} separate pieces; join them, or pass --component largest to keep the biggest")
-        keep = labels == np.argmax(pieces)
-        mesh.update_faces(keep)
-        mesh.remove_unreferenced_vertices()
-        vertices, faces = np.asarray(mesh.vertices), np.asarray(mesh.faces)
+        vertices, faces = mesh_arrays.keep_faces(vertices, faces, labels == np.argmax(pieces))
     if refine is not None:
         if refine <= 0:
             raise MeshError(f"--refine must be a positive length, got {refine}")
+        import trimesh
+
         vertices, faces = trimesh.remesh.subdivide_to_size(vertices, faces, max_edge=refine, max_iter=20)
     if smooth:
         from .smoothing import taubin
 
         vertices = taubin(vertices, np.asarray(faces), smooth)
-    del mesh
-    gc.collect(1)  # a trimesh mesh sits in a reference cycle (mesh.visual.mesh): free its caches now
     return Surface(np.ascontiguousarray(vertices, dtype=float), np.ascontiguousarray(faces, dtype=np.int64),
                    path=path, sha256=sha256)

@@ -21,6 +21,10 @@ class Tolerances:
     developable_total_curvature: float = 1e-2
     #: direction tolerance of geodesic shooting (rad)
     shooting_angle: float = 1e-11
+    #: a shot is first traced this many times as far as the farthest point of its target from its
+    #: start (a geodesic crossing the target is rarely longer than 1.1 times that chord), and
+    #: traced again to its full distance only when it did not cross the target within that
+    shot_first_reach: float = 1.3
     #: how far (m) a position along a member may lie beyond its ends and still count as on it:
     #: a micrometre, far below the fabrication tolerance and far above rounding in design.json
     fab_position: float = 1e-6

@@ -73,6 +73,10 @@ def test_no_import_cycles():
     assert cycles == []
 
 
+#: underscore names that are public, documented APIs of the standard library
+PUBLIC_UNDERSCORE = {"os._exit"}  # the way a forked child ends (the os module's documentation)
+
+
 def test_no_private_name_crosses_a_module():
     crossing = []
     for name, file in MODULES.items():
@@ -81,7 +85,8 @@ def test_no_private_name_crosses_a_module():
                 crossing.append(f"{name}:{line} imports {target}.{item}")
         for node in ast.walk(ast.parse(file.read_text())):
             if (isinstance(node, ast.Attribute) and node.attr.startswith("_") and not node.attr.startswith("__")
-                    and isinstance(node.value, ast.Name) and node.value.id not in ("self", "cls")):
+                    and isinstance(node.value, ast.Name) and node.value.id not in ("self", "cls")
+                    and f"{node.value.id}.{node.attr}" not in PUBLIC_UNDERSCORE):
                 crossing.append(f"{name}:{node.lineno} uses {node.value.id}.{node.attr}")
     assert crossing == []
 

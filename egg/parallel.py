@@ -1,0 +1,119 @@
+"""Independent pieces of work on two cores: :func:`start` and :func:`both`.
+
+The layout has pairs of steps that need nothing of each other: reading the surface file while
+the layout code is imported, the boundary geodesics (the edge-flip solver) while the geodesic
+tracer is built, and the distance maps and members of family 0 and family 1. :func:`start` runs
+work in a forked child process, which inherits the surface and every solver already built
+(copy-on-write), while this process goes on; the child sends its result back through a pipe
+(pickled) and ends. :func:`both` runs one piece here and the other in such a child.
+
+The child is used only where it can help and is safe: on Linux (``os.fork``; macOS forks
+badly once system frameworks are loaded, Windows has no fork), with more than one core available
+to this process, outside a worker process of a pool (:mod:`egg.evaluation` already runs one
+candidate per core) and unless ``EGG_WORKERS=1`` is set. Otherwise both run here, one after the
+other: the results are the same either way, as the same code computes them.
+
+An exception of the child's work is raised here as if it had run here. A child that dies
+without a result (killed, out of memory) costs nothing but time: its work is then done here.
+"""
+
+from __future__ import annotations
+
+import os
+import pickle
+import sys
+from typing import Callable, TypeVar
+
+A = TypeVar("A")
+B = TypeVar("B")
+
+#: set ``EGG_WORKERS=1`` to run everything in one process
+ENV = "EGG_WORKERS"
+
+
+def available() -> bool:
+    """Whether :func:`both` forks (module docstring)."""
+    if not sys.platform.startswith("linux") or os.environ.get(ENV, "").strip() == "1":
+        return False
+    import multiprocessing
+
+    if multiprocessing.parent_process() is not None:
+        return False
+    return len(os.sched_getaffinity(0)) > 1
+
+
+class Pending:
+    """Work started by :func:`start`: :meth:`result` waits for it and returns (or raises) what it
+    gave."""
+
+    def __init__(self, work: Callable[[], B]):
+        self.work, self.pid, self.pipe = work, None, None
+        if not available():
+            return
+        read, write = os.pipe()
+        pid = os.fork()
+        if pid == 0:  # the child: compute, send, and end without running this process's exit code
+            os.close(read)
+            _send(write, work)
+        os.close(write)
+        self.pid, self.pipe = pid, os.fdopen(read, "rb")
+
+    def result(self) -> B:
+        if self.pid is None:
+            return self.work()
+        try:
+            with self.pipe:
+                data = self.pipe.read()
+        finally:
+            os.waitpid(self.pid, 0)
+            self.pid = -1
+        try:
+            ok, value = pickle.loads(data)
+        except Exception:  # noqa: BLE001 - the child died before it sent a whole result
+            return self.work()
+        if not ok:
+            raise value
+        return value
+
+    def cancel(self) -> None:
+        """End the child, if it still runs (its result is not wanted)."""
+        if self.pid not in (None, -1):
+            os.kill(self.pid, 9)
+            os.waitpid(self.pid, 0)
+            self.pipe.close()
+            self.pid = -1
+
+
+def _send(fd: int, work: Callable) -> None:
+    """In the child: run ``work``, pickle (True, result) or (False, exception) into ``fd``, and
+    end the process."""
+    status = 0
+    try:
+        try:
+            message = (True, work())
+        except BaseException as exc:  # noqa: BLE001 - sent to the parent, raised there
+            message = (False, exc)
+        with os.fdopen(fd, "wb") as pipe:
+            pickle.dump(message, pipe, protocol=pickle.HIGHEST_PROTOCOL)
+    except BaseException:  # noqa: BLE001 - nothing may escape into the parent's code
+        status = 1
+    finally:
+        os._exit(status)
+
+
+def start(work: Callable[[], B]) -> Pending:
+    """Start ``work()`` in a forked child where :func:`available` (else it runs at
+    :meth:`Pending.result`), so that this process can go on meanwhile."""
+    return Pending(work)
+
+
+def both(here: Callable[[], A], there: Callable[[], B]) -> tuple[A, B]:
+    """``(here(), there())``, with ``there`` in a forked child while ``here`` runs in this
+    process where :func:`available`, else one after the other."""
+    pending = start(there)
+    try:
+        mine = here()
+    except BaseException:
+        pending.cancel()
+        raise
+    return mine, pending.result()

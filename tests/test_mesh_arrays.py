@@ -1,0 +1,67 @@
+"""egg.mesh_arrays against trimesh, the library whose results it reproduces without importing it:
+the same merged vertices and faces, the same kept pieces, the same vertex normals and mean
+edge length, on meshes with repeated and unused vertices (an STL-like triangle soup)."""
+
+import numpy as np
+import pytest
+import trimesh
+
+from egg import examples, mesh_arrays, surface
+
+
+def _soup(seed: int):
+    """The pavilion grid as a triangle soup, as STL files hold it: every face with its own three
+    vertices, the faces shuffled, plus vertices no face uses."""
+    rng = np.random.default_rng(seed)
+    ex = examples.get("pavilion")
+    v, f = examples.grid_mesh(ex.shape, ex.domain, (23, 17))
+    f = f[rng.permutation(len(f))]
+    soup = v[f.reshape(-1)]
+    unused = rng.uniform(-1, 1, (40, 3))
+    vertices = np.vstack([unused[:20], soup, unused[20:]])
+    faces = np.arange(3 * len(f)).reshape(-1, 3) + 20
+    return vertices, faces
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_merge_vertices_is_trimeshs(seed):
+    vertices, faces = _soup(seed)
+    mesh = trimesh.Trimesh(vertices, faces, process=False, validate=False)
+    mesh.merge_vertices()
+    mesh.remove_unreferenced_vertices()
+    v, f = mesh_arrays.merge_vertices(vertices, faces)
+    assert len(v) == 23 * 17  # every grid vertex once
+    np.testing.assert_array_equal(v, mesh.vertices)
+    np.testing.assert_array_equal(f, mesh.faces)
+
+
+def test_keep_faces_is_trimeshs():
+    vertices, faces = mesh_arrays.merge_vertices(*_soup(2))
+    keep = np.random.default_rng(3).random(len(faces)) < 0.4
+    mesh = trimesh.Trimesh(vertices, faces, process=False, validate=False)
+    mesh.update_faces(keep)
+    mesh.remove_unreferenced_vertices()
+    v, f = mesh_arrays.keep_faces(vertices, faces, keep)
+    np.testing.assert_array_equal(v, mesh.vertices)
+    np.testing.assert_array_equal(f, mesh.faces)
+
+
+def test_normals_areas_and_edges_are_trimeshs():
+    surf = surface.load("example:dome")
+    mesh = trimesh.Trimesh(surf.vertices, surf.faces, process=False, validate=False)
+    np.testing.assert_allclose(surf.vertex_normals, mesh.vertex_normals, atol=1e-12)
+    np.testing.assert_allclose(mesh_arrays.face_areas(surf.vertices, surf.faces), mesh.area_faces, rtol=1e-12)
+    theirs = mesh.edges_unique  # each edge once, lower id first, in an order of trimesh's own
+    np.testing.assert_array_equal(mesh_arrays.unique_edges(surf.faces, len(surf.vertices)),
+                                  theirs[np.lexsort((theirs[:, 1], theirs[:, 0]))])
+    assert surf.mean_edge_length == pytest.approx(float(mesh.edges_unique_length.mean()), rel=1e-12)
+
+
+def test_normals_of_a_tilted_plane_are_its_normal():
+    """Closed form: every vertex normal of a flat mesh is the plane's unit normal."""
+    ex = examples.get("pavilion")
+    v, f = examples.grid_mesh(lambda u, w: np.stack([u, w, 0 * u], -1), ex.domain, (9, 7))
+    c, s = np.cos(0.3), np.sin(0.3)
+    tilt = np.array([[1, 0, 0], [0, c, -s], [0, s, c]])
+    n = mesh_arrays.vertex_normals(v @ tilt.T, f)
+    np.testing.assert_allclose(n, np.broadcast_to(tilt @ [0, 0, 1], n.shape), atol=1e-14)
