@@ -69,7 +69,7 @@ def shoot(surface: Surface, starts: list[tuple[int, np.ndarray]], directions: np
     traces = _trace(surface, faces, bary, directions, first)
     hits = polylines.first_crossings(traces, target)
     again = [k for k, (pts, hit) in enumerate(zip(traces, hits))
-             if hit is None and first[k] < distance and polylines.length(pts) >= (1 - 1e-9) * first[k]]
+             if hit is None and first[k] < distance and polylines.length(pts) >= (1 - 1e-6) * first[k]]
     if again:
         longer = _trace(surface, faces[again], bary[again], directions[again], np.full(len(again), distance))
         for k, pts, hit in zip(again, longer, polylines.first_crossings(longer, target)):
@@ -86,8 +86,14 @@ def shoot(surface: Surface, starts: list[tuple[int, np.ndarray]], directions: np
 
 
 def _trace(surface: Surface, faces: np.ndarray, bary: np.ndarray, directions: np.ndarray, walk: np.ndarray):
-    """The tracer's polylines from ``faces``/``bary`` along ``directions``, each ``walk`` (m) long."""
+    """The tracer's polylines from ``faces``/``bary`` along ``directions``, each ``walk`` (m) long
+    (the directions are projected into their start faces' planes first, as the tracer would,
+    so that it walks all of ``walk``)."""
     tracer = surface.tracer
-    scaled = directions * (walk / np.linalg.norm(directions, axis=1))[:, None]
+    tri = surface.vertices[surface.faces[faces]]
+    normal = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    normal /= np.linalg.norm(normal, axis=1, keepdims=True)
+    flat = directions - normal * np.einsum("ij,ij->i", directions, normal)[:, None]
+    scaled = flat * (walk / np.linalg.norm(flat, axis=1))[:, None]
     return [np.asarray(tracer.trace_geodesic_from_face(int(f), b, d), dtype=float)
             for f, b, d in zip(faces, bary, scaled)]

@@ -10,7 +10,9 @@ work in a forked child process, which inherits the surface and every solver alre
 The child is used only where it can help and is safe: on Linux (``os.fork``; macOS forks
 badly once system frameworks are loaded, Windows has no fork), with more than one core available
 to this process, outside a worker process of a pool (:mod:`egg.evaluation` already runs one
-candidate per core) and unless ``EGG_WORKERS=1`` is set. Otherwise both run here, one after the
+candidate per core), in a process with one thread (a fork copies only the calling thread, and a
+lock another thread holds would never be released in the child) and unless ``EGG_WORKERS=1``
+is set. Otherwise both run here, one after the
 other: the results are the same either way, as the same code computes them.
 
 An exception of the child's work is raised here as if it had run here. A child that dies
@@ -36,9 +38,10 @@ def available() -> bool:
     if not sys.platform.startswith("linux") or os.environ.get(ENV, "").strip() == "1":
         return False
     import multiprocessing
+    import threading
 
-    if multiprocessing.parent_process() is not None:
-        return False
+    if multiprocessing.parent_process() is not None or threading.active_count() > 1:
+        return False  # a pool's worker, or threads that might hold a lock the child would wait for
     return len(os.sched_getaffinity(0)) > 1
 
 
@@ -62,11 +65,13 @@ class Pending:
         if self.pid is None:
             return self.work()
         try:
-            with self.pipe:
-                data = self.pipe.read()
-        finally:
-            os.waitpid(self.pid, 0)
-            self.pid = -1
+            data = self.pipe.read()
+        except BaseException:  # interrupted while waiting: the child's work is not wanted
+            self.cancel()
+            raise
+        self.pipe.close()
+        os.waitpid(self.pid, 0)
+        self.pid = -1
         try:
             ok, value = pickle.loads(data)
         except Exception:  # noqa: BLE001 - the child died before it sent a whole result

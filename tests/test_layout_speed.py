@@ -196,3 +196,30 @@ def test_curvature_neighbours_spread_as_linspace_picks_them(neighbours):
     for j, ball in enumerate(balls):
         pick = ball if len(ball) <= neighbours else [ball[k] for k in np.linspace(0, len(ball) - 1, neighbours).astype(int)]
         assert near[j, :len(pick)].tolist() == pick and used[j].sum() == len(pick) and not near[j, len(pick):].any()
+
+
+@pytest.mark.parametrize("first_reach", [0.3, 1.3])
+def test_shots_traced_short_first_land_where_full_traces_land(monkeypatch, first_reach):
+    """A shot is traced first only as far as its target needs (``tol.shot_first_reach`` times the
+    farthest corner of the target's box) and again in full where it did not cross: it lands
+    where the full trace lands. With 0.3 most shots need the second trace; the example's
+    corners lie inside the mesh, so the full traces run on beyond the patch."""
+    import dataclasses
+
+    from egg import distance_maps, geodesic_patch, geodesics, surface
+    from egg.tolerances import tol
+
+    ex = examples.get("pavilion")
+    surf = surface.from_arrays(*examples.grid_mesh(ex.shape, ex.domain, (61, 43)))
+    patch = geodesic_patch.build(surf, ex.corners)
+    frame = distance_maps.family_frame(surf, patch, 0)
+    starts = distance_maps.origins(surf, frame, np.linspace(0.05, 0.6, 5))
+    thetas = [np.linspace(0.05, 3.1, 13)] * len(starts)
+    monkeypatch.setattr(geodesics, "tol", dataclasses.replace(tol, shot_first_reach=first_reach))
+    short = distance_maps.fire_many(surf, frame, starts, thetas, 1.5)
+    monkeypatch.setattr(geodesics, "tol", dataclasses.replace(tol, shot_first_reach=1e9))
+    full = distance_maps.fire_many(surf, frame, starts, thetas, 1.5)
+    for a, b in zip(sum(short, []), sum(full, [])):
+        assert a.where == b.where and a.where != "miss"
+        assert a.length == pytest.approx(b.length, abs=1e-12) and a.u2 == pytest.approx(b.u2, abs=1e-12)
+        np.testing.assert_allclose(a.shot.points, b.shot.points, atol=1e-12)
