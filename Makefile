@@ -10,6 +10,7 @@ $(STAMP): pyproject.toml constraints.txt
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install --quiet --upgrade pip
 	$(BIN)/pip install --quiet -c constraints.txt -e '.[test,all]'
+	$(BIN)/python -m compileall -q egg fab machines deploy_assist >/dev/null  # as pip does for an install that is not editable
 	touch $(STAMP)
 
 demo: $(STAMP)

@@ -128,14 +128,14 @@ def check_patch(surface: Surface, corners, alpha_samples: int = 721, progress: P
     diagonal criterion over alpha, the feasible alpha domain and the injectivity bound.
 
     The steps that need nothing of each other run on two cores (:func:`egg.parallel.both`): the
-    shortest geodesics (sides and diagonals) while the tracer is built, on a surface that has
-    neither yet, and family 1's distance map while family 0's, the holes and the curvature fits
-    are computed."""
+    shortest geodesics (sides and diagonals) and the vertices' offsets from the boundary while
+    the tracer is built, on a surface that has neither yet, and family 1's distance map while
+    family 0's, the holes and the curvature fits are computed."""
     report(progress, "boundary geodesics", 0, 1)
     if "tracer" in surface.__dict__ or "edge_flip" in surface.__dict__:  # a solver to reuse: no gain in forking
-        patch, (e, f) = _patch_and_diagonals(surface, corners)
+        patch, (e, f), offsets = _patch_geometry(surface, corners)
     else:
-        _, (patch, (e, f)) = parallel.both(surface.prepare_tracing, lambda: _patch_and_diagonals(surface, corners))
+        _, (patch, (e, f), offsets) = parallel.both(surface.prepare_tracing, lambda: _patch_geometry(surface, corners))
     report(progress, "boundary geodesics", 1, 1)
     lo, hi = planar_patch.alpha_range(patch.lengths)
     if not np.isfinite(lo):
@@ -145,7 +145,6 @@ def check_patch(surface: Surface, corners, alpha_samples: int = 721, progress: P
     surface.prepare_tracing()  # built once, before the fork, for both families
 
     def family_0_and_the_rest():
-        offsets = patch_offsets(surface, patch)
         gaps = holes_mod.inside(surface, offsets > surface.mean_edge_length)
         inj = curvature.injectivity(surface, offsets > 0, np.nan, float(patch.lengths.mean()))
         return _map_or_error(surface, patch, 0, progress), offsets > 0, gaps, inj
@@ -179,10 +178,11 @@ def _map_or_error(surface: Surface, patch, family: int, progress: Progress | Non
         return exc
 
 
-def _patch_and_diagonals(surface: Surface, corners) -> tuple[geodesic_patch.GeodesicPatch, tuple[float, float]]:
-    """The geodesic quad and its diagonal lengths e, f (m): the six shortest geodesics."""
+def _patch_geometry(surface: Surface, corners) -> tuple[geodesic_patch.GeodesicPatch, tuple[float, float], np.ndarray]:
+    """The geodesic quad, its diagonal lengths e, f (m) and every vertex's offset from its
+    boundary (m, :func:`patch_offsets`): what the six shortest geodesics give."""
     patch = geodesic_patch.build(surface, corners)
-    return patch, feasibility.diagonal_lengths(surface, patch)[:2]
+    return patch, feasibility.diagonal_lengths(surface, patch)[:2], patch_offsets(surface, patch)
 
 
 def coverage_of(surface: Surface, check: PatchCheck, progress: Progress | None = None) -> cov_mod.Coverage:

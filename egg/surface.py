@@ -100,17 +100,19 @@ class Surface:
         return cKDTree(self.vertices[self.faces].mean(axis=1))
 
     def prepare_geometry(self) -> "Surface":
-        """Compute the normals, the mean edge length and the vertex tree now rather than on first
-        use (they are kept when the surface is pickled, e.g. sent from the process that loaded it)."""
-        for name in ("vertex_normals", "mean_edge_length", "vertex_tree"):
+        """Compute the normals and the mean edge length now rather than on first use (they are
+        kept when the surface is pickled, e.g. sent from the process that loaded it; numpy alone
+        computes them)."""
+        for name in ("vertex_normals", "mean_edge_length"):
             getattr(self, name)
         return self
 
     def prepare_tracing(self) -> None:
-        """Build what shooting geodesics needs (the tracer, the face tree and closest points,
+        """Build what shooting geodesics needs (the tracer, the spatial trees and closest points,
         and :meth:`prepare_geometry`) now, once, rather than on first use."""
         self.prepare_geometry()
         self.tracer  # noqa: B018 - built for its cache
+        self.vertex_tree  # noqa: B018
         self.locate(self.vertices[:1])
 
     def locate(self, points: np.ndarray, candidates: int = 12):
