@@ -162,7 +162,9 @@ def first_crossings(paths: list[np.ndarray], curve: SidedCurve, eps: float = 0.0
     w = w[side[lo] != side[hi]]
     if len(w) == 0:
         return result
-    exact = np.union1d(w - 1, w)
+    wanted = np.zeros(len(points), dtype=bool)  # the points at both ends of the candidate segments
+    wanted[w - 1] = wanted[w] = True
+    exact = np.flatnonzero(wanted)
     s, d = np.full(len(points), np.nan), np.full(len(points), np.inf)
     s[exact], d[exact], off = curve.project(points[exact], reach)
     side[exact] = off > eps
@@ -171,8 +173,9 @@ def first_crossings(paths: list[np.ndarray], curve: SidedCurve, eps: float = 0.0
     w = w[genuine]
     if len(w) == 0:
         return result
-    ks, at = np.unique(owner[w], return_index=True)  # w is sorted: the first per path
-    w = w[at]
+    first_of_path = np.r_[True, owner[w][1:] != owner[w][:-1]]  # w is sorted: the first per path
+    w = w[first_of_path]
+    ks = owner[w]
     t, s_curve = _segment_crossings(points[w - 1], points[w], curve, 0.5 * (s[w - 1] + s[w]))
     for k, i, tk, sk in zip(ks, local[w], t, s_curve):
         result[k] = int(i), float(tk), float(sk)

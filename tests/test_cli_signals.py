@@ -7,6 +7,7 @@ import sys
 import time
 from pathlib import Path
 
+import psutil
 import pytest
 
 EGG = [str(Path(sys.executable).parent / "egg")]
@@ -20,9 +21,11 @@ def test_a_signal_mid_layout_leaves_nothing_half_written(tmp_path, sig, code):
     while not (tmp_path / "pics").exists() and time.monotonic() < deadline:  # the work has begun
         time.sleep(0.05)
     time.sleep(0.3)
+    children = psutil.Process(proc.pid).children(recursive=True)  # forked for a step (egg.parallel), if any
     proc.send_signal(sig)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == code, err
+    assert not [c for c in children if c.is_running() and c.status() != psutil.STATUS_ZOMBIE]  # none outlives it
     lines = err.strip().splitlines()
     assert "Traceback" not in err and "files already written are complete" in lines[-1]
     leftovers = [p.name for p in tmp_path.rglob("*") if p.is_file() and p.name.endswith(".tmp")]
