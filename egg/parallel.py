@@ -12,8 +12,8 @@ badly once system frameworks are loaded, Windows has no fork), with more than on
 to this process, outside a worker process of a pool (:mod:`egg.evaluation` already runs one
 candidate per core), in a process with one thread (a fork copies only the calling thread, and a
 lock another thread holds would never be released in the child) and unless ``EGG_WORKERS=1``
-is set. Otherwise both run here, one after the
-other: the results are the same either way, as the same code computes them.
+is set. Otherwise both run here, one after the other: the results are the same either way, as
+the same code computes them.
 
 An exception of the child's work is raised here as if it had run here. A child that dies
 without a result (killed, out of memory) costs nothing but time: its work is then done here.
