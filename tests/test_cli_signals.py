@@ -4,7 +4,6 @@ and exit 130 / 143, and leave no half-written file (writes are atomic)."""
 import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import psutil
@@ -15,15 +14,20 @@ EGG = [str(Path(sys.executable).parent / "egg")]
 
 @pytest.mark.parametrize("sig, code", [(signal.SIGTERM, 143), (signal.SIGINT, 130)])
 def test_a_signal_mid_layout_leaves_nothing_half_written(tmp_path, sig, code):
-    proc = subprocess.Popen(EGG + ["layout", "example:pavilion", "--out", "design.json", "--pictures", "pics"],
+    proc = subprocess.Popen(EGG + ["layout", "example:pavilion", "--members", "30", "30", "--out", "design.json",
+                                   "--pictures", "pics"],
                             cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    deadline = time.monotonic() + 60
-    while not (tmp_path / "pics").exists() and time.monotonic() < deadline:  # the work has begun
-        time.sleep(0.05)
-    time.sleep(0.3)
+    # stderr is not a terminal, so each finished step is one line: signal once the distance maps
+    # are being shot (the members and the writing are still to come), whichever process shoots them
+    seen = []
+    for line in proc.stderr:
+        seen.append(line)
+        if "boundary geodesics" in line:
+            break
     children = psutil.Process(proc.pid).children(recursive=True)  # forked for a step (egg.parallel), if any
     proc.send_signal(sig)
-    _, err = proc.communicate(timeout=60)
+    _, rest = proc.communicate(timeout=60)
+    err = "".join(seen) + rest
     assert proc.returncode == code, err
     assert not [c for c in children if c.is_running() and c.status() != psutil.STATUS_ZOMBIE]  # none outlives it
     lines = err.strip().splitlines()
