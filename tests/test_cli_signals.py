@@ -12,11 +12,18 @@ import pytest
 EGG = [str(Path(sys.executable).parent / "egg")]
 
 
+def _as_at_a_terminal():
+    """Ctrl-C as a terminal delivers it: a job started in the background by a shell (as CI may
+    start this suite) inherits SIGINT ignored, and Python then installs no KeyboardInterrupt."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 @pytest.mark.parametrize("sig, code", [(signal.SIGTERM, 143), (signal.SIGINT, 130)])
 def test_a_signal_mid_layout_leaves_nothing_half_written(tmp_path, sig, code):
     proc = subprocess.Popen(EGG + ["layout", "example:pavilion", "--members", "30", "30", "--out", "design.json",
                                    "--pictures", "pics"],
-                            cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                            cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=_as_at_a_terminal)
     # stderr is not a terminal, so each finished step is one line: signal once the distance maps
     # are being shot (the members and the writing are still to come), whichever process shoots them
     seen = []
