@@ -103,6 +103,8 @@ class Pending:
 _HELD = {signal.SIGINT, signal.SIGTERM}
 #: children forked and not yet waited for (ended at exit, whatever way this process ends)
 _children: set[int] = set()
+if hasattr(os, "register_at_fork"):  # POSIX: a forked process (a pool's worker too) has no children of its own
+    os.register_at_fork(after_in_child=_children.clear)
 
 
 def _end(pid: int) -> None:
