@@ -125,10 +125,8 @@ def main(argv: list[str] | None = None) -> int:
             signal.signal(signal.SIGTERM, previous)
 
 
-class _Terminated(BaseException):
-    """SIGTERM, raised in the main thread so that ``finally`` blocks and atomic writes clean up
-    (a BaseException, as KeyboardInterrupt is, so that no ``except Exception`` takes it for a
-    failure of the work)."""
+class _Terminated(Exception):
+    """SIGTERM, raised in the main thread so that ``finally`` blocks and atomic writes clean up."""
 
 
 def _terminate(signum, frame):

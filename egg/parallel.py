@@ -21,10 +21,8 @@ without a result (killed, out of memory) costs nothing but time: its work is the
 
 from __future__ import annotations
 
-import atexit
 import os
 import pickle
-import signal
 import sys
 from typing import Callable, TypeVar
 
@@ -56,20 +54,12 @@ class Pending:
         if not available():
             return
         read, write = os.pipe()
-        # Ctrl-C and SIGTERM wait until the child is forked and known: a signal taken inside the
-        # fork's own handlers (logging's, threading's) would be printed and lost, not raised
-        held = signal.pthread_sigmask(signal.SIG_BLOCK, _HELD)
-        try:
-            pid = os.fork()
-            if pid == 0:  # the child: compute, send, and end without running this process's exit code
-                signal.pthread_sigmask(signal.SIG_SETMASK, held)
-                os.close(read)
-                _send(write, work)
-            _children.add(pid)
-            os.close(write)
-            self.pid, self.pipe = pid, os.fdopen(read, "rb")
-        finally:
-            signal.pthread_sigmask(signal.SIG_SETMASK, held)
+        pid = os.fork()
+        if pid == 0:  # the child: compute, send, and end without running this process's exit code
+            os.close(read)
+            _send(write, work)
+        os.close(write)
+        self.pid, self.pipe = pid, os.fdopen(read, "rb")
 
     def result(self) -> B:
         if self.pid is None:
@@ -81,7 +71,6 @@ class Pending:
             raise
         self.pipe.close()
         os.waitpid(self.pid, 0)
-        _children.discard(self.pid)
         self.pid = -1
         try:
             ok, value = pickle.loads(data)
@@ -94,35 +83,10 @@ class Pending:
     def cancel(self) -> None:
         """End the child, if it still runs (its result is not wanted)."""
         if self.pid not in (None, -1):
-            _end(self.pid)
+            os.kill(self.pid, 9)
+            os.waitpid(self.pid, 0)
             self.pipe.close()
             self.pid = -1
-
-
-#: the signals held while a child is forked
-_HELD = {signal.SIGINT, signal.SIGTERM}
-#: children forked and not yet waited for (ended at exit, whatever way this process ends)
-_children: set[int] = set()
-if hasattr(os, "register_at_fork"):  # POSIX: a forked process (a pool's worker too) has no children of its own
-    os.register_at_fork(after_in_child=_children.clear)
-
-
-def _end(pid: int) -> None:
-    """Kill child ``pid`` and wait for it."""
-    try:
-        os.kill(pid, signal.SIGKILL)
-        os.waitpid(pid, 0)
-    except (ProcessLookupError, ChildProcessError):  # already gone
-        pass
-    _children.discard(pid)
-
-
-@atexit.register
-def _end_children() -> None:
-    """No child outlives this process: a step's child still running at exit (an exception
-    that ended the command between its fork and its result) is ended."""
-    for pid in list(_children):
-        _end(pid)
 
 
 def _send(fd: int, work: Callable) -> None:
