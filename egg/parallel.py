@@ -15,6 +15,9 @@ lock another thread holds would never be released in the child) and unless ``EGG
 is set. Otherwise both run here, one after the other: the results are the same either way, as
 the same code computes them.
 
+Open: a Ctrl-C or SIGTERM that arrives during ``os.fork()`` itself is taken inside the fork's
+own handlers (logging's) and lost; the command then runs on.
+
 An exception of the child's work is raised here as if it had run here. A child that dies
 without a result (killed, out of memory) costs nothing but time: its work is then done here.
 """

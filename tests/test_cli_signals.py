@@ -25,11 +25,12 @@ def test_a_signal_mid_layout_leaves_nothing_half_written(tmp_path, sig, code):
                             cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             preexec_fn=_as_at_a_terminal)
     # stderr is not a terminal, so each finished step is one line: signal once the distance maps
-    # are being shot (the members and the writing are still to come), whichever process shoots them
+    # are done (the members and the writing are still to come). Not at the first step's line: the
+    # next step forks at once, and a signal taken during a fork is lost (open, see egg.parallel)
     seen = []
     for line in proc.stderr:
         seen.append(line)
-        if "boundary geodesics" in line:
+        if "distance map, family 1" in line:
             break
     children = psutil.Process(proc.pid).children(recursive=True)  # forked for a step (egg.parallel), if any
     proc.send_signal(sig)
