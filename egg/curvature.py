@@ -26,6 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import mesh_arrays
 from .surface import Surface
 from .tolerances import tol
 
@@ -207,8 +208,7 @@ def injectivity(surface: Surface, inside: np.ndarray, longest: float, size: floa
     j = int(np.argmax(fit.K))
     k_max = float(fit.K[j])
     bound = np.pi / np.sqrt(k_max) if k_max > 0 else np.inf
-    tri = surface.vertices[surface.faces]
-    face_area = 0.5 * np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1)
+    face_area = mesh_arrays.face_areas(surface.vertices, surface.faces)
     area = float(face_area[inside[surface.faces].all(axis=1)].sum())
     total = float(np.mean(np.abs(fit.K)) * area)
     noise = float(np.sqrt(2 / np.pi) * np.mean(fit.K_sigma) * area)

@@ -170,10 +170,11 @@ def _surface_options(args) -> dict:
 def _start_loading(args):
     """The surface file read and checked (:func:`egg.surface.load`, its size against
     ``--units``) in a forked child while this process imports the layout code
-    (:func:`egg.parallel.start`); the corners are checked first, as they are cheap."""
+    (:func:`egg.parallel.start`); the corners are read first, as they are cheap: ``(pending
+    surface, corners, surface options)``."""
     from . import parallel, sanity, surface
 
-    _corners(args.corners)
+    corners = _corners(args.corners)
     options = _surface_options(args)
 
     def load():
@@ -181,16 +182,16 @@ def _start_loading(args):
         sanity.surface_size(surf, args.units)
         return surf.prepare_geometry()
 
-    return parallel.start(load), options
+    return parallel.start(load), corners, options
 
 
 def cmd_layout(args) -> int:
-    loading, options = _start_loading(args)
+    loading, corners, options = _start_loading(args)
     from .pipeline import run_layout
     from .progress import stderr_progress
 
     doc = run_layout(
-        loading.result(), _corners(args.corners), **options,
+        loading.result(), corners, **options,
         alpha=args.alpha,
         members=tuple(args.members) if args.members else tol.default_members, spacing=args.spacing, width=args.width,
         thickness=args.thickness, material=args.material, supports=args.supports, add_supports=args.add_support,
@@ -219,11 +220,11 @@ def cmd_layout(args) -> int:
 
 
 def cmd_check(args) -> int:
-    loading, options = _start_loading(args)
+    loading, corners, options = _start_loading(args)
     from .pipeline import run_check
     from .progress import stderr_progress
 
-    report = run_check(loading.result(), _corners(args.corners), **options, members=tuple(args.members),
+    report = run_check(loading.result(), corners, **options, members=tuple(args.members),
                        out=args.json,
                        pictures=args.pictures, force=args.force, progress=stderr_progress())
     print("side lengths (m): " + ", ".join(f"{x:.4f}" for x in report.side_lengths))
