@@ -127,34 +127,32 @@ def check_patch(surface: Surface, corners, alpha_samples: int = 721, progress: P
     """Feasibility of the patch framed by ``corners``: the geodesic quad, the distance maps, the
     diagonal criterion over alpha, the feasible alpha domain and the injectivity bound.
 
-    The steps that need nothing of each other run on two cores (:func:`egg.parallel.both`): the
-    shortest geodesics (sides and diagonals) and the vertices' offsets from the boundary while
-    the tracer is built, on a surface that has neither yet, and family 1's distance map while
-    family 0's, the holes and the curvature fits are computed."""
+    The steps that need nothing of each other run on two cores (:mod:`egg.parallel`): what the
+    edge-flip solver gives (:func:`patch_geometry`: the quad first, then its diagonals, the
+    vertices' offsets from its boundary, the holes inside it and the curvature fits) in a child
+    process while the tracer is built and then the distance maps are shot here, family 1's in a
+    second child. On a surface that already has a solver built, it all runs here."""
     report(progress, "boundary geodesics", 0, 1)
-    if "tracer" in surface.__dict__ or "edge_flip" in surface.__dict__:  # a solver to reuse: no gain in forking
-        patch, (e, f), offsets = _patch_geometry(surface, corners)
-    else:
-        _, (patch, (e, f), offsets) = parallel.both(surface.prepare_tracing, lambda: _patch_geometry(surface, corners))
-    report(progress, "boundary geodesics", 1, 1)
-    lo, hi = planar_patch.alpha_range(patch.lengths)
-    if not np.isfinite(lo):
-        raise InfeasiblePatchError("no convex planar quad has these side lengths; move the corners")
-    alphas = np.linspace(lo, hi, alpha_samples)
-    crit = feasibility.criterion(patch, e, f, alphas)
-    surface.prepare_tracing()  # built once, before the fork, for both families
-
-    def family_0_and_the_rest():
-        gaps = holes_mod.inside(surface, offsets > surface.mean_edge_length)
-        inj = curvature.injectivity(surface, offsets > 0, np.nan, float(patch.lengths.mean()))
-        return _map_or_error(surface, patch, 0, progress), offsets > 0, gaps, inj
-
-    (map0, inside, gaps, inj), map1 = parallel.both(family_0_and_the_rest,
-                                                   lambda: _map_or_error(surface, patch, 1, None))
+    reuse = "tracer" in surface.__dict__ or "edge_flip" in surface.__dict__  # no gain in forking
+    geometry = parallel.steps(lambda: patch_geometry(surface, corners), fork=not reuse)
+    try:
+        surface.prepare_tracing()
+        patch = geometry.next()
+        report(progress, "boundary geodesics", 1, 1)
+        lo, hi = planar_patch.alpha_range(patch.lengths)
+        if not np.isfinite(lo):
+            raise InfeasiblePatchError("no convex planar quad has these side lengths; move the corners")
+        map0, map1 = parallel.both(lambda: _map_or_error(surface, patch, 0, progress),
+                                   lambda: _map_or_error(surface, patch, 1, None))
+        (e, f), offsets, gaps, inj = geometry.next()
+    finally:
+        geometry.cancel()
     for m in (map0, map1):
         if isinstance(m, InfeasiblePatchError):  # where the shots stopped at a hole, the hole is the reason
             raise (InfeasiblePatchError(gaps[0].message()) if gaps else m)
     report(progress, "distance map, family 1", map1.D.shape[0], map1.D.shape[0])
+    alphas = np.linspace(lo, hi, alpha_samples)
+    crit = feasibility.criterion(patch, e, f, alphas)
     maps = {0: map0, 1: map1}
     inj = inj.with_longest(float(max(np.nanmax(m.D) for m in maps.values())))
     developable = crit.is_developable(inj.total_abs_curvature, inj.noise)
@@ -166,6 +164,7 @@ def check_patch(surface: Surface, corners, alpha_samples: int = 721, progress: P
             folds.append(f"family {fam}: the geodesics shot from the start side fold over ({len(m.folds)} of "
                             f"{len(m.u1)} start points; worst at {u:.3f} m along it, where {1000 * jump:.0f} mm of the "
                             "opposite side is reached twice): shortest geodesics are not unique there")
+    inside = offsets > 0
     cover = cov_mod.diagnose(surface, patch, inside, maps, progress=progress) if folds else None
     return PatchCheck(patch, maps, crit, scan, inj, developable, folds, gaps, cover)
 
@@ -178,11 +177,19 @@ def _map_or_error(surface: Surface, patch, family: int, progress: Progress | Non
         return exc
 
 
-def _patch_geometry(surface: Surface, corners) -> tuple[geodesic_patch.GeodesicPatch, tuple[float, float], np.ndarray]:
-    """The geodesic quad, its diagonal lengths e, f (m) and every vertex's offset from its
-    boundary (m, :func:`patch_offsets`): what the six shortest geodesics give."""
+def patch_geometry(surface: Surface, corners):
+    """What the six shortest geodesics give, in two steps (a generator, for
+    :func:`egg.parallel.steps`): first the geodesic quad (:func:`egg.geodesic_patch.build`);
+    then its diagonal lengths ``(e, f)`` (m), every vertex's offset from its boundary (m,
+    :func:`patch_offsets`), the holes inside it (:func:`egg.holes.inside`) and the curvature
+    fits over it (:func:`egg.curvature.injectivity`, without the longest geodesic yet)."""
     patch = geodesic_patch.build(surface, corners)
-    return patch, feasibility.diagonal_lengths(surface, patch)[:2], patch_offsets(surface, patch)
+    yield patch
+    e, f = feasibility.diagonal_lengths(surface, patch)[:2]
+    offsets = patch_offsets(surface, patch)
+    gaps = holes_mod.inside(surface, offsets > surface.mean_edge_length)
+    inj = curvature.injectivity(surface, offsets > 0, np.nan, float(patch.lengths.mean()))
+    yield (e, f), offsets, gaps, inj
 
 
 def coverage_of(surface: Surface, check: PatchCheck, progress: Progress | None = None) -> cov_mod.Coverage:

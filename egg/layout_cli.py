@@ -172,12 +172,14 @@ def _start_loading(args):
     ``--units``) in a forked child while this process imports the layout code
     (:func:`egg.parallel.start`); the corners are read first, as they are cheap: ``(pending
     surface, corners, surface options)``."""
-    from . import parallel, sanity, surface
+    from . import parallel
 
     corners = _corners(args.corners)
     options = _surface_options(args)
 
-    def load():
+    def load():  # imported in the child: this process imports numpy meanwhile
+        from . import sanity, surface
+
         surf = surface.load(args.surface, **options)
         sanity.surface_size(surf, args.units)
         return surf.prepare_geometry()

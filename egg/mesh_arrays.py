@@ -77,3 +77,56 @@ def mean_edge_length(vertices: np.ndarray, faces: np.ndarray) -> float:
     """The mean length of the mesh's edges, each counted once (m)."""
     e = unique_edges(faces, len(vertices))
     return float(np.linalg.norm(vertices[e[:, 0]] - vertices[e[:, 1]], axis=1).mean())
+
+
+def closest_points(triangles: np.ndarray, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The point of each triangle ``(k, 3, 3)`` closest to each point ``(k, 3)``, and its
+    barycentric coordinates ``(k, 3)``: the Voronoi regions of the vertices, edges and face
+    (Ericson 2005, *Real-Time Collision Detection*, Section 5.1.5, vectorised; the result of
+    trimesh's ``triangles.closest_point`` without its import). Degenerate triangles give a
+    closest point on one of their edges."""
+    a, b, c = triangles[:, 0], triangles[:, 1], triangles[:, 2]
+    ab, ac, ap = b - a, c - a, points - a
+    bp, cp = points - b, points - c
+
+    def dot(x, y):
+        return np.einsum("ij,ij->i", x, y)
+
+    d1, d2 = dot(ab, ap), dot(ac, ap)
+    d3, d4 = dot(ab, bp), dot(ac, bp)
+    d5, d6 = dot(ab, cp), dot(ac, cp)
+    va, vb, vc = d3 * d6 - d5 * d4, d5 * d2 - d1 * d6, d1 * d4 - d3 * d2
+    with np.errstate(divide="ignore", invalid="ignore"):
+        denom = va + vb + vc
+        v, w = vb / denom, vc / denom  # the face region
+        bary = np.column_stack([1 - v - w, v, w])
+        regions = [  # (mask, weight of the second vertex, first vertex, second vertex), last wins
+            ((va <= 0) & (d4 - d3 >= 0) & (d5 - d6 >= 0), (d4 - d3) / ((d4 - d3) + (d5 - d6)), 1, 2),  # edge bc
+            ((vb <= 0) & (d2 >= 0) & (d6 <= 0), d2 / (d2 - d6), 0, 2),  # edge ac
+            ((vc <= 0) & (d1 >= 0) & (d3 <= 0), d1 / (d1 - d3), 0, 1),  # edge ab
+        ]
+    for mask, t, i, j in regions:
+        bary[mask] = 0.0
+        bary[mask, i], bary[mask, j] = 1 - t[mask], t[mask]
+    for mask, i in (((d6 >= 0) & (d5 <= d6), 2), ((d3 >= 0) & (d4 <= d3), 1), ((d1 <= 0) & (d2 <= 0), 0)):
+        bary[mask] = 0.0  # the vertex regions
+        bary[mask, i] = 1.0
+    bad = ~np.all(np.isfinite(bary), axis=1)  # degenerate: the nearest of the three edges
+    if bad.any():
+        bary[bad] = _nearest_on_edges(triangles[bad], points[bad])
+    return np.einsum("ij,ijk->ik", bary, triangles), bary
+
+
+def _nearest_on_edges(triangles: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """Barycentric coordinates of the nearest point on the three edges of each triangle."""
+    best, dist = np.zeros((len(points), 3)), np.full(len(points), np.inf)
+    for i, j in ((0, 1), (1, 2), (2, 0)):
+        p, q = triangles[:, i], triangles[:, j]
+        d = q - p
+        t = np.clip(np.einsum("ij,ij->i", points - p, d) / np.maximum(np.einsum("ij,ij->i", d, d), 1e-300), 0, 1)
+        far = np.linalg.norm(p + t[:, None] * d - points, axis=1)
+        closer = far < dist
+        dist[closer] = far[closer]
+        best[closer] = 0.0
+        best[closer, i], best[closer, j] = 1 - t[closer], t[closer]
+    return best

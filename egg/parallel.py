@@ -1,11 +1,14 @@
-"""Independent pieces of work on two cores: :func:`start` and :func:`both`.
+"""Independent pieces of work on two cores: :func:`start`, :func:`steps` and :func:`both`.
 
-The layout has pairs of steps that need nothing of each other: reading the surface file while
-the layout code is imported, the boundary geodesics (the edge-flip solver) while the geodesic
-tracer is built, and the distance maps and members of family 0 and family 1. :func:`start` runs
-work in a forked child process, which inherits the surface and every solver already built
-(copy-on-write), while this process goes on; the child sends its result back through a pipe
-(pickled) and ends. :func:`both` runs one piece here and the other in such a child.
+The layout has steps that need nothing of each other: reading the surface file while the layout
+code is imported, the boundary geodesics (the edge-flip solver) while the geodesic tracer is
+built, the patch's diagonals, holes and curvature while the distance maps are shot, and the
+distance maps and members of family 0 and family 1. :func:`start` runs work in a forked child
+process, which inherits the surface and every solver already built (copy-on-write), while this
+process goes on; the child sends its result back through a pipe (pickled) and ends.
+:func:`steps` does the same for a generator, whose results are sent one by one as they are
+computed (the quad first, which the distance maps need, then what only the check needs).
+:func:`both` runs one piece here and the other in such a child.
 
 The child is used only where it can help and is safe: on Linux (``os.fork``; macOS forks
 badly once system frameworks are loaded, Windows has no fork), with more than one core available
@@ -19,7 +22,8 @@ Open: a Ctrl-C or SIGTERM that arrives during ``os.fork()`` itself is taken insi
 own handlers (logging's) and lost; the command then runs on.
 
 An exception of the child's work is raised here as if it had run here. A child that dies
-without a result (killed, out of memory) costs nothing but time: its work is then done here.
+before it sent a result (killed, out of memory) costs nothing but time: its work is then done
+here (a generator from its start, skipping the results already received).
 """
 
 from __future__ import annotations
@@ -27,7 +31,7 @@ from __future__ import annotations
 import os
 import pickle
 import sys
-from typing import Callable, TypeVar
+from typing import Callable, Iterator, TypeVar
 
 A = TypeVar("A")
 B = TypeVar("B")
@@ -49,70 +53,100 @@ def available() -> bool:
 
 
 class Pending:
-    """Work started by :func:`start`: :meth:`result` waits for it and returns (or raises) what it
-    gave."""
+    """Work started by :func:`start` or :func:`steps`: :meth:`next` waits for its next result and
+    returns (or raises) it, :meth:`result` for work with one result."""
 
-    def __init__(self, work: Callable[[], B]):
-        self.work, self.pid, self.pipe = work, None, None
-        if not available():
+    def __init__(self, steps: Callable[[], Iterator], fork: bool = True):
+        self.steps, self.taken, self.here = steps, 0, None
+        self.pid, self.pipe = None, None
+        if not (fork and available()):
             return
         read, write = os.pipe()
         pid = os.fork()
         if pid == 0:  # the child: compute, send, and end without running this process's exit code
             os.close(read)
-            _send(write, work)
+            _send(write, steps)
         os.close(write)
         self.pid, self.pipe = pid, os.fdopen(read, "rb")
 
-    def result(self) -> B:
-        if self.pid is None:
-            return self.work()
+    def next(self):
+        """The next result, in the order the work yields them."""
+        if self.pid in (None, -1):
+            return self._next_here()
         try:
-            data = self.pipe.read()
+            ok, value = pickle.load(self.pipe)
+        except Exception:  # noqa: BLE001 - the child died before it sent a whole result: done here
+            self.cancel()
+            return self._next_here()
         except BaseException:  # interrupted while waiting: the child's work is not wanted
             self.cancel()
             raise
-        self.pipe.close()
-        os.waitpid(self.pid, 0)
-        self.pid = -1
-        try:
-            ok, value = pickle.loads(data)
-        except Exception:  # noqa: BLE001 - the child died before it sent a whole result
-            return self.work()
+        self.taken += 1
         if not ok:
+            self.cancel()
             raise value
         return value
 
+    def result(self):
+        """The one result of work started by :func:`start`."""
+        value = self.next()
+        self.cancel()
+        return value
+
+    def _next_here(self):
+        if self.here is None:  # from the start, past what the child has already sent
+            self.here = iter(self.steps())
+            for _ in range(self.taken):
+                next(self.here)
+        self.taken += 1
+        return next(self.here)
+
     def cancel(self) -> None:
-        """End the child, if it still runs (its result is not wanted)."""
+        """End the child, if it still runs (its further results are not wanted)."""
         if self.pid not in (None, -1):
-            os.kill(self.pid, 9)
+            try:
+                os.kill(self.pid, 9)
+            except ProcessLookupError:
+                pass
             os.waitpid(self.pid, 0)
             self.pipe.close()
             self.pid = -1
 
 
-def _send(fd: int, work: Callable) -> None:
-    """In the child: run ``work``, pickle (True, result) or (False, exception) into ``fd``, and
-    end the process."""
+def _send(fd: int, steps: Callable[[], Iterator]) -> None:
+    """In the child: pickle (True, result) into ``fd`` for each result of ``steps()`` as it
+    comes, or (False, exception) where it fails, and end the process."""
     status = 0
     try:
-        try:
-            message = (True, work())
-        except BaseException as exc:  # noqa: BLE001 - sent to the parent, raised there
-            message = (False, exc)
         with os.fdopen(fd, "wb") as pipe:
-            pickle.dump(message, pipe, protocol=pickle.HIGHEST_PROTOCOL)
+            try:
+                for value in steps():
+                    pickle.dump((True, value), pipe, protocol=pickle.HIGHEST_PROTOCOL)
+                    pipe.flush()
+            except BaseException as exc:  # noqa: BLE001 - sent to the parent, raised there
+                pickle.dump((False, exc), pipe, protocol=pickle.HIGHEST_PROTOCOL)
     except BaseException:  # noqa: BLE001 - nothing may escape into the parent's code
         status = 1
     finally:
         os._exit(status)
 
 
+def _once(work: Callable[[], B]) -> Iterator[B]:
+    yield work()
+
+
 def start(work: Callable[[], B]) -> Pending:
     """Start ``work()`` in a forked child where :func:`available` (else it runs at
     :meth:`Pending.result`), so that this process can go on meanwhile."""
-    return Pending(work)
+    return Pending(lambda: _once(work))
+
+
+def steps(work: Callable[[], Iterator], fork: bool = True) -> Pending:
+    """Start the generator ``work()`` in a forked child where :func:`available` and ``fork``
+    (else it runs here, a step at each :meth:`Pending.next`): each result it yields is sent as
+    soon as it is computed, so this process can use the first while the child computes the
+    next. Call :meth:`Pending.cancel` when done (or on an error) to end the child."""
+    return Pending(work, fork)
 
 
 def both(here: Callable[[], A], there: Callable[[], B]) -> tuple[A, B]:

@@ -120,21 +120,14 @@ class Surface:
 
         The closest point is searched on the ``candidates`` faces with the nearest centroids.
         """
-        import trimesh
-
         points = np.atleast_2d(np.asarray(points, dtype=float))
         _, near = self.face_tree.query(points, k=min(candidates, len(self.faces)))
         near = np.atleast_2d(near)
-        tri = self.vertices[self.faces[near.ravel()]]
         rep = np.repeat(points, near.shape[1], axis=0)
-        foot = trimesh.triangles.closest_point(tri, rep)
-        dist = np.linalg.norm(foot - rep, axis=1).reshape(near.shape)
-        best = np.argmin(dist, axis=1)
-        face = near[np.arange(len(points)), best]
-        closest = foot.reshape(near.shape + (3,))[np.arange(len(points)), best]
-        bary = trimesh.triangles.points_to_barycentric(self.vertices[self.faces[face]], closest)
-        bary = np.clip(bary, 0.0, 1.0)
-        return face, bary / bary.sum(axis=1, keepdims=True), closest
+        foot, bary = mesh_arrays.closest_points(self.vertices[self.faces[near.ravel()]], rep)
+        best = np.argmin(np.linalg.norm(foot - rep, axis=1).reshape(near.shape), axis=1)
+        rows = np.arange(len(points)) * near.shape[1] + best
+        return near[np.arange(len(points)), best], bary[rows], foot[rows]
 
     def normals_at(self, points: np.ndarray) -> np.ndarray:
         """Unit surface normals ``(k, 3)`` at points on (or near) the surface: vertex normals

@@ -1,6 +1,7 @@
 """egg.mesh_arrays against trimesh, the library whose results it reproduces without importing it:
 the same merged vertices and faces, the same kept pieces, the same vertex normals and mean
-edge length, on meshes with repeated and unused vertices (an STL-like triangle soup)."""
+edge length, on meshes with repeated and unused vertices (an STL-like triangle soup), and the
+same closest points on triangles, degenerate ones included."""
 
 import numpy as np
 import pytest
@@ -65,3 +66,18 @@ def test_normals_of_a_tilted_plane_are_its_normal():
     tilt = np.array([[1, 0, 0], [0, c, -s], [0, s, c]])
     n = mesh_arrays.vertex_normals(v @ tilt.T, f)
     np.testing.assert_allclose(n, np.broadcast_to(tilt @ [0, 0, 1], n.shape), atol=1e-14)
+
+
+def test_closest_points_are_trimeshs():
+    """Random triangles and points reach every Voronoi region (vertices, edges, face); a tenth of
+    the triangles are degenerate (a repeated corner, or three corners nearly on a line)."""
+    rng = np.random.default_rng(4)
+    tri, points = rng.normal(size=(20_000, 3, 3)), 2 * rng.normal(size=(20_000, 3))
+    tri[:1000, 2] = tri[:1000, 0]
+    tri[1000:2000, 2] = tri[1000:2000, 0] + 0.3 * (tri[1000:2000, 1] - tri[1000:2000, 0]) + 1e-12
+    foot, bary = mesh_arrays.closest_points(tri, points)
+    np.testing.assert_allclose(foot, trimesh.triangles.closest_point(tri, points), atol=1e-12)
+    np.testing.assert_allclose(np.einsum("ij,ijk->ik", bary, tri), foot, atol=1e-12)
+    assert bary.min() >= 0 and np.allclose(bary.sum(axis=1), 1)
+    on_face = (bary > 1e-9).all(axis=1)
+    assert 0.05 < on_face.mean() < 0.95  # both the face's region and the others are tested

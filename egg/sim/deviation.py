@@ -13,18 +13,19 @@ def surface_distances(points: np.ndarray, vertices: np.ndarray, faces: np.ndarra
                       candidates: int = 16) -> np.ndarray:
     """Distances (k,) in metres of points (k, 3) to the triangle mesh (vertices, faces).
 
-    Exact point-triangle distances (trimesh.triangles.closest_point) on the ``candidates``
+    Exact point-triangle distances (:func:`egg.mesh_arrays.closest_points`) on the ``candidates``
     faces whose centroids are nearest (scipy cKDTree); fine for the well-shaped design meshes.
     """
-    import trimesh
     from scipy.spatial import cKDTree
+
+    from ..mesh_arrays import closest_points
 
     pts = np.atleast_2d(np.asarray(points, float))
     tri = vertices[faces]
     k = min(candidates, len(faces))
     _, near = cKDTree(tri.mean(axis=1)).query(pts, k=k)
     near = near.reshape(len(pts), k)
-    foot = trimesh.triangles.closest_point(tri[near.ravel()], np.repeat(pts, k, axis=0))
+    foot = closest_points(tri[near.ravel()], np.repeat(pts, k, axis=0))[0]
     dist = np.linalg.norm(foot - np.repeat(pts, k, axis=0), axis=1).reshape(len(pts), k)
     return dist.min(axis=1)
 
