@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import distance_maps, polylines
+from . import distance_maps, mesh_arrays, polylines
 from .geodesic_patch import GeodesicPatch
 from .progress import Progress, report
 from .surface import Surface
@@ -75,18 +75,14 @@ class Coverage:
 
 
 def _components(mask: np.ndarray, edges: np.ndarray):
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import connected_components
-
     idx = np.nonzero(mask)[0]
     if len(idx) == 0:
         return []
     local = -np.ones(len(mask), dtype=int)
     local[idx] = np.arange(len(idx))
     e = edges[mask[edges[:, 0]] & mask[edges[:, 1]]]
-    graph = coo_matrix((np.ones(len(e)), (local[e[:, 0]], local[e[:, 1]])), shape=(len(idx), len(idx)))
-    n, labels = connected_components(graph, directed=False)
-    return [idx[labels == k] for k in range(n)]
+    labels = mesh_arrays.components(local[e[:, 0]], local[e[:, 1]], len(idx))
+    return [idx[labels == k] for k in range(labels.max() + 1)]
 
 
 def diagnose(surface: Surface, patch: GeodesicPatch, inside: np.ndarray, maps: dict, samples: int = 16,

@@ -70,9 +70,10 @@ class DiagonalCriterion:
                 or self.development()[1] < tol.developable_noise_factor * noise)
 
 
-def surface_diagonals(surface: Surface, patch: GeodesicPatch) -> tuple[np.ndarray, np.ndarray]:
-    """Shortest geodesics from corner 0 to 2 (e) and from corner 1 to 3 (f)."""
-    v = patch.corner_vertices
+def surface_diagonals(surface: Surface, corner_vertices) -> tuple[np.ndarray, np.ndarray]:
+    """Shortest geodesics from corner 0 to 2 (e) and from corner 1 to 3 (f), given the corners'
+    mesh vertices (a patch's ``corner_vertices``)."""
+    v = corner_vertices
     return geodesics.shortest_path(surface, v[0], v[2]), geodesics.shortest_path(surface, v[1], v[3])
 
 
@@ -82,6 +83,7 @@ def criterion(patch: GeodesicPatch, e: float, f: float, alphas: np.ndarray) -> D
     return DiagonalCriterion(float(e), float(f), np.asarray(alphas), e_bar, f_bar, np.asarray(patch.lengths, float))
 
 
-def diagonal_lengths(surface: Surface, patch: GeodesicPatch) -> tuple[float, float, list[np.ndarray]]:
-    paths = surface_diagonals(surface, patch)
+def diagonal_lengths(surface: Surface, corner_vertices) -> tuple[float, float, list[np.ndarray]]:
+    """The surface diagonals' lengths e and f (m) and the diagonals (:func:`surface_diagonals`)."""
+    paths = surface_diagonals(surface, corner_vertices)
     return polylines.length(paths[0]), polylines.length(paths[1]), list(paths)

@@ -37,6 +37,13 @@ WHOLE_MESH_VERTICES = 200_000
 GROWTH = 1.5
 
 
+def prepare(surface: Surface) -> None:
+    """Build the whole-mesh solver now where :func:`shortest_path` would use it (a mesh of at
+    most :data:`WHOLE_MESH_VERTICES`), so that processes forked afterwards share it."""
+    if len(surface.vertices) <= WHOLE_MESH_VERTICES:
+        surface.edge_flip  # noqa: B018 - built for its cache
+
+
 def shortest_path(surface: Surface, a: int, b: int) -> np.ndarray:
     """The edge-flip geodesic from vertex ``a`` to ``b`` as a polyline ``(n, 3)`` (m), found on a
     band of faces around the Dijkstra path (module docstring)."""

@@ -60,15 +60,7 @@ def build(surface: Surface, corners) -> GeodesicPatch:
     :class:`InfeasiblePatchError` naming the corner that is not convex, and :class:`MeshError`
     when the mesh is too coarse for the patch.
     """
-    corners = list(corners)
-    if len(corners) != 4:
-        raise InfeasiblePatchError(f"a patch needs exactly 4 corners, got {len(corners)}; give four X,Y,Z points")
-    ids = np.array([int(c) if np.ndim(c) == 0 else surface.snap_to_vertex(c) for c in corners])
-    if len(set(ids.tolist())) < 4:
-        a, b = next((i, j) for i in range(4) for j in range(i + 1, 4) if ids[i] == ids[j])
-        raise InfeasiblePatchError(f"corners {a} and {b} snap to the same mesh vertex {ids[a]}: check --units (the corners "
-                                   "are read in the surface file's units), pick corners further apart, or refine the "
-                                   "mesh (--refine)")
+    ids = corner_vertices(surface, corners)
     sides = [geodesics.shortest_path(surface, ids[k], ids[(k + 1) % 4]) for k in range(4)]
     lengths = np.array([polylines.length(s) for s in sides])
     fewest = min(len(s) - 1 for s in sides)
@@ -99,6 +91,21 @@ def build(surface: Surface, corners) -> GeodesicPatch:
     patch = GeodesicPatch(surface.vertices[ids], ids, sides, lengths, angles, orientation)
     _check_simple(surface, patch)
     return patch
+
+
+def corner_vertices(surface: Surface, corners) -> np.ndarray:
+    """The mesh vertices ``(4,)`` of the corners: four 3D points (metres, snapped to the nearest
+    vertex) or four vertex ids. Raises :class:`InfeasiblePatchError` where two are the same."""
+    corners = list(corners)
+    if len(corners) != 4:
+        raise InfeasiblePatchError(f"a patch needs exactly 4 corners, got {len(corners)}; give four X,Y,Z points")
+    ids = np.array([int(c) if np.ndim(c) == 0 else surface.snap_to_vertex(c) for c in corners])
+    if len(set(ids.tolist())) < 4:
+        a, b = next((i, j) for i in range(4) for j in range(i + 1, 4) if ids[i] == ids[j])
+        raise InfeasiblePatchError(f"corners {a} and {b} snap to the same mesh vertex {ids[a]}: check --units (the corners "
+                                   "are read in the surface file's units), pick corners further apart, or refine the "
+                                   "mesh (--refine)")
+    return ids
 
 
 def around(points: np.ndarray, normal: np.ndarray) -> list[int]:

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import mesh_arrays
 from .boundary import boundary_edges
 from .surface import Surface
 
@@ -36,18 +37,14 @@ def inside(surface: Surface, interior: np.ndarray) -> list[Hole]:
     """Holes whose rim lies wholly among the vertices ``interior`` (bool mask, inside the patch
     and off its sides), largest first. The outer boundary of a mesh cut at the patch sides
     touches the sides, so it does not count."""
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import connected_components
-
     rim = boundary_edges(np.asarray(surface.faces))
     if len(rim) == 0:
         return []
     ids, local = np.unique(rim, return_inverse=True)
     local = local.reshape(-1, 2)
-    graph = coo_matrix((np.ones(len(rim)), (local[:, 0], local[:, 1])), shape=(len(ids), len(ids)))
-    n, labels = connected_components(graph, directed=False)
+    labels = mesh_arrays.components(local[:, 0], local[:, 1], len(ids))
     holes = []
-    for k in range(n):
+    for k in range(labels.max() + 1):
         loop = ids[labels == k]
         if len(loop) < 3 or not interior[loop].all():
             continue

@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import cladding, curvature, distance_maps, feasibility, geodesic_patch, parallel, planar_patch, polylines
+from . import cladding, curvature, distance_maps, feasibility, geodesic_band, geodesic_patch, parallel, planar_patch, polylines
 from . import connections as conn
 from . import coverage as cov_mod
 from . import holes as holes_mod
@@ -182,10 +182,18 @@ def patch_geometry(surface: Surface, corners):
     :func:`egg.parallel.steps`): first the geodesic quad (:func:`egg.geodesic_patch.build`);
     then its diagonal lengths ``(e, f)`` (m), every vertex's offset from its boundary (m,
     :func:`patch_offsets`), the holes inside it (:func:`egg.holes.inside`) and the curvature
-    fits over it (:func:`egg.curvature.injectivity`, without the longest geodesic yet)."""
-    patch = geodesic_patch.build(surface, corners)
-    yield patch
-    e, f = feasibility.diagonal_lengths(surface, patch)[:2]
+    fits over it (:func:`egg.curvature.injectivity`, without the longest geodesic yet). The
+    diagonals are found in a child of their own (:mod:`egg.parallel`) beside the quad's sides,
+    on the solver built for both."""
+    ids = geodesic_patch.corner_vertices(surface, corners)
+    geodesic_band.prepare(surface)
+    diagonals = parallel.start(lambda: feasibility.diagonal_lengths(surface, ids)[:2])
+    try:
+        patch = geodesic_patch.build(surface, ids)
+        yield patch
+        e, f = diagonals.result()
+    finally:
+        diagonals.cancel()
     offsets = patch_offsets(surface, patch)
     gaps = holes_mod.inside(surface, offsets > surface.mean_edge_length)
     inj = curvature.injectivity(surface, offsets > 0, np.nan, float(patch.lengths.mean()))

@@ -1,10 +1,11 @@
-"""The mesh operations a surface needs on loading, on plain numpy arrays.
+"""The mesh operations a surface needs on loading and on locating points, on plain numpy arrays.
 
 They give trimesh's results (``Trimesh.merge_vertices``, ``remove_unreferenced_vertices``,
-``vertex_normals``, ``edges_unique_length``; ``tests/test_mesh_arrays.py`` compares them) without
-importing trimesh, whose import takes longer than reading a 50k-vertex OBJ file: so a surface is
-read and validated while the layout code is still being imported (:mod:`egg.parallel`).
-Lengths in metres; ``vertices (n, 3) float``, ``faces (m, 3) int``.
+``vertex_normals``, ``edges_unique_length``, ``triangles.closest_point``) and scipy's connected
+components (``tests/test_mesh_arrays.py`` compares them) without importing trimesh or
+scipy.sparse, whose imports take longer than reading a 50k-vertex OBJ file: so a surface is read
+and validated while the layout code is still being imported (:mod:`egg.parallel`), and the
+layout never imports trimesh. Lengths in metres; ``vertices (n, 3) float``, ``faces (m, 3) int``.
 """
 
 from __future__ import annotations
@@ -130,3 +131,26 @@ def _nearest_on_edges(triangles: np.ndarray, points: np.ndarray) -> np.ndarray:
         best[closer] = 0.0
         best[closer, i], best[closer, j] = 1 - t[closer], t[closer]
     return best
+
+
+def components(a: np.ndarray, b: np.ndarray, count: int) -> np.ndarray:
+    """Connected-component label of each of ``count`` nodes joined by the pairs ``a[i]``-``b[i]``,
+    the components numbered in the order of their lowest node (scipy's ``connected_components``,
+    without its import). Union-find on whole arrays: each round every tree's root is hooked
+    under the smallest root it is joined to, then every node is pointed at its root (pointer
+    jumping), until no pair joins two trees."""
+    parent = np.arange(count)
+    a, b = np.asarray(a, dtype=np.int64), np.asarray(b, dtype=np.int64)
+    while True:
+        ra, rb = parent[a], parent[b]
+        apart = ra != rb
+        if not apart.any():
+            break
+        a, b, ra, rb = a[apart], b[apart], ra[apart], rb[apart]  # pairs within a tree stay so
+        np.minimum.at(parent, np.maximum(ra, rb), np.minimum(ra, rb))
+        while True:
+            up = parent[parent]
+            if np.array_equal(up, parent):
+                break
+            parent = up
+    return np.unique(parent, return_inverse=True)[1]

@@ -226,14 +226,10 @@ def face_components(edge_of: np.ndarray, count: int) -> np.ndarray:
     """Connected-component label of each of ``count`` faces, faces joined across shared edges;
     ``edge_of (3 count,)`` is the edge id of edge k of face i at row 3i + k (every edge in at
     most two faces). Labels follow the lowest face of each component, as in trimesh."""
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import connected_components
-
     order = np.argsort(edge_of, kind="stable")
     pair = np.nonzero(edge_of[order[1:]] == edge_of[order[:-1]])[0]
     a, b = order[pair] // 3, order[pair + 1] // 3
-    graph = coo_matrix((np.ones(len(a), dtype=np.int8), (a, b)), shape=(count, count))
-    return connected_components(graph, directed=False)[1]
+    return mesh_arrays.components(a, b, count)
 
 
 def from_arrays(vertices, faces, path: str = "<arrays>", sha256: str = "", component: str | None = None,

@@ -81,3 +81,26 @@ def test_closest_points_are_trimeshs():
     assert bary.min() >= 0 and np.allclose(bary.sum(axis=1), 1)
     on_face = (bary > 1e-9).all(axis=1)
     assert 0.05 < on_face.mean() < 0.95  # both the face's region and the others are tested
+
+
+@pytest.mark.parametrize("nodes, pairs", [(1, 0), (10, 4), (2_000, 1_200), (2_000, 4_000), (50_000, 45_000)])
+def test_components_are_scipys(nodes, pairs):
+    """Random graphs from all isolated nodes to one giant component, and the faces of a mesh of
+    three pieces: the labels of scipy's connected_components, numbered the same way."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    rng = np.random.default_rng(nodes + pairs)
+    a, b = rng.integers(0, nodes, pairs), rng.integers(0, nodes, pairs)
+    expected = connected_components(coo_matrix((np.ones(pairs), (a, b)), shape=(nodes, nodes)), directed=False)[1]
+    np.testing.assert_array_equal(mesh_arrays.components(a, b, nodes), expected)
+
+
+def test_a_mesh_of_three_pieces_has_three_face_components():
+    v, f = examples.grid_mesh(examples.get("pavilion").shape, examples.get("pavilion").domain, (9, 7))
+    pieces = [f, f + len(v), f + 2 * len(v)]
+    faces = np.vstack([pieces[1], pieces[0], pieces[2]])
+    edges = np.sort(faces[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2), axis=1)
+    labels = surface.face_components(edges[:, 0] * (3 * len(v)) + edges[:, 1], len(faces))
+    per_piece = [set(labels[k * len(f):(k + 1) * len(f)].tolist()) for k in range(3)]
+    assert per_piece == [{0}, {1}, {2}]  # numbered by each piece's lowest face
