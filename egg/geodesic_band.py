@@ -37,11 +37,14 @@ WHOLE_MESH_VERTICES = 200_000
 GROWTH = 1.5
 
 
-def prepare(surface: Surface) -> None:
+def prepare(surface: Surface) -> bool:
     """Build the whole-mesh solver now where :func:`shortest_path` would use it (a mesh of at
-    most :data:`WHOLE_MESH_VERTICES`), so that processes forked afterwards share it."""
-    if len(surface.vertices) <= WHOLE_MESH_VERTICES:
-        surface.edge_flip  # noqa: B018 - built for its cache
+    most :data:`WHOLE_MESH_VERTICES`), so that processes forked afterwards share it; whether it
+    did (else each path is found on a band of its own)."""
+    if len(surface.vertices) > WHOLE_MESH_VERTICES:
+        return False
+    surface.edge_flip  # noqa: B018 - built for its cache
+    return True
 
 
 def shortest_path(surface: Surface, a: int, b: int) -> np.ndarray:

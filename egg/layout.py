@@ -127,26 +127,30 @@ def check_patch(surface: Surface, corners, alpha_samples: int = 721, progress: P
     """Feasibility of the patch framed by ``corners``: the geodesic quad, the distance maps, the
     diagonal criterion over alpha, the feasible alpha domain and the injectivity bound.
 
-    The steps that need nothing of each other run on two cores (:mod:`egg.parallel`): what the
-    edge-flip solver gives (:func:`patch_geometry`: the quad first, then its diagonals, the
-    vertices' offsets from its boundary, the holes inside it and the curvature fits) in a child
-    process while the tracer is built and then the distance maps are shot here, family 1's in a
-    second child. On a surface that already has a solver built, it all runs here."""
+    The steps that need nothing of each other run on two cores (:mod:`egg.parallel`): the quad
+    and its diagonals (:func:`quad_and_diagonals`, the edge-flip solver) in a child process while
+    the tracer is built here (on a surface that has a solver built already, here), then both
+    distance maps (family 1's in a child) beside what lies inside the quad
+    (:func:`patch_extent`, in another child)."""
     report(progress, "boundary geodesics", 0, 1)
     reuse = "tracer" in surface.__dict__ or "edge_flip" in surface.__dict__  # no gain in forking
-    geometry = parallel.steps(lambda: patch_geometry(surface, corners), fork=not reuse)
+    quad = parallel.start(lambda: quad_and_diagonals(surface, corners), fork=not reuse)
     try:
         surface.prepare_tracing()
-        patch = geometry.next()
-        report(progress, "boundary geodesics", 1, 1)
-        lo, hi = planar_patch.alpha_range(patch.lengths)
-        if not np.isfinite(lo):
-            raise InfeasiblePatchError("no convex planar quad has these side lengths; move the corners")
+        patch, (e, f) = quad.result()
+    finally:
+        quad.cancel()
+    report(progress, "boundary geodesics", 1, 1)
+    lo, hi = planar_patch.alpha_range(patch.lengths)
+    if not np.isfinite(lo):
+        raise InfeasiblePatchError("no convex planar quad has these side lengths; move the corners")
+    extent = parallel.start(lambda: patch_extent(surface, patch))
+    try:
         map0, map1 = parallel.both(lambda: _map_or_error(surface, patch, 0, progress),
                                    lambda: _map_or_error(surface, patch, 1, None))
-        (e, f), offsets, gaps, inj = geometry.next()
+        offsets, gaps, inj = extent.result()
     finally:
-        geometry.cancel()
+        extent.cancel()
     for m in (map0, map1):
         if isinstance(m, InfeasiblePatchError):  # where the shots stopped at a hole, the hole is the reason
             raise (InfeasiblePatchError(gaps[0].message()) if gaps else m)
@@ -177,27 +181,29 @@ def _map_or_error(surface: Surface, patch, family: int, progress: Progress | Non
         return exc
 
 
-def patch_geometry(surface: Surface, corners):
-    """What the six shortest geodesics give, in two steps (a generator, for
-    :func:`egg.parallel.steps`): first the geodesic quad (:func:`egg.geodesic_patch.build`);
-    then its diagonal lengths ``(e, f)`` (m), every vertex's offset from its boundary (m,
-    :func:`patch_offsets`), the holes inside it (:func:`egg.holes.inside`) and the curvature
-    fits over it (:func:`egg.curvature.injectivity`, without the longest geodesic yet). The
-    diagonals are found in a child of their own (:mod:`egg.parallel`) beside the quad's sides,
-    on the solver built for both."""
+def quad_and_diagonals(surface: Surface, corners) -> tuple[geodesic_patch.GeodesicPatch, tuple[float, float]]:
+    """The geodesic quad (:func:`egg.geodesic_patch.build`) and its diagonal lengths ``(e, f)``
+    (m): what the six shortest geodesics between the corners give. The diagonals are found in a
+    child process (:mod:`egg.parallel`) beside the sides, sharing the whole-mesh solver built
+    for both; on meshes whose paths are found on bands of their own
+    (:mod:`egg.geodesic_band`), one after the other, as two bands at once would double the
+    memory."""
     ids = geodesic_patch.corner_vertices(surface, corners)
-    geodesic_band.prepare(surface)
-    diagonals = parallel.start(lambda: feasibility.diagonal_lengths(surface, ids)[:2])
+    shared = geodesic_band.prepare(surface)
+    diagonals = parallel.start(lambda: tuple(feasibility.diagonal_lengths(surface, ids)[:2]), fork=shared)
     try:
-        patch = geodesic_patch.build(surface, ids)
-        yield patch
-        e, f = diagonals.result()
+        return geodesic_patch.build(surface, ids), diagonals.result()
     finally:
         diagonals.cancel()
+
+
+def patch_extent(surface: Surface, patch: geodesic_patch.GeodesicPatch):
+    """What lies inside the quad: every vertex's offset from its boundary (m,
+    :func:`patch_offsets`), the holes inside it (:func:`egg.holes.inside`) and the curvature
+    fits over it (:func:`egg.curvature.injectivity`, without the longest geodesic yet)."""
     offsets = patch_offsets(surface, patch)
     gaps = holes_mod.inside(surface, offsets > surface.mean_edge_length)
-    inj = curvature.injectivity(surface, offsets > 0, np.nan, float(patch.lengths.mean()))
-    yield (e, f), offsets, gaps, inj
+    return offsets, gaps, curvature.injectivity(surface, offsets > 0, np.nan, float(patch.lengths.mean()))
 
 
 def coverage_of(surface: Surface, check: PatchCheck, progress: Progress | None = None) -> cov_mod.Coverage:

@@ -1,14 +1,13 @@
-"""Independent pieces of work on two cores: :func:`start`, :func:`steps` and :func:`both`.
+"""Independent pieces of work on two cores: :func:`start` and :func:`both`.
 
 The layout has steps that need nothing of each other: reading the surface file while the layout
-code is imported, the boundary geodesics (the edge-flip solver) while the geodesic tracer is
-built, the patch's diagonals, holes and curvature while the distance maps are shot, and the
-distance maps and members of family 0 and family 1. :func:`start` runs work in a forked child
-process, which inherits the surface and every solver already built (copy-on-write), while this
-process goes on; the child sends its result back through a pipe (pickled) and ends.
-:func:`steps` does the same for a generator, whose results are sent one by one as they are
-computed (the quad first, which the distance maps need, then what only the check needs).
-:func:`both` runs one piece here and the other in such a child.
+code is imported, the boundary geodesics (the edge-flip solver: the quad's sides and, in a
+child of that child, its diagonals) while the geodesic tracer is built, the distance maps of
+family 0 and family 1 beside what lies inside the quad (offsets, holes, curvature fits), and
+the members of the two families. :func:`start` runs
+work in a forked child process, which inherits the surface and every solver already built
+(copy-on-write), while this process goes on; the child sends its result back through a pipe
+(pickled) and ends. :func:`both` runs one piece here and the other in such a child.
 
 The child is used only where it can help and is safe: on Linux (``os.fork``; macOS forks
 badly once system frameworks are loaded, Windows has no fork), with more than one core available
@@ -22,8 +21,7 @@ Open: a Ctrl-C or SIGTERM that arrives during ``os.fork()`` itself is taken insi
 own handlers (logging's) and lost; the command then runs on.
 
 An exception of the child's work is raised here as if it had run here. A child that dies
-before it sent a result (killed, out of memory) costs nothing but time: its work is then done
-here (a generator from its start, skipping the results already received).
+without a result (killed, out of memory) costs nothing but time: its work is then done here.
 """
 
 from __future__ import annotations
@@ -31,7 +29,7 @@ from __future__ import annotations
 import os
 import pickle
 import sys
-from typing import Callable, Iterator, TypeVar
+from typing import Callable, TypeVar
 
 A = TypeVar("A")
 B = TypeVar("B")
@@ -53,99 +51,69 @@ def available() -> bool:
 
 
 class Pending:
-    """Work started by :func:`start` or :func:`steps`: :meth:`next` waits for its next result and
-    returns (or raises) it, :meth:`result` for work with one result."""
+    """Work started by :func:`start`: :meth:`result` waits for it and returns (or raises) what it
+    gave."""
 
-    def __init__(self, steps: Callable[[], Iterator], fork: bool = True):
-        self.steps, self.taken, self.here = steps, 0, None
-        self.pid, self.pipe = None, None
+    def __init__(self, work: Callable[[], B], fork: bool = True):
+        self.work, self.pid, self.pipe = work, None, None
         if not (fork and available()):
             return
         read, write = os.pipe()
         pid = os.fork()
         if pid == 0:  # the child: compute, send, and end without running this process's exit code
             os.close(read)
-            _send(write, steps)
+            _send(write, work)
         os.close(write)
         self.pid, self.pipe = pid, os.fdopen(read, "rb")
 
-    def next(self):
-        """The next result, in the order the work yields them."""
-        if self.pid in (None, -1):
-            return self._next_here()
+    def result(self) -> B:
+        if self.pid is None:
+            return self.work()
         try:
-            ok, value = pickle.load(self.pipe)
-        except Exception:  # noqa: BLE001 - the child died before it sent a whole result: done here
-            self.cancel()
-            return self._next_here()
+            data = self.pipe.read()
         except BaseException:  # interrupted while waiting: the child's work is not wanted
             self.cancel()
             raise
-        self.taken += 1
+        self.pipe.close()
+        os.waitpid(self.pid, 0)
+        self.pid = -1
+        try:
+            ok, value = pickle.loads(data)
+        except Exception:  # noqa: BLE001 - the child died before it sent a whole result
+            return self.work()
         if not ok:
-            self.cancel()
             raise value
         return value
 
-    def result(self):
-        """The one result of work started by :func:`start`."""
-        value = self.next()
-        self.cancel()
-        return value
-
-    def _next_here(self):
-        if self.here is None:  # from the start, past what the child has already sent
-            self.here = iter(self.steps())
-            for _ in range(self.taken):
-                next(self.here)
-        self.taken += 1
-        return next(self.here)
-
     def cancel(self) -> None:
-        """End the child, if it still runs (its further results are not wanted)."""
+        """End the child, if it still runs (its result is not wanted)."""
         if self.pid not in (None, -1):
-            try:
-                os.kill(self.pid, 9)
-            except ProcessLookupError:
-                pass
+            os.kill(self.pid, 9)
             os.waitpid(self.pid, 0)
             self.pipe.close()
             self.pid = -1
 
 
-def _send(fd: int, steps: Callable[[], Iterator]) -> None:
-    """In the child: pickle (True, result) into ``fd`` for each result of ``steps()`` as it
-    comes, or (False, exception) where it fails, and end the process."""
+def _send(fd: int, work: Callable) -> None:
+    """In the child: run ``work``, pickle (True, result) or (False, exception) into ``fd``, and
+    end the process."""
     status = 0
     try:
+        try:
+            message = (True, work())
+        except BaseException as exc:  # noqa: BLE001 - sent to the parent, raised there
+            message = (False, exc)
         with os.fdopen(fd, "wb") as pipe:
-            try:
-                for value in steps():
-                    pickle.dump((True, value), pipe, protocol=pickle.HIGHEST_PROTOCOL)
-                    pipe.flush()
-            except BaseException as exc:  # noqa: BLE001 - sent to the parent, raised there
-                pickle.dump((False, exc), pipe, protocol=pickle.HIGHEST_PROTOCOL)
+            pickle.dump(message, pipe, protocol=pickle.HIGHEST_PROTOCOL)
     except BaseException:  # noqa: BLE001 - nothing may escape into the parent's code
         status = 1
     finally:
         os._exit(status)
 
 
-def _once(work: Callable[[], B]) -> Iterator[B]:
-    yield work()
-
-
-def start(work: Callable[[], B]) -> Pending:
-    """Start ``work()`` in a forked child where :func:`available` (else it runs at
+def start(work: Callable[[], B], fork: bool = True) -> Pending:
+    """Start ``work()`` in a forked child where :func:`available` and ``fork`` (else it runs at
     :meth:`Pending.result`), so that this process can go on meanwhile."""
-    return Pending(lambda: _once(work))
-
-
-def steps(work: Callable[[], Iterator], fork: bool = True) -> Pending:
-    """Start the generator ``work()`` in a forked child where :func:`available` and ``fork``
-    (else it runs here, a step at each :meth:`Pending.next`): each result it yields is sent as
-    soon as it is computed, so this process can use the first while the child computes the
-    next. Call :meth:`Pending.cancel` when done (or on an error) to end the child."""
     return Pending(work, fork)
 
 

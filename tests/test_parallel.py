@@ -39,6 +39,7 @@ def test_the_child_computes_in_another_process():
         here, there = parallel.both(os.getpid, os.getpid)
         assert here == os.getpid() and there != here
         assert parallel.start(lambda: np.arange(5) ** 2).result().tolist() == [0, 1, 4, 9, 16]
+        assert parallel.start(os.getpid, fork=False).result() == os.getpid()
         print("ok")
     """)
     assert out.strip() == "ok"
@@ -75,54 +76,6 @@ def test_a_child_that_dies_has_its_work_done_here():
         print(parallel.both(lambda: 0, dies_unless_here))
     """)
     assert out.strip() == "(0, 'done here')"
-
-
-@two_cores
-def test_steps_are_received_one_by_one_and_a_later_error_is_raised_at_its_step():
-    """The first result arrives while the child is still computing the next (it waits for a
-    file this process writes only after receiving it); an error of the second step is raised
-    at the second next()."""
-    out = _fresh("""
-        import os, tempfile, time
-        from pathlib import Path
-        from egg import parallel
-        go = Path(tempfile.mkdtemp()) / "go"
-        def work():
-            yield os.getpid()
-            deadline = time.time() + 60
-            while not go.exists() and time.time() < deadline:
-                time.sleep(0.01)
-            yield go.exists()
-            raise ValueError("step 3 failed; fix it")
-        pending = parallel.steps(work)
-        first = pending.next()
-        go.touch()
-        second = pending.next()
-        try:
-            pending.next()
-        except ValueError as exc:
-            print(first != os.getpid(), second, exc)
-        pending.cancel()
-    """)
-    assert out.strip() == "True True step 3 failed; fix it"
-
-
-@two_cores
-def test_a_child_that_dies_between_steps_has_the_rest_done_here():
-    out = _fresh("""
-        import os
-        from egg import parallel
-        parent = os.getpid()
-        def work():
-            yield ("first", os.getpid() != parent)
-            if os.getpid() != parent:
-                os.kill(os.getpid(), 9)
-            yield ("second", os.getpid() == parent)
-        pending = parallel.steps(work)
-        print(pending.next(), pending.next())
-        pending.cancel()
-    """)
-    assert out.strip() == "('first', True) ('second', True)"
 
 
 def test_one_process_with_egg_workers_1(monkeypatch):
