@@ -17,8 +17,9 @@ lock another thread holds would never be released in the child) and unless ``EGG
 is set. Otherwise both run here, one after the other: the results are the same either way, as
 the same code computes them.
 
-Open: a Ctrl-C or SIGTERM that arrives during ``os.fork()`` itself is taken inside the fork's
-own handlers (logging's) and lost; the command then runs on.
+Ctrl-C and SIGTERM are held while a child is forked (a signal taken inside ``os.fork()``'s own
+handlers would be lost) and taken as soon as it is; children not yet waited for are ended when
+this process exits.
 
 An exception of the child's work is raised here as if it had run here. A child that dies
 without a result (killed, out of memory) costs nothing but time: its work is then done here.
@@ -26,8 +27,10 @@ without a result (killed, out of memory) costs nothing but time: its work is the
 
 from __future__ import annotations
 
+import atexit
 import os
 import pickle
+import signal
 import sys
 from typing import Callable, TypeVar
 
@@ -59,12 +62,20 @@ class Pending:
         if not (fork and available()):
             return
         read, write = os.pipe()
-        pid = os.fork()
-        if pid == 0:  # the child: compute, send, and end without running this process's exit code
-            os.close(read)
-            _send(write, work)
-        os.close(write)
-        self.pid, self.pipe = pid, os.fdopen(read, "rb")
+        # Ctrl-C and SIGTERM wait until the child is forked and known: one taken inside the
+        # fork's own handlers (logging's, threading's) would be printed and lost, not raised
+        held = signal.pthread_sigmask(signal.SIG_BLOCK, HELD)
+        try:
+            pid = os.fork()
+            if pid == 0:  # the child: compute, send, and end without running this process's exit code
+                signal.pthread_sigmask(signal.SIG_SETMASK, held)
+                os.close(read)
+                _send(write, work)
+            _children.add(pid)
+            os.close(write)
+            self.pid, self.pipe = pid, os.fdopen(read, "rb")
+        finally:
+            signal.pthread_sigmask(signal.SIG_SETMASK, held)
 
     def result(self) -> B:
         if self.pid is None:
@@ -76,6 +87,7 @@ class Pending:
             raise
         self.pipe.close()
         os.waitpid(self.pid, 0)
+        _children.discard(self.pid)
         self.pid = -1
         try:
             ok, value = pickle.loads(data)
@@ -88,10 +100,33 @@ class Pending:
     def cancel(self) -> None:
         """End the child, if it still runs (its result is not wanted)."""
         if self.pid not in (None, -1):
-            os.kill(self.pid, 9)
-            os.waitpid(self.pid, 0)
+            _end(self.pid)
             self.pipe.close()
             self.pid = -1
+
+
+#: the signals held while a child is forked
+HELD = {signal.SIGINT, signal.SIGTERM}
+#: children forked and not yet waited for, ended at exit whatever way this process ends
+_children: set[int] = set()
+
+
+def _end(pid: int) -> None:
+    """Kill child ``pid`` and wait for it."""
+    try:
+        os.kill(pid, signal.SIGKILL)
+        os.waitpid(pid, 0)
+    except (ProcessLookupError, ChildProcessError):  # already gone
+        pass
+    _children.discard(pid)
+
+
+@atexit.register
+def _end_children() -> None:
+    """No child outlives this process: one still running at exit (an exception, or a signal
+    taken just after its fork, ended the command before its result was read) is ended."""
+    for pid in list(_children):
+        _end(pid)
 
 
 def _send(fd: int, work: Callable) -> None:

@@ -12,7 +12,9 @@ import subprocess
 import sys
 import textwrap
 import threading
+import time
 
+import psutil
 import pytest
 
 from egg import parallel
@@ -109,3 +111,29 @@ def test_a_layout_on_two_cores_is_the_layout_in_one_process(tmp_path):
         docs[workers] = json.loads(out.read_text())
     assert docs["2"] == docs["1"]
 
+
+@two_cores
+def test_ctrl_c_while_forking_is_raised_and_ends_the_child():
+    """A Ctrl-C that arrives while the child is being forked (here: sent by a fork handler) is
+    raised as KeyboardInterrupt, not taken inside the fork's own handlers and lost (as it was,
+    2 of 24 times, when signalled at the fork), and the child does not outlive the process."""
+    out = _fresh("""
+        import os, signal, time
+        import psutil
+        from egg import parallel
+        os.register_at_fork(before=lambda: os.kill(os.getpid(), signal.SIGINT))
+        try:
+            parallel.both(lambda: time.sleep(0.5), lambda: time.sleep(60))
+            print("not interrupted")
+        except KeyboardInterrupt:
+            print("interrupted")
+        print(" ".join(str(c.pid) for c in psutil.Process().children()))
+    """)
+    said, children = (out.splitlines() + [""])[:2]
+    assert said == "interrupted"
+    pids = [int(p) for p in children.split()]
+    assert pids  # the child was forked ...
+    deadline = time.monotonic() + 10
+    while any(psutil.pid_exists(p) and psutil.Process(p).status() != psutil.STATUS_ZOMBIE for p in pids):
+        assert time.monotonic() < deadline, "a forked child outlived its process"
+        time.sleep(0.05)  # ... and is gone with it
