@@ -121,6 +121,7 @@ def test_ctrl_c_while_forking_is_raised_and_ends_the_child():
         import os, signal, time
         import psutil
         from egg import parallel
+        signal.signal(signal.SIGINT, signal.default_int_handler)  # a background job inherits it ignored
         os.register_at_fork(before=lambda: os.kill(os.getpid(), signal.SIGINT))
         try:
             parallel.both(lambda: time.sleep(0.5), lambda: time.sleep(60))
