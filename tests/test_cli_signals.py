@@ -25,8 +25,8 @@ def test_a_signal_mid_layout_leaves_nothing_half_written(tmp_path, sig, code):
                             cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             preexec_fn=_as_at_a_terminal)
     # stderr is not a terminal, so each finished step is one line: signal once the distance maps
-    # are done (the members and the writing are still to come). Not at the first step's line: the
-    # next step forks at once, and a signal taken during a fork is lost (open, see egg.parallel)
+    # are done (the members and the writing are still to come; a signal at a fork itself is
+    # tests/test_parallel.py's case)
     seen = []
     for line in proc.stderr:
         seen.append(line)
