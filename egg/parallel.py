@@ -4,10 +4,10 @@ The layout has steps that need nothing of each other: reading the surface file w
 code is imported, the boundary geodesics (the edge-flip solver: the quad's sides and, in a
 child of that child, its diagonals) while the geodesic tracer is built, the distance maps of
 family 0 and family 1 beside what lies inside the quad (offsets, holes, curvature fits), and
-the members of the two families. :func:`start` runs
-work in a forked child process, which inherits the surface and every solver already built
-(copy-on-write), while this process goes on; the child sends its result back through a pipe
-(pickled) and ends. :func:`both` runs one piece here and the other in such a child.
+the members of the two families. :func:`start` runs work in a forked child process, which
+inherits the surface and every solver already built (copy-on-write), while this process goes
+on; the child sends its result back through a pipe (pickled) and ends. :func:`both` runs one
+piece here and the other in such a child.
 
 The child is used only where it can help and is safe: on Linux (``os.fork``; macOS forks
 badly once system frameworks are loaded, Windows has no fork), with more than one core available
