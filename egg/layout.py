@@ -168,8 +168,7 @@ def check_patch(surface: Surface, corners, alpha_samples: int = 721, progress: P
             folds.append(f"family {fam}: the geodesics shot from the start side fold over ({len(m.folds)} of "
                             f"{len(m.u1)} start points; worst at {u:.3f} m along it, where {1000 * jump:.0f} mm of the "
                             "opposite side is reached twice): shortest geodesics are not unique there")
-    inside = offsets > 0
-    cover = cov_mod.diagnose(surface, patch, inside, maps, progress=progress) if folds else None
+    cover = cov_mod.diagnose(surface, patch, offsets > 0, maps, progress=progress) if folds else None
     return PatchCheck(patch, maps, crit, scan, inj, developable, folds, gaps, cover)
 
 

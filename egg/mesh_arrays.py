@@ -118,6 +118,18 @@ def closest_points(triangles: np.ndarray, points: np.ndarray) -> tuple[np.ndarra
     return np.einsum("ij,ijk->ik", bary, triangles), bary
 
 
+def closest_on_faces(vertices: np.ndarray, faces: np.ndarray, near: np.ndarray,
+                     points: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The closest point to each of ``points (k, 3)`` on its candidate faces ``near (k, c)``
+    (face ids, e.g. those with the nearest centroids): ``(face (k,), bary (k, 3), closest (k, 3))``
+    (:func:`closest_points` on each candidate, the nearest kept)."""
+    rep = np.repeat(points, near.shape[1], axis=0)
+    foot, bary = closest_points(vertices[faces[near.ravel()]], rep)
+    best = np.argmin(np.linalg.norm(foot - rep, axis=1).reshape(near.shape), axis=1)
+    rows = np.arange(len(points)) * near.shape[1] + best
+    return near[np.arange(len(points)), best], bary[rows], foot[rows]
+
+
 def _nearest_on_edges(triangles: np.ndarray, points: np.ndarray) -> np.ndarray:
     """Barycentric coordinates of the nearest point on the three edges of each triangle."""
     best, dist = np.zeros((len(points), 3)), np.full(len(points), np.inf)

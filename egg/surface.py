@@ -122,12 +122,7 @@ class Surface:
         """
         points = np.atleast_2d(np.asarray(points, dtype=float))
         _, near = self.face_tree.query(points, k=min(candidates, len(self.faces)))
-        near = np.atleast_2d(near)
-        rep = np.repeat(points, near.shape[1], axis=0)
-        foot, bary = mesh_arrays.closest_points(self.vertices[self.faces[near.ravel()]], rep)
-        best = np.argmin(np.linalg.norm(foot - rep, axis=1).reshape(near.shape), axis=1)
-        rows = np.arange(len(points)) * near.shape[1] + best
-        return near[np.arange(len(points)), best], bary[rows], foot[rows]
+        return mesh_arrays.closest_on_faces(self.vertices, self.faces, np.atleast_2d(near), points)
 
     def normals_at(self, points: np.ndarray) -> np.ndarray:
         """Unit surface normals ``(k, 3)`` at points on (or near) the surface: vertex normals

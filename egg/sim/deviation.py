@@ -13,21 +13,19 @@ def surface_distances(points: np.ndarray, vertices: np.ndarray, faces: np.ndarra
                       candidates: int = 16) -> np.ndarray:
     """Distances (k,) in metres of points (k, 3) to the triangle mesh (vertices, faces).
 
-    Exact point-triangle distances (:func:`egg.mesh_arrays.closest_points`) on the ``candidates``
-    faces whose centroids are nearest (scipy cKDTree); fine for the well-shaped design meshes.
+    Exact point-triangle distances (:func:`egg.mesh_arrays.closest_on_faces`) on the
+    ``candidates`` faces whose centroids are nearest (scipy cKDTree); fine for the well-shaped
+    design meshes.
     """
     from scipy.spatial import cKDTree
 
-    from ..mesh_arrays import closest_points
+    from ..mesh_arrays import closest_on_faces
 
     pts = np.atleast_2d(np.asarray(points, float))
-    tri = vertices[faces]
     k = min(candidates, len(faces))
-    _, near = cKDTree(tri.mean(axis=1)).query(pts, k=k)
-    near = near.reshape(len(pts), k)
-    foot = closest_points(tri[near.ravel()], np.repeat(pts, k, axis=0))[0]
-    dist = np.linalg.norm(foot - np.repeat(pts, k, axis=0), axis=1).reshape(len(pts), k)
-    return dist.min(axis=1)
+    _, near = cKDTree(vertices[faces].mean(axis=1)).query(pts, k=k)
+    foot = closest_on_faces(vertices, faces, near.reshape(len(pts), k), pts)[2]
+    return np.linalg.norm(foot - pts, axis=1)
 
 
 def deviation_stats(distances: np.ndarray, scale: float, width: float | None = None) -> dict:
